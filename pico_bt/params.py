@@ -1,0 +1,125 @@
+"""Typed, validated, TOML-overridable parameter dataclasses.
+
+Every tunable in the project is a dataclass field declared with :func:`param`,
+which records its unit, a one-line meaning and its valid range. Sections nest:
+a field whose default is a dataclass is a TOML table.
+
+>>> @dataclass
+... class Laser:
+...     noise_m: float = param(0.01, "m", "half-width of the uniform range noise", lo=0.0)
+
+This module knows nothing of the robot or the simulator; both use it.
+"""
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from dataclasses import dataclass, field, fields, is_dataclass, replace
+from pathlib import Path
+from typing import Any, Iterator
+
+from pico_bt.errors import ConfigError
+
+__all__ = ["param", "section", "apply_overrides", "load_toml", "describe", "dataclass"]
+
+
+def param(default: Any, unit: str, doc: str, *, lo: float | None = None, hi: float | None = None,
+          choices: tuple[str, ...] | None = None) -> Any:
+    """A tunable: default value, unit ("m", "s", "rad", "m/s", "-", ...), meaning, valid range."""
+    meta = {"unit": unit, "doc": doc, "lo": lo, "hi": hi, "choices": choices}
+    if isinstance(default, (list, dict, set)):
+        return field(default_factory=lambda: type(default)(default), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def section(cls: type) -> Any:
+    """A nested section (a dataclass) with its defaults."""
+    return field(default_factory=cls)
+
+
+def _check_value(path: str, f: dataclasses.Field, value: Any, default: Any) -> Any:
+    """Coerce ``value`` to the type of ``default`` and check the declared range."""
+    meta = f.metadata
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f"{path}: expected true or false, got {value!r}")
+        return value
+    if isinstance(default, int) and not isinstance(default, bool):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{path}: expected an integer, got {value!r}")
+    elif isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{path}: expected a number [{meta.get('unit', '')}], got {value!r}")
+        value = float(value)
+        if value != value:
+            raise ConfigError(f"{path}: NaN is not a valid value")
+    elif isinstance(default, str):
+        if not isinstance(value, str):
+            raise ConfigError(f"{path}: expected a string, got {value!r}")
+    elif isinstance(default, (list, tuple)):
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{path}: expected a list, got {value!r}")
+        value = type(default)(value)
+    lo, hi, choices = meta.get("lo"), meta.get("hi"), meta.get("choices")
+    if lo is not None and value < lo:
+        raise ConfigError(f"{path}: {value} is below the minimum {lo} [{meta.get('unit', '')}]")
+    if hi is not None and value > hi:
+        raise ConfigError(f"{path}: {value} is above the maximum {hi} [{meta.get('unit', '')}]")
+    if choices is not None and value not in choices:
+        raise ConfigError(f"{path}: {value!r} is not one of {', '.join(choices)}")
+    return value
+
+
+def apply_overrides(obj: Any, overrides: dict[str, Any], where: str = "") -> Any:
+    """A copy of dataclass ``obj`` with ``overrides`` (nested dicts) applied and validated."""
+    known = {f.name: f for f in fields(obj)}
+    changes: dict[str, Any] = {}
+    for key, value in overrides.items():
+        path = f"{where}.{key}" if where else key
+        if key not in known:
+            raise ConfigError(f"{path}: unknown setting (known: {', '.join(sorted(known))})")
+        current = getattr(obj, key)
+        if is_dataclass(current):
+            if not isinstance(value, dict):
+                raise ConfigError(f"{path}: expected a table of settings, got {value!r}")
+            changes[key] = apply_overrides(current, value, path)
+        else:
+            changes[key] = _check_value(path, known[key], value, current)
+    new = replace(obj, **changes)
+    validate = getattr(new, "validate", None)
+    if callable(validate):
+        problem = validate()
+        if problem:
+            raise ConfigError(f"{where or 'config'}: {problem}")
+    return new
+
+
+def load_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file; a missing or malformed file is a :class:`ConfigError`."""
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"{p}: no such config file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p}: not valid TOML ({exc})") from None
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read ({exc.strerror})") from None
+
+
+def describe(obj: Any, where: str = "") -> Iterator[tuple[str, Any, str, str]]:
+    """Every leaf setting as (dotted path, value, unit, meaning), for docs and ``pico config``."""
+    for f in fields(obj):
+        path = f"{where}.{f.name}" if where else f.name
+        value = getattr(obj, f.name)
+        if is_dataclass(value):
+            yield from describe(value, path)
+        else:
+            yield path, value, f.metadata.get("unit", ""), f.metadata.get("doc", "")
+
+
+def check_all_documented(obj: Any) -> list[str]:
+    """Paths of leaf settings declared without :func:`param` (no unit or meaning)."""
+    return [p for p, _v, unit, doc in describe(obj) if not unit or not doc]
+
