@@ -3,13 +3,38 @@
 Frame: world metres and radians; a heading ``a`` is counter-clockwise from +x.
 Loading (JSON world files, EMC vector maps, EMC heightmaps) is in this module;
 everything refused is a :class:`pico_bt.errors.WorldError` with one line that
-names the file, the key and what is wrong.
+names the file, the key and what is wrong: ``FILE: KEY: what is wrong``.
+
+Formats (see contracts.md):
+
+- JSON world: a superset of the EMC vector map (``points``, ``walls``,
+  ``cabinets``, ``start``) plus ``name``, ``description``, ``task``, ``finish``,
+  ``rooms``, ``doors``, ``parking_wall``, ``object``, ``hint`` and ``heightmap``
+  (an image path relative to the JSON file, whose outlines are added as walls).
+  Unknown keys (EMC's ``_comment``) are ignored.
+- A heightmap image (.pgm, .png) on its own: EMC 2018 conventions, see
+  :mod:`sim.heightmap`; start at the origin facing +x; no finish.
 """
 from __future__ import annotations
 
+import json
+import math
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import numpy as np
+
+from pico_bt.errors import WorldError
+from sim import heightmap as hm
+from sim.laser import cast_rays
+
+TASKS = ("escape-room", "hospital")
+IMAGE_SUFFIXES = (".pgm", ".png")
+START_ON_WALL_TOL_M = 0.01        # a start closer than this to a segment lies on the wall
+DEFAULT_START_GRID_M = 0.05       # default_start: spacing of the candidate grid
+ENCLOSED_RAYS = 64                # default_start: a point is enclosed when rays this many ways all hit
+_CLEARANCE_CHUNK = 4096           # points per block in clearance(): bounds the (N, W) temporaries
 
 
 @dataclass(frozen=True)
@@ -30,13 +55,23 @@ class Room:
 
 
 @dataclass
+class Door:
+    """A ground-truth door: the opening segment (2, 2) [m] between two named rooms, for scoring only."""
+
+    rooms: tuple[str, str]
+    segment: np.ndarray
+
+
+@dataclass
 class World:
     """A loaded, validated world.
 
     ``segments`` holds every solid edge the laser sees, walls and cabinet edges
     alike, as rows ``(x1, y1, x2, y2)`` [m]; ``n_walls`` of them (the first ones)
-    come from ``walls``, the rest from cabinets. ``object_polygon`` is not in
-    ``segments``: it appears only after parking (the simulator adds it).
+    come from ``walls`` (and heightmap outlines), the rest from cabinets, in the
+    order of ``cabinets`` (each a closed polygon (K, 2), edge k from vertex k to
+    k+1). ``object_polygon`` is not in ``segments``: it appears only after
+    parking (the simulator adds it).
     """
 
     name: str
@@ -50,8 +85,455 @@ class World:
     object_polygon: np.ndarray | None = None  # (K, 2)
     hint: dict | None = None
     source: str = "<memory>"                  # the file it came from, for messages
+    cabinets: list[np.ndarray] = field(default_factory=list)   # closed polygons (K, 2)
+    doors: list[Door] = field(default_factory=list)
+    description: str = ""
+    solid_mask: Any = None                    # heightmap worlds: (mask, resolution_m) for inside tests
 
     def bounds(self) -> tuple[float, float, float, float]:
         """(xmin, ymin, xmax, ymax) of all segments [m]."""
         pts = self.segments.reshape(-1, 2)
         return float(pts[:, 0].min()), float(pts[:, 1].min()), float(pts[:, 0].max()), float(pts[:, 1].max())
+
+    def clearance(self, xy: Any) -> float | np.ndarray:
+        """Distance [m] from a point (2,) or points (N, 2) to the nearest segment (see :func:`point_segment_distance`)."""
+        pts = np.asarray(xy, dtype=np.float64)
+        d = point_segment_distance(np.atleast_2d(pts), self.segments)
+        return float(d[0]) if pts.ndim == 1 else d
+
+    def inside_solid(self, xy: Any) -> bool | np.ndarray:
+        """True where a point (2,) or points (N, 2) lies inside a cabinet or a heightmap obstacle."""
+        pts = np.asarray(xy, dtype=np.float64)
+        p = np.atleast_2d(pts)
+        inside = np.zeros(len(p), dtype=bool)
+        for poly in self.cabinets:
+            inside |= points_in_polygon(p, poly)
+        if self.solid_mask is not None:
+            mask, res = self.solid_mask
+            rc = hm.world_to_pixel(p, mask.shape, res)
+            ok = (rc[:, 0] >= 0) & (rc[:, 0] < mask.shape[0]) & (rc[:, 1] >= 0) & (rc[:, 1] < mask.shape[1])
+            inside[ok] |= mask[rc[ok, 0], rc[ok, 1]]
+        return bool(inside[0]) if pts.ndim == 1 else inside
+
+    def enclosed(self, xy: Any, n_rays: int = ENCLOSED_RAYS) -> bool:
+        """True when rays from ``xy`` in ``n_rays`` evenly spread directions all hit a segment."""
+        angles = np.arange(n_rays) * (2.0 * math.pi / n_rays)
+        return bool(np.all(np.isfinite(cast_rays(self.segments, (float(xy[0]), float(xy[1])), angles))))
+
+
+# --------------------------------------------------------------------------- geometry
+
+
+def point_segment_distance(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """Distance (N,) [m] from each point to the nearest of the segments (W, 4).
+
+    For a segment ``a + s e`` (``e = b - a``) the nearest point to ``p`` is at
+    ``s* = clip(((p - a) . e) / (e . e), 0, 1)`` and the distance is
+    ``|p - a - s* e|``; the minimum is taken over segments, in blocks of points.
+    """
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if len(segments) == 0:
+        return np.full(len(points), np.inf)
+    ax, ay = segments[:, 0], segments[:, 1]
+    ex, ey = segments[:, 2] - ax, segments[:, 3] - ay
+    ee = ex * ex + ey * ey
+    inv = np.where(ee > 0, 1.0 / np.where(ee > 0, ee, 1.0), 0.0)
+    out = np.empty(len(points))
+    for i in range(0, len(points), _CLEARANCE_CHUNK):
+        p = points[i:i + _CLEARANCE_CHUNK]
+        qx = p[:, :1] - ax
+        qy = p[:, 1:] - ay
+        s = np.clip((qx * ex + qy * ey) * inv, 0.0, 1.0)
+        out[i:i + _CLEARANCE_CHUNK] = np.sqrt(((qx - s * ex) ** 2 + (qy - s * ey) ** 2).min(axis=1))
+    return out
+
+
+def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Even-odd rule: True (N,) where a point lies inside the polygon (K, 2).
+
+    A horizontal ray to +x from ``p`` crosses edge ``(v_i, v_j)`` when
+    ``(y_i > p_y) != (y_j > p_y)`` and ``p_x < x_i + (p_y - y_i)(x_j - x_i)/(y_j - y_i)``;
+    an odd number of crossings means inside.
+    """
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    v = np.asarray(polygon, dtype=np.float64)
+    xi, yi = v[:, 0], v[:, 1]
+    xj, yj = np.roll(xi, -1), np.roll(yi, -1)
+    px, py = p[:, :1], p[:, 1:]
+    straddle = (yi > py) != (yj > py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xcross = xi + (py - yi) * (xj - xi) / (yj - yi)
+    crossings = straddle & (px < xcross)
+    return (crossings.sum(axis=1) % 2) == 1
+
+
+def polygon_centroid(polygon: np.ndarray) -> np.ndarray:
+    """Area centroid (2,) of a simple polygon (K, 2) (shoelace); the vertex mean if its area is zero."""
+    v = np.asarray(polygon, dtype=np.float64)
+    x, y = v[:, 0], v[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    area = cross.sum() / 2.0
+    if abs(area) < 1e-12:
+        return v.mean(axis=0)
+    return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * area)
+
+
+def polygon_segments(polygon: np.ndarray) -> np.ndarray:
+    """Edges (K, 4) of a closed polygon (K, 2): vertex k to vertex k+1."""
+    v = np.asarray(polygon, dtype=np.float64)
+    return np.hstack([v, np.roll(v, -1, axis=0)])
+
+
+def default_start(world: World, radius_m: float, grid_m: float = DEFAULT_START_GRID_M) -> Pose:
+    """A start for a world that has none (the EMC maps): the most open enclosed free point, heading 0.
+
+    Candidates are the points of a ``grid_m`` grid over the world's bounds
+    (aligned to the bounds' lower corner, so the choice is deterministic).
+    Of those not inside a solid and with clearance >= ``radius_m`` they are
+    tried in order of decreasing clearance (ties: lower x, then lower y), and
+    the first one that is enclosed (rays in ``ENCLOSED_RAYS`` directions all
+    hit a segment: not outside the building) is returned.
+    """
+    xmin, ymin, xmax, ymax = world.bounds()
+    xs = xmin + grid_m * np.arange(int(math.floor((xmax - xmin) / grid_m)) + 1)
+    ys = ymin + grid_m * np.arange(int(math.floor((ymax - ymin) / grid_m)) + 1)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    pts = np.round(np.column_stack([gx.ravel(), gy.ravel()]), 9)   # no float dust in the chosen pose
+    clear = world.clearance(pts)
+    ok = (clear >= radius_m) & ~world.inside_solid(pts)
+    pts, clear = pts[ok], clear[ok]
+    order = np.lexsort((pts[:, 1], pts[:, 0], -clear))
+    for i in order:
+        if world.enclosed(pts[i]):
+            return Pose(float(pts[i, 0]), float(pts[i, 1]), 0.0)
+    raise WorldError(f"{world.source}: start: the world has none and no enclosed free point "
+                     f"with {radius_m} m clearance was found")
+
+
+# --------------------------------------------------------------------------- loading
+
+
+class _Checker:
+    """Validation helpers that raise one-line WorldErrors naming the file and the key."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, key: str, what: str) -> None:
+        raise WorldError(f"{self.source}: {key}: {what}")
+
+    def number(self, value: Any, key: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(key, f"must be a number, not {_show(value)}")
+        if not math.isfinite(value):
+            self.fail(key, f"must be a finite number, not {value}")
+        return float(value)
+
+    def xy(self, value: Any, key: str) -> np.ndarray:
+        """[x, y] pair of numbers."""
+        if not isinstance(value, (list, tuple)) or len(value) != 2:
+            self.fail(key, f"must be a point [x, y], not {_show(value)}")
+        return np.array([self.number(value[0], f"{key}[0]"), self.number(value[1], f"{key}[1]")])
+
+    def segment(self, value: Any, key: str) -> np.ndarray:
+        if not isinstance(value, (list, tuple)) or len(value) != 2:
+            self.fail(key, f"must be a segment [[x1, y1], [x2, y2]], not {_show(value)}")
+        seg = np.vstack([self.xy(value[0], f"{key}[0]"), self.xy(value[1], f"{key}[1]")])
+        if np.all(seg[0] == seg[1]):
+            self.fail(key, "segment has zero length")
+        return seg
+
+    def polygon(self, value: Any, key: str) -> np.ndarray:
+        if not isinstance(value, (list, tuple)):
+            self.fail(key, f"must be a list of [x, y] points, not {_show(value)}")
+        if len(value) < 3:
+            self.fail(key, f"a polygon needs at least three points, got {len(value)}")
+        return np.vstack([self.xy(p, f"{key}[{i}]") for i, p in enumerate(value)])
+
+    def index_pair(self, value: Any, key: str, n_points: int) -> tuple[int, int]:
+        if not isinstance(value, (list, tuple)) or len(value) != 2:
+            self.fail(key, f"must be a pair of point indices [i, j], not {_show(value)}")
+        out = []
+        for v in value:
+            if isinstance(v, bool) or not isinstance(v, int):
+                self.fail(key, f"point indices must be integers, not {_show(v)}")
+            if not 0 <= v < n_points:
+                self.fail(key, f"index {v} out of range ({n_points} points)")
+            out.append(v)
+        return out[0], out[1]
+
+    def edge_ring(self, value: Any, key: str, points: np.ndarray) -> np.ndarray:
+        """A closed polygon (K, 2) given as index-pair edges in any order and direction."""
+        if not isinstance(value, (list, tuple)):
+            self.fail(key, f"must be a list of index-pair edges, not {_show(value)}")
+        edges = [self.index_pair(e, f"{key}[{i}]", len(points)) for i, e in enumerate(value)]
+        if len(edges) < 3:
+            self.fail(key, f"a closed polygon needs at least three edges, got {len(edges)}")
+        nbrs: dict[int, list[int]] = {}
+        for i, j in edges:
+            if i == j:
+                self.fail(key, f"edge [{i}, {j}] has zero length")
+            nbrs.setdefault(i, []).append(j)
+            nbrs.setdefault(j, []).append(i)
+        if any(len(n) != 2 for n in nbrs.values()) or len(nbrs) != len(edges):
+            self.fail(key, "edges do not form one closed polygon (every point must join exactly two edges)")
+        ring = [edges[0][0], edges[0][1]]
+        while len(ring) < len(edges):
+            a, b = nbrs[ring[-1]]
+            ring.append(a if a != ring[-2] else b)
+        if ring[0] not in nbrs[ring[-1]] or len(set(ring)) != len(edges):
+            self.fail(key, "edges do not form one closed polygon")
+        poly = points[ring]
+        if len(np.unique(poly, axis=0)) < 3:
+            self.fail(key, "a closed polygon needs at least three distinct points")
+        return poly
+
+
+def _show(value: Any) -> str:
+    text = json.dumps(value) if not isinstance(value, float) else repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def load_world(path: str | Path, *, resolution_m: float = hm.RESOLUTION_M,
+               threshold: int = hm.THRESHOLD, epsilon_px: float = hm.EPSILON_PX) -> World:
+    """Load and validate a world file: a JSON world / EMC vector map, or an EMC heightmap image.
+
+    ``resolution_m`` [m/px], ``threshold`` (pixel values below it are obstacles)
+    and ``epsilon_px`` apply to heightmap images. Anything that does not fit
+    raises :class:`WorldError` with ``FILE: KEY: what is wrong``.
+    """
+    path = Path(path)
+    source = str(path)
+    check = _Checker(source)
+    hm_args = dict(resolution_m=resolution_m, threshold=threshold, epsilon_px=epsilon_px)
+    if not path.is_file():
+        check.fail("file", "no such file" if not path.exists() else "not a regular file")
+    if path.suffix.lower() in IMAGE_SUFFIXES:
+        segs, solid = _heightmap(path, check, "heightmap", **hm_args)
+        world = World(name=path.stem, segments=segs, n_walls=len(segs), source=source,
+                      start=Pose(0.0, 0.0, 0.0), solid_mask=solid)
+        _check_start(world, check)
+        return world
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        check.fail("file", f"cannot read: {exc}")
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        check.fail(f"line {exc.lineno}", f"invalid JSON: {exc.msg} (column {exc.colno})")
+    if not isinstance(data, dict):
+        check.fail("top level", f"must be a JSON object, not {type(data).__name__}")
+    return _from_dict(data, path, check, hm_args)
+
+
+def _from_dict(data: dict, path: Path, check: _Checker, hm_args: dict) -> World:
+    points = _points(data, check)
+    wall_rows = []
+    if "walls" in data:
+        if not isinstance(data["walls"], list):
+            check.fail("walls", f"must be a list of index pairs, not {_show(data['walls'])}")
+        for k, pair in enumerate(data["walls"]):
+            i, j = check.index_pair(pair, f"walls[{k}]", len(points))
+            if np.all(points[i] == points[j]):
+                check.fail(f"walls[{k}]", f"zero-length wall (points {i} and {j} coincide)")
+            wall_rows.append(np.concatenate([points[i], points[j]]))
+    solid = None
+    start_default = None
+    if "heightmap" in data:
+        rel = data["heightmap"]
+        if not isinstance(rel, str) or not rel:
+            check.fail("heightmap", f"must be an image path, not {_show(rel)}")
+        img_path = path.parent / rel
+        if not img_path.is_file():
+            check.fail("heightmap", f"no such image '{rel}' (looked at {img_path})")
+        segs, solid = _heightmap(img_path, check, "heightmap", **hm_args)
+        wall_rows.extend(segs)
+        start_default = Pose(0.0, 0.0, 0.0)          # EMC 2018 convention
+    cabinets = []
+    if "cabinets" in data:
+        if not isinstance(data["cabinets"], list):
+            check.fail("cabinets", f"must be a list of polygons, not {_show(data['cabinets'])}")
+        cabinets = [check.edge_ring(c, f"cabinets[{k}]", points) for k, c in enumerate(data["cabinets"])]
+    rows = wall_rows + [r for c in cabinets for r in polygon_segments(c)]
+    if not rows:
+        check.fail("walls", "the world has no walls, cabinets or heightmap obstacles")
+    world = World(name=str(data.get("name", path.stem)), segments=np.array(rows, dtype=np.float64).reshape(-1, 4),
+                  n_walls=len(wall_rows), source=str(path), cabinets=cabinets, solid_mask=solid)
+    if "name" in data and not isinstance(data["name"], str):
+        check.fail("name", f"must be a string, not {_show(data['name'])}")
+    if "description" in data:
+        if not isinstance(data["description"], str):
+            check.fail("description", f"must be a string, not {_show(data['description'])}")
+        world.description = data["description"]
+    if "task" in data:
+        if data["task"] not in TASKS:
+            check.fail("task", f"must be one of {', '.join(TASKS)}, not {_show(data['task'])}")
+        world.task = data["task"]
+    world.start = _start(data["start"], check, points) if "start" in data else start_default
+    if "finish" in data:
+        world.finish = check.segment(data["finish"], "finish")
+    if "parking_wall" in data:
+        world.parking_wall = check.segment(data["parking_wall"], "parking_wall")
+    if "rooms" in data:
+        world.rooms = _rooms(data["rooms"], check)
+    if "doors" in data:
+        world.doors = _doors(data["doors"], check)
+    if "object" in data:
+        obj = data["object"]
+        if not isinstance(obj, dict) or "polygon" not in obj:
+            check.fail("object", f"must be an object {{\"polygon\": [[x, y], ...]}}, not {_show(obj)}")
+        world.object_polygon = check.polygon(obj["polygon"], "object.polygon")
+    if "hint" in data:
+        if not isinstance(data["hint"], dict):
+            check.fail("hint", f"must be an object such as {{\"room\": NAME}}, not {_show(data['hint'])}")
+        world.hint = dict(data["hint"])
+    _check_start(world, check)
+    return world
+
+
+def _points(data: dict, check: _Checker) -> np.ndarray:
+    raw = data.get("points", [])
+    if not isinstance(raw, list):
+        check.fail("points", f"must be a list of {{\"x\": .., \"y\": ..}}, not {_show(raw)}")
+    pts = np.zeros((len(raw), 2))
+    for k, p in enumerate(raw):
+        if not isinstance(p, dict):
+            check.fail(f"points[{k}]", f"must be an object {{\"x\": .., \"y\": ..}}, not {_show(p)}")
+        for c, name in enumerate(("x", "y")):
+            if name not in p:
+                check.fail(f"points[{k}]", f"missing '{name}'")
+            pts[k, c] = check.number(p[name], f"points[{k}].{name}")
+    return pts
+
+
+def _start(raw: Any, check: _Checker, points: np.ndarray) -> Pose:
+    """A pose {x, y, a} (a defaults to 0), or EMC's polygon of index-pair edges: its centroid, a = 0."""
+    if isinstance(raw, dict):
+        for name in ("x", "y"):
+            if name not in raw:
+                check.fail("start", f"missing '{name}' (a pose is {{\"x\": .., \"y\": .., \"a\": ..}})")
+        return Pose(check.number(raw["x"], "start.x"), check.number(raw["y"], "start.y"),
+                    check.number(raw.get("a", 0.0), "start.a"))
+    if isinstance(raw, list) and raw:
+        edges = raw[0] if isinstance(raw[0], list) and raw[0] and isinstance(raw[0][0], list) else raw
+        key = "start[0]" if edges is not raw else "start"
+        if edges is not raw and len(raw) != 1:
+            check.fail("start", f"the polygon form holds exactly one polygon, got {len(raw)}")
+        c = polygon_centroid(check.edge_ring(edges, key, points))
+        return Pose(float(c[0]), float(c[1]), 0.0)
+    check.fail("start", f"must be a pose {{\"x\", \"y\", \"a\"}} or a polygon of index-pair edges, not {_show(raw)}")
+    raise AssertionError  # unreachable
+
+
+def _rooms(raw: Any, check: _Checker) -> list[Room]:
+    """Ground-truth rooms: entries with a polygon. Entries without one (the robot's saved map
+    describes its rooms by corner nodes and doors) are not ground truth and are skipped."""
+    if not isinstance(raw, list):
+        check.fail("rooms", f"must be a list of {{\"name\", \"polygon\"}}, not {_show(raw)}")
+    rooms = []
+    for k, r in enumerate(raw):
+        if not isinstance(r, dict):
+            check.fail(f"rooms[{k}]", f"must be an object {{\"name\", \"polygon\"}}, not {_show(r)}")
+        if "polygon" not in r:
+            continue
+        name = r.get("name", f"room {k}")
+        if not isinstance(name, (str, int)) or isinstance(name, bool):
+            check.fail(f"rooms[{k}].name", f"must be a string, not {_show(name)}")
+        rooms.append(Room(str(name), check.polygon(r["polygon"], f"rooms[{k}].polygon")))
+    return rooms
+
+
+def _doors(raw: Any, check: _Checker) -> list[Door]:
+    if not isinstance(raw, list):
+        check.fail("doors", f"must be a list of {{\"rooms\": [A, B], \"segment\": ..}}, not {_show(raw)}")
+    doors = []
+    for k, d in enumerate(raw):
+        if not isinstance(d, dict) or "segment" not in d or "rooms" not in d:
+            check.fail(f"doors[{k}]", f"must be an object {{\"rooms\": [A, B], \"segment\": ..}}, not {_show(d)}")
+        names = d["rooms"]
+        if not isinstance(names, list) or len(names) != 2 or not all(isinstance(n, str) for n in names):
+            check.fail(f"doors[{k}].rooms", f"must be two room names, not {_show(names)}")
+        doors.append(Door((names[0], names[1]), check.segment(d["segment"], f"doors[{k}].segment")))
+    return doors
+
+
+def _heightmap(path: Path, check: _Checker, key: str, resolution_m: float, threshold: int,
+               epsilon_px: float) -> tuple[np.ndarray, tuple[np.ndarray, float]]:
+    img = hm.read_image(str(path))
+    if img is None:
+        check.fail(key, f"cannot read image {path.name} (expected a grayscale PGM or PNG)")
+    mask = hm.obstacle_mask(img, threshold)
+    segs = hm.mask_segments(mask, resolution_m, epsilon_px)
+    if len(segs) == 0:
+        check.fail(key, f"image {path.name} has no obstacles (no pixel below {threshold})")
+    return segs, (mask, resolution_m)
+
+
+def _check_start(world: World, check: _Checker) -> None:
+    if world.start is None:
+        return
+    xy = (world.start.x, world.start.y)
+    d = world.clearance(xy)
+    if d < START_ON_WALL_TOL_M:
+        check.fail("start", f"({world.start.x:g}, {world.start.y:g}) lies on a wall ({d:.3f} m from it)")
+    if world.inside_solid(xy):
+        check.fail("start", f"({world.start.x:g}, {world.start.y:g}) lies inside a cabinet or obstacle")
+
+
+# --------------------------------------------------------------------------- saving
+
+
+def world_to_dict(world: World) -> dict:
+    """The world as a JSON world dict: points/walls/cabinets rebuilt from the segments, plus the optional keys.
+
+    Equal points are shared; loading the dict back gives the same segments in the same order.
+    Heightmap outlines are written as plain walls.
+    """
+    index: dict[tuple[float, float], int] = {}
+    points: list[dict] = []
+
+    def pid(x: float, y: float) -> int:
+        key = (float(x), float(y))
+        if key not in index:
+            index[key] = len(points)
+            points.append({"x": key[0], "y": key[1]})
+        return index[key]
+
+    walls = [[pid(s[0], s[1]), pid(s[2], s[3])] for s in world.segments[:world.n_walls]]
+    cabinets = []
+    for poly in world.cabinets:
+        ids = [pid(x, y) for x, y in poly]
+        cabinets.append([[ids[k], ids[(k + 1) % len(ids)]] for k in range(len(ids))])
+    out: dict[str, Any] = {"name": world.name}
+    if world.description:
+        out["description"] = world.description
+    if world.task:
+        out["task"] = world.task
+    out.update(points=points, walls=walls)
+    if cabinets:
+        out["cabinets"] = cabinets
+    if world.start is not None:
+        out["start"] = {"x": world.start.x, "y": world.start.y, "a": world.start.a}
+    if world.finish is not None:
+        out["finish"] = np.asarray(world.finish, dtype=float).tolist()
+    if world.rooms:
+        out["rooms"] = [{"name": r.name, "polygon": np.asarray(r.polygon, dtype=float).tolist()} for r in world.rooms]
+    if world.doors:
+        out["doors"] = [{"rooms": list(d.rooms), "segment": np.asarray(d.segment, dtype=float).tolist()}
+                        for d in world.doors]
+    if world.parking_wall is not None:
+        out["parking_wall"] = np.asarray(world.parking_wall, dtype=float).tolist()
+    if world.object_polygon is not None:
+        out["object"] = {"polygon": np.asarray(world.object_polygon, dtype=float).tolist()}
+    if world.hint is not None:
+        out["hint"] = dict(world.hint)
+    return out
+
+
+def save_world(world: World, path: str | Path) -> Path:
+    """Write ``world_to_dict(world)`` as JSON to ``path``; returns the path."""
+    path = Path(path)
+    path.write_text(json.dumps(world_to_dict(world), indent=1) + "\n", encoding="utf-8")
+    return path

@@ -1,0 +1,145 @@
+"""Every tunable of the simulated robot and of the rules that score a run.
+
+One :class:`SimConfig` holds sections ``laser``, ``faults``, ``base``,
+``odometry``, ``footprint`` and ``rules``; each field is declared with
+:func:`pico_bt.params.param` (unit, meaning, valid range), so a TOML file can
+override any of them through :func:`pico_bt.params.apply_overrides`.
+
+Defaults follow PICO and the EMC 2018 rules (see shared/reference/emc.md).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from pico_bt.params import param, section
+
+
+@dataclass
+class LaserConfig:
+    """The laser range finder at the robot centre, looking forward (robot frame)."""
+
+    n_beams: int = param(1000, "-", "number of beams in one scan", lo=1, hi=100000)
+    angle_min_rad: float = param(-2.0, "rad", "direction of beam 0 in the robot frame", lo=-math.pi, hi=math.pi)
+    beam_step_rad: float = param(0.004, "rad", "true angle between neighbouring beams", lo=1e-6, hi=1.0)
+    reported_increment_rad: float = param(4.0 / 999.0, "rad",
+                                          "angle_increment the message reports (PICO: 4/999, not the true step)",
+                                          lo=1e-6, hi=1.0)
+    range_min_m: float = param(0.01, "m", "shortest valid range the message reports", lo=0.0, hi=1.0)
+    range_max_m: float = param(10.0, "m", "longest range: beyond it a beam returns nothing", lo=0.1, hi=1000.0)
+    noise_m: float = param(0.01, "m", "half-width of the uniform range noise", lo=0.0, hi=1.0)
+    rate_hz: float = param(30.0, "Hz", "scan publishing rate on the sim clock", lo=0.1, hi=1000.0)
+    no_return_value_m: float = param(0.0, "m", "range a beam reports when it hits nothing (2018 sim: 0.0)",
+                                     lo=0.0, hi=1000.0)
+
+
+@dataclass
+class FaultConfig:
+    """Sensor faults; all off by default."""
+
+    drop_scan_prob: float = param(0.0, "-", "probability that a scan is never published", lo=0.0, hi=1.0)
+    nan_prob: float = param(0.0, "-", "probability, per beam, of a NaN range", lo=0.0, hi=1.0)
+    spike_prob: float = param(0.0, "-", "probability, per beam, of a random range in [range_min, range_max]",
+                              lo=0.0, hi=1.0)
+    self_hit_beams: int = param(0, "-", "beams at EACH end of the scan that see the robot itself", lo=0, hi=500)
+    self_hit_min_m: float = param(0.05, "m", "shortest self-hit reading", lo=0.0, hi=1.0)
+    self_hit_max_m: float = param(0.15, "m", "longest self-hit reading", lo=0.0, hi=1.0)
+
+    def validate(self) -> str | None:
+        if self.self_hit_min_m > self.self_hit_max_m:
+            return "self_hit_min_m must not exceed self_hit_max_m"
+        return None
+
+
+@dataclass
+class BaseConfig:
+    """The holonomic base: velocity caps, acceleration limits, physics step."""
+
+    max_v_m_s: float = param(0.5, "m/s", "cap on |vx| and on |vy| (each axis, robot frame)", lo=0.0, hi=10.0)
+    max_va_rad_s: float = param(1.2, "rad/s", "cap on |va|", lo=0.0, hi=20.0)
+    accel_m_s2: float = param(1.0, "m/s^2", "acceleration limit per translation axis (robot frame)",
+                              lo=1e-3, hi=1000.0)
+    accel_a_rad_s2: float = param(3.0, "rad/s^2", "angular acceleration limit", lo=1e-3, hi=1000.0)
+    physics_step_s: float = param(1.0 / 120.0, "s", "integration step of the base and the contact check",
+                                  lo=1e-4, hi=0.1)
+
+
+@dataclass
+class OdometryConfig:
+    """Odometry from three omni-wheels with slightly wrong gains."""
+
+    rate_hz: float = param(30.0, "Hz", "odometry publishing rate on the sim clock", lo=0.1, hi=1000.0)
+    wheel_radius_m: float = param(0.1, "m", "distance of each wheel from the robot centre", lo=0.01, hi=1.0)
+    gain_spread: float = param(0.002, "-", "wheel gain is 1 + U(-spread, spread), drawn once per run",
+                               lo=0.0, hi=0.5)
+    slip_noise: float = param(0.0, "-", "std of per-step wheel slip, relative to wheel speed (0: off)",
+                              lo=0.0, hi=1.0)
+
+
+@dataclass
+class FootprintConfig:
+    """The robot's shape for contact: a circle, or a box (x length by y width) around the centre."""
+
+    shape: str = param("circle", "-", "footprint shape", choices=("circle", "box"))
+    radius_m: float = param(0.2, "m", "circle radius", lo=0.01, hi=2.0)
+    box_length_m: float = param(0.16, "m", "box extent along robot x", lo=0.01, hi=2.0)
+    box_width_m: float = param(0.36, "m", "box extent along robot y", lo=0.01, hi=2.0)
+
+    def bounding_radius_m(self) -> float:
+        """Radius of the smallest centred circle holding the footprint [m]."""
+        if self.shape == "circle":
+            return self.radius_m
+        return math.hypot(self.box_length_m / 2.0, self.box_width_m / 2.0)
+
+
+@dataclass
+class RulesConfig:
+    """The challenge rules and the thresholds that score them."""
+
+    standstill_limit_s: float = param(30.0, "s", "standing still this long ends the run as stalled",
+                                      lo=0.1, hi=1e6)
+    still_move_m: float = param(0.05, "m",
+                                "sensible motion: the centre moved at least this far from where standing began",
+                                lo=0.0, hi=10.0)
+    still_turn_rad: float = param(0.1, "rad",
+                                  "sensible motion: the heading turned at least this much from where standing began",
+                                  lo=0.0, hi=math.pi)
+    time_limit_escape_s: float = param(300.0, "s", "escape-room time limit", lo=1.0, hi=1e6)
+    time_limit_hospital_s: float = param(600.0, "s", "hospital time limit", lo=1.0, hi=1e6)
+    end_on_bump: bool = param(True, "-", "a bump ends the run (false: count bumps and go on)")
+    parking_max_speed_m_s: float = param(0.25, "m/s",
+                                         "reversing into the parking wall slower than this is a parking touch",
+                                         lo=0.0, hi=10.0)
+    parking_tolerance_m: float = param(0.05, "m",
+                                       "the wall touched is the parking wall if its contact point is this close; "
+                                       "'I am parked!' counts within this distance of the wall",
+                                       lo=0.0, hi=1.0)
+    object_found_distance_m: float = param(0.8, "m", "'I found the object!' counts within this distance of it",
+                                           lo=0.0, hi=10.0)
+    still_speed_m_s: float = param(0.02, "m/s", "standing still for the object: translation speed below this",
+                                   lo=0.0, hi=1.0)
+    still_speed_rad_s: float = param(0.05, "rad/s", "standing still for the object: turn rate below this",
+                                     lo=0.0, hi=10.0)
+    parked_phrase: str = param("I am parked!", "-", "what the robot says when parked")
+    found_phrase: str = param("I found the object!", "-", "what the robot says at the object")
+    path_sample_hz: float = param(10.0, "Hz", "rate at which the true path is recorded", lo=0.1, hi=1000.0)
+    seed: int = param(0, "-", "default random seed (sensor noise, odometry gains)", lo=0)
+
+
+@dataclass
+class SimConfig:
+    """The whole simulated robot and rule book."""
+
+    laser: LaserConfig = section(LaserConfig)
+    faults: FaultConfig = section(FaultConfig)
+    base: BaseConfig = section(BaseConfig)
+    odometry: OdometryConfig = section(OdometryConfig)
+    footprint: FootprintConfig = section(FootprintConfig)
+    rules: RulesConfig = section(RulesConfig)
+
+    def validate(self) -> str | None:
+        for part in (self.faults,):
+            problem = part.validate()
+            if problem:
+                return problem
+        return None

@@ -1,0 +1,305 @@
+"""Pictures of worlds and runs (OpenCV): PNGs and MP4 videos.
+
+The picture has x to the right and y up, at a fixed scale [px/m] chosen from
+the world's bounds (:class:`View`). Ground truth (walls, the true path) is
+drawn in the world frame; the controller's :class:`pico_bt.loop.Beliefs` are
+in the odometry frame and are placed in the world through the start pose
+``p_w = R(a0) p_o + (x0, y0)`` (ground truth, fine for pictures).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from pico_bt.loop import Beliefs
+from sim.config import FootprintConfig
+from sim.world import Pose, World
+
+# Colours (BGR).
+WHITE = (255, 255, 255)
+WALL = (30, 30, 30)
+CABINET = (40, 90, 140)
+START = (40, 160, 40)
+FINISH = (40, 40, 220)
+PARKING = (200, 120, 0)
+OBJECT = (180, 0, 180)
+PATH = (220, 140, 40)
+ROBOT = (0, 110, 255)
+LASER = (90, 0, 170)
+BELIEF_SEG = (0, 170, 255)
+GAP = (200, 200, 0)
+TARGET = (255, 0, 200)
+TEXT = (20, 20, 20)
+# Corner-node kinds as pico_bt.perception.types.NodeKind numbers them: open, inward, outward.
+NODE_COLOURS = {0: (0, 200, 230), 1: (0, 160, 0), 2: (0, 0, 220)}
+ROOM_FILLS = [(235, 225, 245), (225, 245, 230), (245, 235, 220), (220, 235, 250), (240, 240, 215), (230, 230, 230)]
+
+
+@dataclass(frozen=True)
+class View:
+    """World-to-pixel mapping: ``u = m + (x - xmin) s``, ``v = m + (ymax - y) s`` (y up)."""
+
+    xmin: float
+    ymax: float
+    scale_px_per_m: float
+    margin_px: int
+    width: int
+    height: int
+
+    @classmethod
+    def fit(cls, bounds: tuple[float, float, float, float], max_px: int = 900, margin_px: int = 30,
+            max_scale_px_per_m: float = 120.0) -> "View":
+        """The view showing ``bounds`` (xmin, ymin, xmax, ymax) [m] within ``max_px`` pixels."""
+        xmin, ymin, xmax, ymax = bounds
+        span = max(xmax - xmin, ymax - ymin, 1e-6)
+        s = min((max_px - 2 * margin_px) / span, max_scale_px_per_m)
+        w = int(math.ceil((xmax - xmin) * s)) + 2 * margin_px
+        h = int(math.ceil((ymax - ymin) * s)) + 2 * margin_px
+        return cls(xmin, ymax, s, margin_px, w + w % 2, h + h % 2)   # even sizes suit video codecs
+
+    def px(self, xy: np.ndarray) -> np.ndarray:
+        """Pixel coordinates (..., 2) int32 of world points (..., 2) [m]."""
+        xy = np.asarray(xy, dtype=float)
+        u = self.margin_px + (xy[..., 0] - self.xmin) * self.scale_px_per_m
+        v = self.margin_px + (self.ymax - xy[..., 1]) * self.scale_px_per_m
+        return np.rint(np.stack([u, v], axis=-1)).astype(np.int32)
+
+    def blank(self) -> np.ndarray:
+        return np.full((self.height, self.width, 3), WHITE, np.uint8)
+
+
+def world_bounds(world: World) -> tuple[float, float, float, float]:
+    """Bounds [m] of the walls, the object, the start and the finish."""
+    pts = [world.segments.reshape(-1, 2)]
+    if world.object_polygon is not None:
+        pts.append(np.asarray(world.object_polygon, float))
+    if world.finish is not None:
+        pts.append(np.asarray(world.finish, float))
+    if world.start is not None:
+        pts.append(np.array([[world.start.x, world.start.y]]))
+    p = np.vstack(pts)
+    return float(p[:, 0].min()), float(p[:, 1].min()), float(p[:, 0].max()), float(p[:, 1].max())
+
+
+def odom_to_world(start: Pose, xy: np.ndarray) -> np.ndarray:
+    """Points (..., 2) from the odometry frame to the world frame: ``R(a0) p + (x0, y0)``."""
+    xy = np.asarray(xy, dtype=float)
+    c, s = math.cos(start.a), math.sin(start.a)
+    return np.stack([start.x + c * xy[..., 0] - s * xy[..., 1],
+                     start.y + s * xy[..., 0] + c * xy[..., 1]], axis=-1)
+
+
+def _segments(img: np.ndarray, view: View, segs: np.ndarray, colour, thickness: int) -> None:
+    for (u1, v1), (u2, v2) in view.px(np.asarray(segs, float).reshape(-1, 2, 2)):
+        cv2.line(img, (int(u1), int(v1)), (int(u2), int(v2)), colour, thickness, cv2.LINE_AA)
+
+
+def _arrow(img: np.ndarray, view: View, pose: Pose, length_m: float, colour, thickness: int = 2) -> None:
+    a = view.px([pose.x, pose.y])
+    b = view.px([pose.x + length_m * math.cos(pose.a), pose.y + length_m * math.sin(pose.a)])
+    cv2.arrowedLine(img, (int(a[0]), int(a[1])), (int(b[0]), int(b[1])), colour, thickness, cv2.LINE_AA,
+                    tipLength=0.35)
+
+
+def _text(img: np.ndarray, text: str, org: tuple[int, int], colour=TEXT, scale: float = 0.5) -> None:
+    cv2.putText(img, text, org, cv2.FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv2.LINE_AA)
+
+
+def draw_world(world: World, view: View | None = None, img: np.ndarray | None = None,
+               show_object: bool = True) -> tuple[np.ndarray, View]:
+    """Draw rooms (faint), walls, cabinets, start arrow, finish line, parking wall and object; returns (image, view)."""
+    view = view or View.fit(world_bounds(world))
+    img = view.blank() if img is None else img
+    for i, room in enumerate(world.rooms):
+        poly = view.px(room.polygon)
+        cv2.fillPoly(img, [poly], ROOM_FILLS[i % len(ROOM_FILLS)], cv2.LINE_AA)
+        c = poly.mean(axis=0).astype(int)
+        _text(img, room.name, (int(c[0]) - 4 * len(room.name), int(c[1])), (150, 150, 150), 0.4)
+    _segments(img, view, world.segments[:world.n_walls], WALL, 2)
+    _segments(img, view, world.segments[world.n_walls:], CABINET, 2)
+    if world.parking_wall is not None:
+        _segments(img, view, world.parking_wall, PARKING, 4)
+    if world.finish is not None:
+        _segments(img, view, world.finish, FINISH, 2)
+    if show_object and world.object_polygon is not None:
+        cv2.polylines(img, [view.px(world.object_polygon)], True, OBJECT, 2, cv2.LINE_AA)
+    if world.start is not None:
+        _arrow(img, view, world.start, 0.4, START, 2)
+    return img, view
+
+
+def draw_footprint(img: np.ndarray, view: View, pose: Pose, footprint: FootprintConfig, colour=ROBOT) -> None:
+    """The footprint (circle or box) at ``pose`` and its heading."""
+    c = view.px([pose.x, pose.y])
+    if footprint.shape == "circle":
+        cv2.circle(img, (int(c[0]), int(c[1])), max(1, int(round(footprint.radius_m * view.scale_px_per_m))),
+                   colour, 2, cv2.LINE_AA)
+    else:
+        hx, hy = footprint.box_length_m / 2, footprint.box_width_m / 2
+        corners = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
+        cv2.polylines(img, [view.px(odom_to_world(pose, corners))], True, colour, 2, cv2.LINE_AA)
+    _arrow(img, view, pose, footprint.bounding_radius_m() * 1.4, colour, 2)
+
+
+def draw_beliefs(img: np.ndarray, view: View, beliefs: Beliefs, start: Pose) -> None:
+    """The controller's beliefs (odometry frame) in the world: segments, gaps, corner nodes, target, pose, state."""
+    if len(beliefs.segments):
+        _segments(img, view, odom_to_world(start, np.asarray(beliefs.segments).reshape(-1, 2)), BELIEF_SEG, 2)
+    if len(beliefs.gaps):
+        _segments(img, view, odom_to_world(start, np.asarray(beliefs.gaps).reshape(-1, 2)), GAP, 1)
+    for (u, v), kind in zip(view.px(odom_to_world(start, np.asarray(beliefs.nodes).reshape(-1, 2))),
+                            np.asarray(beliefs.node_kinds).reshape(-1)):
+        cv2.circle(img, (int(u), int(v)), 4, NODE_COLOURS.get(int(kind), TEXT), -1, cv2.LINE_AA)
+    if beliefs.target is not None:
+        u, v = view.px(odom_to_world(start, np.asarray(beliefs.target)))
+        cv2.drawMarker(img, (int(u), int(v)), TARGET, cv2.MARKER_CROSS, 14, 2)
+    px, py = odom_to_world(start, np.asarray(beliefs.pose[:2]))
+    _arrow(img, view, Pose(float(px), float(py), start.a + beliefs.pose[2]), 0.3, BELIEF_SEG, 1)
+    if beliefs.state:
+        _text(img, beliefs.state, (8, view.height - 10))
+
+
+def render_world_png(world: World, out_png: str | Path) -> Path:
+    """Write a picture of ``world`` (for ``pico worlds render``)."""
+    img, _view = draw_world(world)
+    _text(img, world.name, (8, 18))
+    return _write_png(img, out_png)
+
+
+def render_run(world: World, path, final_pose, beliefs: Beliefs | None, out_png: str | Path,
+               outcome_text=None, start: Pose | None = None, footprint: FootprintConfig | None = None) -> Path:
+    """Write ``run.png``: the world, the path driven (K, 2+) [m], the final footprint and the beliefs overlaid.
+
+    ``start`` is the true start pose (default ``world.start``) that places the odometry-frame beliefs.
+    Also callable as ``render_run(world, sim, beliefs, out_png, report)`` with a
+    :class:`sim.simulator.Simulator` and a report dict: path, final pose, start
+    and footprint then come from the simulator, the caption from the report.
+    """
+    if hasattr(path, "true_pose"):                       # the (world, sim, beliefs, out_png, report) form
+        sim, beliefs, out_png, report = path, final_pose, beliefs, out_png
+        path, final_pose = sim.path, sim.true_pose
+        start, footprint = Pose(*sim.start_pose), sim.config.footprint
+        outcome_text = _caption(report if isinstance(report, dict) else sim.report_fields())
+    elif outcome_text is None:
+        outcome_text = ""
+    elif isinstance(outcome_text, dict):
+        outcome_text = _caption(outcome_text)
+    start = start or world.start or Pose(0.0, 0.0, 0.0)
+    footprint = footprint or FootprintConfig()
+    img, view = draw_world(world)
+    if beliefs is not None:
+        draw_beliefs(img, view, beliefs, start)
+    path = np.asarray(path, dtype=float)
+    if path.ndim == 2 and len(path) > 1:
+        cv2.polylines(img, [view.px(path[:, :2])], False, PATH, 2, cv2.LINE_AA)
+    draw_footprint(img, view, final_pose, footprint)
+    _text(img, f"{world.name}: {outcome_text}", (8, 18))
+    return _write_png(img, out_png)
+
+
+def _caption(report: dict) -> str:
+    """One line from a report: outcome, sim time, bumps."""
+    parts = [str(report.get("outcome"))]
+    if "sim_time_s" in report:
+        parts.append(f"after {report['sim_time_s']:.1f} s")
+    if "bumps" in report:
+        parts.append(f"{report['bumps']} bumps")
+    return ", ".join(parts)
+
+
+def _write_png(img: np.ndarray, out_png: str | Path) -> Path:
+    out = Path(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if not cv2.imwrite(str(out), img):
+        raise OSError(f"could not write {out}")
+    return out
+
+
+class VideoRecorder:
+    """An MP4 (fourcc 'mp4v') of a run: the true robot, the newest scan's points, the beliefs overlay.
+
+    ``VideoRecorder(path, world, fps)`` and :meth:`frame` / :meth:`frame_from_sim`
+    per frame; or ``VideoRecorder(path, world, sim, controller)`` bound to a
+    simulator and a controller, and :meth:`maybe_frame` after every tick (a
+    frame whenever ``1 / video_fps`` of sim time has passed).
+    """
+
+    def __init__(self, path: str | Path, world: World, fps=10.0, controller=None,
+                 footprint: FootprintConfig | None = None, start: Pose | None = None,
+                 video_fps: float = 10.0) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.world = world
+        self.sim, self.controller = None, controller
+        if not isinstance(fps, (int, float)):             # the (path, world, sim, controller) form
+            self.sim, fps = fps, video_fps
+            footprint = footprint or self.sim.config.footprint
+            start = start or Pose(*self.sim.start_pose)
+        self.fps = float(fps)
+        self._next_frame_s = 0.0
+        self.footprint = footprint or FootprintConfig()
+        self.start = start or world.start or Pose(0.0, 0.0, 0.0)
+        self._background, self.view = draw_world(world, show_object=False)
+        self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), float(fps),
+                                       (self.view.width, self.view.height))
+        if not self._writer.isOpened():
+            raise OSError(f"could not open a video writer for {self.path}")
+        self.frames = 0
+
+    def frame(self, pose: Pose, scan_ranges: np.ndarray | None = None, scan_angles: np.ndarray | None = None,
+              scan_pose: Pose | None = None, beliefs: Beliefs | None = None, text: str = "",
+              segments: np.ndarray | None = None) -> None:
+        """Add one frame. The scan is (ranges, robot-frame angles) taken at ``scan_pose`` (default ``pose``);
+        ``segments`` (optional) are the walls now (the hospital object once it appeared)."""
+        img = self._background.copy()
+        if segments is not None and len(segments) > len(self.world.segments):
+            _segments(img, self.view, segments[len(self.world.segments):], OBJECT, 2)
+        if scan_ranges is not None and scan_angles is not None:
+            sp = scan_pose or pose
+            r = np.asarray(scan_ranges, dtype=float)
+            ok = np.isfinite(r) & (r > 0)
+            a = sp.a + np.asarray(scan_angles)[ok]
+            pts = np.column_stack([sp.x + r[ok] * np.cos(a), sp.y + r[ok] * np.sin(a)])
+            for u, v in self.view.px(pts):
+                cv2.circle(img, (int(u), int(v)), 1, LASER, -1)
+        if beliefs is not None:
+            draw_beliefs(img, self.view, beliefs, self.start)
+        draw_footprint(img, self.view, pose, self.footprint)
+        if text:
+            _text(img, text, (8, 18))
+        self._writer.write(img)
+        self.frames += 1
+
+    def frame_from_sim(self, sim, beliefs: Beliefs | None = None, text: str = "") -> None:
+        """Add a frame from a :class:`sim.simulator.Simulator` (true pose, newest scan, current walls)."""
+        scan = sim.newest_scan()
+        ranges = angles = None
+        if scan is not None:
+            ranges = scan.ranges
+            lc = sim.config.laser
+            angles = lc.angle_min_rad + lc.beam_step_rad * np.arange(len(ranges))   # true beam directions
+        label = text or f"t = {sim.time_s:6.1f} s"
+        self.frame(sim.true_pose, ranges, angles, sim.scan_pose(), beliefs, label, sim.segments)
+
+    def maybe_frame(self) -> bool:
+        """Add a frame of the bound simulator if ``1 / fps`` of sim time passed since the last; True if added."""
+        if self.sim is None or self.sim.time_s < self._next_frame_s - 1e-9:
+            return False
+        self._next_frame_s = self.sim.time_s + 1.0 / self.fps
+        beliefs = self.controller.beliefs() if self.controller is not None else None
+        state = f"  {beliefs.state}" if beliefs is not None and beliefs.state else ""
+        self.frame_from_sim(self.sim, beliefs, f"t = {self.sim.time_s:6.1f} s{state}")
+        return True
+
+    def close(self) -> None:
+        self._writer.release()
+
+    def __enter__(self) -> "VideoRecorder":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

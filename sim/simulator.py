@@ -1,0 +1,369 @@
+"""The simulated PICO: a :class:`pico_bt.io.RobotIO` over a :class:`sim.world.World`.
+
+Time advances only through ``clock.sleep(dt)``, in whole physics steps
+(``base.physics_step_s``; ``dt`` is rounded up to the next step). Each step:
+
+1. the body velocity moves towards the held command under the acceleration limits;
+2. the pose integrates that twist over the step (:func:`sim.base.integrate_twist`);
+3. if the footprint would touch a wall, the step is cut at contact (bisection
+   on the step fraction), the velocity is zeroed and the contact is judged:
+   a parking touch (reversing slowly into the hospital's parking wall) or a bump;
+4. odometry integrates the measured twist over the same (possibly cut) time;
+5. the rules are checked (finish line, standstill, time limit);
+6. scans and odometry are published when due (newest only).
+
+A scan's noise and faults are drawn from the one seeded generator when it is
+published; the ray casting runs when the scan is first read, from the pose
+and walls of its timestamp, so lazy and eager casting give the same ranges.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from pico_bt.errors import ConfigError, WorldError
+from pico_bt.io import LaserData, OdometryData
+from sim import rules
+from sim.base import Pose3, Twist, accelerate, clamp_command, compose_pose, integrate_twist
+from sim.config import SimConfig
+from sim.contact import ContactChecker, footprint_overlaps, nearest_points, point_segment_distances
+from sim.laser import ScanDraws, beam_angles, cast_rays, draw_scan, measured_ranges, scan_message
+from sim.odometry import WheelOdometry
+from sim.world import Pose, World
+
+# Bisection steps for the contact point: the cut step is exact to 2^-n of one step's travel.
+_CONTACT_BISECTIONS = 14
+# Slack [s] when comparing the sim time with a due time, against float rounding of k * dt.
+_TIME_EPS_S = 1e-9
+
+
+class SimClock:
+    """The simulator's :class:`pico_bt.io.Clock`: ``sleep(dt)`` runs the simulation for ``dt``."""
+
+    def __init__(self, sim: "Simulator") -> None:
+        self._sim = sim
+
+    def now(self) -> float:
+        return self._sim.time_s
+
+    def sleep(self, seconds: float) -> None:
+        self._sim.advance(seconds)
+
+
+class Simulator:
+    """PICO in a world: laser, holonomic base, drifting odometry, contact and the task's rules."""
+
+    def __init__(self, world: World, config: SimConfig, seed: int, task: str,
+                 start: Pose | None = None, realtime: bool = False) -> None:
+        if task not in rules.TASKS:
+            raise ConfigError(f"task: {task!r} is not one of {', '.join(rules.TASKS)}")
+        start = start if start is not None else world.start
+        if start is None:
+            raise WorldError(f"{world.source}: start: world {world.name!r} has no start pose")
+        self.world, self.config, self.task, self.realtime = world, config, task, realtime
+        self.seed = seed
+        self.clock = SimClock(self)
+        self.rng = np.random.default_rng(seed)
+        self._dt = config.base.physics_step_s
+        self._steps = 0
+        self.time_s = 0.0
+
+        self._segments = np.asarray(world.segments, dtype=np.float64).reshape(-1, 4)
+        self._contact = ContactChecker(config.footprint, self._segments)
+        self.start_pose: Pose3 = (float(start.x), float(start.y), float(start.a))
+        if not self._contact.is_free(self.start_pose):
+            raise WorldError(f"{world.source}: start: the robot at ({start.x:g}, {start.y:g}) "
+                             f"overlaps a wall (footprint {config.footprint.shape})")
+        self._pose: Pose3 = self.start_pose
+        self._vel: Twist = (0.0, 0.0, 0.0)
+        self._cmd: Twist = (0.0, 0.0, 0.0)
+        self._contact_kind: str | None = None   # None, "parking" or "bump": the contact going on
+        self.odometry = WheelOdometry(config.odometry, self.rng)   # draws the gains first
+
+        self._beams = beam_angles(config.laser)
+        self._scan_period = 1.0 / config.laser.rate_hz
+        self._odom_period = 1.0 / config.odometry.rate_hz
+        self._path_period = 1.0 / config.rules.path_sample_hz
+        self._next_scan = self._next_odom = self._next_path = 0.0
+        self._pending: tuple[float, Pose3, np.ndarray, ScanDraws] | None = None
+        self._scan_cache: LaserData | None = None
+        self._scan_new = False
+        self._odom_msg: OdometryData | None = None
+        self._odom_new = False
+
+        self.score = rules.Score()
+        self._standstill = rules.Standstill(self._pose, 0.0)
+        self._time_limit = rules.time_limit_s(task, config.rules)
+        self._finish = None
+        if task == "escape-room" and world.finish is not None:
+            self._finish = rules.finish_line(world.finish, self.start_pose[:2],
+                                             config.footprint.bounding_radius_m())
+        self.spoken: list[tuple[float, str]] = []
+        self._path: list[tuple[float, float, float, float]] = []
+        self.path_length_m = 0.0
+        self._wall_start = time.monotonic()
+        self._publish()
+
+    # ------------------------------------------------------------------ RobotIO
+    def read_laser_data(self) -> LaserData | None:
+        """The newest scan, or None when none arrived since the last call."""
+        if not self._scan_new:
+            return None
+        self._scan_new = False
+        return self.newest_scan()
+
+    def read_odometry_data(self) -> OdometryData | None:
+        """The newest odometry, or None when none arrived since the last call."""
+        if not self._odom_new:
+            return None
+        self._odom_new = False
+        return self._odom_msg
+
+    def send_base_reference(self, vx: float, vy: float, va: float) -> None:
+        """Hold this velocity (robot frame), clamped to the base's caps, until the next command."""
+        if self.score.outcome is None:
+            self._cmd = clamp_command(vx, vy, va, self.config.base)
+
+    def speak(self, text: str) -> None:
+        """Record ``text`` with the sim time; in the hospital it may park the robot or find the object."""
+        self.spoken.append((self.time_s, str(text)))
+        if self.task != "hospital" or self.score.outcome is not None:
+            return
+        r = self.config.rules
+        if rules.phrase_matches(text, r.parked_phrase) and not self.score.parked and self._at_parking_wall():
+            self.score.parked = True
+            if self.world.object_polygon is not None:
+                self._set_segments(np.vstack([self._segments, rules.polygon_edges(self.world.object_polygon)]))
+        elif rules.phrase_matches(text, r.found_phrase) and self.score.parked and not self.score.object_found:
+            if self._standing_still() and self._near_object():
+                self.score.object_found = True
+        if rules.hospital_finished(self.score):
+            self._end(rules.FINISHED)
+
+    def ok(self) -> bool:
+        """True while the run goes on."""
+        return self.score.outcome is None
+
+    # ------------------------------------------------------------- ground truth
+    @property
+    def true_pose(self) -> Pose:
+        return Pose(*self._pose)
+
+    @property
+    def true_velocity(self) -> Twist:
+        """Body twist (robot frame) [m/s, m/s, rad/s]."""
+        return self._vel
+
+    @property
+    def odometry_pose(self) -> Pose:
+        """The odometry's pose, in the odometry frame."""
+        return Pose(*self.odometry.pose)
+
+    @property
+    def path(self) -> np.ndarray:
+        """True poses (K, 3) [m, m, rad], sampled at ``rules.path_sample_hz`` plus the latest pose."""
+        rows = [p[1:] for p in self._path]
+        if not self._path or self._path[-1][0] < self.time_s:
+            rows.append(self._pose)
+        return np.asarray(rows, dtype=float)
+
+    @property
+    def path_times(self) -> np.ndarray:
+        """Sim times [s] of the rows of :attr:`path`."""
+        times = [p[0] for p in self._path]
+        if not self._path or self._path[-1][0] < self.time_s:
+            times.append(self.time_s)
+        return np.asarray(times, dtype=float)
+
+    @property
+    def outcome(self) -> str | None:
+        return self.score.outcome
+
+    @property
+    def bumps(self) -> int:
+        return self.score.bumps
+
+    @property
+    def segments(self) -> np.ndarray:
+        """The walls as they are now (the hospital object included once it appeared)."""
+        return self._segments
+
+    def newest_scan(self) -> LaserData | None:
+        """The newest published scan, without marking it read (for pictures)."""
+        if self._scan_cache is None and self._pending is not None:
+            stamp, pose, segments, draws = self._pending
+            lc = self.config.laser
+            true = cast_rays(segments, (pose[0], pose[1]), self._beams + pose[2], lc.range_max_m)
+            self._scan_cache = scan_message(measured_ranges(true, draws, lc), stamp, lc)
+        return self._scan_cache
+
+    def scan_pose(self) -> Pose | None:
+        """The true pose at which the newest scan was taken."""
+        return Pose(*self._pending[1]) if self._pending is not None else None
+
+    def end(self, outcome: str) -> None:
+        """End the run with ``outcome`` (e.g. the runner's "error") unless it has ended already."""
+        self._end(outcome)
+
+    def report_fields(self) -> dict:
+        """The simulator's part of report.json (contracts.md)."""
+        fields = {
+            "outcome": self.score.outcome,
+            "success": self.score.outcome == rules.FINISHED,
+            "sim_time_s": round(self.time_s, 3),
+            "bumps": self.score.bumps,
+            "max_standstill_s": round(self._standstill.max_s, 3),
+            "path_length_m": round(self.path_length_m, 3),
+            "spoken": [text for _t, text in self.spoken],
+            "spoken_at": [[round(t, 3), text] for t, text in self.spoken],
+        }
+        if self.task == "hospital":
+            names = [r.name for r in self.world.rooms]
+            visited = [n for n in names if n in self.score.rooms_visited]
+            fields.update(rooms_visited=visited, explored=bool(names) and len(visited) == len(names),
+                          parked=self.score.parked, object_found=self.score.object_found)
+        return fields
+
+    # -------------------------------------------------------------- simulation
+    def advance(self, seconds: float) -> None:
+        """Run the simulation for ``seconds`` (rounded up to whole physics steps), or until the run ends."""
+        if not seconds > 0:
+            return
+        target = self.time_s + seconds - _TIME_EPS_S
+        while self.time_s < target and self.score.outcome is None:
+            self._step()
+        if self.realtime:
+            lag = self._wall_start + self.time_s - time.monotonic()
+            if lag > 0:
+                time.sleep(lag)
+
+    def _step(self) -> None:
+        dt = self._dt
+        pose = self._pose
+        vel = accelerate(self._vel, self._cmd, self.config.base, dt)
+        moving = vel != (0.0, 0.0, 0.0)
+        if moving:
+            new = integrate_twist(pose, vel, dt)
+            used = dt
+            if self._contact.is_free(new):
+                self._contact_kind = None
+            else:
+                lo, hi = 0.0, 1.0
+                for _ in range(_CONTACT_BISECTIONS):
+                    mid = 0.5 * (lo + hi)
+                    if self._contact.is_free(integrate_twist(pose, vel, mid * dt)):
+                        lo = mid
+                    else:
+                        hi = mid
+                hit = self._contact.overlapping(integrate_twist(pose, vel, hi * dt))
+                used = lo * dt
+                new = integrate_twist(pose, vel, used) if lo > 0 else pose
+                self._on_contact(hit, vel, new)
+            self.odometry.step(vel, used)
+            self.path_length_m += math.hypot(new[0] - pose[0], new[1] - pose[1])
+            self._pose = new
+            if self._contact_kind is not None:
+                vel = (0.0, 0.0, 0.0)
+        self._vel = vel
+        self._steps += 1
+        self.time_s = self._steps * dt
+        self._check_rules()
+        self._publish()
+
+    def _on_contact(self, hit: np.ndarray, vel: Twist, pose: Pose3) -> None:
+        kind = "parking" if self._is_parking_touch(hit, vel, pose) else "bump"
+        if kind == "parking":
+            self.score.parking_touched = True
+        elif self._contact_kind != "bump":
+            self.score.bumps += 1
+            if self.config.rules.end_on_bump:
+                self._end(rules.BUMPED)
+        self._contact_kind = kind
+
+    def _is_parking_touch(self, hit: np.ndarray, vel: Twist, pose: Pose3) -> bool:
+        """Reversing (vx < 0) slowly, in the hospital, and every wall touched is part of the parking wall."""
+        r = self.config.rules
+        wall = self.world.parking_wall
+        if self.task != "hospital" or wall is None or len(hit) == 0:
+            return False
+        if not (vel[0] < 0.0 and math.hypot(vel[0], vel[1]) <= r.parking_max_speed_m_s):
+            return False
+        wall_seg = np.asarray(wall, dtype=float).reshape(1, 4)
+        touched = nearest_points(self._segments[hit], pose[0], pose[1])
+        return all(point_segment_distances(wall_seg, px, py)[0] <= r.parking_tolerance_m for px, py in touched)
+
+    def _at_parking_wall(self) -> bool:
+        wall = self.world.parking_wall
+        if not self.score.parking_touched or wall is None:
+            return False
+        wall_seg = np.asarray(wall, dtype=float).reshape(1, 4)
+        return bool(footprint_overlaps(wall_seg, self._pose, self.config.footprint,
+                                       self.config.rules.parking_tolerance_m).any())
+
+    def _standing_still(self) -> bool:
+        r = self.config.rules
+        vx, vy, va = self._vel
+        return math.hypot(vx, vy) < r.still_speed_m_s and abs(va) < r.still_speed_rad_s
+
+    def _near_object(self) -> bool:
+        poly = self.world.object_polygon
+        if poly is None:
+            return False
+        d = rules.distance_to_polygon(poly, self._pose[0], self._pose[1])
+        return d <= self.config.rules.object_found_distance_m
+
+    def _set_segments(self, segments: np.ndarray) -> None:
+        self._segments = segments
+        self._contact.set_segments(segments)
+
+    def _check_rules(self) -> None:
+        if self.score.outcome is not None:
+            return
+        x, y, _a = self._pose
+        if self._finish is not None and self._finish.passed(x, y):
+            self._end(rules.FINISHED)
+        elif self._standstill.update(self._pose, self.time_s, self.config.rules) >= self.config.rules.standstill_limit_s:
+            self._end(rules.STALLED)
+        elif self.time_s >= self._time_limit - _TIME_EPS_S:
+            self._end(rules.TIMEOUT)
+
+    def _end(self, outcome: str) -> None:
+        if self.score.outcome is None:
+            self.score.outcome = outcome
+            self._cmd = self._vel = (0.0, 0.0, 0.0)
+            self._sample_path()
+
+    def _sample_path(self) -> None:
+        x, y, a = self._pose
+        if self._path and self._path[-1][0] == self.time_s:
+            return
+        self._path.append((self.time_s, x, y, a))
+        if self.task == "hospital":
+            for name in rules.rooms_containing(self.world.rooms, x, y):
+                if name not in self.score.rooms_visited:
+                    self.score.rooms_visited.append(name)
+
+    def _publish(self) -> None:
+        t = self.time_s
+        if t >= self._next_path - _TIME_EPS_S:
+            self._next_path += self._path_period
+            self._sample_path()
+        if t >= self._next_scan - _TIME_EPS_S:
+            self._next_scan += self._scan_period
+            draws = draw_scan(self.rng, self.config.laser, self.config.faults)
+            dropped = self.config.faults.drop_scan_prob > 0 and self.rng.random() < self.config.faults.drop_scan_prob
+            if not dropped:
+                self._pending = (t, self._pose, self._segments, draws)
+                self._scan_cache = None
+                self._scan_new = True
+        if t >= self._next_odom - _TIME_EPS_S:
+            self._next_odom += self._odom_period
+            x, y, a = self.odometry.pose
+            self._odom_msg = OdometryData(x=x, y=y, a=a, timestamp=t)
+            self._odom_new = True
+
+    def odometry_in_world(self, pose: tuple[float, float, float]) -> Pose3:
+        """A pose in the odometry frame, placed in the world through the true start pose (for pictures)."""
+        return compose_pose(self.start_pose, pose)
