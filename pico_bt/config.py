@@ -1,0 +1,197 @@
+"""The controller's configuration: every tunable, with its unit (the seed's config.h).
+
+One :class:`ControllerConfig` aggregates a section per part of the controller.
+Each field is declared with :func:`pico_bt.params.param`; a TOML file overrides
+any of them through :func:`load_controller_config`, which validates ranges and
+the cross-field checks below.
+
+Frames: robot frame x forward, y left; angles counter-clockwise [rad].
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from pico_bt.params import apply_overrides, param, section
+
+#: PICO's hardware velocity caps (emc.md): |vx|, |vy| [m/s] and |va| [rad/s].
+PICO_MAX_TRANSLATION_M_S = 0.5
+PICO_MAX_ROTATION_RAD_S = 1.2
+
+
+def _perception_config() -> Any:
+    """The perception section, imported lazily so this module loads without it."""
+    try:
+        from pico_bt.perception.config import PerceptionConfig
+    except ImportError:  # perception not written yet: an empty section
+        return _NoPerceptionConfig()
+    return PerceptionConfig()
+
+
+@dataclass
+class _NoPerceptionConfig:
+    """Placeholder while pico_bt.perception.config does not exist."""
+
+
+@dataclass
+class LoopConfig:
+    """The control loop."""
+
+    rate_hz: float = param(20.0, "Hz", "controller tick rate (the seed's FREQ)", lo=1.0, hi=100.0)
+
+
+@dataclass
+class MotionConfig:
+    """Motion primitives: the seed's drive-to-point regions, caps and acceleration limits."""
+
+    max_vx_m_s: float = param(0.5, "m/s", "cap on |vx| (PICO: 0.5)", lo=0.0, hi=PICO_MAX_TRANSLATION_M_S)
+    max_vy_m_s: float = param(0.5, "m/s", "cap on |vy| (PICO: 0.5)", lo=0.0, hi=PICO_MAX_TRANSLATION_M_S)
+    max_va_rad_s: float = param(1.2, "rad/s", "cap on |va| (PICO: 1.2)", lo=0.0, hi=PICO_MAX_ROTATION_RAD_S)
+    accel_m_s2: float = param(1.0, "m/s^2", "largest increase of |vx|, |vy| per second", lo=0.01)
+    decel_m_s2: float = param(1.0, "m/s^2", "largest decrease of |vx|, |vy| per second (braking)", lo=0.01)
+    accel_rad_s2: float = param(3.0, "rad/s^2", "largest change of va per second", lo=0.01)
+    close_m: float = param(0.05, "m", "target reached when |x| and |y| are below this (CLOSE_VALUE)", lo=0.001)
+    align_rad: float = param(0.05, "rad", "bearing below which the robot just drives (ALLIGN_VALUE)", lo=0.0)
+    safe_align_rad: float = param(1.0, "rad", "bearing above which the robot rotates in place (SAFE_ALLIGN)",
+                                  lo=0.0, hi=math.pi / 2)
+    heading_gain_1_s: float = param(2.0, "1/s", "va = gain * bearing while turning towards a target", lo=0.0)
+    min_rotate_rad_s: float = param(0.3, "rad/s", "smallest rotation speed while rotating in place", lo=0.0)
+    slow_down_m: float = param(0.6, "m", "distance to the target below which speed ramps down", lo=0.01)
+    min_speed_m_s: float = param(0.05, "m/s", "smallest driving speed before the target is reached", lo=0.0)
+    centring_gain_1_s: float = param(2.0, "1/s", "vy = gain * offset from the corridor centre", lo=0.0)
+    max_centring_m_s: float = param(0.25, "m/s", "cap on the lateral centring speed", lo=0.0)
+
+    def validate(self) -> str | None:
+        if self.align_rad >= self.safe_align_rad:
+            return "align_rad must be below safe_align_rad"
+        return None
+
+
+@dataclass
+class SafetyConfig:
+    """The safety guard: a circular footprint swept along the commanded motion."""
+
+    footprint_radius_m: float = param(0.2, "m", "radius of the circle that covers PICO (ROBOT_SIZE)", lo=0.05)
+    side_margin_m: float = param(0.02, "m", "extra clearance across the swept path (a 0.5 m corridor leaves 0.05)",
+                                 lo=0.0)
+    stop_gap_m: float = param(0.04, "m", "free distance along the motion at which the guard stops", lo=0.0)
+    slow_zone_m: float = param(0.5, "m", "free distance below which the speed is scaled down", lo=0.01)
+    horizon_s: float = param(1.0, "s", "how far ahead the swept footprint is predicted", lo=0.05)
+    backoff_margin_m: float = param(0.015, "m", "a point closer than footprint + this makes the robot back off",
+                                    lo=0.0)
+    backoff_speed_m_s: float = param(0.1, "m/s", "speed of the back-off move, away from the nearest point", lo=0.0)
+    fov_half_rad: float = param(2.0, "rad", "half the laser's field of view; beyond it the robot is blind", lo=0.1,
+                                hi=math.pi)
+    blind_margin_rad: float = param(0.3, "rad", "motion closer than this to the blind zone counts as blind", lo=0.0)
+    blind_speed_m_s: float = param(0.1, "m/s", "speed cap when moving into the unseen zone behind", lo=0.0)
+    blind_distance_m: float = param(0.25, "m", "longest travel into the unseen zone before stopping", lo=0.0)
+
+
+@dataclass
+class WorldModelConfig:
+    """Exit-hypothesis tracking (hysteresis) and clearance sectors."""
+
+    associate_m: float = param(0.35, "m", "a gap joins a candidate when their midpoints are this close", lo=0.01)
+    confirm_hits: int = param(4, "-", "consistent sightings that confirm a candidate", lo=1)
+    drop_misses: int = param(8, "-", "missed sightings (while it should be visible) that drop a candidate", lo=1)
+    smoothing: float = param(0.3, "-", "weight of a new sighting in the smoothed posts (0..1)", lo=0.0, hi=1.0)
+    min_gap_width_m: float = param(0.42, "m", "narrowest opening that counts as an exit", lo=0.0)
+    max_gap_width_m: float = param(1.8, "m", "widest opening that counts as an exit", lo=0.0)
+    visible_range_m: float = param(6.0, "m", "a candidate nearer than this and in view should be seen", lo=0.1)
+    visible_fov_rad: float = param(1.7, "rad", "a candidate within this bearing should be seen", lo=0.1, hi=math.pi)
+    min_post_separation_rad: float = param(0.06, "rad", "both posts must be this far apart in bearing to be "
+                                           "visible (a gap seen edge-on is not a miss)", lo=0.0)
+    front_sector_rad: float = param(0.5, "rad", "half-width of the front clearance sector", lo=0.01)
+    side_window_m: float = param(0.4, "m", "points with |x| below this count for the side clearances", lo=0.01)
+
+    def validate(self) -> str | None:
+        if self.min_gap_width_m >= self.max_gap_width_m:
+            return "min_gap_width_m must be below max_gap_width_m"
+        return None
+
+
+@dataclass
+class WatchdogConfig:
+    """Sensor and standstill watchdogs."""
+
+    scan_slow_s: float = param(0.15, "s", "scan age above which the robot slows down", lo=0.0)
+    scan_stale_s: float = param(0.4, "s", "scan age above which the robot stops", lo=0.0)
+    min_valid_beams: int = param(100, "-", "a scan with fewer valid beams is a sensor fault", lo=1)
+    standstill_window_s: float = param(6.0, "s", "window over which progress is checked (well under 30 s)",
+                                       lo=0.5, hi=25.0)
+    standstill_move_m: float = param(0.1, "m", "moving more than this within the window is progress", lo=0.0)
+    standstill_turn_rad: float = param(0.5, "rad", "turning more than this within the window is progress", lo=0.0)
+    recovery_backoff_m: float = param(0.15, "m", "Recovery: distance to move away from the nearest wall", lo=0.0)
+    recovery_spin_rad: float = param(1.5, "rad", "Recovery: angle to spin in place", lo=0.0)
+    recovery_timeout_s: float = param(5.0, "s", "Recovery gives up after this long", lo=0.1)
+
+    def validate(self) -> str | None:
+        if self.scan_slow_s > self.scan_stale_s:
+            return "scan_slow_s must not exceed scan_stale_s"
+        return None
+
+
+@dataclass
+class EscapeConfig:
+    """The escape-room planning machine."""
+
+    scan_rotate_rad_s: float = param(1.2, "rad/s", "rotation speed while scanning the room", lo=0.05,
+                                     hi=PICO_MAX_ROTATION_RAD_S)
+    scan_turn_rad: float = param(4.0, "rad", "turn after which Scan gives up (the laser sees 4 rad)",
+                                 lo=0.5)
+    entry_offset_m: float = param(0.45, "m", "entry set-point: this far in front of the gap, room side", lo=0.0)
+    entry_reached_m: float = param(0.2, "m", "closer than this to the entry point starts the corridor", lo=0.01)
+    traverse_distance_m: float = param(7.0, "m", "corridor set-point: this far past the gap along its normal",
+                                       lo=0.5)
+    open_space_m: float = param(2.5, "m", "no wall within this in front or at the sides: open space", lo=0.1)
+    dead_end_m: float = param(0.45, "m", "front clearance below this in the corridor: dead end", lo=0.0)
+    vantage_step_m: float = param(1.5, "m", "Follow_Wall: longest drive to a new vantage point", lo=0.1)
+    vantage_wall_m: float = param(0.7, "m", "Follow_Wall: stay this far from the wall ahead", lo=0.2)
+    vantage_timeout_s: float = param(10.0, "s", "Follow_Wall gives up on a vantage point after this", lo=0.5)
+
+
+@dataclass
+class SeedConfig:
+    """The 2018 seed wall follower's constants (config.h): three beam sectors and two circles."""
+
+    robot_size_m: float = param(0.2, "m", "ROBOT_SIZE: circle that just encloses PICO", lo=0.01)
+    min_distance_wall_m: float = param(0.25, "m", "MIN_DISTANCE_WALL: a sector is TRUE inside this circle",
+                                       lo=0.01)
+    rate_hz: float = param(20.0, "Hz", "FREQ: scan and planning rate", lo=1.0, hi=100.0)
+    forward_speed_m_s: float = param(0.3, "m/s", "FORWARD_SPEED", lo=0.0, hi=PICO_MAX_TRANSLATION_M_S)
+    rotate_speed_rad_s: float = param(0.6, "rad/s", "ROTATE_SPEED", lo=0.0, hi=PICO_MAX_ROTATION_RAD_S)
+    # The seed splits the scan into three beam ranges; equal thirds of the 4 rad view is the plain reading.
+    right_sector_rad: list = param([-2.0, -2.0 / 3.0], "rad", "right beam range [from, to)")
+    front_sector_rad: list = param([-2.0 / 3.0, 2.0 / 3.0], "rad", "front beam range [from, to]")
+    left_sector_rad: list = param([2.0 / 3.0, 2.0], "rad", "left beam range (from, to]")
+
+    def validate(self) -> str | None:
+        if self.min_distance_wall_m <= self.robot_size_m:
+            return "min_distance_wall_m must exceed robot_size_m"
+        sectors = (self.right_sector_rad, self.front_sector_rad, self.left_sector_rad)
+        if any(len(s) != 2 or not s[0] < s[1] for s in sectors):
+            return "each sector must be [from, to] with from < to"
+        return None
+
+
+@dataclass
+class ControllerConfig:
+    """Every tunable of the controller, one section per part."""
+
+    loop: LoopConfig = section(LoopConfig)
+    perception: Any = field(default_factory=_perception_config)
+    worldmodel: WorldModelConfig = section(WorldModelConfig)
+    motion: MotionConfig = section(MotionConfig)
+    safety: SafetyConfig = section(SafetyConfig)
+    watchdog: WatchdogConfig = section(WatchdogConfig)
+    escape: EscapeConfig = section(EscapeConfig)
+    seed: SeedConfig = section(SeedConfig)
+
+
+def load_controller_config(overrides: dict[str, Any] | None = None) -> ControllerConfig:
+    """The default configuration with ``overrides`` (nested dicts, e.g. from TOML) applied.
+
+    Raises :class:`pico_bt.errors.ConfigError` (one line) on unknown keys or bad values.
+    """
+    return apply_overrides(ControllerConfig(), overrides or {})

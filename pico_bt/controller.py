@@ -1,0 +1,96 @@
+"""A generic tree controller: perception -> world model -> tree -> motion limits.
+
+Each tick (:meth:`TreeController.tick`):
+
+1. odometry updates the pose; a new scan with enough valid beams goes
+   through perception into the world model (a scan with too few is a sensor
+   fault: recorded, not used; the world model keeps the age of the last good
+   scan, and the tree's sensor watchdog stops the robot when it is stale);
+2. the py_trees root ticks once and leaves its command in the world model
+   (no command: stop);
+3. the command passes the motion limits (velocity caps, acceleration
+   limiter) and is returned.
+
+The tree is built by a strategy's ``build_tree(config, world_model)``; the
+seed wall follower and the escape-room tree both run in this controller.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+import py_trees
+
+from pico_bt import motion
+from pico_bt.config import ControllerConfig
+from pico_bt.io import LaserData, OdometryData
+from pico_bt.loop import Beliefs, Command
+from pico_bt.perception.types import Features
+from pico_bt.worldmodel import WorldModel, robot_to_odom
+
+TreeBuilder = Callable[[ControllerConfig, WorldModel], py_trees.behaviour.Behaviour]
+Perceive = Callable[[LaserData, object], Features]
+
+
+def count_valid_beams(laser: LaserData) -> int:
+    """Beams with a reading: finite and within [range_min, range_max]."""
+    r = np.asarray(laser.ranges, float)
+    return int(np.count_nonzero(np.isfinite(r) & (r >= laser.range_min) & (r <= laser.range_max)))
+
+
+def _default_perceive(laser: LaserData, cfg: object) -> Features:
+    from pico_bt.perception.pipeline import extract_features  # perception is another engineer's part
+    return extract_features(laser, cfg)
+
+
+class TreeController:
+    """Implements :class:`pico_bt.loop.Controller` around a py_trees tree and a :class:`WorldModel`."""
+
+    def __init__(self, config: ControllerConfig, build_tree: TreeBuilder,
+                 perceive: Perceive | None = None) -> None:
+        self.config = config
+        self.world_model = WorldModel(cfg=config.worldmodel, watchdog=config.watchdog)
+        self.root = build_tree(config, self.world_model)
+        self.tree = py_trees.trees.BehaviourTree(self.root)
+        self.tree.setup()
+        self._perceive = perceive or _default_perceive
+        self._last_tick_s: float | None = None
+
+    def tick(self, laser: LaserData | None, odom: OdometryData | None, now: float) -> Command:
+        """One loop period: sense, decide, limit (robot-frame command)."""
+        wm = self.world_model
+        wm.begin_tick(now)
+        if odom is not None:
+            wm.update_odometry(odom.x, odom.y, odom.a)
+        if laser is not None:
+            n_valid = count_valid_beams(laser)
+            if n_valid >= self.config.watchdog.min_valid_beams:
+                wm.update_scan(self._perceive(laser, self.config.perception), n_valid)
+            else:
+                wm.note_sensor_fault(f"scan has {n_valid} valid beams "
+                                     f"(< {self.config.watchdog.min_valid_beams})", n_valid)
+        self.tree.tick()
+        wanted = wm.command if wm.command is not None else Command()
+        dt = 1.0 / self.config.loop.rate_hz if self._last_tick_s is None else now - self._last_tick_s
+        self._last_tick_s = now
+        sent = motion.limit(wanted, wm.previous_command, dt, self.config.motion)
+        wm.previous_command = Command(sent.vx, sent.vy, sent.va)
+        return sent
+
+    def beliefs(self) -> Beliefs:
+        """Segments, nodes and gaps of the last scan and the tracked exit, target and state (odometry frame)."""
+        wm = self.world_model
+        b = Beliefs(pose=tuple(float(v) for v in wm.pose), state=wm.planning_state)
+        f = wm.features
+        if f is not None:
+            seg = f.segments
+            if len(seg):
+                b.segments = np.hstack([robot_to_odom(seg.p0, wm.scan_pose), robot_to_odom(seg.p1, wm.scan_pose)])
+            if len(f.nodes.xy):
+                b.nodes = robot_to_odom(f.nodes.xy, wm.scan_pose)
+                b.node_kinds = np.asarray(f.nodes.kind, int)
+        if wm.candidates:
+            b.gaps = np.array([[*c.a, *c.b] for c in wm.candidates if c.confirmed] or np.zeros((0, 4)))
+        if wm.drive.target is not None:
+            b.target = (float(wm.drive.target[0]), float(wm.drive.target[1]))
+        return b

@@ -1,0 +1,153 @@
+"""Motion primitives: pure functions from a target to a velocity command.
+
+The default law is the 2018 seed's *drive to point*, by regions of the
+target's position in the robot frame (x forward, y left), bearing
+``b = atan2(y, x)``, distance ``d = hypot(x, y)``:
+
+=============  ===================================  ==============================
+region         condition                            command
+=============  ===================================  ==============================
+reached        |x| < close and |y| < close          stop
+behind        x < 0                                rotate in place, shortest way
+side           |b| > safe_align                     rotate in place towards it
+drive+rotate   align < |b| <= safe_align            drive at it and turn: va = k b
+drive          |b| <= align                         drive straight at it
+=============  ===================================  ==============================
+
+PICO's base is holonomic, so "drive at it" translates along the bearing,
+``(vx, vy) = v(d) (cos b, sin b)``: the path is a straight line even while the
+heading is still being corrected. Speed ramps down near the target:
+``v(d) = clip(v_max d / slow_down, v_min, v_max)``.
+"""
+from __future__ import annotations
+
+import math
+from enum import Enum
+
+import numpy as np
+
+from pico_bt.config import MotionConfig
+from pico_bt.loop import Command
+
+
+class Region(str, Enum):
+    """The drive-to-point regions (the seed's)."""
+
+    REACHED = "reached"
+    BEHIND = "behind"
+    SIDE = "side"
+    DRIVE_ROTATE = "drive and rotate"
+    DRIVE = "drive"
+
+
+def region_of(x: float, y: float, cfg: MotionConfig) -> Region:
+    """Which region the robot-frame target (x, y) [m] lies in (table above)."""
+    if abs(x) < cfg.close_m and abs(y) < cfg.close_m:
+        return Region.REACHED
+    if x < 0:
+        return Region.BEHIND
+    b = abs(math.atan2(y, x))
+    if b > cfg.safe_align_rad:
+        return Region.SIDE
+    if b > cfg.align_rad:
+        return Region.DRIVE_ROTATE
+    return Region.DRIVE
+
+
+def approach_speed(d: float, cfg: MotionConfig, v_max: float | None = None) -> float:
+    """v(d) = clip(v_max d / slow_down, v_min, v_max) [m/s] at distance ``d`` [m]."""
+    top = cfg.max_vx_m_s if v_max is None else min(v_max, cfg.max_vx_m_s)
+    return float(np.clip(top * d / cfg.slow_down_m, min(cfg.min_speed_m_s, top), top))
+
+
+def turn_rate(angle: float, cfg: MotionConfig, floor: bool = True) -> float:
+    """va = clip(k angle, +-va_max), at least ``min_rotate`` in magnitude if ``floor`` [rad/s]."""
+    va = float(np.clip(cfg.heading_gain_1_s * angle, -cfg.max_va_rad_s, cfg.max_va_rad_s))
+    if floor and abs(va) < cfg.min_rotate_rad_s:
+        va = math.copysign(cfg.min_rotate_rad_s, angle if angle != 0 else -1.0)
+    return va
+
+
+def translate_along(bearing: float, speed: float, cfg: MotionConfig) -> tuple[float, float]:
+    """(vx, vy) = s (cos b, sin b), scaled as one vector so both axis caps hold (direction kept)."""
+    vx, vy = speed * math.cos(bearing), speed * math.sin(bearing)
+    k = min(1.0, cfg.max_vx_m_s / max(abs(vx), 1e-12), cfg.max_vy_m_s / max(abs(vy), 1e-12))
+    return vx * k, vy * k
+
+
+def drive_to_point(x: float, y: float, cfg: MotionConfig, heading_error: float | None = None,
+                   v_max: float | None = None) -> tuple[Command, Region]:
+    """The seed's drive-to-point law for a robot-frame target (x, y) [m].
+
+    ``heading_error`` (optional, [rad], desired heading minus current): hold
+    that heading instead of turning to face the target; the holonomic base
+    translates at the target anyway. Returns the command and its region.
+    """
+    region = region_of(x, y, cfg)
+    b = math.atan2(y, x)
+    if region is Region.REACHED:
+        return Command(), region
+    if region is Region.BEHIND:
+        # shortest way round; exactly behind (y == 0): clockwise, as the seed did
+        va = cfg.max_va_rad_s if y > 0 else -cfg.max_va_rad_s
+        return Command(va=va), region
+    if region is Region.SIDE:
+        return Command(va=turn_rate(b, cfg)), region
+    v = approach_speed(math.hypot(x, y), cfg, v_max)
+    vx, vy = translate_along(b, v, cfg)
+    if heading_error is not None:
+        va = turn_rate(heading_error, cfg, floor=False)
+    elif region is Region.DRIVE_ROTATE:
+        va = turn_rate(b, cfg, floor=False)
+    else:
+        va = 0.0
+    return Command(vx=vx, vy=vy, va=va), region
+
+
+def rotate(rate_rad_s: float, cfg: MotionConfig) -> Command:
+    """Rotate in place at ``rate_rad_s`` (counter-clockwise positive), capped."""
+    return Command(va=float(np.clip(rate_rad_s, -cfg.max_va_rad_s, cfg.max_va_rad_s)))
+
+
+def centring_vy(left_m: float, right_m: float, cfg: MotionConfig) -> float:
+    """Lateral speed that centres the robot between side walls at ``left_m``, ``right_m`` [m].
+
+    Offset from the centre ``e = (left - right) / 2`` (positive: the centre is
+    to the left); ``vy = clip(k e, +-max_centring)``. No wall on a side: no term.
+    """
+    if not (np.isfinite(left_m) and np.isfinite(right_m)):
+        return 0.0
+    e = 0.5 * (left_m - right_m)
+    return float(np.clip(cfg.centring_gain_1_s * e, -cfg.max_centring_m_s, cfg.max_centring_m_s))
+
+
+def cap_velocity(cmd: Command, cfg: MotionConfig) -> Command:
+    """Clip each axis to its cap: |vx| <= max_vx, |vy| <= max_vy, |va| <= max_va."""
+    return Command(vx=float(np.clip(cmd.vx, -cfg.max_vx_m_s, cfg.max_vx_m_s)),
+                   vy=float(np.clip(cmd.vy, -cfg.max_vy_m_s, cfg.max_vy_m_s)),
+                   va=float(np.clip(cmd.va, -cfg.max_va_rad_s, cfg.max_va_rad_s)), say=list(cmd.say))
+
+
+def _ramp(new: float, prev: float, up: float, down: float) -> float:
+    """Step from ``prev`` towards ``new`` by at most ``up`` when speeding up, ``down`` when slowing."""
+    slowing = new * prev < 0 or abs(new) < abs(prev)
+    step = down if slowing else up
+    return prev + float(np.clip(new - prev, -step, step))
+
+
+def limit_acceleration(cmd: Command, prev: Command, dt: float, cfg: MotionConfig) -> Command:
+    """Rate-limit ``cmd`` against the previous command over ``dt`` [s].
+
+    Per axis ``v <- v_prev + clip(v - v_prev, -a dt, a dt)``, with ``a`` the
+    acceleration limit when |v| grows and the (larger) braking limit when it
+    shrinks or changes sign, so a stop is never delayed more than braking needs.
+    """
+    dt = max(dt, 0.0)
+    return Command(vx=_ramp(cmd.vx, prev.vx, cfg.accel_m_s2 * dt, cfg.decel_m_s2 * dt),
+                   vy=_ramp(cmd.vy, prev.vy, cfg.accel_m_s2 * dt, cfg.decel_m_s2 * dt),
+                   va=_ramp(cmd.va, prev.va, cfg.accel_rad_s2 * dt, cfg.accel_rad_s2 * dt), say=list(cmd.say))
+
+
+def limit(cmd: Command, prev: Command, dt: float, cfg: MotionConfig) -> Command:
+    """Caps, then the acceleration limiter: what is sent to the base."""
+    return limit_acceleration(cap_velocity(cmd, cfg), prev, dt, cfg)

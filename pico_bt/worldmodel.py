@@ -1,0 +1,314 @@
+"""The world model: everything the controller knows, in one object on the blackboard.
+
+Perception writes the newest features into it; monitoring (the exit tracker
+below) turns gaps seen scan after scan into an exit hypothesis with hysteresis;
+the planning machine writes the drive request (target and drive state); the
+tree's behaviours write the command of this tick.
+
+Frames: ``pose`` and everything named ``*_odom`` are in the odometry frame
+(origin at the start pose); ``features`` is in the robot frame at scan time.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+from pico_bt.config import WatchdogConfig, WorldModelConfig
+from pico_bt.loop import Command
+from pico_bt.perception.types import Features
+
+
+# --------------------------------------------------------------------------- frames
+def rotation(a: float) -> np.ndarray:
+    """R(a) = [[cos a, -sin a], [sin a, cos a]]: robot-frame vectors into the odometry frame."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s], [s, c]])
+
+
+def robot_to_odom(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """p_odom = R(a) p_robot + t for rows of ``xy`` (..., 2); ``pose`` = (x, y, a)."""
+    return np.asarray(xy, float) @ rotation(pose[2]).T + pose[:2]
+
+
+def odom_to_robot(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """p_robot = R(a)^T (p_odom - t) for rows of ``xy`` (..., 2); ``pose`` = (x, y, a)."""
+    return (np.asarray(xy, float) - pose[:2]) @ rotation(pose[2])
+
+
+def wrap_angle(a: float | np.ndarray) -> float | np.ndarray:
+    """Angle wrapped into [-pi, pi)."""
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+# --------------------------------------------------------------------------- drive request
+class DriveState(str, Enum):
+    """The seed's drive states: what the planning asks of the motion layer."""
+
+    STOP = "Stop"
+    DRIVE = "Drive"      # drive to point
+    ROTATE = "Rotate"    # rotate in place at ``rotate_rad_s``
+    PARK = "Park"        # drive to point, reversing
+
+
+@dataclass
+class DriveRequest:
+    """Planning's order to the motion layer. ``target`` is in the odometry frame [m]."""
+
+    state: DriveState = DriveState.STOP
+    target: np.ndarray | None = None
+    rotate_rad_s: float = 0.0
+    heading: float | None = None    # odometry-frame heading to hold while driving [rad], None: face the target
+    centre: bool = False            # centre sideways between the side walls (corridor)
+    max_speed_m_s: float | None = None
+
+
+# --------------------------------------------------------------------------- exit hypothesis
+@dataclass
+class ExitCandidate:
+    """A tracked opening, in the odometry frame, with its evidence.
+
+    ``a``, ``b``: posts [m]; ``inward``: unit normal into the opening (away
+    from the room); ``hits``: sightings; ``misses``: consecutive scans in which
+    it should have been seen and was not.
+    """
+
+    ident: int
+    a: np.ndarray
+    b: np.ndarray
+    inward: np.ndarray
+    hits: int = 1
+    misses: int = 0
+    confirmed: bool = False
+    rejected: bool = False          # planning found it a dead end
+
+    @property
+    def midpoint(self) -> np.ndarray:
+        return 0.5 * (self.a + self.b)
+
+    @property
+    def width(self) -> float:
+        return float(np.linalg.norm(self.b - self.a))
+
+
+def gap_arrays_to_odom(a: np.ndarray, b: np.ndarray, inward: np.ndarray,
+                       pose: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Robot-frame gaps (posts a, b and normal) into the odometry frame at ``pose``."""
+    return robot_to_odom(a, pose), robot_to_odom(b, pose), np.asarray(inward, float) @ rotation(pose[2]).T
+
+
+def candidate_visible(cand: ExitCandidate, pose: np.ndarray, cfg: WorldModelConfig) -> bool:
+    """Should a scan from ``pose`` have seen ``cand``?
+
+    Yes when its midpoint is within ``visible_range_m``, both posts lie within
+    ``visible_fov_rad`` of the heading, and the posts are at least
+    ``min_post_separation_rad`` apart in bearing (an opening seen edge-on
+    shows no gap, and that is not evidence against it).
+    """
+    posts = odom_to_robot(np.stack([cand.a, cand.b]), pose)
+    if np.linalg.norm(posts.mean(axis=0)) > cfg.visible_range_m:
+        return False
+    bearings = np.arctan2(posts[:, 1], posts[:, 0])
+    if np.any(np.abs(bearings) > cfg.visible_fov_rad):
+        return False
+    return abs(float(wrap_angle(bearings[1] - bearings[0]))) >= cfg.min_post_separation_rad
+
+
+def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward: np.ndarray,
+               pose: np.ndarray, cfg: WorldModelConfig, next_id: int) -> tuple[list[ExitCandidate], int]:
+    """One scan's gaps (odometry frame, rows) against the tracked candidates.
+
+    Association: a gap joins the nearest candidate whose midpoint is within
+    ``associate_m`` (each candidate takes at most one gap); its posts are
+    ordered to match (a<->a or a<->b, whichever is closer) and blended in with
+    weight ``smoothing``: ``x <- (1 - w) x + w x_new``. Unmatched gaps start
+    new candidates. An unmatched candidate that should have been visible gets
+    a miss; a hit resets the misses. Confirmed at ``confirm_hits`` hits,
+    dropped at ``drop_misses`` consecutive misses (hysteresis: confirmation is
+    not revoked by one bad scan).
+    """
+    w = cfg.smoothing
+    mids = 0.5 * (a + b)
+    matched: set[int] = set()
+    taken = np.zeros(len(a), bool)
+    if cands and len(a):
+        cmid = np.stack([c.midpoint for c in cands])
+        dist = np.linalg.norm(cmid[:, None, :] - mids[None, :, :], axis=2)   # (C, G)
+        for flat in np.argsort(dist, axis=None):
+            ci, gi = np.unravel_index(flat, dist.shape)
+            if dist[ci, gi] > cfg.associate_m:
+                break
+            if ci in matched or taken[gi]:
+                continue
+            c = cands[ci]
+            ga, gb = a[gi], b[gi]
+            if np.linalg.norm(c.a - gb) + np.linalg.norm(c.b - ga) < np.linalg.norm(c.a - ga) + np.linalg.norm(c.b - gb):
+                ga, gb = gb, ga
+            c.a = (1 - w) * c.a + w * ga
+            c.b = (1 - w) * c.b + w * gb
+            n = (1 - w) * c.inward + w * inward[gi]
+            c.inward = n / max(np.linalg.norm(n), 1e-9)
+            c.hits += 1
+            c.misses = 0
+            c.confirmed = c.confirmed or c.hits >= cfg.confirm_hits
+            matched.add(int(ci))
+            taken[gi] = True
+    kept = []
+    for i, c in enumerate(cands):
+        if i not in matched and candidate_visible(c, pose, cfg):
+            c.misses += 1
+        if c.misses < cfg.drop_misses:
+            kept.append(c)
+    for gi in np.flatnonzero(~taken):
+        kept.append(ExitCandidate(next_id, a[gi].copy(), b[gi].copy(), inward[gi].copy(),
+                                  confirmed=cfg.confirm_hits <= 1))
+        next_id += 1
+    return kept, next_id
+
+
+# --------------------------------------------------------------------------- clearances
+@dataclass
+class Clearances:
+    """Nearest valid scan point per direction, robot frame [m] (inf: nothing seen).
+
+    ``front``: range of the nearest point within the front sector; ``left`` /
+    ``right``: lateral distance |y| of the nearest point beside the robot
+    (|x| below the side window); ``nearest``: range of the nearest point overall.
+    """
+
+    front: float = np.inf
+    left: float = np.inf
+    right: float = np.inf
+    nearest: float = np.inf
+
+
+def clearances(xy: np.ndarray, cfg: WorldModelConfig) -> Clearances:
+    """Clearances from valid points ``xy`` (N, 2) in the robot frame."""
+    if len(xy) == 0:
+        return Clearances()
+    r = np.hypot(xy[:, 0], xy[:, 1])
+    ang = np.arctan2(xy[:, 1], xy[:, 0])
+    front = r[np.abs(ang) <= cfg.front_sector_rad]
+    side = np.abs(xy[:, 0]) <= cfg.side_window_m
+    left = xy[side & (xy[:, 1] > 0), 1]
+    right = -xy[side & (xy[:, 1] < 0), 1]
+    return Clearances(front=float(front.min()) if len(front) else np.inf,
+                      left=float(left.min()) if len(left) else np.inf,
+                      right=float(right.min()) if len(right) else np.inf,
+                      nearest=float(r.min()))
+
+
+# --------------------------------------------------------------------------- the model
+@dataclass
+class WorldModel:
+    """The controller's memory. One instance per controller, on the blackboard."""
+
+    cfg: WorldModelConfig = field(default_factory=WorldModelConfig)
+    watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
+    now_s: float = 0.0
+    pose: np.ndarray = field(default_factory=lambda: np.zeros(3))        # odometry (x, y, a)
+    have_odometry: bool = False
+    features: Features | None = None                                      # robot frame at scan time
+    scan_pose: np.ndarray = field(default_factory=lambda: np.zeros(3))   # pose the features were seen from
+    points_odom: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    last_good_scan_s: float | None = None
+    valid_beams: int = 0
+    sensor_fault: str = ""
+    candidates: list[ExitCandidate] = field(default_factory=list)
+    next_candidate_id: int = 0
+    drive: DriveRequest = field(default_factory=DriveRequest)
+    planning_state: str = ""
+    command: Command | None = None
+    previous_command: Command = field(default_factory=Command)
+    speed_scale: float = 1.0        # sensor watchdog's slow-down factor (0..1)
+    safety_verdict: object = None   # the safety guard's last verdict (pico_bt.safety.Verdict)
+    blind_travel_m: float = 0.0
+    scans: int = 0
+    history: deque = field(default_factory=lambda: deque(maxlen=4000))  # (t, x, y, unwrapped a)
+    _a_unwrapped: float = 0.0
+
+    # ----------------------------------------------------------------- updates
+    def begin_tick(self, now_s: float) -> None:
+        """A new tick: no command yet (the tree must write one, else the robot stops)."""
+        self.now_s = now_s
+        self.command = None
+
+    def update_odometry(self, x: float, y: float, a: float) -> None:
+        """New odometry [m, m, rad]; keeps the pose history for the standstill watchdog."""
+        if self.have_odometry:
+            self._a_unwrapped += float(wrap_angle(a - self.pose[2]))
+        else:
+            self._a_unwrapped = a
+        self.pose = np.array([x, y, a], float)
+        self.have_odometry = True
+        self.history.append((self.now_s, x, y, self._a_unwrapped))
+        horizon = self.now_s - 2 * self.watchdog.standstill_window_s
+        while self.history and self.history[0][0] < horizon:
+            self.history.popleft()
+
+    def update_scan(self, features: Features, valid_beams: int) -> None:
+        """A good scan's features (robot frame, seen from the current pose): track the exit."""
+        self.features = features
+        self.scan_pose = self.pose.copy()
+        self.valid_beams = valid_beams
+        self.last_good_scan_s = self.now_s
+        self.sensor_fault = ""
+        self.scans += 1
+        pts = features.points.xy[features.points.valid]
+        self.points_odom = robot_to_odom(pts, self.scan_pose)
+        g = features.gaps
+        width_ok = (g.width >= self.cfg.min_gap_width_m) & (g.width <= self.cfg.max_gap_width_m)
+        ga, gb, gn = gap_arrays_to_odom(g.a[width_ok], g.b[width_ok], g.inward[width_ok], self.scan_pose)
+        self.candidates, self.next_candidate_id = track_gaps(
+            self.candidates, ga, gb, gn, self.scan_pose, self.cfg, self.next_candidate_id)
+
+    def note_sensor_fault(self, why: str, valid_beams: int = 0) -> None:
+        """A scan arrived but is unusable (too few valid beams): keep the old one, let it age."""
+        self.sensor_fault = why
+        self.valid_beams = valid_beams
+
+    # ----------------------------------------------------------------- queries
+    @property
+    def heading_unwrapped(self) -> float:
+        """Heading [rad] counted continuously since the start (turns add up, no wrap)."""
+        return self._a_unwrapped
+
+    def scan_age_s(self) -> float:
+        """Seconds since the last good scan (inf if none yet)."""
+        return np.inf if self.last_good_scan_s is None else self.now_s - self.last_good_scan_s
+
+    def points_robot(self) -> np.ndarray:
+        """The last good scan's valid points in the robot frame at the current pose (N, 2)."""
+        return odom_to_robot(self.points_odom, self.pose)
+
+    def clearances(self) -> Clearances:
+        """Nearest points per sector, from the current pose."""
+        return clearances(self.points_robot(), self.cfg)
+
+    def exit(self) -> ExitCandidate | None:
+        """The confirmed, not rejected candidate with most evidence (None: no exit known)."""
+        ok = [c for c in self.candidates if c.confirmed and not c.rejected]
+        return max(ok, key=lambda c: c.hits) if ok else None
+
+    def to_robot(self, xy_odom: np.ndarray) -> np.ndarray:
+        """An odometry-frame point in the current robot frame."""
+        return odom_to_robot(xy_odom, self.pose)
+
+    def progress(self, window_s: float) -> tuple[float, float, float]:
+        """(largest distance moved [m], net turn [rad], span covered [s]) over the last ``window_s``."""
+        if not self.history:
+            return 0.0, 0.0, 0.0
+        h = np.asarray(self.history)
+        h = h[h[:, 0] >= self.now_s - window_s]
+        if len(h) == 0:
+            return 0.0, 0.0, 0.0
+        moved = float(np.hypot(h[:, 1] - h[-1, 1], h[:, 2] - h[-1, 2]).max())
+        turn = float(np.abs(h[:, 3] - h[-1, 3]).max())
+        return moved, turn, float(self.now_s - h[0, 0])
+
+    def reset_progress(self) -> None:
+        """Forget the pose history (after a recovery, so it is judged afresh)."""
+        self.history.clear()
+        self.history.append((self.now_s, *self.pose[:2], self._a_unwrapped))

@@ -1,0 +1,142 @@
+"""``pico bench``: sweeps of generated worlds in parallel processes, and speed benchmarks.
+
+``pico bench escape-room --seeds 0:100`` runs every strategy asked for on the
+same generated rooms (sensor noise and odometry drift on, as by default) and
+prints, per strategy, the outcomes, the times, the median ratio of the time
+taken to the lower bound (the shortest collision-free path for the footprint
+at 0.5 m/s, :mod:`sim.lowerbound`) and the controller's tick time.
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+OUTCOMES = ("finished", "bumped", "stalled", "timeout", "error")
+
+
+@dataclass
+class Job:
+    strategy: str
+    seed: int
+    config: str | None
+    out: str | None
+
+
+def _run_one(job: Job) -> dict:
+    """One generated escape room, one strategy; returns the report plus the raw tick times."""
+    from pico_cli.configs import load_configs
+    from pico_cli.run import RunRequest, run_task
+    from sim.generate import generate_escape_room
+    from sim.lowerbound import escape_lower_bound
+
+    configs = load_configs(job.config)
+    world = generate_escape_room(job.seed)
+    out = Path(job.out) / f"{job.strategy}-seed{job.seed:04d}" if job.out else None
+    req = RunRequest(task="escape-room", configs=configs, world=world, seed=job.seed,
+                     strategy=job.strategy, out_dir=out, pictures=out is not None)
+    report = run_task(req, keep_ticks=True)
+    report["lower_bound_s"] = escape_lower_bound(world, configs.sim.footprint.radius_m,
+                                                 configs.sim.base.max_v_m_s)
+    return report
+
+
+def _progress(done: int, total: int, t0: float, stream=sys.stderr) -> None:
+    width = 30
+    filled = int(width * done / total)
+    elapsed = time.perf_counter() - t0
+    eta = elapsed / done * (total - done) if done else 0.0
+    stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} runs, "
+                 f"{elapsed:.0f} s elapsed, ~{eta:.0f} s left ")
+    stream.flush()
+    if done == total:
+        stream.write("\n")
+
+
+def summarise(reports: list[dict]) -> dict:
+    """Outcome counts, times, time ratios and pooled tick percentiles of one strategy's runs."""
+    counts = {k: sum(r["outcome"] == k for r in reports) for k in OUTCOMES}
+    fin = [r for r in reports if r["outcome"] == "finished"]
+    times = np.array([r["sim_time_s"] for r in fin])
+    ratios = np.array([r["sim_time_s"] / r["lower_bound_s"] for r in fin
+                       if np.isfinite(r["lower_bound_s"]) and r["lower_bound_s"] > 0])
+    ticks = np.concatenate([np.asarray(r.pop("_tick_ms", []), float) for r in reports]) \
+        if reports else np.zeros(0)
+    return {
+        "runs": len(reports),
+        **counts,
+        "bumps_total": int(sum(r["bumps"] for r in reports)),
+        "median_time_s": round(float(np.median(times)), 1) if len(times) else None,
+        "worst_time_s": round(float(times.max()), 1) if len(times) else None,
+        "median_time_ratio": round(float(np.median(ratios)), 2) if len(ratios) else None,
+        "worst_time_ratio": round(float(ratios.max()), 2) if len(ratios) else None,
+        "tick_p50_ms": round(float(np.percentile(ticks, 50)), 2) if len(ticks) else None,
+        "tick_p99_ms": round(float(np.percentile(ticks, 99)), 2) if len(ticks) else None,
+        "failed_seeds": sorted(r["seed"] for r in reports if r["outcome"] != "finished"),
+    }
+
+
+def print_table(summaries: dict[str, dict], seeds: range, stream=sys.stdout) -> None:
+    cols = ["runs", *OUTCOMES, "median_time_s", "worst_time_s", "median_time_ratio", "tick_p50_ms", "tick_p99_ms"]
+    heads = ["runs", "finished", "bumped", "stalled", "timeout", "error", "median s", "worst s",
+             "median ratio", "tick p50 ms", "tick p99 ms"]
+    print(f"escape-room, generated seeds {seeds.start}:{seeds.stop}", file=stream)
+    print(f"{'strategy':10s} " + " ".join(f"{h:>12s}" for h in heads), file=stream)
+    for name, s in summaries.items():
+        cells = ["-" if s[c] is None else str(s[c]) for c in cols]
+        print(f"{name:10s} " + " ".join(f"{c:>12s}" for c in cells), file=stream)
+    for name, s in summaries.items():
+        if s["failed_seeds"]:
+            print(f"{name}: not finished on seeds {s['failed_seeds']}", file=stream)
+
+
+def bench_escape_room(seeds: range, strategies: list[str], jobs: int, config: str | None,
+                      out: Path | None) -> dict[str, dict]:
+    """Run every (strategy, seed) in ``jobs`` processes; the per-strategy summaries."""
+    import trees
+    for s in strategies:
+        trees.strategy_module("escape-room", s)  # a bad name is a usage error, before any work
+    if config is not None:
+        from pico_cli.configs import load_configs
+        load_configs(config)
+    work = [Job(s, seed, config, str(out) if out else None) for s in strategies for seed in seeds]
+    jobs = jobs or os.cpu_count() or 1
+    reports: dict[str, list[dict]] = {s: [] for s in strategies}
+    t0 = time.perf_counter()
+    _progress(0, len(work), t0)
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures = [pool.submit(_run_one, j) for j in work]
+        for i, fut in enumerate(as_completed(futures), 1):
+            rep = fut.result()
+            reports[rep["strategy"]].append(rep)
+            _progress(i, len(work), t0)
+    summaries = {s: summarise(sorted(reports[s], key=lambda r: r["seed"])) for s in strategies}
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "summary.json").write_text(json.dumps(
+            {"seeds": [seeds.start, seeds.stop], "wall_time_s": round(time.perf_counter() - t0, 1),
+             "jobs": jobs, "strategies": summaries}, indent=2) + "\n")
+    return summaries
+
+
+def main(args) -> int:
+    if args.what == "sim":
+        from sim import bench as sim_bench
+        sim_bench.main()
+        return 0
+    if args.what == "perception":
+        from pico_cli import perception_bench
+        perception_bench.main()
+        return 0
+    strategies = args.strategy or ["default", "seed"]
+    t0 = time.perf_counter()
+    summaries = bench_escape_room(args.seeds, strategies, args.jobs, args.config, args.out)
+    print_table(summaries, args.seeds)
+    print(f"{sum(s['runs'] for s in summaries.values())} runs in {time.perf_counter() - t0:.0f} s wall time")
+    return 0

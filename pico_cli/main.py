@@ -1,0 +1,191 @@
+"""``pico``: run tasks in the simulator, make and draw worlds, write diagrams, benchmark.
+
+Exit status: 0 success, 1 a run that did not succeed, 2 bad input or usage
+(one line on stderr, no traceback).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from pico_bt.errors import UserError
+
+TASK_NAMES = ("escape-room", "hospital")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors and exit status 2."""
+
+    def error(self, message: str) -> None:  # noqa: D401 - argparse API
+        raise UserError(f"{self.prog}: {message}")
+
+
+def _seed_range(text: str) -> range:
+    """``A:B`` (B exclusive) or a single ``N``."""
+    try:
+        if ":" in text:
+            a, b = text.split(":", 1)
+            r = range(int(a), int(b))
+        else:
+            r = range(int(text), int(text) + 1)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected A:B or N, got {text!r}") from None
+    if len(r) == 0:
+        raise argparse.ArgumentTypeError(f"empty seed range {text!r}")
+    return r
+
+
+def _pose(text: str):
+    from sim.world import Pose
+    try:
+        x, y, a = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y,A in metres and radians, got {text!r}") from None
+    return Pose(x, y, a)
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative number, got {v}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="pico", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    r = sub.add_parser("run", help="run a task in a world and score it")
+    r.add_argument("task", choices=TASK_NAMES)
+    r.add_argument("--world", help="world file (JSON world, EMC map or heightmap); default: the task's built-in world")
+    r.add_argument("--seed", type=_nonneg_int, default=0, help="fixes every random draw (default 0)")
+    r.add_argument("--strategy", default="default", help="controller strategy: default or seed (the 2018 wall follower)")
+    r.add_argument("--out", type=Path, help="output folder (default: a fresh folder under runs/)")
+    r.add_argument("--config", help="TOML file overriding [sim] and [controller] settings")
+    r.add_argument("--start", type=_pose, help="start pose X,Y,A overriding the world's")
+    r.add_argument("--video", action="store_true", help="also write run.mp4")
+    r.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
+    r.add_argument("--json", action="store_true", help="print the report as JSON instead of a summary")
+
+    w = sub.add_parser("worlds", help="list, generate and draw worlds")
+    wsub = w.add_subparsers(dest="worlds_command", required=True, parser_class=_Parser)
+    wsub.add_parser("list", help="the built-in worlds")
+    g = wsub.add_parser("generate", help="a seeded world following the 2018 rules")
+    g.add_argument("task", choices=TASK_NAMES)
+    g.add_argument("--seed", type=_nonneg_int, default=0)
+    g.add_argument("--out", type=Path, help="JSON file to write (default: print it)")
+    d = wsub.add_parser("render", help="draw a world file to PNG")
+    d.add_argument("file")
+    d.add_argument("--out", type=Path, help="PNG to write (default: FILE with .png)")
+
+    dg = sub.add_parser("diagrams", help="write the task trees and planning machines as SVG/PNG/Mermaid")
+    dg.add_argument("--out", type=Path, default=Path("diagrams"))
+
+    b = sub.add_parser("bench", help="benchmarks: escape-room sweeps, simulator speed, perception speed")
+    b.add_argument("what", choices=("escape-room", "sim", "perception"))
+    b.add_argument("--seeds", type=_seed_range, default=range(0, 100), help="generated worlds A:B (default 0:100)")
+    b.add_argument("--strategy", action="append", help="strategy to run (repeatable; default: default and seed)")
+    b.add_argument("--jobs", type=_nonneg_int, default=0, help="parallel processes (default: all cores)")
+    b.add_argument("--config", help="TOML file overriding settings")
+    b.add_argument("--out", type=Path, help="folder for per-run reports and the summary JSON")
+
+    c = sub.add_parser("config", help="print every setting with its unit and default")
+    c.add_argument("--config", help="TOML file to apply first")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return _dispatch(args)
+    except UserError as exc:
+        print(f"pico: {exc}" if not str(exc).startswith("pico") else str(exc), file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("pico: interrupted", file=sys.stderr)
+        return 130
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    if args.command == "run":
+        return _cmd_run(args)
+    if args.command == "worlds":
+        return _cmd_worlds(args)
+    if args.command == "diagrams":
+        from pico_cli.diagrams import write_diagrams
+        for path in write_diagrams(args.out):
+            print(path)
+        return 0
+    if args.command == "bench":
+        from pico_cli import bench
+        return bench.main(args)
+    if args.command == "config":
+        return _cmd_config(args)
+    raise AssertionError(args.command)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    import json
+
+    from pico_cli.configs import load_configs
+    from pico_cli.run import RunRequest, fresh_run_dir, print_summary, run_task
+
+    configs = load_configs(args.config)
+    out = args.out if args.out is not None else fresh_run_dir(args.task)
+    req = RunRequest(task=args.task, configs=configs, world=args.world, seed=args.seed,
+                     strategy=args.strategy, out_dir=out, video=args.video,
+                     realtime=args.realtime, start=args.start)
+    report = run_task(req)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print_summary(report, out)
+    return 0 if report["success"] else 1
+
+
+def _cmd_worlds(args: argparse.Namespace) -> int:
+    from sim import builtin
+    from sim.world import load_world, save_world, world_to_dict
+
+    if args.worlds_command == "list":
+        for name, task, description in builtin.list_builtin():
+            print(f"{name:20s} {task:12s} {description}")
+        return 0
+    if args.worlds_command == "generate":
+        from sim.generate import generate_escape_room, generate_hospital
+        gen = generate_escape_room if args.task == "escape-room" else generate_hospital
+        world = gen(args.seed)
+        if args.out is None:
+            import json
+            print(json.dumps(world_to_dict(world), indent=1))
+        else:
+            save_world(world, args.out)
+            print(args.out)
+        return 0
+    if args.worlds_command == "render":
+        from sim.render import render_world_png
+        world = load_world(args.file)
+        out = args.out if args.out is not None else Path(args.file).with_suffix(".png")
+        render_world_png(world, out)
+        print(out)
+        return 0
+    raise AssertionError(args.worlds_command)
+
+
+def _cmd_config(args: argparse.Namespace) -> int:
+    from pico_bt.params import describe
+    from pico_cli.configs import load_configs
+
+    configs = load_configs(args.config)
+    for top, obj in (("sim", configs.sim), ("controller", configs.controller)):
+        for path, value, unit, doc in describe(obj, top):
+            print(f"{path:48s} {value!s:>12s} {unit:8s} {doc}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

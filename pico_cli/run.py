@@ -1,0 +1,133 @@
+"""``pico run``: one task in one world, scored by the simulator, with report.json and run.png."""
+from __future__ import annotations
+
+import json
+import sys
+import time
+import traceback
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+
+import trees
+from pico_bt.errors import UserError
+from pico_bt.loop import Command, run_loop
+from pico_cli.configs import Configs
+from sim.builtin import builtin_world_path
+from sim.render import VideoRecorder, render_run
+from sim.simulator import Simulator
+from sim.world import Pose, World, default_start, load_world
+
+
+@dataclass
+class RunRequest:
+    """Everything one run needs; what ``pico run``'s options say."""
+
+    task: str
+    configs: Configs
+    world: str | Path | World | None = None  # a path, a World, or None for the built-in world
+    seed: int = 0
+    strategy: str = "default"
+    out_dir: Path | None = None
+    video: bool = False
+    realtime: bool = False
+    start: Pose | None = None
+    pictures: bool = True
+    notes: list[str] = field(default_factory=list)
+
+
+def resolve_world(task: str, world: str | Path | World | None) -> World:
+    """The world given (a World or a file), or the task's built-in world."""
+    if isinstance(world, World):
+        return world
+    path = Path(world) if world is not None else builtin_world_path(task)
+    return load_world(path)
+
+
+def fresh_run_dir(task: str, root: Path = Path("runs")) -> Path:
+    """A new folder under ``runs/`` named after the task and the time."""
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    for i in range(1000):
+        d = root / f"{task}-{stamp}" if i == 0 else root / f"{task}-{stamp}-{i}"
+        if not d.exists():
+            d.mkdir(parents=True)
+            return d
+    raise UserError(f"{root}: cannot make a fresh run folder")
+
+
+def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
+    """Run ``req`` to its outcome and return the report (also written to ``out_dir``).
+
+    ``keep_ticks`` adds the raw tick times under ``_tick_ms`` (for pooled benchmark percentiles).
+    """
+    world = resolve_world(req.task, req.world)
+    start = req.start or world.start
+    if start is None:
+        start = default_start(world, req.configs.sim.footprint.radius_m)
+        req.notes.append(f"world has no start pose: starting at the most open enclosed point "
+                         f"({start.x:.2f}, {start.y:.2f}, heading {start.a:.2f})")
+    controller = trees.build_controller(req.task, req.strategy, req.configs.controller)
+    sim = Simulator(world, req.configs.sim, seed=req.seed, task=req.task, start=start,
+                    realtime=req.realtime)
+    out = req.out_dir
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    recorder = None
+    if req.video and out is not None:
+        recorder = VideoRecorder(out / "run.mp4", world, sim, controller)
+
+    def after_tick(_cmd: Command) -> None:
+        recorder.maybe_frame()
+
+    wall0 = time.perf_counter()
+    outcome_override = None
+    try:
+        rate_hz = getattr(controller, "rate_hz", req.configs.controller.loop.rate_hz)
+        stats = run_loop(sim, controller, rate_hz,
+                         after_tick if recorder is not None else None)
+    except Exception:  # a controller bug: keep its traceback, score the run as an error
+        traceback.print_exc()
+        outcome_override = "error"
+        stats = None
+    wall = time.perf_counter() - wall0
+    if recorder is not None:
+        recorder.close()
+
+    report = {"task": req.task, "world": world.name, "seed": req.seed, "strategy": req.strategy}
+    report.update(sim.report_fields())
+    if outcome_override is not None:
+        report["outcome"], report["success"] = outcome_override, False
+    report["ticks"] = len(stats.tick_ms) if stats else 0
+    report["tick_ms"] = stats.summary() if stats else {"p50": 0.0, "p99": 0.0, "max": 0.0}
+    report["wall_time_s"] = round(wall, 3)
+    report["realtime_factor"] = round(report["sim_time_s"] / wall, 1) if wall > 0 else None
+    if req.notes:
+        report["notes"] = list(req.notes)
+    if out is not None:
+        if req.pictures:
+            render_run(world, sim, controller.beliefs(), out / "run.png", report)
+            report["picture"] = str(out / "run.png")
+        if recorder is not None:
+            report["video"] = str(out / "run.mp4")
+        (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    if keep_ticks:
+        report["_tick_ms"] = list(stats.tick_ms) if stats else []
+    return report
+
+
+def print_summary(report: dict, out_dir: Path | None, stream=sys.stdout) -> None:
+    """The few lines a user reads after a run."""
+    for note in report.get("notes", []):
+        print(f"note: {note}", file=stream)
+    print(f"{report['task']} in {report['world']} (seed {report['seed']}, strategy {report['strategy']}): "
+          f"{report['outcome']} after {report['sim_time_s']:.1f} s simulated, "
+          f"{report['path_length_m']:.1f} m driven, {report['bumps']} bumps", file=stream)
+    t = report["tick_ms"]
+    print(f"controller tick p50 {t['p50']:.2f} ms, p99 {t['p99']:.2f} ms, max {t['max']:.2f} ms over "
+          f"{report['ticks']} ticks; wall time {report['wall_time_s']:.1f} s "
+          f"({report.get('realtime_factor')}x real time)", file=stream)
+    for when, text in report.get("spoken_at", []):
+        print(f"  said at {when:.1f} s: {text}", file=stream)
+    if out_dir is not None:
+        print(f"wrote {out_dir / 'report.json'}" + (f", {report['picture']}" if "picture" in report else "")
+              + (f", {report['video']}" if "video" in report else ""), file=stream)

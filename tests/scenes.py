@@ -1,0 +1,154 @@
+"""Synthetic scenes and scans for tests: walls as segments, scans as the 2018 PICO laser sees them.
+
+World frame: metres, radians, heading counter-clockwise from +x. Walls are
+(W, 4) rows ``(x1, y1, x2, y2)``. :func:`laser_from` casts the PICO laser
+(1000 beams from -2 rad, 0.004 rad apart; the message reports 4/999) with
+``sim.laser.cast_rays``; a beam that hits nothing within 10 m reads 0.0, as
+in the 2018 simulator.
+
+Reusable builders: :func:`square_room`, :func:`room_with_exit`,
+:func:`corridor`, and :func:`laser_from`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from pico_bt.io import LaserData
+from sim.laser import cast_rays
+
+#: the 2018 PICO laser (emc.md)
+N_BEAMS = 1000
+ANGLE_MIN_RAD = -2.0
+TRUE_STEP_RAD = 0.004
+REPORTED_STEP_RAD = 4.0 / 999.0
+RANGE_MIN_M = 0.01
+RANGE_MAX_M = 10.0
+
+
+@dataclass
+class Scene:
+    """Walls plus the ground truth a test checks against (world frame)."""
+
+    segments: np.ndarray                                       # (W, 4)
+    corners: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # room corners (K, 2)
+    posts: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))    # exit/door posts, pairs (2G, 2)
+    name: str = ""
+
+
+def _pose(pose: Any) -> tuple[float, float, float]:
+    if hasattr(pose, "x"):
+        return float(pose.x), float(pose.y), float(pose.a)
+    x, y, a = pose
+    return float(x), float(y), float(a)
+
+
+def laser_from(segments: np.ndarray, pose: Any, rng: np.random.Generator | None = None,
+               noise_m: float = 0.01, timestamp: float = 0.0) -> LaserData:
+    """The scan a PICO at ``pose`` ((x, y, a) or a ``Pose``) sees of ``segments``.
+
+    Beam ``i`` points at world angle ``a - 2 + 0.004 i``; hits get uniform
+    noise in ``[-noise_m, noise_m]`` when ``rng`` is given (none otherwise);
+    misses read 0.0.
+    """
+    x, y, a = _pose(pose)
+    beams = ANGLE_MIN_RAD + TRUE_STEP_RAD * np.arange(N_BEAMS)
+    r = cast_rays(np.asarray(segments, dtype=np.float64), (x, y), a + beams, max_range=RANGE_MAX_M)
+    hit = np.isfinite(r)
+    if rng is not None and noise_m > 0.0:
+        r = r + rng.uniform(-noise_m, noise_m, size=r.shape)
+    r = np.where(hit, r, 0.0).astype(np.float32)
+    return LaserData(range_min=RANGE_MIN_M, range_max=RANGE_MAX_M, angle_min=ANGLE_MIN_RAD,
+                     angle_max=ANGLE_MIN_RAD + REPORTED_STEP_RAD * (N_BEAMS - 1),
+                     angle_increment=REPORTED_STEP_RAD, timestamp=timestamp, ranges=r)
+
+
+def _rotate(p: np.ndarray, angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return p @ np.array([[c, s], [-s, c]])
+
+
+def square_room(side_m: float = 4.0) -> Scene:
+    """A closed square room centred on the origin."""
+    h = side_m / 2.0
+    c = np.array([[-h, -h], [h, -h], [h, h], [-h, h]])
+    return Scene(segments=np.hstack([c, np.roll(c, -1, axis=0)]), corners=c, name=f"square {side_m} m")
+
+
+_SIDES = {"east": 0.0, "north": np.pi / 2, "west": np.pi, "south": 3 * np.pi / 2}
+
+
+def room_with_exit(width_m: float = 1.0, room_w: float = 5.0, room_h: float = 4.0,
+                   corridor_len: float = 3.0, exit_side: str = "east",
+                   exit_offset: float = 0.0) -> Scene:
+    """A ``room_w`` x ``room_h`` room centred on the origin with one exit corridor (escape room).
+
+    The exit, ``width_m`` wide, sits in the ``exit_side`` wall ("east": +x,
+    "north": +y, "west", "south"), its centre ``exit_offset`` from the wall's
+    middle (counter-clockwise along the wall, as seen from inside); the
+    corridor runs perpendicular to that wall for ``corridor_len`` and is open
+    at its far end. ``posts`` are the exit's two corners.
+    """
+    theta = _SIDES[exit_side]
+    d, length = (room_w, room_h) if exit_side in ("east", "west") else (room_h, room_w)
+    hd, hl, hw = d / 2.0, length / 2.0, width_m / 2.0
+    if abs(exit_offset) + hw >= hl:
+        raise ValueError("the exit does not fit in its wall")
+    lo, hi = exit_offset - hw, exit_offset + hw
+    walls = np.array([
+        [-hd, -hl, -hd, hl], [-hd, -hl, hd, -hl], [-hd, hl, hd, hl],       # west, south, north
+        [hd, -hl, hd, lo], [hd, hi, hd, hl],                              # exit wall, two pieces
+        [hd, lo, hd + corridor_len, lo], [hd, hi, hd + corridor_len, hi],  # corridor
+    ])
+    corners = np.array([[-hd, -hl], [hd, -hl], [hd, hl], [-hd, hl]])
+    posts = np.array([[hd, lo], [hd, hi]])
+    seg = np.hstack([_rotate(walls[:, :2], theta), _rotate(walls[:, 2:], theta)])
+    return Scene(segments=seg, corners=_rotate(corners, theta), posts=_rotate(posts, theta),
+                 name=f"room {room_w}x{room_h} m, {width_m} m exit {exit_side}")
+
+
+def _wall_with_openings(x0: float, x1: float, y: float,
+                        openings: Sequence[tuple[float, float]]) -> list[list[float]]:
+    """Pieces of the wall ``y`` from ``x0`` to ``x1`` with openings ``(lo, hi)`` cut out."""
+    pieces, start = [], x0
+    for lo, hi in sorted(openings):
+        pieces.append([start, y, lo, y])
+        start = hi
+    pieces.append([start, y, x1, y])
+    return [p for p in pieces if p[2] > p[0]]
+
+
+def corridor(width_m: float = 1.2, length_m: float = 8.0, closed_start: bool = True,
+             closed_end: bool = False, doors: Sequence[tuple[float, float, str]] = (), room_depth_m: float = 3.0,
+             room_margin_m: float = 1.0) -> Scene:
+    """A corridor along +x from x = 0 to ``length_m``, walls at ``y = +-width_m / 2``, open at the far end.
+
+    ``closed_start`` puts a wall across x = 0, ``closed_end`` one across
+    x = ``length_m`` (an open end is itself an opening, seen as a gap when its
+    width fits). Each door ``(x_centre, width,
+    side)`` ("left": +y, "right": -y) cuts an opening into that wall with a
+    closed room behind it, ``room_depth_m`` deep and ``room_margin_m`` wider
+    than the door on each side. ``posts`` lists the doors' corners, two per door.
+    """
+    hw = width_m / 2.0
+    rows: list[list[float]] = []
+    posts: list[list[float]] = []
+    corners: list[list[float]] = []
+    if closed_start:
+        rows.append([0.0, -hw, 0.0, hw])
+    if closed_end:
+        rows.append([length_m, -hw, length_m, hw])
+    for side, y in (("left", hw), ("right", -hw)):
+        cuts = [(xc - w / 2.0, xc + w / 2.0) for xc, w, s in doors if s == side]
+        rows += _wall_with_openings(0.0, length_m, y, cuts)
+        sgn = 1.0 if side == "left" else -1.0
+        for lo, hi in cuts:
+            posts += [[lo, y], [hi, y]]
+            rx0, rx1, ry = lo - room_margin_m, hi + room_margin_m, y + sgn * room_depth_m
+            # the room's wall along the corridor is the corridor wall itself
+            rows += [[rx0, y, rx0, ry], [rx1, y, rx1, ry], [rx0, ry, rx1, ry]]
+            corners += [[rx0, y], [rx1, y], [rx0, ry], [rx1, ry]]
+    return Scene(segments=np.array(rows, dtype=np.float64), corners=np.array(corners).reshape(-1, 2),
+                 posts=np.array(posts).reshape(-1, 2), name=f"corridor {width_m} x {length_m} m")

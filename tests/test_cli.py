@@ -1,0 +1,97 @@
+"""The command line as a user meets it: exit statuses, one-line errors, the report's fields."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pico_cli.main import main
+
+CONTRACT_FIELDS = {"task", "world", "seed", "outcome", "success", "sim_time_s", "bumps",
+                   "max_standstill_s", "path_length_m", "spoken", "ticks", "tick_ms", "wall_time_s"}
+
+
+def run_cli(args: list[str], capsys) -> tuple[int, str, str]:
+    code = main(args)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_one_line_error(code: int, err: str, *needles: str) -> None:
+    assert code == 2
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    for n in needles:
+        assert n in lines[0], lines[0]
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["run", "no-such-task"], "no-such-task"),
+    (["run", "escape-room", "--seed", "minus"], "--seed"),
+    (["run", "escape-room", "--strategy", "teleport"], "teleport"),
+    (["bench", "escape-room", "--seeds", "5:2"], "5:2"),
+    (["frobnicate"], "frobnicate"),
+])
+def test_bad_usage_is_one_line_and_status_2(args, needle, capsys, tmp_path):
+    if args[0] == "run":
+        args = args + ["--out", str(tmp_path / "out")]
+    code, _out, err = run_cli(args, capsys)
+    assert_one_line_error(code, err, needle)
+
+
+def test_broken_world_file_is_one_line_naming_file_and_key(capsys, tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"points": [{"x": 0, "y": 0}, {"x": 1, "y": 0}], "walls": [[0, 7]]}))
+    code, _out, err = run_cli(["run", "escape-room", "--world", str(bad), "--out", str(tmp_path / "o")], capsys)
+    assert_one_line_error(code, err, "bad.json", "walls")
+
+
+@pytest.mark.parametrize("toml, needle", [
+    ("[sim]\nno_such = 1\n", "no_such"),
+    ("[controller.loop]\nrate_hz = -3\n", "rate_hz"),
+    ("[sim.laser\n", "TOML"),
+    ("[elsewhere]\nx = 1\n", "elsewhere"),
+])
+def test_bad_config_is_one_line_naming_the_setting(toml, needle, capsys, tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(toml)
+    code, _out, err = run_cli(["run", "escape-room", "--config", str(cfg), "--out", str(tmp_path / "o")], capsys)
+    assert_one_line_error(code, err, needle)
+
+
+def test_pico_config_lists_every_setting_with_a_unit(capsys):
+    code, out, _err = run_cli(["config"], capsys)
+    assert code == 0
+    rows = [ln.split() for ln in out.splitlines()]
+    assert len(rows) > 30
+    assert any(r[0] == "controller.loop.rate_hz" for r in rows)
+
+
+def test_worlds_list_names_both_builtins(capsys):
+    code, out, _err = run_cli(["worlds", "list"], capsys)
+    assert code == 0
+    assert "escape-room" in out and "hospital" in out
+
+
+def test_generated_world_renders_and_loads_back(capsys, tmp_path):
+    f = tmp_path / "room.json"
+    assert run_cli(["worlds", "generate", "escape-room", "--seed", "3", "--out", str(f)], capsys)[0] == 0
+    code, _out, _err = run_cli(["worlds", "render", str(f), "--out", str(tmp_path / "room.png")], capsys)
+    assert code == 0 and (tmp_path / "room.png").stat().st_size > 1000
+
+
+def test_escape_room_run_writes_the_contract_report(tmp_path):
+    """The real command, as a user types it, on the built-in world (a short but complete run)."""
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-m", "pico_cli.main", "run", "escape-room", "--seed", "1",
+                           "--out", str(out)], capture_output=True, text=True, timeout=300)
+    report = json.loads((out / "report.json").read_text())
+    assert CONTRACT_FIELDS <= set(report)
+    assert proc.returncode == (0 if report["success"] else 1), proc.stderr
+    assert report["outcome"] == "finished", report
+    assert report["bumps"] == 0
+    assert (out / "run.png").stat().st_size > 1000

@@ -1,0 +1,119 @@
+"""The world model: frames, exit hypothesis with hysteresis, clearances, standstill progress."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pico_bt.config import WorldModelConfig
+from pico_bt.perception.types import Features, Gaps, Nodes, ScanPoints, Segments
+from pico_bt.worldmodel import WorldModel, clearances, odom_to_robot, robot_to_odom
+
+CFG = WorldModelConfig()
+
+
+def features(gaps: list[tuple[tuple[float, float], tuple[float, float]]] = (),
+             points: np.ndarray | None = None) -> Features:
+    """Robot-frame features with the given gaps (posts a, b) and scan points."""
+    pts = np.zeros((0, 2)) if points is None else np.asarray(points, float)
+    sp = ScanPoints(ranges=np.hypot(pts[:, 0], pts[:, 1]), angles=np.arctan2(pts[:, 1], pts[:, 0]),
+                    xy=pts, valid=np.ones(len(pts), bool))
+    if gaps:
+        a = np.array([g[0] for g in gaps], float)
+        b = np.array([g[1] for g in gaps], float)
+        d = b - a
+        n = np.column_stack([-d[:, 1], d[:, 0]]) / np.linalg.norm(d, axis=1)[:, None]
+        n *= np.where(((a + b) * n).sum(axis=1) < 0, -1.0, 1.0)[:, None]
+        g = Gaps(a=a, b=b, width=np.linalg.norm(d, axis=1), inward=n)
+    else:
+        g = Gaps.empty()
+    return Features(points=sp, segments=Segments.empty(), nodes=Nodes.empty(), gaps=g)
+
+
+EXIT_AHEAD_LEFT = ((2.0, 0.5), (2.0, 1.5))   # a 1 m opening 2 m ahead, to the left
+
+
+def scan(wm: WorldModel, f: Features, t: float) -> None:
+    wm.begin_tick(t)
+    wm.update_odometry(*wm.pose)
+    wm.update_scan(f, 1000)
+
+
+def test_frames_round_trip():
+    pose = np.array([1.0, -2.0, 0.7])
+    p = np.array([[0.3, 0.4], [-1.0, 2.0]])
+    assert np.allclose(odom_to_robot(robot_to_odom(p, pose), pose), p)
+    assert np.allclose(robot_to_odom(np.array([1.0, 0.0]), np.array([0.0, 0.0, np.pi / 2])), [0.0, 1.0])
+
+
+def test_gap_seen_once_then_lost_is_not_confirmed_and_is_dropped():
+    wm = WorldModel(cfg=CFG)
+    scan(wm, features([EXIT_AHEAD_LEFT]), 0.0)
+    assert len(wm.candidates) == 1 and wm.exit() is None
+    for k in range(CFG.drop_misses):
+        scan(wm, features(), 0.05 * (k + 1))
+    assert wm.exit() is None and wm.candidates == []
+
+
+def test_gap_seen_consistently_is_confirmed_and_survives_a_few_misses():
+    wm = WorldModel(cfg=CFG)
+    rng = np.random.default_rng(1)
+    for k in range(CFG.confirm_hits):
+        jitter = rng.uniform(-0.02, 0.02, size=(2, 2))
+        a, b = np.array(EXIT_AHEAD_LEFT) + jitter
+        scan(wm, features([(tuple(a), tuple(b))]), 0.05 * k)
+    ex = wm.exit()
+    assert ex is not None and ex.confirmed
+    assert np.allclose(ex.midpoint, [2.0, 1.0], atol=0.03)
+    assert np.allclose(ex.inward, [1.0, 0.0], atol=0.05)              # into the opening, away from the robot
+    for k in range(CFG.drop_misses - 1):                               # hysteresis: not one flickering scan
+        scan(wm, features(), 1.0 + 0.05 * k)
+    assert wm.exit() is ex
+    scan(wm, features(), 2.0)
+    assert wm.exit() is None
+
+
+def test_candidate_out_of_view_collects_no_misses():
+    wm = WorldModel(cfg=CFG)
+    for k in range(CFG.confirm_hits):
+        scan(wm, features([EXIT_AHEAD_LEFT]), 0.05 * k)
+    wm.pose = np.array([0.0, 0.0, np.pi])                              # turned away: the exit is behind
+    for k in range(3 * CFG.drop_misses):
+        scan(wm, features(), 1.0 + 0.05 * k)
+    assert wm.exit() is not None and wm.exit().misses == 0
+
+
+def test_candidates_are_tracked_in_the_odometry_frame_while_the_robot_moves():
+    wm = WorldModel(cfg=CFG)
+    posts_odom = np.array(EXIT_AHEAD_LEFT)
+    for k in range(CFG.confirm_hits + 2):
+        pose = np.array([0.1 * k, 0.05 * k, 0.1 * k])
+        wm.pose = pose
+        seen = odom_to_robot(posts_odom, pose)
+        scan(wm, features([(tuple(seen[0]), tuple(seen[1]))]), 0.05 * k)
+    assert len(wm.candidates) == 1
+    assert np.allclose(wm.exit().midpoint, posts_odom.mean(axis=0), atol=1e-6)
+
+
+def test_openings_of_impossible_width_are_ignored():
+    wm = WorldModel(cfg=CFG)
+    scan(wm, features([((2.0, 0.0), (2.0, 0.2)), ((3.0, -2.0), (3.0, 2.0))]), 0.0)
+    assert wm.candidates == []
+
+
+def test_clearances_per_sector():
+    pts = np.array([[1.0, 0.0], [0.1, 0.4], [-0.1, -0.3], [0.0, 3.0]])
+    c = clearances(pts, CFG)
+    assert c.front == pytest.approx(1.0) and c.left == pytest.approx(0.4) and c.right == pytest.approx(0.3)
+    assert c.nearest == pytest.approx(np.hypot(0.1, 0.3))
+
+
+def test_scan_age_and_progress_window():
+    wm = WorldModel(cfg=CFG)
+    assert wm.scan_age_s() == np.inf
+    scan(wm, features(), 0.0)
+    for k in range(1, 41):
+        wm.begin_tick(0.1 * k)
+        wm.update_odometry(0.001 * k, 0.0, 0.0)
+    assert wm.scan_age_s() == pytest.approx(4.0)
+    moved, turned, span = wm.progress(3.0)
+    assert moved == pytest.approx(0.03, abs=1e-6) and turned == 0.0 and span == pytest.approx(3.0)

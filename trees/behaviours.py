@@ -1,0 +1,232 @@
+"""Behaviours for the task trees: thin wrappers that read the world model, call a skill, write back.
+
+Every behaviour finds the one :class:`pico_bt.worldmodel.WorldModel` on the
+blackboard under ``<namespace>/world_model`` and writes its command of this
+tick to ``world_model.command``. Skills live in ``pico_bt.motion``,
+``pico_bt.safety`` and the planning machines in ``fsm/``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import py_trees
+from py_trees.common import Access, Status
+
+from fsm.escape import EscapePlanner, build_machine
+from pico_bt import motion, safety
+from pico_bt.config import ControllerConfig
+from pico_bt.loop import Command
+from pico_bt.worldmodel import DriveState, WorldModel
+
+WORLD_MODEL_KEY = "world_model"
+
+
+class WorldModelBehaviour(py_trees.behaviour.Behaviour):
+    """Base: a blackboard client with read access to ``world_model``."""
+
+    def __init__(self, name: str, namespace: str, config: ControllerConfig) -> None:
+        super().__init__(name)
+        self.config = config
+        self.bb = self.attach_blackboard_client(name=name, namespace=namespace)
+        self.bb.register_key(key=WORLD_MODEL_KEY, access=Access.READ)
+
+    @property
+    def wm(self) -> WorldModel:
+        return self.bb.world_model
+
+
+class SensorWatchdog(WorldModelBehaviour):
+    """Stop the robot while the laser is stale or too sparse: never drive blind.
+
+    Reads ``world_model.scan_age_s()``, ``world_model.sensor_fault``; writes
+    ``world_model.command`` (a stop) and ``world_model.speed_scale``.
+    RUNNING (holding the robot) while the scan is older than ``scan_stale_s``;
+    otherwise FAILURE, so the next branch decides, with ``speed_scale`` falling
+    linearly from 1 at ``scan_slow_s`` to 0 at ``scan_stale_s``.
+    """
+
+    def update(self) -> Status:
+        wd, wm = self.config.watchdog, self.wm
+        age = wm.scan_age_s()
+        if age > wd.scan_stale_s:
+            wm.command = Command()
+            wm.speed_scale = 0.0
+            self.feedback_message = f"scan stale ({age:.2f} s) {wm.sensor_fault}: stopped"
+            return Status.RUNNING
+        span = max(wd.scan_stale_s - wd.scan_slow_s, 1e-9)
+        wm.speed_scale = float(np.clip((wd.scan_stale_s - age) / span, 0.0, 1.0)) if age > wd.scan_slow_s else 1.0
+        self.feedback_message = f"scan {age:.2f} s old, speed x{wm.speed_scale:.2f}"
+        return Status.FAILURE
+
+
+class IsStandingStill(WorldModelBehaviour):
+    """SUCCESS when the robot made no sensible motion for ``standstill_window_s`` while it has a task.
+
+    Reads ``world_model.progress()`` and ``world_model.planning_state``.
+    Sensible motion: moved more than ``standstill_move_m`` or turned more than
+    ``standstill_turn_rad`` within the window.
+    """
+
+    def __init__(self, name: str, namespace: str, config: ControllerConfig, done_states: tuple[str, ...]) -> None:
+        super().__init__(name, namespace, config)
+        self.done_states = done_states
+
+    def update(self) -> Status:
+        wd, wm = self.config.watchdog, self.wm
+        if wm.planning_state in self.done_states:
+            self.feedback_message = "task done: standing still is fine"
+            return Status.FAILURE
+        moved, turned, span = wm.progress(wd.standstill_window_s)
+        stuck = span >= wd.standstill_window_s * 0.95 and moved < wd.standstill_move_m \
+            and turned < wd.standstill_turn_rad
+        self.feedback_message = f"moved {moved:.2f} m, turned {turned:.2f} rad in {span:.1f} s"
+        return Status.SUCCESS if stuck else Status.FAILURE
+
+
+class BackUp(WorldModelBehaviour):
+    """Recovery: move ``recovery_backoff_m`` away from the nearest scan point.
+
+    Reads ``world_model.points_robot()`` and ``pose``; writes ``world_model.command``.
+    RUNNING until the distance is covered (odometry) or ``recovery_timeout_s``.
+    """
+
+    def initialise(self) -> None:
+        self.start = self.wm.pose[:2].copy()
+        self.since = self.wm.now_s
+        pts = self.wm.points_robot()
+        if len(pts):
+            near = pts[int(np.argmin(np.hypot(pts[:, 0], pts[:, 1])))]
+            self.away_odom = -(near / max(np.hypot(*near), 1e-9))
+        else:
+            self.away_odom = np.array([-1.0, 0.0])
+        a = self.wm.pose[2]
+        c, s = math.cos(a), math.sin(a)
+        self.away_odom = np.array([c * self.away_odom[0] - s * self.away_odom[1],
+                                   s * self.away_odom[0] + c * self.away_odom[1]])
+
+    def update(self) -> Status:
+        wd, wm = self.config.watchdog, self.wm
+        done = np.linalg.norm(wm.pose[:2] - self.start)
+        if done >= wd.recovery_backoff_m or wm.now_s - self.since > wd.recovery_timeout_s:
+            wm.command = Command()
+            self.feedback_message = f"backed off {done:.2f} m"
+            return Status.SUCCESS
+        a = wm.pose[2]
+        c, s = math.cos(a), math.sin(a)
+        ux, uy = c * self.away_odom[0] + s * self.away_odom[1], -s * self.away_odom[0] + c * self.away_odom[1]
+        v = self.config.safety.backoff_speed_m_s
+        wm.command = Command(vx=v * ux, vy=v * uy)
+        self.feedback_message = f"backing off, {done:.2f} of {wd.recovery_backoff_m:.2f} m"
+        return Status.RUNNING
+
+
+class Spin(WorldModelBehaviour):
+    """Recovery: rotate ``recovery_spin_rad`` in place, then forget the stale progress history.
+
+    Reads ``world_model.heading_unwrapped``; writes ``world_model.command``;
+    calls ``world_model.reset_progress()`` on success.
+    """
+
+    def initialise(self) -> None:
+        self.start = self.wm.heading_unwrapped
+        self.since = self.wm.now_s
+
+    def update(self) -> Status:
+        wd, wm = self.config.watchdog, self.wm
+        turned = abs(wm.heading_unwrapped - self.start)
+        if turned >= wd.recovery_spin_rad or wm.now_s - self.since > wd.recovery_timeout_s:
+            wm.command = Command()
+            wm.reset_progress()
+            self.feedback_message = f"spun {turned:.2f} rad"
+            return Status.SUCCESS
+        wm.command = motion.rotate(self.config.motion.max_va_rad_s, self.config.motion)
+        self.feedback_message = f"spinning, {turned:.2f} of {wd.recovery_spin_rad:.2f} rad"
+        return Status.RUNNING
+
+
+class PlanEscape(WorldModelBehaviour):
+    """Step the escape planning machine (:mod:`fsm.escape`) once.
+
+    Reads the world model (exit candidates, pose, clearances); writes
+    ``world_model.drive`` and ``world_model.planning_state``. Always SUCCESS,
+    so that ``Drive`` runs after it in the sequence.
+    """
+
+    def __init__(self, name: str, namespace: str, config: ControllerConfig) -> None:
+        super().__init__(name, namespace, config)
+        self.planner: EscapePlanner | None = None
+
+    def setup(self, **kwargs) -> None:
+        self.planner = EscapePlanner(self.wm, self.config.escape, self.config.worldmodel)
+        build_machine(self.planner)
+        self.planner.on_enter_Scan()
+
+    def update(self) -> Status:
+        self.planner.plan()
+        self.feedback_message = f"{self.planner.state}: {self.wm.drive.state.value}"
+        return Status.SUCCESS
+
+
+class Drive(WorldModelBehaviour):
+    """Turn the drive request into a velocity command (the seed's ``driving``).
+
+    Reads ``world_model.drive`` (state, odometry-frame target), ``pose``,
+    ``clearances()`` and ``speed_scale``; writes ``world_model.command``.
+    Drive -> drive to point (with corridor centring if asked), Park -> the
+    same mirrored (reversing), Rotate -> rotate, Stop or unknown -> stop.
+    RUNNING while moving, SUCCESS when stopped at the target.
+    """
+
+    def update(self) -> Status:
+        wm, mc = self.wm, self.config.motion
+        req = wm.drive
+        if req.state is DriveState.ROTATE:
+            cmd = motion.rotate(req.rotate_rad_s, mc)
+            self.feedback_message = f"rotating at {cmd.va:.2f} rad/s"
+        elif req.state in (DriveState.DRIVE, DriveState.PARK) and req.target is not None:
+            x, y = wm.to_robot(req.target)
+            if req.state is DriveState.PARK:
+                cmd, region = motion.drive_to_point(-x, -y, mc, v_max=req.max_speed_m_s)
+                cmd = Command(vx=-cmd.vx, vy=-cmd.vy, va=cmd.va)
+            else:
+                cmd, region = motion.drive_to_point(x, y, mc, v_max=req.max_speed_m_s)
+            if req.centre and region is not motion.Region.REACHED:
+                cl = wm.clearances()
+                if cl.left + cl.right < 2 * self.config.worldmodel.max_gap_width_m:
+                    cmd.vy += motion.centring_vy(cl.left, cl.right, mc)
+            self.feedback_message = f"{req.state.value} to ({x:.2f}, {y:.2f}): {region.value}"
+            if region is motion.Region.REACHED:
+                wm.command = cmd
+                return Status.SUCCESS
+        else:
+            cmd = Command()
+            self.feedback_message = "stopped"
+        scale = getattr(wm, "speed_scale", 1.0)
+        wm.command = Command(vx=cmd.vx * scale, vy=cmd.vy * scale, va=cmd.va * scale)
+        return Status.RUNNING
+
+
+class SafetyGuard(WorldModelBehaviour):
+    """Filter the tick's final command through the swept-footprint check (:func:`pico_bt.safety.guard`).
+
+    Reads ``world_model.command`` (None: stop), ``points_robot()`` and
+    ``blind_travel_m``; writes the safe ``world_model.command`` and updates
+    ``blind_travel_m`` (distance driven into the unseen zone). Always RUNNING:
+    it never ends and never yields.
+    """
+
+    def update(self) -> Status:
+        wm, sc = self.wm, self.config.safety
+        cmd = wm.command if wm.command is not None else Command()
+        safe, verdict = safety.guard(cmd, wm.points_robot(), sc, self.config.motion.decel_m_s2, wm.blind_travel_m)
+        dt = 1.0 / self.config.loop.rate_hz
+        speed = math.hypot(safe.vx, safe.vy)
+        if speed > 0 and safety.is_blind(safe.vx, safe.vy, sc):
+            wm.blind_travel_m += speed * dt
+        elif speed > 0:
+            wm.blind_travel_m = 0.0
+        wm.command = safe
+        wm.safety_verdict = verdict
+        self.feedback_message = f"{verdict.action} (free {verdict.free_m:.2f} m, x{verdict.scale:.2f})"
+        return Status.RUNNING
