@@ -12,32 +12,7 @@ import numpy as np
 
 from sim.base import Pose3
 from sim.config import FootprintConfig
-
-
-def point_segment_distances(segments: np.ndarray, x: float, y: float) -> np.ndarray:
-    """Distance [m] from ``(x, y)`` to each segment, (W,).
-
-    The nearest point is ``a + s e`` with ``s = clip(-(q . e) / (e . e), 0, 1)``,
-    ``q = a - p``, ``e = b - a``; the distance is ``|q + s e|``.
-    """
-    qx = segments[:, 0] - x
-    qy = segments[:, 1] - y
-    ex = segments[:, 2] - segments[:, 0]
-    ey = segments[:, 3] - segments[:, 1]
-    ee = ex * ex + ey * ey
-    s = np.clip(-(qx * ex + qy * ey) / np.where(ee > 0.0, ee, 1.0), 0.0, 1.0)
-    return np.hypot(qx + s * ex, qy + s * ey)
-
-
-def nearest_points(segments: np.ndarray, x: float, y: float) -> np.ndarray:
-    """The point of each segment nearest to ``(x, y)``, (W, 2) [m]."""
-    qx = segments[:, 0] - x
-    qy = segments[:, 1] - y
-    ex = segments[:, 2] - segments[:, 0]
-    ey = segments[:, 3] - segments[:, 1]
-    ee = ex * ex + ey * ey
-    s = np.clip(-(qx * ex + qy * ey) / np.where(ee > 0.0, ee, 1.0), 0.0, 1.0)
-    return np.column_stack([segments[:, 0] + s * ex, segments[:, 1] + s * ey])
+from sim.geometry import distances_to_segments
 
 
 def box_overlaps(segments: np.ndarray, pose: Pose3, hx: float, hy: float) -> np.ndarray:
@@ -75,7 +50,7 @@ def footprint_overlaps(segments: np.ndarray, pose: Pose3, fp: FootprintConfig,
     if len(segments) == 0:
         return np.zeros(0, bool)
     if fp.shape == "circle":
-        return point_segment_distances(segments, pose[0], pose[1]) <= fp.radius_m + inflate_m
+        return distances_to_segments(segments, pose[0], pose[1]) <= fp.radius_m + inflate_m
     return box_overlaps(segments, pose, fp.box_length_m / 2.0 + inflate_m, fp.box_width_m / 2.0 + inflate_m)
 
 
@@ -109,7 +84,7 @@ class ContactChecker:
             return True
         if self._ref is not None and math.hypot(pose[0] - self._ref[0], pose[1] - self._ref[1]) < self._margin:
             return True
-        margin = float(point_segment_distances(self.segments, pose[0], pose[1]).min()) - self.r_bound
+        margin = float(distances_to_segments(self.segments, pose[0], pose[1]).min()) - self.r_bound
         if margin > 0.0:
             self._ref, self._margin = (pose[0], pose[1]), margin
             return True

@@ -17,7 +17,8 @@ import cv2
 import numpy as np
 
 from sim.laser import cast_rays
-from sim.world import Door, Pose, Room, World, point_segment_distance, points_in_polygon
+from sim.geometry import clearance, points_in_polygon
+from sim.world import Door, Pose, Room, World
 
 
 # --------------------------------------------------------------------------- rules
@@ -209,7 +210,7 @@ def check_escape_room(world: World, rules: EscapeRoomRules = EscapeRoomRules(),
     if off > rules.corridor_skew_max_deg + 1e-6:
         problems.append(f"corridor {off:.2f} deg off perpendicular")
     f = np.asarray(world.finish, dtype=float)
-    on_walls = point_segment_distance(f, np.array([[*a, *a2], [*b, *b2]]))
+    on_walls = clearance(f, np.array([[*a, *a2], [*b, *b2]]))
     if np.any(on_walls > 1e-3):                       # 1 mm: hand-written worlds round coordinates
         problems.append("finish does not span the corridor wall to wall")
     mid = f.mean(axis=0)
@@ -512,11 +513,11 @@ def check_hospital(world: World, rules: HospitalRules = HospitalRules(),
             problems.append(f"the object is not in {deepest[0]}, the room the hint points to")
     s = np.array([world.start.x, world.start.y])
     pw = np.asarray(world.parking_wall, dtype=float)
-    if point_segment_distance(s, pw.reshape(1, 4))[0] > 1.0:
+    if clearance(s, pw.reshape(1, 4))[0] > 1.0:
         problems.append("start more than 1 m from the parking wall")
     back = cast_rays(world.segments, (s[0], s[1]), np.array([world.start.a + math.pi]))[0]
     hit = s + back * np.array([math.cos(world.start.a + math.pi), math.sin(world.start.a + math.pi)])
-    if not np.isfinite(back) or point_segment_distance(hit, pw.reshape(1, 4))[0] > 1e-6:
+    if not np.isfinite(back) or clearance(hit, pw.reshape(1, 4))[0] > 1e-6:
         problems.append("the parking wall is not behind the start")
     if grid.reaches_frame(s, config.leak_clearance_m):
         problems.append("the building is not closed")
@@ -538,7 +539,7 @@ class _Grid:
         self.ys = np.arange(ymin - m, ymax + m + c, c)
         gx, gy = np.meshgrid(self.xs, self.ys, indexing="ij")
         self.points = np.column_stack([gx.ravel(), gy.ravel()])
-        self.clear = point_segment_distance(self.points, world.segments)
+        self.clear = clearance(self.points, world.segments)
         self.shape = gx.shape
         self.cell = c
         self._cache: dict[float, np.ndarray] = {}
@@ -547,7 +548,7 @@ class _Grid:
         """The same grid with ``extra`` segments (W, 4) added to the walls."""
         out = object.__new__(_Grid)
         out.__dict__.update(self.__dict__)
-        out.clear = np.minimum(self.clear, point_segment_distance(self.points, extra))
+        out.clear = np.minimum(self.clear, clearance(self.points, extra))
         out._cache = {}
         return out
 

@@ -54,6 +54,7 @@ import numpy as np
 
 from pico_bt.errors import WorldError
 from pico_bt.params import param
+from sim.geometry import clearance, segment_segment_distance
 from sim.world import World
 
 
@@ -70,70 +71,7 @@ class LowerBoundConfig:
 
 
 # ----------------------------------------------------------------------------------------------
-# Distances
-
-
-def _cross(ax: np.ndarray, ay: np.ndarray, bx: np.ndarray, by: np.ndarray) -> np.ndarray:
-    """``cross(a, b) = a_x b_y - a_y b_x``."""
-    return ax * by - ay * bx
-
-
-def point_segment_distance(px: np.ndarray, py: np.ndarray, ax: np.ndarray, ay: np.ndarray,
-                           bx: np.ndarray, by: np.ndarray) -> np.ndarray:
-    """Distance [m] from point ``p`` to segment ``a b``, broadcast over all arguments.
-
-    ``s = clamp((p - a) . (b - a) / |b - a|^2, 0, 1)``, ``d = |p - a - s (b - a)|``;
-    a zero-length segment is its point ``a``.
-    """
-    ex, ey = bx - ax, by - ay
-    qx, qy = px - ax, py - ay
-    ee = ex * ex + ey * ey
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(ee > 0.0, (qx * ex + qy * ey) / np.where(ee > 0.0, ee, 1.0), 0.0)
-    s = np.clip(s, 0.0, 1.0)
-    return np.hypot(qx - s * ex, qy - s * ey)
-
-
-def segment_segment_distance(p0: np.ndarray, p1: np.ndarray, a0: np.ndarray, a1: np.ndarray) -> np.ndarray:
-    """Distance [m] between segments ``p0 p1`` and ``a0 a1``; arrays (..., 2), broadcast.
-
-    In the plane two segments either cross properly (distance 0) or their
-    distance is attained at an end point of one of them::
-
-        o(x, y, z) = cross(y - x, z - x)
-        cross properly  <=>  o(p0,p1,a0) o(p0,p1,a1) < 0  and  o(a0,a1,p0) o(a0,a1,p1) < 0
-        otherwise  d = min(d(p0, a0a1), d(p1, a0a1), d(a0, p0p1), d(a1, p0p1))
-
-    with ``d(x, ab)`` from :func:`point_segment_distance`. Touching and
-    collinear-overlapping pairs have an end point on the other segment, so the
-    strict test plus the four point distances covers them.
-    """
-    p0x, p0y, p1x, p1y = p0[..., 0], p0[..., 1], p1[..., 0], p1[..., 1]
-    a0x, a0y, a1x, a1y = a0[..., 0], a0[..., 1], a1[..., 0], a1[..., 1]
-    ux, uy = p1x - p0x, p1y - p0y
-    vx, vy = a1x - a0x, a1y - a0y
-    o1 = _cross(ux, uy, a0x - p0x, a0y - p0y)
-    o2 = _cross(ux, uy, a1x - p0x, a1y - p0y)
-    o3 = _cross(vx, vy, p0x - a0x, p0y - a0y)
-    o4 = _cross(vx, vy, p1x - a0x, p1y - a0y)
-    crossing = (o1 * o2 < 0.0) & (o3 * o4 < 0.0)
-    d = np.minimum(
-        np.minimum(point_segment_distance(p0x, p0y, a0x, a0y, a1x, a1y),
-                   point_segment_distance(p1x, p1y, a0x, a0y, a1x, a1y)),
-        np.minimum(point_segment_distance(a0x, a0y, p0x, p0y, p1x, p1y),
-                   point_segment_distance(a1x, a1y, p0x, p0y, p1x, p1y)))
-    return np.where(crossing, 0.0, d)
-
-
-def clearance(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
-    """Distance [m] from each point (N, 2) to the nearest segment (W, 4); ``inf`` without segments."""
-    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    if len(segments) == 0:
-        return np.full(len(points), np.inf)
-    s = segments
-    d = point_segment_distance(points[:, 0:1], points[:, 1:2], s[None, :, 0], s[None, :, 1],
-                               s[None, :, 2], s[None, :, 3])
-    return d.min(axis=1)
+# Visibility
 
 
 def _visible(p: np.ndarray, q: np.ndarray, segments: np.ndarray, r: float) -> np.ndarray:

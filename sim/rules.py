@@ -21,7 +21,7 @@ import numpy as np
 
 from sim.base import Pose3, wrap_angle
 from sim.config import RulesConfig
-from sim.contact import point_segment_distances
+from sim.geometry import points_in_polygon
 
 FINISHED, BUMPED, STALLED, TIMEOUT = "finished", "bumped", "stalled", "timeout"
 TASKS = ("escape-room", "hospital")
@@ -74,33 +74,9 @@ def finish_line(finish: np.ndarray, start_xy: tuple[float, float], margin_m: flo
     return FinishLine((float(ax), float(ay)), (tx, ty), (nx, ny), length, margin_m)
 
 
-def point_in_polygon(polygon: np.ndarray, x: float, y: float) -> bool:
-    """Even-odd rule: a ray from ``(x, y)`` towards +x crosses the boundary an odd number of times."""
-    p = np.asarray(polygon, dtype=float)
-    x0, y0 = p[:, 0], p[:, 1]
-    x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
-    straddles = (y0 > y) != (y1 > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
-    return bool(np.count_nonzero(straddles & (xc > x)) % 2)
-
-
-def polygon_edges(polygon: np.ndarray) -> np.ndarray:
-    """The closed polygon's edges as segment rows (K, 4)."""
-    p = np.asarray(polygon, dtype=float)
-    return np.hstack([p, np.roll(p, -1, axis=0)])
-
-
-def distance_to_polygon(polygon: np.ndarray, x: float, y: float) -> float:
-    """Distance [m] from ``(x, y)`` to the polygon: 0 inside, else to the nearest edge."""
-    if point_in_polygon(polygon, x, y):
-        return 0.0
-    return float(point_segment_distances(polygon_edges(polygon), x, y).min())
-
-
 def rooms_containing(rooms: list, x: float, y: float) -> list[str]:
     """Names of the rooms (records with ``name`` and ``polygon``) whose polygon holds ``(x, y)``."""
-    return [r.name for r in rooms if point_in_polygon(r.polygon, x, y)]
+    return [r.name for r in rooms if points_in_polygon(np.array([x, y]), r.polygon)[0]]
 
 
 def path_length_m(path_xy: np.ndarray) -> float:

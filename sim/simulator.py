@@ -28,7 +28,8 @@ from pico_bt.io import LaserData, OdometryData
 from sim import rules
 from sim.base import Pose3, Twist, accelerate, clamp_command, compose_pose, integrate_twist
 from sim.config import SimConfig
-from sim.contact import ContactChecker, footprint_overlaps, nearest_points, point_segment_distances
+from sim.contact import ContactChecker, footprint_overlaps
+from sim.geometry import distance_to_polygon, distances_to_segments, nearest_points_on_segments, polygon_edges
 from sim.laser import ScanDraws, beam_angles, cast_rays, draw_scan, measured_ranges, scan_message
 from sim.odometry import WheelOdometry
 from sim.world import Pose, World
@@ -135,7 +136,7 @@ class Simulator:
         if rules.phrase_matches(text, r.parked_phrase) and not self.score.parked and self._at_parking_wall():
             self.score.parked = True
             if self.world.object_polygon is not None:
-                self._set_segments(np.vstack([self._segments, rules.polygon_edges(self.world.object_polygon)]))
+                self._set_segments(np.vstack([self._segments, polygon_edges(self.world.object_polygon)]))
         elif rules.phrase_matches(text, r.found_phrase) and self.score.parked and not self.score.object_found:
             if self._standing_still() and self._near_object():
                 self.score.object_found = True
@@ -291,8 +292,8 @@ class Simulator:
         if not (vel[0] < 0.0 and math.hypot(vel[0], vel[1]) <= r.parking_max_speed_m_s):
             return False
         wall_seg = np.asarray(wall, dtype=float).reshape(1, 4)
-        touched = nearest_points(self._segments[hit], pose[0], pose[1])
-        return all(point_segment_distances(wall_seg, px, py)[0] <= r.parking_tolerance_m for px, py in touched)
+        touched = nearest_points_on_segments(self._segments[hit], pose[0], pose[1])
+        return all(distances_to_segments(wall_seg, px, py)[0] <= r.parking_tolerance_m for px, py in touched)
 
     def _at_parking_wall(self) -> bool:
         wall = self.world.parking_wall
@@ -311,7 +312,7 @@ class Simulator:
         poly = self.world.object_polygon
         if poly is None:
             return False
-        d = rules.distance_to_polygon(poly, self._pose[0], self._pose[1])
+        d = distance_to_polygon(poly, self._pose[0], self._pose[1])
         return d <= self.config.rules.object_found_distance_m
 
     def _set_segments(self, segments: np.ndarray) -> None:

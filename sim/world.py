@@ -27,6 +27,7 @@ import numpy as np
 
 from pico_bt.errors import WorldError
 from sim import heightmap as hm
+from sim.geometry import clearance, points_in_polygon, polygon_centroid, polygon_edges
 from sim.laser import cast_rays
 
 TASKS = ("escape-room", "hospital")
@@ -34,7 +35,6 @@ IMAGE_SUFFIXES = (".pgm", ".png")
 START_ON_WALL_TOL_M = 0.01        # a start closer than this to a segment lies on the wall
 DEFAULT_START_GRID_M = 0.05       # default_start: spacing of the candidate grid
 ENCLOSED_RAYS = 64                # default_start: a point is enclosed when rays this many ways all hit
-_CLEARANCE_CHUNK = 4096           # points per block in clearance(): bounds the (N, W) temporaries
 
 
 @dataclass(frozen=True)
@@ -96,9 +96,9 @@ class World:
         return float(pts[:, 0].min()), float(pts[:, 1].min()), float(pts[:, 0].max()), float(pts[:, 1].max())
 
     def clearance(self, xy: Any) -> float | np.ndarray:
-        """Distance [m] from a point (2,) or points (N, 2) to the nearest segment (see :func:`point_segment_distance`)."""
+        """Distance [m] from a point (2,) or points (N, 2) to the nearest segment (see :func:`sim.geometry.clearance`)."""
         pts = np.asarray(xy, dtype=np.float64)
-        d = point_segment_distance(np.atleast_2d(pts), self.segments)
+        d = clearance(np.atleast_2d(pts), self.segments)
         return float(d[0]) if pts.ndim == 1 else d
 
     def inside_solid(self, xy: Any) -> bool | np.ndarray:
@@ -121,68 +121,6 @@ class World:
         return bool(np.all(np.isfinite(cast_rays(self.segments, (float(xy[0]), float(xy[1])), angles))))
 
 
-# --------------------------------------------------------------------------- geometry
-
-
-def point_segment_distance(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
-    """Distance (N,) [m] from each point to the nearest of the segments (W, 4).
-
-    For a segment ``a + s e`` (``e = b - a``) the nearest point to ``p`` is at
-    ``s* = clip(((p - a) . e) / (e . e), 0, 1)`` and the distance is
-    ``|p - a - s* e|``; the minimum is taken over segments, in blocks of points.
-    """
-    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    if len(segments) == 0:
-        return np.full(len(points), np.inf)
-    ax, ay = segments[:, 0], segments[:, 1]
-    ex, ey = segments[:, 2] - ax, segments[:, 3] - ay
-    ee = ex * ex + ey * ey
-    inv = np.where(ee > 0, 1.0 / np.where(ee > 0, ee, 1.0), 0.0)
-    out = np.empty(len(points))
-    for i in range(0, len(points), _CLEARANCE_CHUNK):
-        p = points[i:i + _CLEARANCE_CHUNK]
-        qx = p[:, :1] - ax
-        qy = p[:, 1:] - ay
-        s = np.clip((qx * ex + qy * ey) * inv, 0.0, 1.0)
-        out[i:i + _CLEARANCE_CHUNK] = np.sqrt(((qx - s * ex) ** 2 + (qy - s * ey) ** 2).min(axis=1))
-    return out
-
-
-def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """Even-odd rule: True (N,) where a point lies inside the polygon (K, 2).
-
-    A horizontal ray to +x from ``p`` crosses edge ``(v_i, v_j)`` when
-    ``(y_i > p_y) != (y_j > p_y)`` and ``p_x < x_i + (p_y - y_i)(x_j - x_i)/(y_j - y_i)``;
-    an odd number of crossings means inside.
-    """
-    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    v = np.asarray(polygon, dtype=np.float64)
-    xi, yi = v[:, 0], v[:, 1]
-    xj, yj = np.roll(xi, -1), np.roll(yi, -1)
-    px, py = p[:, :1], p[:, 1:]
-    straddle = (yi > py) != (yj > py)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xcross = xi + (py - yi) * (xj - xi) / (yj - yi)
-    crossings = straddle & (px < xcross)
-    return (crossings.sum(axis=1) % 2) == 1
-
-
-def polygon_centroid(polygon: np.ndarray) -> np.ndarray:
-    """Area centroid (2,) of a simple polygon (K, 2) (shoelace); the vertex mean if its area is zero."""
-    v = np.asarray(polygon, dtype=np.float64)
-    x, y = v[:, 0], v[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    cross = x * yn - xn * y
-    area = cross.sum() / 2.0
-    if abs(area) < 1e-12:
-        return v.mean(axis=0)
-    return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * area)
-
-
-def polygon_segments(polygon: np.ndarray) -> np.ndarray:
-    """Edges (K, 4) of a closed polygon (K, 2): vertex k to vertex k+1."""
-    v = np.asarray(polygon, dtype=np.float64)
-    return np.hstack([v, np.roll(v, -1, axis=0)])
 
 
 def default_start(world: World, radius_m: float, grid_m: float = DEFAULT_START_GRID_M) -> Pose:
@@ -356,7 +294,7 @@ def _from_dict(data: dict, path: Path, check: _Checker, hm_args: dict) -> World:
         if not isinstance(data["cabinets"], list):
             check.fail("cabinets", f"must be a list of polygons, not {_show(data['cabinets'])}")
         cabinets = [check.edge_ring(c, f"cabinets[{k}]", points) for k, c in enumerate(data["cabinets"])]
-    rows = wall_rows + [r for c in cabinets for r in polygon_segments(c)]
+    rows = wall_rows + [r for c in cabinets for r in polygon_edges(c)]
     if not rows:
         check.fail("walls", "the world has no walls, cabinets or heightmap obstacles")
     world = World(name=str(data.get("name", path.stem)), segments=np.array(rows, dtype=np.float64).reshape(-1, 4),

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from pico_bt.errors import WorldError
-from sim.lowerbound import (LowerBoundConfig, clearance, escape_lower_bound, path_length,
-                            segment_segment_distance, shortest_escape_path)
+from sim.geometry import clearance, segment_segment_distance
+from sim.lowerbound import LowerBoundConfig, escape_lower_bound, path_length, shortest_escape_path
 from sim.world import Pose, World
 
 R = 0.2

@@ -10,7 +10,8 @@ from pico_bt.errors import WorldError
 from pico_bt.io import Clock, RobotIO
 from sim.base import clamp_command, compose_pose, integrate_twist, relative_pose
 from sim.config import BaseConfig, FootprintConfig, OdometryConfig, RulesConfig, SimConfig
-from sim.contact import box_overlaps, point_segment_distances
+from sim.contact import box_overlaps
+from sim.geometry import distances_to_segments
 from sim.odometry import WheelOdometry, wheel_jacobian
 from sim.simulator import Simulator
 from sim.world import Pose, World
@@ -125,7 +126,7 @@ def test_box_footprint_turning_next_to_a_wall_hits_it_where_a_circle_would_not_m
     sim = Simulator(world, SimConfig(footprint=fp), 0, "escape-room")
     drive(sim, (0.0, 0.0, 1.0), 3.0)
     assert sim.outcome == "bumped" and sim.bumps == 1
-    assert point_segment_distances(box(4, 4)[3:], sim.true_pose.x, sim.true_pose.y)[0] == pytest.approx(0.15)
+    assert distances_to_segments(box(4, 4)[3:], sim.true_pose.x, sim.true_pose.y)[0] == pytest.approx(0.15)
 
 
 def test_start_inside_a_wall_or_missing_is_refused():

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from sim.config import RulesConfig, SimConfig
-from sim.rules import (Standstill, distance_to_polygon, finish_line, phrase_matches, point_in_polygon,
-                       rooms_containing)
+from sim.geometry import distance_to_polygon, points_in_polygon
+from sim.rules import Standstill, finish_line, phrase_matches, rooms_containing
 from sim.simulator import Simulator
 from sim.world import Pose, Room, World
 
@@ -127,7 +127,7 @@ def test_object_found_needs_parking_standing_still_and_being_near():
 
 def test_geometry_helpers():
     sq = np.array([[0, 0], [2, 0], [2, 2], [0, 2]], float)
-    assert point_in_polygon(sq, 1, 1) and not point_in_polygon(sq, 3, 1)
+    assert list(points_in_polygon(np.array([[1, 1], [3, 1]]), sq)) == [True, False]
     assert distance_to_polygon(sq, 3.0, 1.0) == pytest.approx(1.0) and distance_to_polygon(sq, 1, 1) == 0.0
     assert rooms_containing([Room("a", sq)], 0.5, 0.5) == ["a"]
     assert phrase_matches("  i am  PARKED! ", "I am parked!") and not phrase_matches("parked", "I am parked!")
