@@ -12,9 +12,18 @@ States (what the robot is doing about the task):
   ``far = m + traverse_distance n``; drive there, centred sideways between
   the corridor walls. No reaction to individual walls: only the safety guard
   and a dead-end check remain (the seed's lesson).
-* ``Follow_Wall``: the fallback when a full turn found no exit: drive along
-  the room to a new vantage point (the centre of what was seen, or the most
-  open direction), then ``Scan`` again.
+* ``Go_To_Vantage_Point``: a full turn found no exit: drive to a new vantage
+  point (the centre of what was seen, or a step towards the farthest point
+  seen), then ``Scan`` again.
+* ``Follow_Wall``: the fallback when no exit is visible from anywhere the
+  robot has looked (``follow_after_scans`` Scans, at the start and at vantage
+  points, found nothing): follow the wall on ``follow_side`` at
+  ``follow_distance_m`` (:func:`follow_wall_setpoint`), on the fitted wall
+  segments. The exit is in the perimeter, so following the perimeter must
+  pass its mouth; the world model keeps tracking gaps meanwhile and a
+  confirmed exit goes to ``Go_To_Exit``. Bounded by ``follow_budget_s`` and
+  ``follow_budget_m``, then ``Scan`` again (which, having looked enough,
+  comes back to ``Follow_Wall``).
 * ``Finished``: far down the corridor: stop.
 
 Every condition is a named method of :class:`EscapePlanner` that reads the
@@ -25,27 +34,36 @@ All positions are in the odometry frame [m].
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from transitions import Machine
 
 from pico_bt.config import EscapeConfig, WorldModelConfig
-from pico_bt.worldmodel import DriveRequest, DriveState, ExitCandidate, WorldModel
+from pico_bt.worldmodel import (DriveRequest, DriveState, ExitCandidate, WorldModel, odom_to_robot, robot_to_odom,
+                               rotation as rotation_matrix)
 
-STATES: list[str] = ["Scan", "Go_To_Exit", "Traverse_Corridor", "Follow_Wall", "Finished"]
+STATES: list[str] = ["Scan", "Go_To_Exit", "Traverse_Corridor", "Go_To_Vantage_Point", "Follow_Wall",
+                     "Finished"]
 INITIAL = "Scan"
 TRIGGER = "step"
 
+# Per source state the first transition whose conditions hold fires (declaration order).
 TRANSITIONS: list[dict] = [
     {"trigger": TRIGGER, "source": "Scan", "dest": "Go_To_Exit", "conditions": ["exit_confirmed"]},
-    {"trigger": TRIGGER, "source": "Scan", "dest": "Follow_Wall", "conditions": ["scan_complete"]},
+    {"trigger": TRIGGER, "source": "Scan", "dest": "Follow_Wall",
+     "conditions": ["scan_complete", "looked_from_enough_places"], "after": "count_empty_scan"},
+    {"trigger": TRIGGER, "source": "Scan", "dest": "Go_To_Vantage_Point", "conditions": ["scan_complete"],
+     "unless": ["looked_from_enough_places"], "after": "count_empty_scan"},
     {"trigger": TRIGGER, "source": "Go_To_Exit", "dest": "Scan", "unless": ["exit_confirmed"]},
     {"trigger": TRIGGER, "source": "Go_To_Exit", "dest": "Traverse_Corridor", "conditions": ["at_entry_point"]},
     {"trigger": TRIGGER, "source": "Traverse_Corridor", "dest": "Finished", "conditions": ["far_down_corridor"]},
     {"trigger": TRIGGER, "source": "Traverse_Corridor", "dest": "Scan", "conditions": ["dead_end"],
      "after": "reject_exit"},
+    {"trigger": TRIGGER, "source": "Go_To_Vantage_Point", "dest": "Go_To_Exit", "conditions": ["exit_confirmed"]},
+    {"trigger": TRIGGER, "source": "Go_To_Vantage_Point", "dest": "Scan", "conditions": ["vantage_done"]},
     {"trigger": TRIGGER, "source": "Follow_Wall", "dest": "Go_To_Exit", "conditions": ["exit_confirmed"]},
-    {"trigger": TRIGGER, "source": "Follow_Wall", "dest": "Scan", "conditions": ["vantage_done"]},
+    {"trigger": TRIGGER, "source": "Follow_Wall", "dest": "Scan", "conditions": ["follow_budget_spent"]},
 ]
 
 
@@ -86,6 +104,128 @@ def vantage_point(points_odom: np.ndarray, pose: np.ndarray, cfg: EscapeConfig) 
     return here + u * max(0.0, min(cfg.vantage_step_m, float(d.max()) - cfg.vantage_wall_m))
 
 
+# --------------------------------------------------------------------------- wall following
+#: which way the travel direction lies from a wall's normal: t = side * R(+90 deg) n
+SIDE_SIGN: dict[str, float] = {"right": 1.0, "left": -1.0}
+#: numerical guard, not a tunable: walls within ~3 deg of parallel (|n1 x n2| below this) do not form a corner
+PARALLEL_SIN = 0.05
+
+
+@dataclass
+class WallFollowPlan:
+    """One tick of :func:`follow_wall_setpoint`, in the robot frame at the current pose.
+
+    ``case``: ``along`` (follow the wall), ``inward corner`` (a wall ahead:
+    follow it next), ``outward corner`` (the wall ends ahead: go around its
+    end) or ``no wall`` (nothing long enough seen: ``target`` is None, look
+    around). ``direction``: unit travel direction along the wall now followed;
+    ``wall``: index of that segment (-1: none).
+    """
+
+    case: str
+    target: np.ndarray | None = None
+    direction: np.ndarray | None = None
+    wall: int = -1
+
+
+def wall_lines(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit normals ``n`` (M, 2), pointing away from the robot, and offsets ``c`` (M,) of segment lines.
+
+    ``p0``, ``p1`` are the total-least-squares fits' end points (projected on
+    the fitted lines), robot frame, so the line through them is the fitted
+    line ``{p : n . p = c}``: ``u = (p1 - p0) / |p1 - p0|``,
+    ``n = +-(-u_y, u_x)`` with the sign making ``c = n . p0 >= 0``.
+    """
+    q = p1 - p0
+    u = q / np.maximum(np.linalg.norm(q, axis=1, keepdims=True), 1e-12)
+    n = np.column_stack([-u[:, 1], u[:, 0]])
+    c = np.einsum("ij,ij->i", n, p0)
+    flip = np.where(c < 0, -1.0, 1.0)
+    return n * flip[:, None], c * flip
+
+
+def segment_distances(p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
+    """Distance from the robot (the origin) to each segment [m]: ``|p0 + clip(w, 0, 1) q|``,
+    ``w = -p0 . q / |q|^2``, ``q = p1 - p0``."""
+    q = p1 - p0
+    w = np.clip(-np.einsum("ij,ij->i", p0, q) / np.maximum(np.einsum("ij,ij->i", q, q), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(p0 + w[:, None] * q, axis=1)
+
+
+def ray_hits(direction: np.ndarray, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
+    """Distance along the ray ``s t`` (from the robot, unit ``t``) to each segment; inf where it misses.
+
+    Solving ``s t = p0 + w q`` with 2-D cross products ``a x b = a_x b_y - a_y b_x``:
+    ``s = (p0 x q) / (t x q)``, ``w = (p0 x t) / (t x q)``; a hit needs
+    ``s > 0`` and ``0 <= w <= 1`` (parallel segments, ``t x q = 0``, miss).
+    """
+    q = p1 - p0
+    tx, ty = float(direction[0]), float(direction[1])
+    den = tx * q[:, 1] - ty * q[:, 0]
+    ok = np.abs(den) > 1e-9
+    den = np.where(ok, den, 1.0)
+    s = (p0[:, 0] * q[:, 1] - p0[:, 1] * q[:, 0]) / den
+    w = (p0[:, 0] * ty - p0[:, 1] * tx) / den
+    return np.where(ok & (s > 0) & (w >= 0) & (w <= 1), s, np.inf)
+
+
+def follow_wall_setpoint(p0: np.ndarray, p1: np.ndarray, cfg: EscapeConfig,
+                         previous_direction: np.ndarray | None = None) -> WallFollowPlan:
+    """The wall follower's set-point from the fitted wall segments ``p0 -> p1`` (M, 2), robot frame.
+
+    With ``sigma = +1`` for the right side (-1 left), ``d`` the set distance,
+    ``L`` the look-ahead and, per wall, normal ``n`` and offset ``c``
+    (:func:`wall_lines`), the travel direction that keeps the wall on that
+    side is ``t = sigma R(+90 deg) n = sigma (-n_y, n_x)``.
+
+    * The followed wall is the nearest segment (:func:`segment_distances`) at
+      least ``follow_min_wall_m`` long, among those whose ``t`` turns at most
+      ``follow_max_turn_rad`` from ``previous_direction`` (if any does: the
+      follower never turns back on itself, e.g. between two corridor walls).
+    * Along it: ``target = (c - d) n + L t``, the point ``L`` ahead on the line
+      at distance ``d`` from the wall. The holonomic base translates straight
+      at it, so a distance error is corrected sideways while driving.
+    * Inward corner: another segment crosses the ray ``s t`` at
+      ``s < follow_corner_m`` (:func:`ray_hits`). Follow that wall next:
+      with its ``n2, c2, t2``, the path corner ``k`` solves
+      ``n . k = c - d, n2 . k = c2 - d`` and ``target = k + L t2`` (a left
+      turn when following the right wall).
+    * Outward corner / opening: nothing ahead and the wall's far end ``e``
+      (along ``t``) is less than ``L`` ahead, ``e . t < L``. Go around ``e`` on
+      the circle of radius ``d``: ``target = e + d R(-sigma delta) r``,
+      ``r = -e / |e|`` (from the end towards the robot), ``delta = follow_pivot_rad``.
+    """
+    sigma = SIDE_SIGN[cfg.follow_side]
+    d, look = cfg.follow_distance_m, cfg.follow_lookahead_m
+    p0, p1 = np.asarray(p0, float).reshape(-1, 2), np.asarray(p1, float).reshape(-1, 2)
+    long_enough = np.linalg.norm(p1 - p0, axis=1) >= max(cfg.follow_min_wall_m, 1e-6)
+    if not long_enough.any():
+        return WallFollowPlan("no wall")
+    n, c = wall_lines(p0, p1)
+    t = sigma * np.column_stack([-n[:, 1], n[:, 0]])
+    dist = np.where(long_enough, segment_distances(p0, p1), np.inf)
+    if previous_direction is not None:
+        keeps_on = t @ np.asarray(previous_direction, float) >= math.cos(cfg.follow_max_turn_rad)
+        if (keeps_on & long_enough).any():
+            dist = np.where(keeps_on, dist, np.inf)
+    i = int(np.argmin(dist))
+    ti = t[i]
+    hits = np.where(long_enough, ray_hits(ti, p0, p1), np.inf)
+    j = int(np.argmin(hits))
+    meet = np.stack([n[i], n[j]])
+    if hits[j] < cfg.follow_corner_m and abs(np.linalg.det(meet)) > PARALLEL_SIN:
+        corner = np.linalg.solve(meet, np.array([c[i] - d, c[j] - d]))
+        return WallFollowPlan("inward corner", corner + look * t[j], t[j].copy(), j)
+    ends = np.stack([p0[i], p1[i]])
+    e = ends[int(np.argmax(ends @ ti))]
+    if float(e @ ti) < look:
+        r = -e / max(float(np.linalg.norm(e)), 1e-9)
+        cs, sn = math.cos(-sigma * cfg.follow_pivot_rad), math.sin(-sigma * cfg.follow_pivot_rad)
+        return WallFollowPlan("outward corner", e + d * np.array([cs * r[0] - sn * r[1], sn * r[0] + cs * r[1]]),
+                              ti.copy(), i)
+    return WallFollowPlan("along", (c[i] - d) * n[i] + look * ti, ti.copy(), i)
+
+
 class EscapePlanner:
     """The machine's model: conditions and per-state plans over a :class:`WorldModel`."""
 
@@ -100,6 +240,12 @@ class EscapePlanner:
         self.vantage: np.ndarray | None = None
         self.vantage_since_s = 0.0
         self.exit_id: int | None = None
+        self.empty_scans = 0                            # completed Scans that found no exit
+        self.follow_since_s = 0.0
+        self.follow_driven_m = 0.0
+        self.follow_last_xy: np.ndarray | None = None
+        self.follow_direction: np.ndarray | None = None  # odometry frame, unit; kept across entries
+        self.follow: WallFollowPlan | None = None        # this tick's wall-following plan (robot frame)
 
     # ----------------------------------------------------------------- conditions
     def exit_confirmed(self) -> bool:
@@ -133,6 +279,16 @@ class EscapePlanner:
         inside = along_corridor(c, self.wm.pose[:2]) > 0.0
         return inside and self.wm.clearances().front < self.cfg.dead_end_m
 
+    def looked_from_enough_places(self) -> bool:
+        """This completed Scan makes ``follow_after_scans`` Scans without an exit: no exit is
+        visible from anywhere the robot has looked (the empty Scans before it, plus this one)."""
+        return self.empty_scans + 1 >= self.cfg.follow_after_scans
+
+    def follow_budget_spent(self) -> bool:
+        """Follow_Wall has run ``follow_budget_s`` or driven ``follow_budget_m``."""
+        return (self.wm.now_s - self.follow_since_s >= self.cfg.follow_budget_s
+                or self.follow_driven_m >= self.cfg.follow_budget_m)
+
     def vantage_done(self) -> bool:
         """The vantage point is reached, or it took longer than ``vantage_timeout_s``."""
         if self.vantage is None:
@@ -147,6 +303,19 @@ class EscapePlanner:
             if c.ident == self.exit_id and not c.rejected:
                 return c
         return self.wm.exit()
+
+    def count_empty_scan(self) -> None:
+        """A Scan ended without an exit: one more place looked from."""
+        self.empty_scans += 1
+
+    def walls_robot(self) -> tuple[np.ndarray, np.ndarray]:
+        """The last scan's fitted wall segments (end points p0, p1) in the robot frame at the current pose."""
+        f = self.wm.features
+        if f is None or len(f.segments) == 0:
+            return np.zeros((0, 2)), np.zeros((0, 2))
+        seg = f.segments
+        return (odom_to_robot(robot_to_odom(seg.p0, self.wm.scan_pose), self.wm.pose),
+                odom_to_robot(robot_to_odom(seg.p1, self.wm.scan_pose), self.wm.pose))
 
     def reject_exit(self) -> None:
         """The chosen exit was a dead end: never choose it again."""
@@ -164,10 +333,15 @@ class EscapePlanner:
         c = self.wm.exit()
         self.exit_id = None if c is None else c.ident
 
-    def on_enter_Follow_Wall(self) -> None:
+    def on_enter_Go_To_Vantage_Point(self) -> None:
         seen = np.vstack(self.scan_seen) if self.scan_seen else np.zeros((0, 2))
         self.vantage = vantage_point(seen, self.wm.pose, self.cfg)
         self.vantage_since_s = self.wm.now_s
+
+    def on_enter_Follow_Wall(self) -> None:
+        self.follow_since_s = self.wm.now_s
+        self.follow_driven_m = 0.0
+        self.follow_last_xy = self.wm.pose[:2].copy()
 
     # ----------------------------------------------------------------- per-tick plans
     def plan(self) -> None:
@@ -190,8 +364,25 @@ class EscapePlanner:
         c = self.current_exit()
         self.wm.drive = DriveRequest(DriveState.DRIVE, target=far_point(c, self.cfg), centre=True)
 
-    def plan_Follow_Wall(self) -> None:
+    def plan_Go_To_Vantage_Point(self) -> None:
         self.wm.drive = DriveRequest(DriveState.DRIVE, target=self.vantage)
+
+    def plan_Follow_Wall(self) -> None:
+        """Set-point along the wall (:func:`follow_wall_setpoint`); no wall in view: rotate in place to find one
+        (the laser does not see behind)."""
+        here = self.wm.pose[:2]
+        if self.follow_last_xy is not None:
+            self.follow_driven_m += float(np.linalg.norm(here - self.follow_last_xy))
+        self.follow_last_xy = here.copy()
+        rot = rotation_matrix(self.wm.pose[2])
+        previous = None if self.follow_direction is None else rot.T @ self.follow_direction
+        self.follow = follow_wall_setpoint(*self.walls_robot(), self.cfg, previous)
+        if self.follow.target is None:
+            self.wm.drive = DriveRequest(DriveState.ROTATE,
+                                         rotate_rad_s=SIDE_SIGN[self.cfg.follow_side] * self.cfg.scan_rotate_rad_s)
+            return
+        self.follow_direction = rot @ self.follow.direction
+        self.wm.drive = DriveRequest(DriveState.DRIVE, target=robot_to_odom(self.follow.target, self.wm.pose))
 
     def plan_Finished(self) -> None:
         self.wm.drive = DriveRequest(DriveState.STOP)

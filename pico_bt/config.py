@@ -86,6 +86,10 @@ class SafetyConfig:
     blind_margin_rad: float = param(0.3, "rad", "motion closer than this to the blind zone counts as blind", lo=0.0)
     blind_speed_m_s: float = param(0.1, "m/s", "speed cap when moving into the unseen zone behind", lo=0.0)
     blind_distance_m: float = param(0.25, "m", "longest travel into the unseen zone before stopping", lo=0.0)
+    known_sector_rad: float = param(0.3, "rad", "half-width of the sector around the direction of motion that "
+                                    "must hold information (a reading or a no-return) in the last scan", lo=0.01)
+    min_known_fraction: float = param(0.25, "-", "translation stops when fewer of the last scan's beams in that "
+                                      "sector are known (NaN, spikes and self-hits are not)", lo=0.0, hi=1.0)
 
 
 @dataclass
@@ -117,7 +121,9 @@ class WatchdogConfig:
 
     scan_slow_s: float = param(0.15, "s", "scan age above which the robot slows down", lo=0.0)
     scan_stale_s: float = param(0.4, "s", "scan age above which the robot stops", lo=0.0)
-    min_valid_beams: int = param(100, "-", "a scan with fewer valid beams is a sensor fault", lo=1)
+    min_informative_beams: int = param(100, "-", "a scan with fewer informative beams is a sensor fault: "
+                                       "readings and no-returns (nothing within range: free space) count, "
+                                       "NaN and -inf do not", lo=1)
     standstill_window_s: float = param(6.0, "s", "window over which progress is checked (well under 30 s)",
                                        lo=0.5, hi=25.0)
     standstill_move_m: float = param(0.1, "m", "moving more than this within the window is progress", lo=0.0)
@@ -146,9 +152,32 @@ class EscapeConfig:
                                        lo=0.5)
     open_space_m: float = param(2.5, "m", "no wall within this in front or at the sides: open space", lo=0.1)
     dead_end_m: float = param(0.45, "m", "front clearance below this in the corridor: dead end", lo=0.0)
-    vantage_step_m: float = param(1.5, "m", "Follow_Wall: longest drive to a new vantage point", lo=0.1)
-    vantage_wall_m: float = param(0.7, "m", "Follow_Wall: stay this far from the wall ahead", lo=0.2)
-    vantage_timeout_s: float = param(10.0, "s", "Follow_Wall gives up on a vantage point after this", lo=0.5)
+    vantage_step_m: float = param(1.5, "m", "Go_To_Vantage_Point: longest drive to a new vantage point", lo=0.1)
+    vantage_wall_m: float = param(0.7, "m", "Go_To_Vantage_Point: stay this far from the wall ahead", lo=0.2)
+    vantage_timeout_s: float = param(10.0, "s", "Go_To_Vantage_Point gives up on a vantage point after this",
+                                     lo=0.5)
+    follow_after_scans: int = param(2, "-", "Follow_Wall after this many Scans found no exit (the start and "
+                                    "each vantage point count one)", lo=1)
+    follow_side: str = param("right", "-", "Follow_Wall keeps the followed wall on this side",
+                             choices=("right", "left"))
+    follow_distance_m: float = param(0.5, "m", "Follow_Wall: set distance to the followed wall", lo=0.25)
+    follow_lookahead_m: float = param(1.0, "m", "Follow_Wall: set-point this far ahead along the wall", lo=0.1)
+    follow_corner_m: float = param(1.2, "m", "Follow_Wall: a wall this close ahead on the path is an inward "
+                                   "corner: follow it next", lo=0.1)
+    follow_min_wall_m: float = param(0.3, "m", "Follow_Wall: shortest fitted segment that counts as a wall",
+                                     lo=0.0)
+    follow_max_turn_rad: float = param(2.0, "rad", "Follow_Wall: a wall whose direction turns more than this "
+                                       "from the current one is not taken (no turning back)", lo=0.0, hi=math.pi)
+    follow_pivot_rad: float = param(0.8, "rad", "Follow_Wall, outward corner: the set-point leads the robot by "
+                                    "this angle on the circle of set distance about the wall's end", lo=0.05,
+                                    hi=math.pi / 2)
+    follow_budget_s: float = param(60.0, "s", "Follow_Wall scans again after this long", lo=1.0)
+    follow_budget_m: float = param(25.0, "m", "Follow_Wall scans again after driving this far", lo=0.5)
+
+    def validate(self) -> str | None:
+        if self.follow_corner_m <= self.follow_distance_m:
+            return "follow_corner_m must exceed follow_distance_m"
+        return None
 
 
 @dataclass

@@ -2,13 +2,20 @@
 
 Each tick (:meth:`TreeController.tick`):
 
-1. odometry updates the pose; a new scan with enough valid beams goes
-   through perception into the world model (a scan with too few is a sensor
-   fault: recorded, not used; the world model keeps the age of the last good
-   scan, and the tree's sensor watchdog stops the robot when it is stale);
+1. odometry updates the pose; a new scan goes through perception into the
+   world model when it has at least ``min_informative_beams`` informative
+   beams: readings, and no-returns (the 2018 simulator's 0.0 for nothing
+   within range: open space is information). NaN and -inf are no
+   information: a scan with too few informative beams is a sensor fault,
+   recorded, not used. No scan at all this tick (None, e.g. a dropped scan)
+   is no fault: nothing new. Either way the world model keeps the age of
+   the last good scan, and the tree's sensor watchdog slows and then stops
+   the robot as it grows stale;
 2. the py_trees root ticks once and leaves its command in the world model
    (no command: stop);
-3. the command passes the motion limits (velocity caps, acceleration
+3. translation towards a direction in which the last good scan knows
+   nothing (:func:`stop_if_unknown_ahead`) is cut: never drive blind;
+4. the command passes the motion limits (velocity caps, acceleration
    limiter) and is returned.
 
 The tree is built by a strategy's ``build_tree(config, world_model)``; the
@@ -16,15 +23,17 @@ seed wall follower and the escape-room tree both run in this controller.
 """
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
 import py_trees
 
 from pico_bt import motion
-from pico_bt.config import ControllerConfig
+from pico_bt.config import ControllerConfig, SafetyConfig
 from pico_bt.io import LaserData, OdometryData
 from pico_bt.loop import Beliefs, Command
+from pico_bt.perception.scan import classify_ranges
 from pico_bt.perception.types import Features
 from pico_bt.worldmodel import WorldModel, robot_to_odom
 
@@ -32,14 +41,37 @@ TreeBuilder = Callable[[ControllerConfig, WorldModel], py_trees.behaviour.Behavi
 Perceive = Callable[[LaserData, object], Features]
 
 
-def count_valid_beams(laser: LaserData) -> int:
-    """Beams with a reading: finite and within [range_min, range_max]."""
-    r = np.asarray(laser.ranges, float)
-    return int(np.count_nonzero(np.isfinite(r) & (r >= laser.range_min) & (r <= laser.range_max)))
+def count_beams(laser: LaserData) -> tuple[int, int]:
+    """(readings, informative) beams of a scan: informative = readings + no-returns.
+
+    See :func:`pico_bt.perception.scan.classify_ranges`: a reading is finite
+    within ``[range_min, range_max]``; a no-return is +inf or finite outside
+    that window (nothing within range); NaN and -inf are neither.
+    """
+    reading, no_return = classify_ranges(laser.ranges, laser.range_min, laser.range_max)
+    n_read = int(np.count_nonzero(reading))
+    return n_read, n_read + int(np.count_nonzero(no_return))
+
+
+def stop_if_unknown_ahead(cmd: Command, wm: WorldModel, cfg: SafetyConfig) -> Command:
+    """``cmd`` without its translation when the last good scan knows too little in its direction.
+
+    With ``s = |(vx, vy)| > 0`` and bearing ``b = atan2(vy, vx)``: when
+    :meth:`WorldModel.known_fraction` ``(b, known_sector_rad)`` is below
+    ``min_known_fraction`` the translation is zeroed (rotation kept). A
+    direction outside the scan's field of view (None) is left to the safety
+    guard's blind-zone rule.
+    """
+    if math.hypot(cmd.vx, cmd.vy) < 1e-9:
+        return cmd
+    known = wm.known_fraction(math.atan2(cmd.vy, cmd.vx), cfg.known_sector_rad)
+    if known is None or known >= cfg.min_known_fraction:
+        return cmd
+    return Command(va=cmd.va, say=list(cmd.say))
 
 
 def _default_perceive(laser: LaserData, cfg: object) -> Features:
-    from pico_bt.perception.pipeline import extract_features  # perception is another engineer's part
+    from pico_bt.perception.pipeline import extract_features
     return extract_features(laser, cfg)
 
 
@@ -63,14 +95,15 @@ class TreeController:
         if odom is not None:
             wm.update_odometry(odom.x, odom.y, odom.a)
         if laser is not None:
-            n_valid = count_valid_beams(laser)
-            if n_valid >= self.config.watchdog.min_valid_beams:
-                wm.update_scan(self._perceive(laser, self.config.perception), n_valid)
+            n_read, n_info = count_beams(laser)
+            if n_info >= self.config.watchdog.min_informative_beams:
+                wm.update_scan(self._perceive(laser, self.config.perception), n_read)
             else:
-                wm.note_sensor_fault(f"scan has {n_valid} valid beams "
-                                     f"(< {self.config.watchdog.min_valid_beams})", n_valid)
+                wm.note_sensor_fault(f"scan has {n_info} informative beams "
+                                     f"(< {self.config.watchdog.min_informative_beams})", n_read)
         self.tree.tick()
         wanted = wm.command if wm.command is not None else Command()
+        wanted = stop_if_unknown_ahead(wanted, wm, self.config.safety)
         dt = 1.0 / self.config.loop.rate_hz if self._last_tick_s is None else now - self._last_tick_s
         self._last_tick_s = now
         sent = motion.limit(wanted, wm.previous_command, dt, self.config.motion)

@@ -214,8 +214,9 @@ class WorldModel:
     scan_pose: np.ndarray = field(default_factory=lambda: np.zeros(3))   # pose the features were seen from
     points_odom: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     last_good_scan_s: float | None = None
-    valid_beams: int = 0
-    sensor_fault: str = ""
+    valid_beams: int = 0            # readings in the last scan that arrived
+    sensor_fault: str = ""          # why the last scan that arrived was not used ("" if it was)
+    faulty_scans: int = 0           # scans that arrived but were unusable (too few informative beams)
     candidates: list[ExitCandidate] = field(default_factory=list)
     next_candidate_id: int = 0
     drive: DriveRequest = field(default_factory=DriveRequest)
@@ -265,9 +266,15 @@ class WorldModel:
             self.candidates, ga, gb, gn, self.scan_pose, self.cfg, self.next_candidate_id)
 
     def note_sensor_fault(self, why: str, valid_beams: int = 0) -> None:
-        """A scan arrived but is unusable (too few valid beams): keep the old one, let it age."""
+        """A scan arrived but is unusable (too few informative beams): keep the old one, let it age.
+
+        A scan that did not arrive at all (None) is no fault: there is simply
+        no new data, and :meth:`scan_age_s` grows until the watchdog slows and
+        then stops the robot.
+        """
         self.sensor_fault = why
         self.valid_beams = valid_beams
+        self.faulty_scans += 1
 
     # ----------------------------------------------------------------- queries
     @property
@@ -278,6 +285,31 @@ class WorldModel:
     def scan_age_s(self) -> float:
         """Seconds since the last good scan (inf if none yet)."""
         return np.inf if self.last_good_scan_s is None else self.now_s - self.last_good_scan_s
+
+    def known_fraction(self, bearing_rad: float, half_width_rad: float) -> float | None:
+        """Fraction of the last good scan's beams within ``half_width_rad`` of a robot-frame bearing that are known.
+
+        Known: a reading or a no-return (nothing within range, free space);
+        NaN, dropped spikes, self-hits are not. The bearing is carried into
+        the scan's frame by the turn since the scan, ``b_scan = b + a - a_scan``
+        (the translation since is ignored: it is small between scans). No
+        good scan yet: 0.0. None when fewer than half the sector's beams lie
+        inside the scan's field of view (motion there is the safety guard's
+        blind zone, not this question).
+        """
+        f = self.features
+        if f is None:
+            return 0.0
+        pts = f.points
+        if len(pts) < 2:
+            return 0.0
+        step = abs(float(pts.angles[1] - pts.angles[0])) or 1.0
+        rel = float(wrap_angle(bearing_rad + self.pose[2] - self.scan_pose[2]))
+        sel = np.abs(wrap_angle(pts.angles - rel)) <= half_width_rad
+        n = int(sel.sum())
+        if n < 0.5 * 2.0 * half_width_rad / step:
+            return None
+        return float(np.count_nonzero((pts.valid | pts.no_return)[sel])) / n
 
     def points_robot(self) -> np.ndarray:
         """The last good scan's valid points in the robot frame at the current pose (N, 2)."""

@@ -7,6 +7,7 @@ import pytest
 from fsm.escape import INITIAL, STATES, TRANSITIONS, EscapePlanner, build_machine, entry_point, far_point
 from pico_bt.config import ControllerConfig
 from pico_bt.worldmodel import DriveState, ExitCandidate, WorldModel, odom_to_robot
+from test_escape_follow_wall import wall_features
 from test_worldmodel import EXIT_AHEAD_LEFT, features, scan
 
 CFG = ControllerConfig()
@@ -72,18 +73,32 @@ def test_at_the_entry_point_traverses_to_far_down_the_corridor_axis():
     assert wm.drive.centre and np.allclose(wm.drive.target, [2.0 + CFG.escape.traverse_distance_m, 1.0])
 
 
-def test_no_gap_after_a_full_turn_follows_the_room_to_a_new_vantage_point():
-    wm = WorldModel(cfg=CFG.worldmodel)
-    p = planner(wm)
-    room = np.array([[3.0, y] for y in np.linspace(-2, 2, 40)] + [[-1.0, y] for y in np.linspace(-2, 2, 40)])
-    t, a = 0.0, 0.0
-    while p.state == "Scan" and t < 10.0:
+def scan_the_room(p: EscapePlanner, room: np.ndarray, walls: list, xy=(0.0, 0.0), t0: float = 0.0) -> float:
+    """Turn in place at ``xy`` (odometry frame) seeing ``room`` points and ``walls``, until Scan ends."""
+    wm, t, a = p.wm, t0, wm_heading(p)
+    while p.state == "Scan" and t < t0 + 10.0:
         wm.begin_tick(t)
-        wm.update_odometry(0.0, 0.0, a)
-        wm.update_scan(features(points=odom_to_robot(room, wm.pose)), 1000)
+        wm.update_odometry(xy[0], xy[1], a)
+        f = wall_features(walls, wm.pose)
+        f.points = features(points=odom_to_robot(room, wm.pose)).points
+        wm.update_scan(f, 1000)
         p.plan()
         t, a = t + 0.05, a + 0.06
-    assert p.state == "Follow_Wall"
+    return t
+
+
+def wm_heading(p: EscapePlanner) -> float:
+    return float(p.wm.pose[2])
+
+
+ROOM = np.array([[3.0, y] for y in np.linspace(-2, 2, 40)] + [[-1.0, y] for y in np.linspace(-2, 2, 40)])
+
+
+def test_no_gap_after_a_full_turn_goes_to_a_new_vantage_point():
+    wm = WorldModel(cfg=CFG.worldmodel)
+    p = planner(wm)
+    scan_the_room(p, ROOM, [])
+    assert p.state == "Go_To_Vantage_Point"
     assert wm.heading_unwrapped >= CFG.escape.scan_turn_rad - 0.06
     assert wm.drive.state is DriveState.DRIVE
     assert np.allclose(wm.drive.target, [1.0, 0.0], atol=0.3)          # the middle of what it saw
@@ -92,10 +107,33 @@ def test_no_gap_after_a_full_turn_follows_the_room_to_a_new_vantage_point():
 def test_vantage_reached_scans_again():
     wm = WorldModel(cfg=CFG.worldmodel)
     p = EscapePlanner(wm, CFG.escape, CFG.worldmodel)
-    build_machine(p).set_state("Follow_Wall", model=p)
+    build_machine(p).set_state("Go_To_Vantage_Point", model=p)
     p.vantage = np.array([0.05, 0.0])
     p.plan()
     assert p.state == "Scan"
+
+
+def test_two_scans_from_two_vantage_points_found_nothing_follows_the_nearest_wall_at_the_set_distance():
+    """No exit seen from the start nor from the vantage point: Follow_Wall, set-point along the nearest wall."""
+    assert CFG.escape.follow_after_scans == 2
+    corners = np.array([[-1.0, -1.5], [5.0, -1.5], [5.0, 2.5], [-1.0, 2.5]])     # no opening anywhere
+    walls = [(tuple(corners[k]), tuple(corners[(k + 1) % 4])) for k in range(4)]
+    room = np.vstack([np.linspace(corners[k], corners[(k + 1) % 4], 60) for k in range(4)])
+    wm = WorldModel(cfg=CFG.worldmodel)
+    p = planner(wm)
+    t = scan_the_room(p, room, walls)
+    assert p.state == "Go_To_Vantage_Point"                           # one place looked from: not yet
+    vantage = p.vantage.copy()
+    assert np.allclose(vantage, [2.0, 0.5], atol=0.1)
+    wm.begin_tick(t)
+    wm.update_odometry(*vantage, wm.pose[2])
+    p.plan()
+    assert p.state == "Scan"
+    scan_the_room(p, room, walls, xy=vantage, t0=t)
+    assert p.state == "Follow_Wall" and wm.drive.state is DriveState.DRIVE
+    # nearest wall y = -1.5 (2 m away); kept on the right, the robot follows it along +x
+    d, look = CFG.escape.follow_distance_m, CFG.escape.follow_lookahead_m
+    assert np.allclose(wm.drive.target, [vantage[0] + look, -1.5 + d], atol=1e-6)
 
 
 def test_dead_end_in_the_corridor_rejects_the_exit_and_scans_again():

@@ -47,7 +47,7 @@ def test_sparse_scan_is_a_sensor_fault_and_stops():
     for k in range(5):
         ctl.tick(good, odom(t=k * DT), k * DT)
     sparse = laser_from(scene.segments, (-1.0, 0.0, np.pi))
-    sparse.ranges[20:] = 0.0                                            # almost every beam lost
+    sparse.ranges[20:] = np.nan                                            # almost every beam lost (NaN: no information)
     t = 5 * DT
     for k in range(40):
         t += DT

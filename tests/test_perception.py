@@ -76,7 +76,10 @@ def test_invalid_ranges_are_masked_and_no_returns_told_apart_from_self_hits():
     idx = np.array(list(bad))
     assert not pts.valid[idx].any()
     assert np.isnan(pts.xy[idx]).all()
-    assert pts.no_return[[100, 200, 300, 400, 600]].all() and not pts.no_return[500]
+    # 0.0 (2018 sim), +inf, beyond range_max and below range_min: nothing there; NaN: no information;
+    # 0.1 m: the robot itself
+    assert pts.no_return[[100, 300, 400, 600]].all()
+    assert not pts.no_return[200] and not pts.no_return[500]
     assert not pts.valid[:CFG.edge_beams].any() and not pts.valid[-CFG.edge_beams:].any()
     assert pts.valid.sum() == 1000 - 2 * CFG.edge_beams - len(bad)
     # the message's angles are used: beam i at angle_min + i * angle_increment
@@ -92,7 +95,8 @@ def test_a_scan_with_no_reading_gives_empty_results(fill):
     f = extract_features(scan, CFG)
     assert len(f.segments) == len(f.nodes) == len(f.gaps) == 0
     assert f.segments.p0.shape == (0, 2) and f.nodes.xy.shape == (0, 2) and f.gaps.a.shape == (0, 2)
-    assert f.points.no_return[CFG.edge_beams:-CFG.edge_beams].all()
+    inner = f.points.no_return[CFG.edge_beams:-CFG.edge_beams]
+    assert inner.all() if np.isinf(fill) or fill == 0.0 or fill > 10.0 else not inner.any()
 
 
 # --- rooms -----------------------------------------------------------------------------------
@@ -216,6 +220,89 @@ def test_a_box_in_front_of_a_wall_hides_it_but_makes_no_gap():
     assert len(wall_ends) == 2
     assert all(f.nodes.kind[k] == NodeKind.OPEN and f.nodes.occluded[k] for k in wall_ends)
     assert len(f.gaps) == 0
+
+
+# --- sensor faults: NaN and spike beams ------------------------------------------------------
+
+def with_faults(scan, rng, nan_prob=0.05, spike_prob=0.01, self_hit_beams=5):
+    """The sim's faults on a scan: spikes (uniform in range), self-hits at both ends, then NaNs."""
+    r = scan.ranges.astype(np.float64)
+    n = len(r)
+    spike = rng.random(n) < spike_prob
+    r[spike] = rng.uniform(scan.range_min, scan.range_max, int(spike.sum()))
+    r[:self_hit_beams] = rng.uniform(0.05, 0.15, self_hit_beams)
+    r[n - self_hit_beams:] = rng.uniform(0.05, 0.15, self_hit_beams)
+    r[rng.random(n) < nan_prob] = np.nan
+    scan.ranges = r.astype(np.float32)
+    return scan
+
+
+def faulty_world_features(scene, pose, seed):
+    rng = np.random.default_rng(seed)
+    scan = with_faults(laser_from(scene.segments, pose, rng), rng)
+    return features_to_frame(extract_features(scan, CFG), pose)
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("pose", EXIT_POSES)
+def test_nan_and_spike_beams_leave_walls_corners_and_the_exit_intact(pose, seed):
+    scene = room_with_exit(1.0, room_w=5.0, room_h=4.0)
+    clean = world_features(scene, pose, seed=seed)
+    f = faulty_world_features(scene, pose, seed)
+    # one gap, the exit, where it is (no spurious gap from NaN holes or spikes)
+    assert len(f.gaps) == 1 and f.gaps.width[0] == pytest.approx(1.0, abs=WIDTH_TOL_M)
+    assert np.linalg.norm(np.stack([f.gaps.a[0], f.gaps.b[0]]) - scene.posts, axis=1).max() < POST_TOL_M
+    # walls are not chopped into pieces: (almost) the segments of the clean scan, each on a wall
+    assert abs(len(f.segments) - len(clean.segments)) <= 1
+    for p0, p1 in zip(f.segments.p0, f.segments.p1):
+        assert min(max(distance_to_segment(p0, w), distance_to_segment(p1, w)) for w in scene.segments) < 0.03
+    # every corner seen in the clean scan is found, within a few cm of the truth
+    truth = np.vstack([scene.corners, scene.posts])
+    for c in clean.nodes.xy[clean.nodes.kind != NodeKind.OPEN]:
+        found = f.nodes.xy[f.nodes.kind != NodeKind.OPEN]
+        assert len(found) and np.min(np.linalg.norm(found - c, axis=1)) < CORNER_TOL_M
+    for c in f.nodes.xy[f.nodes.kind != NodeKind.OPEN]:
+        assert np.min(np.linalg.norm(truth - c, axis=1)) < CORNER_TOL_M
+
+
+def test_a_lone_spike_is_dropped_and_its_wall_stays_one_segment():
+    scan = laser_from([[3.0, -3.0, 3.0, 3.0]], (0.0, 0.0, 0.0))
+    scan.ranges[500] = 1.0                       # a spike 2 m in front of the wall
+    scan.ranges[300] = np.nan
+    pts = scan_to_points(scan, CFG)
+    assert not pts.valid[500] and not pts.no_return[500]
+    f = extract_features(scan, CFG)
+    assert len(f.segments) == 1
+    assert f.segments.count[0] == pts.valid.sum()
+
+
+def test_two_spikes_around_a_wall_end_do_not_take_the_end_with_them():
+    # a wall ending at beam e, open space beyond; spikes on both sides of the last wall beam
+    scan = laser_from([[2.0, -3.0, 2.0, 0.0]], (0.0, 0.0, 0.0))
+    r = scan.ranges
+    e = int(np.flatnonzero(r > 0)[-1])
+    r[e - 1], r[e + 1] = 0.7, 5.0
+    pts = scan_to_points(scan, CFG)
+    assert pts.valid[e] and not pts.valid[e - 1] and not pts.valid[e + 1]
+
+
+def test_an_opening_full_of_nan_is_not_seen_through():
+    # NaN says nothing: an exit whose beams are all NaN is no gap (0.0, nothing there, would be)
+    scene = room_with_exit(1.0, room_w=5.0, room_h=4.0)
+    scan = laser_from(scene.segments, (0.0, 0.0, 0.0))
+    f = extract_features(scan, CFG)
+    ia, ib = int(f.gaps.ia[0]), int(f.gaps.ib[0])
+    scan.ranges[ia + 1:ib] = np.nan
+    assert len(extract_features(scan, CFG).gaps) == 0
+    scan.ranges[ia + 1:ib] = 0.0
+    assert len(extract_features(scan, CFG).gaps) == 1
+
+
+def test_outlier_removal_can_be_switched_off():
+    scan = laser_from([[3.0, -3.0, 3.0, 3.0]], (0.0, 0.0, 0.0))
+    scan.ranges[500] = 1.0
+    off = apply_overrides(CFG, {"drop_outliers": False})
+    assert scan_to_points(scan, off).valid[500] and not scan_to_points(scan, CFG).valid[500]
 
 
 # --- frames and config -----------------------------------------------------------------------

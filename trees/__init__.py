@@ -27,6 +27,9 @@ TASKS = ("escape-room", "hospital")
 def strategy_module(task: str, strategy: str = "default") -> ModuleType:
     """The module that builds ``strategy`` for ``task``; UserError if there is none."""
     key = (task, strategy)
+    if task not in {t for t, _ in STRATEGIES}:
+        raise UserError(f"task {task!r} has no controller yet (controllers exist for: "
+                        f"{', '.join(sorted({t for t, _ in STRATEGIES}))})")
     if key not in STRATEGIES:
         known = ", ".join(f"{t}/{s}" for t, s in STRATEGIES)
         raise UserError(f"no strategy {strategy!r} for task {task!r} (known: {known})")

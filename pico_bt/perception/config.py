@@ -31,6 +31,19 @@ class PerceptionConfig:
     edge_angle_margin_rad: float = param(
         0.0, "rad", "beams within this angle of either end of the scan are dropped too", lo=0.0)
 
+    # --- drop_outliers and bridging (unknown beams are not breaks) ------------------------
+    drop_outliers: bool = param(
+        True, "-", "a valid beam whose range agrees with neither neighbour (a spike) is dropped")
+    outlier_residual_m: float = param(
+        0.04, "m", "a valid beam between two neighbours on one surface is a spike when its range is off "
+        "their chord by more than outlier_residual_m + outlier_residual_rel * r (keep it below the "
+        "split threshold; the laser's own noise makes up to twice its amplitude)", lo=0.0)
+    outlier_residual_rel: float = param(
+        0.005, "-", "relative part of the outlier residual threshold (per metre of range)", lo=0.0)
+    bridge_max_beams: int = param(
+        3, "beams", "a run of at most this many unknown beams (NaN, dropped spikes) inside a wall "
+        "is bridged, not a break; also how far the outlier test looks past them for a neighbour", lo=0)
+
     # --- split_and_merge --------------------------------------------------------------------
     jump_abs_m: float = param(
         0.15, "m", "a range jump between neighbouring beams breaks a run when "

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from pico_bt.perception.config import PerceptionConfig
+from pico_bt.perception.scan import known_neighbours
 from pico_bt.perception.segments import beam_links
 from pico_bt.perception.types import Gaps, NodeKind, Nodes, ScanPoints, Segments
 
@@ -77,19 +78,20 @@ def corner_candidates(segments: Segments, cfg: PerceptionConfig) -> tuple[np.nda
 
 
 def _beyond_is_occluded(points: ScanPoints, end_beam: np.ndarray, out_beam: np.ndarray) -> np.ndarray:
-    """For segment ends at ``end_beam`` whose next beam outward is ``out_beam``: is what lies beyond hidden?
+    """For segment ends at ``end_beam`` whose beam beyond is ``out_beam`` (-1: none): is what lies beyond hidden?
 
-    Hidden (True) when the outward beam is off the scan (edge of the field of
-    view), invalid without being a no-return (the robot itself, the dropped far
-    ends), or valid and nearer than the end. Not hidden (False) when it got no
-    return or ends farther: the wall really stops there, as seen from here.
+    The beam beyond is the nearest *known* one outward (valid or no-return),
+    past at most ``bridge_max_beams`` unknown beams (a NaN next to a wall end
+    says nothing, see :func:`pico_bt.perception.scan.known_neighbours`).
+    Hidden (True) when there is none (the edge of the field of view, the
+    robot itself, the dropped far ends, a long run of unknown beams) or it is
+    valid and nearer than the end. Not hidden (False) when it got no return
+    or ends farther: the wall really stops there, as seen from here.
     """
-    n = len(points)
-    on_scan = (out_beam >= 0) & (out_beam < n)
-    ob = np.clip(out_beam, 0, max(n - 1, 0))
-    valid_out = points.valid[ob] & on_scan
-    nearer = points.ranges[ob] < points.ranges[end_beam]
-    return ~on_scan | (valid_out & nearer) | (~valid_out & ~points.no_return[ob])
+    found = out_beam >= 0
+    ob = np.where(found, out_beam, 0)
+    nearer = points.valid[ob] & (points.ranges[ob] < points.ranges[end_beam])
+    return ~found | nearer
 
 
 def find_nodes(segments: Segments, points: ScanPoints, cfg: PerceptionConfig) -> Nodes:
@@ -99,14 +101,16 @@ def find_nodes(segments: Segments, points: ScanPoints, cfg: PerceptionConfig) ->
       :func:`corner_candidates` for the test and the cross-product definition
       of the two kinds.
     * Neighbouring segments that are not a corner but follow each other with
-      no break between their facing ends (no invalid beam, no range jump: one
+      no break between their facing ends (no no-return, no range jump: one
       unbroken run, e.g. a bent wall) are joined: no node.
     * Every other segment end is OPEN: beyond it the scan jumps in range, is
       invalid, or leaves the field of view. ``occluded`` is False when the
-      beam just beyond the end reaches farther or gets no return (the wall
-      ends or turns away: a post candidate), True when it is nearer (an object
-      in front hides the rest of the wall), invalid for another reason (the
-      robot itself) or off the scan (edge of view): the wall may go on there.
+      known beam just beyond the end (unknown beams, NaN or dropped spikes,
+      skipped: at most ``bridge_max_beams``) reaches farther or gets no return
+      (the wall ends or turns away: a post candidate), True when it is nearer
+      (an object in front hides the rest of the wall) or there is none (the
+      robot itself, the edge of view, a long run of unknown beams): the wall
+      may go on there.
     """
     m = len(segments)
     if m == 0:
@@ -127,9 +131,11 @@ def find_nodes(segments: Segments, points: ScanPoints, cfg: PerceptionConfig) ->
     end = [np.zeros(open_p0.sum(), dtype=int), np.ones(is_corner.sum(), dtype=int),
            np.ones(open_p1.sum(), dtype=int)]
     beam = [segments.i0[open_p0], segments.i1[:-1][is_corner], segments.i1[open_p1]]
-    occl = [_beyond_is_occluded(points, segments.i0[open_p0], segments.i0[open_p0] - 1),
+    prev, nxt = known_neighbours(points.valid | points.no_return, cfg.bridge_max_beams)
+    i0, i1 = segments.i0[open_p0], segments.i1[open_p1]
+    occl = [_beyond_is_occluded(points, i0, prev[i0]),
             np.zeros(is_corner.sum(), dtype=bool),
-            _beyond_is_occluded(points, segments.i1[open_p1], segments.i1[open_p1] + 1)]
+            _beyond_is_occluded(points, i1, nxt[i1])]
     beam_a = np.concatenate(beam)
     # stable sort by beam; at a shared beam a p1 end (end=1) precedes the next segment's p0
     order = np.lexsort((-np.concatenate(end), beam_a))

@@ -1,4 +1,18 @@
-"""Stage 1: a laser message -> points in the robot frame, with a validity mask."""
+"""Stage 1: a laser message -> points in the robot frame, with a validity mask.
+
+Two steps, as in laser_line_extraction's pipeline before the split:
+
+1. :func:`classify_ranges` / :func:`filter_ranges` (filter ranges): every beam
+   is a *reading* (a range within limits), a *no-return* (nothing within
+   range: free space as far as the laser knows) or *unknown* (NaN, -inf, the
+   robot itself, the dropped far ends: no information either way);
+2. :func:`drop_outliers` (drop outliers): a reading that agrees in range with
+   neither neighbour, or lies off the line its neighbours span, is a spike
+   and becomes unknown.
+
+Unknown beams are not breaks in a wall: split-and-merge bridges short runs of
+them (:func:`pico_bt.perception.segments.beam_links`).
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -8,8 +22,26 @@ from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.types import ScanPoints
 
 
-def scan_to_points(laser: LaserData, cfg: PerceptionConfig) -> ScanPoints:
-    """Polar scan -> Cartesian points in the robot frame (x forward, y left) [m].
+def classify_ranges(ranges: np.ndarray, range_min: float, range_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """(reading, no_return) masks of raw ranges [m], by the laser's own limits.
+
+    * reading: finite and ``range_min <= r <= range_max``;
+    * no-return: ``+inf``, finite below ``range_min`` (the 2018 simulator's
+      0.0 for "nothing within 10 m") or above ``range_max`` (later simulators):
+      the beam went out and found nothing, which is evidence of free space;
+    * neither: NaN and ``-inf`` (REP 117: an erroneous or too-close
+      measurement): no information at all.
+    """
+    r = np.asarray(ranges, dtype=np.float64)
+    finite = np.isfinite(r)
+    with np.errstate(invalid="ignore"):
+        reading = finite & (r >= range_min) & (r <= range_max)
+        no_return = (finite & ~reading) | (r == np.inf)
+    return reading, no_return
+
+
+def filter_ranges(laser: LaserData, cfg: PerceptionConfig) -> ScanPoints:
+    """Polar scan -> Cartesian points in the robot frame (x forward, y left) [m], no outlier removal.
 
     Beam ``i`` points at ``phi_i = angle_min + i * angle_increment`` (the
     message's own angles); a valid beam of range ``r_i`` gives
@@ -18,19 +50,18 @@ def scan_to_points(laser: LaserData, cfg: PerceptionConfig) -> ScanPoints:
     A beam is valid when its range is finite and
     ``max(range_min + range_min_margin_m, self_hit_m) <= r <= range_max - range_max_margin_m``
     and it lies at least ``edge_beams`` beams and ``edge_angle_margin_rad`` from
-    either end of the scan. Ranges that are not finite, below ``range_min`` (the
-    2018 simulator's 0.0) or above the upper limit are ``no_return``: nothing
-    within range. Ranges under ``self_hit_m`` are the robot itself: neither.
+    either end of the scan. ``no_return`` (nothing within range) marks +inf
+    and finite ranges below ``range_min + range_min_margin_m`` or above
+    ``range_max - range_max_margin_m``. NaN and -inf are neither (unknown), and
+    so are ranges under ``self_hit_m`` (the robot itself) and the edge beams.
     """
     r = np.asarray(laser.ranges, dtype=np.float64)
     n = len(r)
     phi = laser.angle_min + laser.angle_increment * np.arange(n, dtype=np.float64)
-    finite = np.isfinite(r)
-    r_lo = laser.range_min + cfg.range_min_margin_m
-    r_hi = laser.range_max - cfg.range_max_margin_m
+    reading, no_return = classify_ranges(r, laser.range_min + cfg.range_min_margin_m,
+                                         laser.range_max - cfg.range_max_margin_m)
     with np.errstate(invalid="ignore"):
-        no_return = ~finite | (r < r_lo) | (r > r_hi)
-        self_hit = ~no_return & (r < cfg.self_hit_m)
+        self_hit = reading & (r < cfg.self_hit_m)
     inside = np.zeros(n, dtype=bool)
     k = cfg.edge_beams
     if n > 2 * k:
@@ -38,8 +69,102 @@ def scan_to_points(laser: LaserData, cfg: PerceptionConfig) -> ScanPoints:
     if cfg.edge_angle_margin_rad > 0.0 and n:
         lo, hi = min(phi[0], phi[-1]), max(phi[0], phi[-1])
         inside &= (phi >= lo + cfg.edge_angle_margin_rad) & (phi <= hi - cfg.edge_angle_margin_rad)
-    valid = ~no_return & ~self_hit & inside
+    valid = reading & ~self_hit & inside
     no_return &= inside
     rv = np.where(valid, r, np.nan)
     xy = np.column_stack([rv * np.cos(phi), rv * np.sin(phi)])
     return ScanPoints(ranges=r, angles=phi, xy=xy, valid=valid, no_return=no_return)
+
+
+def known_neighbours(known: np.ndarray, reach: int) -> tuple[np.ndarray, np.ndarray]:
+    """For each beam, the nearest known beam before and after it, at most ``reach`` unknown beams away.
+
+    ``prev[i]`` is the largest ``j < i`` with ``known[j]`` and ``i - j - 1 <= reach``
+    (-1 if none), ``next[i]`` the smallest ``j > i`` likewise (-1 if none).
+    Vectorised with running maxima/minima of the known indices.
+    """
+    n = len(known)
+    idx = np.arange(n)
+    last = np.maximum.accumulate(np.where(known, idx, -1))           # last known at or before i
+    prev = np.concatenate([[-1], last[:-1]])
+    first = np.minimum.accumulate(np.where(known, idx, n)[::-1])[::-1]  # first known at or after i
+    nxt = np.concatenate([first[1:], [n]])
+    prev = np.where((prev >= 0) & (idx - prev - 1 <= reach), prev, -1)
+    nxt = np.where((nxt < n) & (nxt - idx - 1 <= reach), nxt, -1)
+    return prev, nxt
+
+
+def jump_threshold(r_a: np.ndarray, r_b: np.ndarray, cfg: PerceptionConfig) -> np.ndarray:
+    """Largest range difference between two beams of one surface: ``jump_abs_m + jump_rel * min(r_a, r_b)`` [m]."""
+    return cfg.jump_abs_m + cfg.jump_rel * np.minimum(r_a, r_b)
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """z of the 2-D cross product, row-wise."""
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def drop_outliers(points: ScanPoints, cfg: PerceptionConfig) -> ScanPoints:
+    """Spikes out: a valid beam its neighbours do not vouch for becomes unknown.
+
+    The neighbours ``a < i < b`` of beam ``i`` are the nearest *known* beams
+    on either side (valid or no-return; unknown beams, e.g. NaN, are skipped,
+    at most ``bridge_max_beams`` of them, see :func:`known_neighbours`). Two
+    valid beams agree when ``|r_i - r_j| <= jump_abs_m + jump_rel * min(r_i, r_j)``
+    (:func:`jump_threshold`); a no-return or a missing neighbour never agrees.
+    A valid beam ``i`` is an outlier when
+
+    * it agrees with neither neighbour: a spike far off the wall, or a lone
+      return in open space (no segment could use it, but it would fake a
+      range jump, hide a wall end or block an opening); or
+    * its neighbours agree with each other (one surface runs past ``i``) and
+      its range is off the chord ``p_a p_b`` along its own beam by more than
+      ``outlier_residual_m + outlier_residual_rel * r_i``: a spike that
+      landed near the wall, which would otherwise make split-and-merge cut
+      the wall there. Along beam ``u_i = (cos phi_i, sin phi_i)`` the chord
+      lies at ``r_hat = cross(p_a, p_b) / cross(u_i, p_b - p_a)``.
+
+    The test runs twice: the suspects of the first pass are judged again
+    with neighbours taken among the non-suspects (two spikes around a true
+    wall end make that end look lonely at first). Outliers are marked
+    neither valid nor no-return, with NaN points, like a NaN beam.
+    """
+    if not cfg.drop_outliers or len(points) < 3:
+        return points
+    r, xy, n = points.ranges, points.xy, len(points)
+
+    def suspicious(v: np.ndarray, i: np.ndarray) -> np.ndarray:
+        """Which beams ``i`` (valid) their neighbours, taken among the valid beams ``v``, do not vouch for."""
+        prev, nxt = known_neighbours(v | points.no_return, cfg.bridge_max_beams)
+        pa, pb = prev[i], nxt[i]
+        a, b = np.maximum(pa, 0), np.maximum(pb, 0)
+        ri, ra, rb = r[i], r[a], r[b]
+        has_a, has_b = (pa >= 0) & v[a], (pb >= 0) & v[b]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            agree_a = has_a & (np.abs(ri - ra) <= jump_threshold(ri, ra, cfg))
+            agree_b = has_b & (np.abs(ri - rb) <= jump_threshold(ri, rb, cfg))
+            one_surface = has_a & has_b & (np.abs(rb - ra) <= jump_threshold(ra, rb, cfg))
+            u = xy[i] / ri[:, None]                                  # beam direction (cos phi, sin phi)
+            r_hat = _cross(xy[a], xy[b]) / _cross(u, xy[b] - xy[a])
+            off = np.abs(ri - r_hat) > cfg.outlier_residual_m + cfg.outlier_residual_rel * ri
+        return (~agree_a & ~agree_b) | (one_surface & off)
+
+    v = points.valid
+    idx = np.flatnonzero(v)
+    suspect = idx[suspicious(v, idx)]
+    if len(suspect) == 0:
+        return points
+    v_rest = v.copy()
+    v_rest[suspect] = False
+    outlier = np.zeros(n, dtype=bool)
+    outlier[suspect[suspicious(v_rest, suspect)]] = True
+    valid = v & ~outlier
+    xy = points.xy.copy()
+    xy[outlier] = np.nan
+    return ScanPoints(ranges=points.ranges, angles=points.angles, xy=xy, valid=valid,
+                      no_return=points.no_return.copy())
+
+
+def scan_to_points(laser: LaserData, cfg: PerceptionConfig) -> ScanPoints:
+    """Filter ranges (:func:`filter_ranges`), then drop outliers (:func:`drop_outliers`)."""
+    return drop_outliers(filter_ranges(laser, cfg), cfg)

@@ -1,7 +1,7 @@
 """Stage 2: points -> wall segments by split-and-merge with total-least-squares fits.
 
-Reads as its stages: :func:`find_runs` (break at invalid beams and range
-jumps), :func:`split_run` (recursive split at the point farthest from the
+Reads as its stages: :func:`find_runs` (break at range jumps and no-returns,
+bridge short runs of unknown beams), :func:`split_run` (recursive split at the point farthest from the
 chord), :func:`fit_lines` (TLS fit of every piece at once), :func:`merge_collinear`
 (join neighbouring pieces of one wall), then a length/point-count filter.
 
@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from pico_bt.perception.config import PerceptionConfig
+from pico_bt.perception.scan import jump_threshold
 from pico_bt.perception.types import ScanPoints, Segments
 
 #: below this a chord or a direction is degenerate [m]
@@ -93,16 +94,35 @@ class _Moments:
 def beam_links(points: ScanPoints, cfg: PerceptionConfig) -> np.ndarray:
     """(N-1,) bool: beam ``i`` and beam ``i + 1`` belong to one unbroken run.
 
-    True when both are valid and
-    ``|r_{i+1} - r_i| <= jump_abs_m + jump_rel * min(r_i, r_{i+1})`` (no range jump).
+    Consecutive valid beams ``j < k`` (every beam between them invalid) are
+    linked when
+
+    * at most ``bridge_max_beams`` beams lie between them and none of those is
+      a no-return (unknown beams, NaN or a dropped spike, say nothing about
+      the wall: they are bridged; a no-return is seen open space: a break), and
+    * ``|r_k - r_j| <= jump_abs_m + jump_rel * min(r_j, r_k)`` (no range jump).
+
+    A link ``j -> k`` sets every entry ``j .. k-1``, so a bridged unknown beam
+    lies inside its run. Vectorised: the links over the valid beams are
+    painted onto the beams with a difference array.
     """
     v, r = points.valid, points.ranges
-    if len(r) < 2:
+    n = len(r)
+    if n < 2:
         return np.zeros(0, dtype=bool)
+    idx = np.flatnonzero(v)
+    if len(idx) < 2:
+        return np.zeros(n - 1, dtype=bool)
+    j, k = idx[:-1], idx[1:]
+    noret = np.concatenate([[0], np.cumsum(points.no_return)])     # noret[i]: no-returns before beam i
+    between_free = noret[k] == noret[j + 1]                           # no no-return strictly between
     with np.errstate(invalid="ignore"):
-        dr = np.abs(np.diff(r))
-        thr = cfg.jump_abs_m + cfg.jump_rel * np.minimum(r[:-1], r[1:])
-        return v[:-1] & v[1:] & (dr <= thr)
+        close = np.abs(r[k] - r[j]) <= jump_threshold(r[j], r[k], cfg)
+    ok = (k - j - 1 <= cfg.bridge_max_beams) & between_free & close
+    paint = np.zeros(n + 1, dtype=int)
+    paint[j[ok]] += 1              # the j are distinct, so are the k: plain fancy indexing adds once each
+    paint[k[ok]] -= 1
+    return np.cumsum(paint)[:n - 1] > 0
 
 
 def find_runs(points: ScanPoints, cfg: PerceptionConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -118,7 +138,7 @@ def find_runs(points: ScanPoints, cfg: PerceptionConfig) -> tuple[np.ndarray, np
 
 def split_run(xy: np.ndarray, ranges: np.ndarray, i0: int, i1: int,
               cfg: PerceptionConfig) -> list[tuple[int, int]]:
-    """Recursive split of one run ``[i0, i1]`` of valid beams into straight pieces.
+    """Recursive split of one run ``[i0, i1]`` (valid beams, and bridged unknown ones) into straight pieces.
 
     A piece ``[a, b]`` splits at ``k = argmax_k d_k``, the point farthest from
     the chord ``p_a p_b``, when ``d_k > split_base_m + split_per_m * r_k``
@@ -142,6 +162,7 @@ def split_run(xy: np.ndarray, ranges: np.ndarray, i0: int, i1: int,
             d = np.hypot(q[:, 0], q[:, 1])
         else:
             d = np.abs(e[0] * q[:, 1] - e[1] * q[:, 0]) / length
+        d = np.where(np.isnan(d), -1.0, d)           # bridged unknown beams are never split points
         k = int(np.argmax(d))
         kk = a + 1 + k
         if d[k] > cfg.split_base_m + cfg.split_per_m * ranges[kk]:
@@ -209,7 +230,8 @@ def _select(segs: Segments, keep: np.ndarray) -> Segments:
 def split_and_merge(points: ScanPoints, cfg: PerceptionConfig) -> Segments:
     """Wall segments of a scan, in beam order (robot frame).
 
-    1. runs of valid beams, broken at range jumps (:func:`find_runs`);
+    1. runs of valid beams, broken at range jumps and no-returns, bridging short
+       runs of unknown beams (:func:`find_runs`);
     2. recursive split of each run at the point farthest from its chord (:func:`split_run`);
     3. TLS fit of every piece (:func:`fit_line`, batched through prefix sums);
     4. pieces with fewer than ``min_points`` points are dropped (no reliable direction);

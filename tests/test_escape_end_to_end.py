@@ -1,0 +1,39 @@
+"""Short whole runs: the controller in the simulator, noise and drift on, as a user runs it.
+
+The 100-room sweep is a benchmark (``pico bench escape-room``); these are a few rooms.
+"""
+from __future__ import annotations
+
+import pytest
+
+from pico_cli.configs import load_configs
+from pico_cli.run import RunRequest, run_task
+from sim.generate import generate_escape_room
+from sim.lowerbound import escape_lower_bound
+
+
+def run(world, seed: int, strategy: str = "default") -> dict:
+    return run_task(RunRequest(task="escape-room", configs=load_configs(None), world=world, seed=seed,
+                               strategy=strategy, out_dir=None))
+
+
+def test_default_strategy_escapes_the_builtin_room_without_touching_a_wall():
+    report = run(None, seed=0)
+    assert report["outcome"] == "finished" and report["bumps"] == 0, report
+    assert report["max_standstill_s"] < 10.0
+
+
+@pytest.mark.parametrize("seed", [7, 42])
+def test_default_strategy_escapes_generated_rooms_near_the_lower_bound(seed):
+    world = generate_escape_room(seed)
+    report = run(world, seed=seed)
+    assert report["outcome"] == "finished" and report["bumps"] == 0, report
+    assert report["sim_time_s"] < 2.0 * escape_lower_bound(world), report
+
+
+def test_seed_strategy_runs_to_an_outcome_and_the_report_says_which():
+    """The 2018 wall follower is a baseline: it may bump (that is what we measure), never crash."""
+    report = run(generate_escape_room(3), seed=3, strategy="seed")
+    assert report["outcome"] in {"finished", "bumped", "stalled", "timeout"}
+    assert report["success"] == (report["outcome"] == "finished")
+    assert report["ticks"] > 0

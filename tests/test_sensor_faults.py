@@ -1,0 +1,156 @@
+"""Sensor faults as scenarios: missing scans, NaN beams, spikes and open space, from one tick to whole runs.
+
+The rule: a sensor fault makes the robot slow down or stop safely, never
+crash or drive blind; open space (beams that return nothing within range)
+is information, not a fault.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pico_bt.config import ControllerConfig
+from pico_bt.controller import count_beams, stop_if_unknown_ahead
+from pico_bt.io import OdometryData
+from pico_bt.loop import Command
+from pico_bt.params import apply_overrides
+from pico_bt.perception.pipeline import extract_features
+from pico_bt.worldmodel import WorldModel
+from pico_cli.configs import load_configs
+from pico_cli.run import RunRequest, run_task
+from scenes import laser_from, room_with_exit
+from sim.generate import generate_escape_room
+from trees.escape import build_controller
+
+DT = 0.05
+#: the faults of sim/presets/faults.toml
+FAULTS = {"drop_scan_prob": 0.3, "nan_prob": 0.05, "spike_prob": 0.01, "self_hit_beams": 5}
+
+
+def odom(x=0.0, y=0.0, a=0.0, t=0.0) -> OdometryData:
+    return OdometryData(x, y, a, t)
+
+
+def speed(cmd: Command) -> float:
+    return math.hypot(cmd.vx, cmd.vy)
+
+
+def drive_towards_exit(ctl, ticks: int, rng=None) -> tuple[float, Command]:
+    """Tick ``ctl`` on good scans from the room's centre, facing its exit; returns (time, last command)."""
+    scene = room_with_exit(width_m=1.0, exit_side="east")
+    cmd = Command()
+    for k in range(ticks):
+        cmd = ctl.tick(laser_from(scene.segments, (0.0, 0.0, 0.0), rng), odom(t=k * DT), k * DT)
+    return ticks * DT, cmd
+
+
+# --- counting beams: what is information ----------------------------------------------------------
+
+def test_no_returns_are_information_and_nan_is_not():
+    scan = laser_from(np.zeros((0, 4)), (0.0, 0.0, 0.0))          # open space: every beam reads 0.0
+    assert count_beams(scan) == (0, 1000)
+    scan.ranges[:] = np.nan
+    assert count_beams(scan) == (0, 0)
+    scan.ranges[:500] = np.inf                                      # REP 117: +inf is no return, -inf is not
+    scan.ranges[500:] = -np.inf
+    assert count_beams(scan) == (0, 500)
+
+
+# --- one controller, tick by tick -----------------------------------------------------------------
+
+def test_an_all_nan_scan_is_a_fault_and_the_robot_stops():
+    ctl = build_controller(ControllerConfig())
+    t, moving = drive_towards_exit(ctl, 30)
+    assert speed(moving) > 0.05                                      # it was driving to the exit
+    bad = laser_from(room_with_exit().segments, (0.0, 0.0, 0.0))
+    bad.ranges[:] = np.nan
+    cmd = moving
+    for k in range(20):
+        t += DT
+        cmd = ctl.tick(bad, odom(t=t), t)
+    assert "informative" in ctl.world_model.sensor_fault
+    assert (cmd.vx, cmd.vy, cmd.va) == (0.0, 0.0, 0.0)
+
+
+def test_missing_scans_are_no_data_first_a_slow_down_then_a_stop():
+    cfg = ControllerConfig()
+    ctl = build_controller(cfg)
+    t, moving = drive_towards_exit(ctl, 30)
+    assert speed(moving) > 0.05
+    seen = []
+    for k in range(20):
+        t += DT
+        cmd = ctl.tick(None, odom(t=t), t)
+        seen.append((ctl.world_model.scan_age_s(), speed(cmd), abs(cmd.va)))
+    assert ctl.world_model.sensor_fault == ""                      # a dropped scan is not a fault
+    first = seen[0]
+    assert first[0] <= cfg.watchdog.scan_slow_s and first[1] > 0.0   # one missing scan: keeps going
+    # past scan_slow_s the speed only falls (slow-down, then braking at the base's decel limit) ...
+    after = [s for age, s, va in seen if age > cfg.watchdog.scan_slow_s]
+    assert after and all(b <= a + 1e-9 for a, b in zip(after, after[1:]))
+    # ... to a full stop once stale and braked: stale + v / decel
+    brake_s = cfg.watchdog.scan_stale_s + first[1] / cfg.motion.decel_m_s2 + DT
+    assert all(s == 0.0 and va == 0.0 for age, s, va in seen if age > brake_s)
+    assert seen[-1][0] > brake_s
+
+
+def test_open_space_is_no_fault_and_the_robot_keeps_looking_around():
+    ctl = build_controller(ControllerConfig())
+    open_space = laser_from(np.zeros((0, 4)), (0.0, 0.0, 0.0))
+    cmd = Command()
+    for k in range(20):
+        cmd = ctl.tick(open_space, odom(t=k * DT), k * DT)
+    wm = ctl.world_model
+    assert wm.sensor_fault == "" and wm.scan_age_s() == 0.0 and wm.speed_scale == 1.0
+    assert abs(cmd.va) > 0.3                                        # Scan: rotating, not held by the watchdog
+
+
+def test_no_translation_towards_a_sector_the_last_scan_knows_nothing_about():
+    cfg = ControllerConfig()
+    wm = WorldModel(cfg=cfg.worldmodel, watchdog=cfg.watchdog)
+    scan = laser_from(room_with_exit().segments, (0.0, 0.0, 0.0))
+    scan.ranges[400:600] = np.nan                                   # -0.4 .. +0.4 rad: nothing known
+    wm.update_scan(extract_features(scan, cfg.perception), 800)
+    ahead = stop_if_unknown_ahead(Command(vx=0.3, va=0.2), wm, cfg.safety)
+    assert (ahead.vx, ahead.vy, ahead.va) == (0.0, 0.0, 0.2)        # translation cut, rotation kept
+    aside = stop_if_unknown_ahead(Command(vx=0.2, vy=0.2), wm, cfg.safety)   # 45 deg left: known
+    assert (aside.vx, aside.vy) == (0.2, 0.2)
+    # having turned 1 rad left since the scan, "ahead" is the known part of the scan
+    wm.update_odometry(0.0, 0.0, 1.0)
+    assert stop_if_unknown_ahead(Command(vx=0.3), wm, cfg.safety).vx == 0.3
+    # open space ahead (no return) is known: free to drive
+    scan.ranges[400:600] = 0.0
+    wm.update_odometry(0.0, 0.0, 0.0)
+    wm.update_scan(extract_features(scan, cfg.perception), 800)
+    assert stop_if_unknown_ahead(Command(vx=0.3), wm, cfg.safety).vx == 0.3
+
+
+def test_nan_and_spikes_in_every_scan_do_not_stop_the_drive_to_the_exit():
+    ctl = build_controller(ControllerConfig())
+    scene = room_with_exit(width_m=1.0, exit_side="east")
+    rng = np.random.default_rng(4)
+    cmd = Command()
+    for k in range(40):
+        scan = laser_from(scene.segments, (0.0, 0.0, 0.0), rng)
+        r = scan.ranges
+        spikes = rng.random(len(r)) < 0.01
+        r[spikes] = rng.uniform(0.01, 10.0, int(spikes.sum()))
+        r[rng.random(len(r)) < 0.05] = np.nan
+        cmd = ctl.tick(scan, odom(t=k * DT), k * DT)
+    wm = ctl.world_model
+    assert wm.sensor_fault == "" and wm.exit() is not None
+    assert wm.planning_state == "Go_To_Exit" and cmd.vx > 0.05
+
+
+# --- whole runs with the faults preset ------------------------------------------------------------
+
+@pytest.mark.parametrize("seed", [1, 4, 9])
+def test_generated_escape_rooms_are_escaped_with_sensor_faults_on(seed):
+    configs = load_configs(None)
+    configs.sim = apply_overrides(configs.sim, {"faults": FAULTS})
+    report = run_task(RunRequest(task="escape-room", configs=configs, world=generate_escape_room(seed),
+                                 seed=seed, pictures=False))
+    assert report["outcome"] == "finished", report
+    assert report["bumps"] == 0
