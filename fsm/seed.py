@@ -50,6 +50,8 @@ from dataclasses import dataclass
 
 from transitions import Machine
 
+from fsm.declare import make_machine
+
 #: the one trigger, fired once per control tick
 TRIGGER = "step"
 
@@ -134,11 +136,4 @@ def build_machine(model: WallFlags, graph: bool = False) -> Machine:
     With ``graph=True`` it is a ``transitions.extensions.GraphMachine`` (pygraphviz
     engine, conditions on the edges) built from the same declaration.
     """
-    kwargs = dict(model=model, states=STATES, transitions=TRANSITIONS, initial=INITIAL,
-                  auto_transitions=False, ignore_invalid_triggers=True)
-    if graph:
-        from transitions.extensions import GraphMachine
-
-        return GraphMachine(**kwargs, title="seed wall follower (2018)", show_conditions=True,
-                            graph_engine="pygraphviz")
-    return Machine(**kwargs)
+    return make_machine(model, STATES, TRANSITIONS, INITIAL, "seed wall follower (2018)", graph)

@@ -10,28 +10,15 @@ Frames: robot frame x forward, y left; angles counter-clockwise [rad].
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from pico_bt.params import apply_overrides, param, section
+from pico_bt.perception.config import PerceptionConfig
 
 #: PICO's hardware velocity caps (emc.md): |vx|, |vy| [m/s] and |va| [rad/s].
 PICO_MAX_TRANSLATION_M_S = 0.5
 PICO_MAX_ROTATION_RAD_S = 1.2
-
-
-def _perception_config() -> Any:
-    """The perception section, imported lazily so this module loads without it."""
-    try:
-        from pico_bt.perception.config import PerceptionConfig
-    except ImportError:  # perception not written yet: an empty section
-        return _NoPerceptionConfig()
-    return PerceptionConfig()
-
-
-@dataclass
-class _NoPerceptionConfig:
-    """Placeholder while pico_bt.perception.config does not exist."""
 
 
 @dataclass
@@ -209,7 +196,7 @@ class ControllerConfig:
     """Every tunable of the controller, one section per part."""
 
     loop: LoopConfig = section(LoopConfig)
-    perception: Any = field(default_factory=_perception_config)
+    perception: PerceptionConfig = section(PerceptionConfig)
     worldmodel: WorldModelConfig = section(WorldModelConfig)
     motion: MotionConfig = section(MotionConfig)
     safety: SafetyConfig = section(SafetyConfig)

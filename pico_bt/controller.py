@@ -13,9 +13,9 @@ Each tick (:meth:`TreeController.tick`):
    the robot as it grows stale;
 2. the py_trees root ticks once and leaves its command in the world model
    (no command: stop);
-3. translation towards a direction in which the last good scan knows
-   nothing (:func:`stop_if_unknown_ahead`) is cut: never drive blind;
-4. the command passes the motion limits (velocity caps, acceleration
+   (the tree's safety guard has the last word on it, and cuts translation
+   towards directions the last good scan knows nothing about);
+3. the command passes the motion limits (velocity caps, acceleration
    limiter) and is returned.
 
 The tree is built by a strategy's ``build_tree(config, world_model)``; the
@@ -23,14 +23,13 @@ seed wall follower and the escape-room tree both run in this controller.
 """
 from __future__ import annotations
 
-import math
 from typing import Callable
 
 import numpy as np
 import py_trees
 
 from pico_bt import motion
-from pico_bt.config import ControllerConfig, SafetyConfig
+from pico_bt.config import ControllerConfig
 from pico_bt.io import LaserData, OdometryData
 from pico_bt.loop import Beliefs, Command
 from pico_bt.perception.scan import classify_ranges
@@ -51,23 +50,6 @@ def count_beams(laser: LaserData) -> tuple[int, int]:
     reading, no_return = classify_ranges(laser.ranges, laser.range_min, laser.range_max)
     n_read = int(np.count_nonzero(reading))
     return n_read, n_read + int(np.count_nonzero(no_return))
-
-
-def stop_if_unknown_ahead(cmd: Command, wm: WorldModel, cfg: SafetyConfig) -> Command:
-    """``cmd`` without its translation when the last good scan knows too little in its direction.
-
-    With ``s = |(vx, vy)| > 0`` and bearing ``b = atan2(vy, vx)``: when
-    :meth:`WorldModel.known_fraction` ``(b, known_sector_rad)`` is below
-    ``min_known_fraction`` the translation is zeroed (rotation kept). A
-    direction outside the scan's field of view (None) is left to the safety
-    guard's blind-zone rule.
-    """
-    if math.hypot(cmd.vx, cmd.vy) < 1e-9:
-        return cmd
-    known = wm.known_fraction(math.atan2(cmd.vy, cmd.vx), cfg.known_sector_rad)
-    if known is None or known >= cfg.min_known_fraction:
-        return cmd
-    return Command(va=cmd.va, say=list(cmd.say))
 
 
 def _default_perceive(laser: LaserData, cfg: object) -> Features:
@@ -103,7 +85,6 @@ class TreeController:
                                      f"(< {self.config.watchdog.min_informative_beams})", n_read)
         self.tree.tick()
         wanted = wm.command if wm.command is not None else Command()
-        wanted = stop_if_unknown_ahead(wanted, wm, self.config.safety)
         dt = 1.0 / self.config.loop.rate_hz if self._last_tick_s is None else now - self._last_tick_s
         self._last_tick_s = now
         sent = motion.limit(wanted, wm.previous_command, dt, self.config.motion)

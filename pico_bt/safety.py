@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -113,3 +114,23 @@ def guard(cmd: Command, points: np.ndarray, cfg: SafetyConfig, brake_m_s2: float
         action = "slowed"
     return Command(vx=cmd.vx * scale, vy=cmd.vy * scale, va=cmd.va, say=list(cmd.say)), \
         Verdict(action, free, scale)
+
+
+def stop_if_unknown_ahead(cmd: Command, known_fraction: Callable[[float, float], float | None],
+                          cfg: SafetyConfig) -> Command:
+    """``cmd`` without its translation when the last good scan knows too little in its direction.
+
+    With ``s = |(vx, vy)| > 0`` and bearing ``b = atan2(vy, vx)``: when
+    ``known_fraction(b, known_sector_rad)`` (the share of the last good scan's
+    beams within ``known_sector_rad`` of ``b`` that told something, see
+    :meth:`pico_bt.worldmodel.WorldModel.known_fraction`) is below
+    ``min_known_fraction`` the translation is zeroed (rotation kept). A
+    direction outside the scan's field of view (None) is left to the safety
+    guard's blind-zone rule.
+    """
+    if math.hypot(cmd.vx, cmd.vy) < 1e-9:
+        return cmd
+    known = known_fraction(math.atan2(cmd.vy, cmd.vx), cfg.known_sector_rad)
+    if known is None or known >= cfg.min_known_fraction:
+        return cmd
+    return Command(va=cmd.va, say=list(cmd.say))

@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from fsm.escape import (EscapePlanner, build_machine, entry_point, follow_wall_setpoint, ray_hits,
-                        segment_distances, wall_lines)
+from fsm.escape import EscapePlanner, build_machine, entry_point
 from pico_bt.config import ControllerConfig
 from pico_bt.perception.types import Features, Gaps, Nodes, ScanPoints, Segments
 from pico_bt.worldmodel import DriveState, ExitCandidate, WorldModel, odom_to_robot, robot_to_odom
+from pico_bt.wallfollow import follow_wall_setpoint, ray_hits, segment_distances, wall_lines
 
 CFG = ControllerConfig()
 ESC = CFG.escape

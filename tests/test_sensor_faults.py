@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from pico_bt.config import ControllerConfig
-from pico_bt.controller import count_beams, stop_if_unknown_ahead
+from pico_bt.controller import count_beams
+from pico_bt.safety import stop_if_unknown_ahead
 from pico_bt.io import OdometryData
 from pico_bt.loop import Command
 from pico_bt.params import apply_overrides
@@ -113,18 +114,18 @@ def test_no_translation_towards_a_sector_the_last_scan_knows_nothing_about():
     scan = laser_from(room_with_exit().segments, (0.0, 0.0, 0.0))
     scan.ranges[400:600] = np.nan                                   # -0.4 .. +0.4 rad: nothing known
     wm.update_scan(extract_features(scan, cfg.perception), 800)
-    ahead = stop_if_unknown_ahead(Command(vx=0.3, va=0.2), wm, cfg.safety)
+    ahead = stop_if_unknown_ahead(Command(vx=0.3, va=0.2), wm.known_fraction, cfg.safety)
     assert (ahead.vx, ahead.vy, ahead.va) == (0.0, 0.0, 0.2)        # translation cut, rotation kept
-    aside = stop_if_unknown_ahead(Command(vx=0.2, vy=0.2), wm, cfg.safety)   # 45 deg left: known
+    aside = stop_if_unknown_ahead(Command(vx=0.2, vy=0.2), wm.known_fraction, cfg.safety)   # 45 deg left: known
     assert (aside.vx, aside.vy) == (0.2, 0.2)
     # having turned 1 rad left since the scan, "ahead" is the known part of the scan
     wm.update_odometry(0.0, 0.0, 1.0)
-    assert stop_if_unknown_ahead(Command(vx=0.3), wm, cfg.safety).vx == 0.3
+    assert stop_if_unknown_ahead(Command(vx=0.3), wm.known_fraction, cfg.safety).vx == 0.3
     # open space ahead (no return) is known: free to drive
     scan.ranges[400:600] = 0.0
     wm.update_odometry(0.0, 0.0, 0.0)
     wm.update_scan(extract_features(scan, cfg.perception), 800)
-    assert stop_if_unknown_ahead(Command(vx=0.3), wm, cfg.safety).vx == 0.3
+    assert stop_if_unknown_ahead(Command(vx=0.3), wm.known_fraction, cfg.safety).vx == 0.3
 
 
 def test_nan_and_spikes_in_every_scan_do_not_stop_the_drive_to_the_exit():

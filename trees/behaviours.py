@@ -210,8 +210,10 @@ class Drive(WorldModelBehaviour):
 class SafetyGuard(WorldModelBehaviour):
     """Filter the tick's final command through the swept-footprint check (:func:`pico_bt.safety.guard`).
 
-    Reads ``world_model.command`` (None: stop), ``points_robot()`` and
-    ``blind_travel_m``; writes the safe ``world_model.command`` and updates
+    First cuts translation towards a direction the last good scan knows
+    nothing about (:func:`pico_bt.safety.stop_if_unknown_ahead`): never drive
+    blind. Reads ``world_model.command`` (None: stop), ``points_robot()``,
+    ``known_fraction()`` and ``blind_travel_m``; writes the safe ``world_model.command`` and updates
     ``blind_travel_m`` (distance driven into the unseen zone). Always RUNNING:
     it never ends and never yields.
     """
@@ -219,6 +221,7 @@ class SafetyGuard(WorldModelBehaviour):
     def update(self) -> Status:
         wm, sc = self.wm, self.config.safety
         cmd = wm.command if wm.command is not None else Command()
+        cmd = safety.stop_if_unknown_ahead(cmd, wm.known_fraction, sc)
         safe, verdict = safety.guard(cmd, wm.points_robot(), sc, self.config.motion.decel_m_s2, wm.blind_travel_m)
         dt = 1.0 / self.config.loop.rate_hz
         speed = math.hypot(safe.vx, safe.vy)
