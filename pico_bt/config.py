@@ -192,6 +192,39 @@ class SeedConfig:
 
 
 @dataclass
+class EstimationConfig:
+    """The pose filter (pico_bt.estimation): an EKF fusing odometry with poses from matched corner landmarks."""
+
+    enabled: bool = param(True, "-", "fuse corner landmarks into the pose (false: the pose is raw odometry)")
+    trans_noise_m2_per_m: float = param(0.002, "m^2/m", "process noise: variance of each translation "
+                                        "component per metre driven", lo=0.0)
+    rot_noise_rad2_per_rad: float = param(0.001, "rad^2/rad", "process noise: heading variance per radian "
+                                          "turned", lo=0.0)
+    rot_noise_rad2_per_m: float = param(0.0005, "rad^2/m", "process noise: heading variance per metre driven",
+                                        lo=0.0)
+    initial_sigma_m: float = param(0.001, "m", "standard deviation of the start position (the frame's origin)",
+                                   lo=1e-6)
+    initial_sigma_rad: float = param(0.001, "rad", "standard deviation of the start heading", lo=1e-6)
+    max_node_range_m: float = param(5.0, "m", "corner nodes farther than this are not used as landmarks", lo=0.1)
+    associate_gate_m: float = param(0.3, "m", "a corner matches a landmark of its kind this close to where "
+                                    "the estimate predicts it", lo=0.01)
+    confirm_sightings: int = param(5, "-", "consistent sightings that confirm (and freeze) a landmark", lo=1)
+    forget_scans: int = param(20, "-", "a tentative landmark not seen for this many scans is forgotten", lo=1)
+    max_landmarks: int = param(40, "-", "largest number of landmarks kept", lo=3)
+    drop_misfits: int = param(5, "-", "a landmark that is the outlier of this many pose fits is dropped", lo=1)
+    min_matches: int = param(3, "-", "matched confirmed landmarks needed for a pose measurement", lo=3)
+    min_spread_m: float = param(0.0, "m", "matched corners whose smaller principal spread is below this are "
+                                "nearly collinear: no measurement (0: off; a rigid fit, unlike the seed's "
+                                "affine one, is well posed for collinear corners)", lo=0.0)
+    point_sigma_m: float = param(0.03, "m", "smallest standard deviation of a matched corner (corner and "
+                                 "landmark noise): floor of the fit's residual", lo=1e-4)
+    max_fit_rms_m: float = param(0.08, "m", "a rigid fit with a larger RMS residual drops its worst match, "
+                                 "or is no measurement", lo=0.001)
+    gate_chi2: float = param(11.34, "-", "Mahalanobis gate on the pose innovation, d^2 = y^T S^-1 y "
+                             "(chi-square, 3 dof: 11.34 is 99 %)", lo=0.0)
+
+
+@dataclass
 class ControllerConfig:
     """Every tunable of the controller, one section per part."""
 
@@ -203,6 +236,7 @@ class ControllerConfig:
     watchdog: WatchdogConfig = section(WatchdogConfig)
     escape: EscapeConfig = section(EscapeConfig)
     seed: SeedConfig = section(SeedConfig)
+    estimation: EstimationConfig = section(EstimationConfig)
 
 
 def load_controller_config(overrides: dict[str, Any] | None = None) -> ControllerConfig:

@@ -30,6 +30,7 @@ import py_trees
 
 from pico_bt import motion
 from pico_bt.config import ControllerConfig
+from pico_bt.estimation import CornerLocaliser
 from pico_bt.io import LaserData, OdometryData
 from pico_bt.loop import Beliefs, Command
 from pico_bt.perception.scan import classify_ranges
@@ -63,7 +64,8 @@ class TreeController:
     def __init__(self, config: ControllerConfig, build_tree: TreeBuilder,
                  perceive: Perceive | None = None) -> None:
         self.config = config
-        self.world_model = WorldModel(cfg=config.worldmodel, watchdog=config.watchdog)
+        localiser = CornerLocaliser(config.estimation) if config.estimation.enabled else None
+        self.world_model = WorldModel(cfg=config.worldmodel, watchdog=config.watchdog, localiser=localiser)
         self.root = build_tree(config, self.world_model)
         self.tree = py_trees.trees.BehaviourTree(self.root)
         self.tree.setup()
@@ -92,7 +94,11 @@ class TreeController:
         return sent
 
     def beliefs(self) -> Beliefs:
-        """Segments, nodes and gaps of the last scan and the tracked exit, target and state (odometry frame)."""
+        """Segments, nodes and gaps of the last scan and the tracked exit, target and state.
+
+        All in the odometry (start) frame, placed with ``world_model.pose``: the EKF estimate when
+        ``estimation.enabled``, raw odometry otherwise.
+        """
         wm = self.world_model
         b = Beliefs(pose=tuple(float(v) for v in wm.pose), state=wm.planning_state)
         f = wm.features

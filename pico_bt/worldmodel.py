@@ -7,6 +7,10 @@ tree's behaviours write the command of this tick.
 
 Frames: ``pose`` and everything named ``*_odom`` are in the odometry frame
 (origin at the start pose); ``features`` is in the robot frame at scan time.
+With a ``localiser`` (:class:`pico_bt.estimation.CornerLocaliser`),
+``pose`` is its EKF estimate, in that same start frame, and raw odometry
+stays available as ``odom_pose``; everything kept in the frame (exit
+candidates, targets, scan points) is placed with the estimate.
 """
 from __future__ import annotations
 
@@ -17,6 +21,7 @@ from enum import Enum
 import numpy as np
 
 from pico_bt.config import WatchdogConfig, WorldModelConfig
+from pico_bt.estimation import CornerLocaliser, odometry_increment
 from pico_bt.loop import Command
 from pico_bt.perception.types import Features
 
@@ -208,7 +213,9 @@ class WorldModel:
     cfg: WorldModelConfig = field(default_factory=WorldModelConfig)
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
     now_s: float = 0.0
-    pose: np.ndarray = field(default_factory=lambda: np.zeros(3))        # odometry (x, y, a)
+    pose: np.ndarray = field(default_factory=lambda: np.zeros(3))        # estimate (x, y, a): odometry if no localiser
+    odom_pose: np.ndarray = field(default_factory=lambda: np.zeros(3))   # raw odometry (x, y, a)
+    localiser: CornerLocaliser | None = None                             # None: pose is raw odometry
     have_odometry: bool = False
     features: Features | None = None                                      # robot frame at scan time
     scan_pose: np.ndarray = field(default_factory=lambda: np.zeros(3))   # pose the features were seen from
@@ -237,20 +244,36 @@ class WorldModel:
         self.command = None
 
     def update_odometry(self, x: float, y: float, a: float) -> None:
-        """New odometry [m, m, rad]; keeps the pose history for the standstill watchdog."""
-        if self.have_odometry:
-            self._a_unwrapped += float(wrap_angle(a - self.pose[2]))
+        """New odometry [m, m, rad]; keeps the pose history for the standstill watchdog.
+
+        With a localiser, the increment since the last odometry predicts the
+        estimate (the first odometry starts it) and ``pose`` is the estimate.
+        """
+        odom = np.array([x, y, a], float)
+        if self.localiser is not None:
+            if self.have_odometry:
+                self.localiser.predict(odometry_increment(self.odom_pose, odom))
+            else:
+                self.localiser.reset(odom)
+            self._set_pose(self.localiser.pose)
         else:
-            self._a_unwrapped = a
-        self.pose = np.array([x, y, a], float)
+            self._set_pose(odom)
+        self.odom_pose = odom
         self.have_odometry = True
+        x, y = float(self.pose[0]), float(self.pose[1])
         self.history.append((self.now_s, x, y, self._a_unwrapped))
         horizon = self.now_s - 2 * self.watchdog.standstill_window_s
         while self.history and self.history[0][0] < horizon:
             self.history.popleft()
 
     def update_scan(self, features: Features, valid_beams: int) -> None:
-        """A good scan's features (robot frame, seen from the current pose): track the exit."""
+        """A good scan's features (robot frame, seen from the current pose): track the exit.
+
+        With a localiser, the scan's corner nodes first correct the estimate.
+        """
+        if self.localiser is not None and self.have_odometry:
+            self.localiser.observe(features.nodes.xy, features.nodes.kind)
+            self._set_pose(self.localiser.pose)
         self.features = features
         self.scan_pose = self.pose.copy()
         self.valid_beams = valid_beams
@@ -264,6 +287,15 @@ class WorldModel:
         ga, gb, gn = gap_arrays_to_odom(g.a[width_ok], g.b[width_ok], g.inward[width_ok], self.scan_pose)
         self.candidates, self.next_candidate_id = track_gaps(
             self.candidates, ga, gb, gn, self.scan_pose, self.cfg, self.next_candidate_id)
+
+    def _set_pose(self, new: np.ndarray) -> None:
+        """``pose <- new``, with the turn added to the unwrapped heading (the first pose starts it)."""
+        new = np.asarray(new, float)
+        if self.have_odometry:
+            self._a_unwrapped += float(wrap_angle(new[2] - self.pose[2]))
+        else:
+            self._a_unwrapped = float(new[2])
+        self.pose = new
 
     def note_sensor_fault(self, why: str, valid_beams: int = 0) -> None:
         """A scan arrived but is unusable (too few informative beams): keep the old one, let it age.

@@ -92,8 +92,10 @@ def print_table(summaries: dict[str, dict], seeds: range, stream=sys.stdout) -> 
         cells = ["-" if s[c] is None else str(s[c]) for c in cols]
         print(f"{name:10s} " + " ".join(f"{c:>12s}" for c in cells), file=stream)
     for name, s in summaries.items():
-        if s["failed_seeds"]:
-            print(f"{name}: not finished on seeds {s['failed_seeds']}", file=stream)
+        failed = s["failed_seeds"]
+        if failed:
+            shown = ", ".join(map(str, failed[:12])) + (f", ... ({len(failed)} in all)" if len(failed) > 12 else "")
+            print(f"{name}: not finished on seeds {shown}", file=stream)
 
 
 def bench_escape_room(seeds: range, strategies: list[str], jobs: int, config: str | None,

@@ -1,0 +1,390 @@
+"""Pose estimation: an EKF fusing odometry increments with poses from matched corner landmarks.
+
+The 2018 design's "two hypotheses" (odometry, and the pose from three matched
+corner nodes) made one filter. The state is the robot pose ``x = (x, y, a)``
+in the odometry frame (origin and heading of the start pose, where odometry
+starts), so the estimate and raw odometry are comparable and everything the
+world model keeps in the odometry frame stays valid.
+
+* predict: each odometry increment ``u = (dx, dy, da)``, measured in the
+  previous robot frame, moves the pose by :func:`motion_model`; the
+  covariance by ``P <- F P F^T + Q`` with ``F = jacob_f(x, u)`` and ``Q`` from
+  :func:`process_noise` (variance growing with the distance and the turn);
+* update: the corners of a scan are matched to the landmark map
+  (:mod:`pico_bt.landmarks`); with at least ``min_matches`` matches the
+  least-squares rigid transform (:func:`rigid_transform_2d`) from the robot
+  frame into the map frame *is* a pose measurement ``z = (t_x, t_y, angle R)``,
+  ``H = I``, with covariance :func:`fit_covariance`. It is gated by its
+  Mahalanobis distance before it is fused.
+
+The seed computed the transform as a 3x3 affine inverse from exactly three
+nodes; an affine map admits shear and scale and amplifies noise. The rigid fit
+takes any number >= 3 and has exactly the three degrees of freedom of a pose.
+
+The filter itself is filterpy's :class:`~filterpy.kalman.ExtendedKalmanFilter`
+with ``predict_x`` replaced by the motion model (as filterpy's docs suggest
+for a nonlinear prediction), ``F`` and ``Q`` set before each predict, and the
+angle residual wrapped.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+
+from pico_bt.config import EstimationConfig
+from pico_bt.landmarks import LandmarkMap, associate, landmark_nodes, update_map
+
+
+def wrap(a: float | np.ndarray) -> float | np.ndarray:
+    """Angle wrapped into [-pi, pi)."""
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def _rot(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s], [s, c]])
+
+
+# --------------------------------------------------------------------------- motion
+def motion_model(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Pose composition ``x (+) u``: the increment ``u = (dx, dy, da)`` is in the previous robot frame::
+
+        x' = x + cos(a) dx - sin(a) dy
+        y' = y + sin(a) dx + cos(a) dy
+        a' = wrap(a + da)
+    """
+    x = np.asarray(x, float).reshape(3)
+    u = np.asarray(u, float).reshape(3)
+    c, s = np.cos(x[2]), np.sin(x[2])
+    return np.array([x[0] + c * u[0] - s * u[1], x[1] + s * u[0] + c * u[1], float(wrap(x[2] + u[2]))])
+
+
+def jacob_f(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``F = d motion_model / d x`` at ``(x, u)``::
+
+            [ 1  0  -sin(a) dx - cos(a) dy ]
+        F = [ 0  1   cos(a) dx - sin(a) dy ]
+            [ 0  0   1                     ]
+    """
+    a = float(np.asarray(x, float).reshape(3)[2])
+    dx, dy = np.asarray(u, float).reshape(3)[:2]
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, -s * dx - c * dy],
+                     [0.0, 1.0, c * dx - s * dy],
+                     [0.0, 0.0, 1.0]])
+
+
+def jacob_u(x: np.ndarray) -> np.ndarray:
+    """``G = d motion_model / d u`` at ``x``: the increment rotated into the odometry frame::
+
+            [ cos a  -sin a  0 ]
+        G = [ sin a   cos a  0 ]
+            [ 0       0      1 ]
+    """
+    a = float(np.asarray(x, float).reshape(3)[2])
+    g = np.eye(3)
+    g[:2, :2] = _rot(a)
+    return g
+
+
+def process_noise(x: np.ndarray, u: np.ndarray, cfg: EstimationConfig) -> np.ndarray:
+    """``Q = G M G^T``: the increment's noise ``M`` (robot frame) carried into the odometry frame.
+
+    With ``d = |(dx, dy)|`` and the variances growing linearly with the
+    motion (so that the sum over many small increments does not depend on the
+    odometry rate)::
+
+        M = diag(k_t d, k_t d, k_ra |da| + k_rt d)
+
+    ``k_t`` = ``trans_noise_m2_per_m``, ``k_ra`` = ``rot_noise_rad2_per_rad``,
+    ``k_rt`` = ``rot_noise_rad2_per_m``. Standing still adds no noise.
+    """
+    u = np.asarray(u, float).reshape(3)
+    d = float(np.hypot(u[0], u[1]))
+    m = np.diag([cfg.trans_noise_m2_per_m * d, cfg.trans_noise_m2_per_m * d,
+                 cfg.rot_noise_rad2_per_rad * abs(float(u[2])) + cfg.rot_noise_rad2_per_m * d])
+    g = jacob_u(x)
+    return g @ m @ g.T
+
+
+def odometry_increment(prev: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """The increment ``u`` with ``motion_model(prev, u) = new`` (the inverse of the composition)::
+
+        (dx, dy) = R(a_prev)^T (p_new - p_prev),   da = wrap(a_new - a_prev)
+    """
+    prev = np.asarray(prev, float).reshape(3)
+    new = np.asarray(new, float).reshape(3)
+    d = _rot(prev[2]).T @ (new[:2] - prev[:2])
+    return np.array([d[0], d[1], float(wrap(new[2] - prev[2]))])
+
+
+# --------------------------------------------------------------------------- pose from matched points
+def rigid_transform_2d(src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """The least-squares rotation and translation ``dst ~ R src + t`` of matched rows (N >= 3, 2).
+
+    Kabsch/Umeyama without scale, in 2D. With the centroids ``s0``, ``d0``,
+    the centred points ``p_i = src_i - s0``, ``q_i = dst_i - d0`` and their
+    cross-covariance ``H = sum p_i q_i^T``, the rotation that maximises
+    ``sum q_i . R p_i`` has the angle::
+
+        theta = atan2(H_xy - H_yx, H_xx + H_yy) = atan2(sum p_i x q_i, sum p_i . q_i)
+
+    (the 2D closed form of ``R = V diag(1, det V U^T) U^T`` from the SVD of
+    ``H``: always a proper rotation, never a reflection); then
+    ``t = d0 - R s0``. ``rms = sqrt(mean |R src_i + t - dst_i|^2)`` [m].
+    Raises ValueError for fewer than three pairs or mismatched shapes.
+    """
+    src = np.asarray(src, float)
+    dst = np.asarray(dst, float)
+    if src.ndim != 2 or src.shape[1] != 2 or src.shape != dst.shape:
+        raise ValueError(f"rigid_transform_2d: need two (N, 2) arrays of equal shape, got {src.shape}, {dst.shape}")
+    if len(src) < 3:
+        raise ValueError(f"rigid_transform_2d: need at least 3 matched points, got {len(src)}")
+    s0, d0 = src.mean(axis=0), dst.mean(axis=0)
+    p, q = src - s0, dst - d0
+    h = p.T @ q
+    theta = np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+    r = _rot(theta)
+    t = d0 - r @ s0
+    res = src @ r.T + t - dst
+    return r, t, float(np.sqrt(np.mean(np.sum(res * res, axis=1))))
+
+
+def principal_spread(points: np.ndarray) -> float:
+    """The smaller principal standard deviation [m] of points (N, 2): 0 for collinear points.
+
+    ``sqrt(lambda_min(C))`` with ``C = (1/N) sum (p_i - p0)(p_i - p0)^T``.
+    """
+    p = np.asarray(points, float)
+    c = np.cov(p.T, bias=True) if len(p) > 1 else np.zeros((2, 2))
+    return float(np.sqrt(max(np.linalg.eigvalsh(c)[0], 0.0)))
+
+
+def fit_covariance(src: np.ndarray, r: np.ndarray, rms: float, cfg: EstimationConfig) -> np.ndarray:
+    """Covariance (3, 3) of the pose ``z = (t, theta)`` from :func:`rigid_transform_2d`.
+
+    Model ``dst_i = R src_i + t + e_i``, ``e_i ~ N(0, s^2 I)``. The per-point
+    variance is the fit's residual variance, unbiased for 3 fitted parameters
+    over ``2N`` coordinates and floored by ``point_sigma_m`` (landmark and
+    corner noise)::
+
+        s^2 = max(rms^2 2N / (2N - 3), sigma_p^2)
+        var(theta) = s^2 / sum |src_i - s0|^2
+
+    ``t = d0 - R(theta) s0``, so with ``q = d(R s0)/d theta = (-(R s0)_y, (R s0)_x)``
+    and the mean independent of the rotation::
+
+        cov(t) = s^2 / N I + var(theta) q q^T,   cov(t, theta) = -var(theta) q
+    """
+    src = np.asarray(src, float)
+    n = len(src)
+    s2 = max(rms * rms * 2 * n / (2 * n - 3), cfg.point_sigma_m ** 2)
+    s0 = src.mean(axis=0)
+    var_a = s2 / max(float(np.sum((src - s0) ** 2)), 1e-12)
+    rs0 = r @ s0
+    q = np.array([-rs0[1], rs0[0]])
+    cov = np.zeros((3, 3))
+    cov[:2, :2] = s2 / n * np.eye(2) + var_a * np.outer(q, q)
+    cov[:2, 2] = cov[2, :2] = -var_a * q
+    cov[2, 2] = var_a
+    return cov
+
+
+def pose_residual(z: np.ndarray, hx: np.ndarray) -> np.ndarray:
+    """``z - h(x)`` for poses (3, 1), the angle wrapped into [-pi, pi)."""
+    y = np.asarray(z, float) - np.asarray(hx, float)
+    y[2] = wrap(y[2])
+    return y
+
+
+# --------------------------------------------------------------------------- the filter
+class _PoseFilter(ExtendedKalmanFilter):
+    """filterpy's EKF with the state prediction replaced by :func:`motion_model`."""
+
+    def predict_x(self, u=0) -> None:
+        self.x = motion_model(self.x[:, 0], u).reshape(3, 1)
+
+
+def _identity_h(x: np.ndarray) -> np.ndarray:
+    return np.eye(3)
+
+
+def _pose_h(x: np.ndarray) -> np.ndarray:
+    return x
+
+
+class Ekf:
+    """The pose filter: odometry increments predict, pose measurements (``H = I``) update, gated.
+
+    State (3,) and covariance (3, 3) in the odometry frame [m, m, rad].
+    """
+
+    def __init__(self, cfg: EstimationConfig, x0: np.ndarray | None = None) -> None:
+        self.cfg = cfg
+        self.f = _PoseFilter(dim_x=3, dim_z=3)
+        self.reset(np.zeros(3) if x0 is None else x0)
+        self.last_d2: float | None = None
+
+    def reset(self, x0: np.ndarray) -> None:
+        """Start at ``x0`` with the initial uncertainty (``initial_sigma_m``, ``initial_sigma_rad``)."""
+        self.f.x = np.asarray(x0, float).reshape(3, 1).copy()
+        self.f.P = np.diag([self.cfg.initial_sigma_m ** 2, self.cfg.initial_sigma_m ** 2,
+                            self.cfg.initial_sigma_rad ** 2])
+
+    @property
+    def x(self) -> np.ndarray:
+        """The pose estimate (x, y, a) [m, m, rad]."""
+        return self.f.x[:, 0].copy()
+
+    @property
+    def P(self) -> np.ndarray:
+        """Its covariance (3, 3)."""
+        return self.f.P.copy()
+
+    def predict(self, u: np.ndarray) -> None:
+        """``x <- motion_model(x, u)``, ``P <- F P F^T + Q`` (``F``, ``Q`` at the prior ``x``)."""
+        u = np.asarray(u, float).reshape(3)
+        x = self.f.x[:, 0]
+        self.f.F = jacob_f(x, u)
+        self.f.Q = process_noise(x, u, self.cfg)
+        self.f.predict(u=u)
+
+    def mahalanobis2(self, z: np.ndarray, r: np.ndarray) -> float:
+        """``d^2 = y^T S^-1 y`` with ``y = z - x`` (angle wrapped) and ``S = P + R``."""
+        y = pose_residual(np.asarray(z, float).reshape(3, 1), self.f.x)
+        s = self.f.P + r
+        return float(y[:, 0] @ np.linalg.solve(s, y[:, 0]))
+
+    def update(self, z: np.ndarray, r: np.ndarray) -> bool:
+        """Fuse the pose measurement ``z`` (3,) with covariance ``r`` unless ``d^2 > gate_chi2``.
+
+        Returns whether it was fused; ``last_d2`` keeps its Mahalanobis ``d^2``.
+        """
+        z = np.asarray(z, float).reshape(3, 1)
+        self.last_d2 = self.mahalanobis2(z, r)
+        if self.last_d2 > self.cfg.gate_chi2:
+            return False
+        self.f.update(z, HJacobian=_identity_h, Hx=_pose_h, R=r, residual=pose_residual)
+        self.f.x[2, 0] = wrap(self.f.x[2, 0])
+        return True
+
+
+# --------------------------------------------------------------------------- landmarks + filter
+@dataclass
+class Observation:
+    """What one scan did to the estimate (for logs and tests).
+
+    ``corners``: corner nodes used; ``matched``: of them associated with a
+    landmark; ``fitted``: matched to confirmed landmarks and kept by the fit;
+    ``rms``: the fit's residual [m]; ``d2``: Mahalanobis distance squared of the
+    pose innovation; ``fused``: the measurement updated the filter; ``why``:
+    why not, if it did not.
+    """
+
+    corners: int = 0
+    matched: int = 0
+    fitted: int = 0
+    rms: float = float("nan")
+    d2: float = float("nan")
+    fused: bool = False
+    why: str = ""
+
+
+def robust_fit(src: np.ndarray, dst: np.ndarray,
+               cfg: EstimationConfig) -> tuple[np.ndarray, np.ndarray, float, np.ndarray] | None:
+    """:func:`rigid_transform_2d` that drops the worst pair while the fit is too poor.
+
+    While ``rms > max_fit_rms_m`` and more than ``min_matches`` pairs remain,
+    the pair with the largest residual is dropped and the fit repeated.
+    Returns ``(R, t, rms, kept mask)``, or None when no fit within
+    ``max_fit_rms_m`` remains.
+    """
+    keep = np.ones(len(src), bool)
+    while True:
+        r, t, rms = rigid_transform_2d(src[keep], dst[keep])
+        if rms <= cfg.max_fit_rms_m:
+            return r, t, rms, keep
+        if keep.sum() <= cfg.min_matches:
+            return None
+        res = np.linalg.norm(src @ r.T + t - dst, axis=1)
+        res[~keep] = -np.inf
+        keep[int(np.argmax(res))] = False
+
+
+class CornerLocaliser:
+    """The pose filter together with its corner landmark map: the skill the world model calls.
+
+    ``predict(u)`` for every odometry increment, ``observe(xy, kind)`` for
+    every good scan's nodes (robot frame); ``pose`` is the estimate and
+    ``landmarks`` the map, both in the odometry frame.
+    """
+
+    def __init__(self, cfg: EstimationConfig, x0: np.ndarray | None = None) -> None:
+        self.cfg = cfg
+        self.ekf = Ekf(cfg, x0)
+        self.landmarks = LandmarkMap()
+        self.scans = 0
+        self.fused = 0
+        self.last = Observation()
+
+    def reset(self, x0: np.ndarray) -> None:
+        """Restart the estimate at ``x0`` (the map is kept)."""
+        self.ekf.reset(x0)
+
+    @property
+    def pose(self) -> np.ndarray:
+        return self.ekf.x
+
+    def predict(self, u: np.ndarray) -> None:
+        self.ekf.predict(u)
+
+    def observe(self, node_xy: np.ndarray, node_kind: np.ndarray) -> Observation:
+        """One scan's nodes (robot frame, at the current pose): maybe a pose update, then the map update.
+
+        1. keep the INWARD/OUTWARD corners within ``max_node_range_m``;
+        2. predict them into the map with the estimate, ``m_i = R(a) n_i + t``,
+           and associate (:func:`pico_bt.landmarks.associate`);
+        3. with >= ``min_matches`` pairs on confirmed landmarks whose robot-frame
+           points are not nearly collinear (``principal_spread >=
+           min_spread_m``): :func:`robust_fit`, then the gated EKF update; pairs
+           the fit dropped count as misfits of their landmarks, and do not
+           count as sightings;
+        4. the corners predicted again with the (new) estimate update the map.
+        """
+        cfg = self.cfg
+        self.scans += 1
+        xy, kind = landmark_nodes(node_xy, node_kind, cfg.max_node_range_m)
+        obs = Observation(corners=len(xy))
+        lm = self.landmarks
+        x = self.ekf.x
+        pairs = associate(xy @ _rot(x[2]).T + x[:2], kind, lm, cfg.associate_gate_m)
+        obs.matched = len(pairs)
+        fit_pairs = pairs[lm.confirmed[pairs[:, 1]]] if len(pairs) else pairs
+        if len(fit_pairs) < cfg.min_matches:
+            obs.why = f"{len(fit_pairs)} matches on confirmed landmarks (< {cfg.min_matches})"
+        elif principal_spread(xy[fit_pairs[:, 0]]) < cfg.min_spread_m:
+            obs.why = "matched corners nearly collinear"
+        else:
+            src, dst = xy[fit_pairs[:, 0]], lm.xy[fit_pairs[:, 1]]
+            fit = robust_fit(src, dst, cfg)
+            if fit is None:
+                obs.why = f"no rigid fit within {cfg.max_fit_rms_m} m"
+            else:
+                r, t, rms, keep = fit
+                lm.misfits[fit_pairs[~keep, 1]] += 1
+                dropped = set(fit_pairs[~keep, 0].tolist())
+                pairs = np.asarray([p for p in pairs if p[0] not in dropped], int).reshape(-1, 2)
+                obs.fitted, obs.rms = int(keep.sum()), rms
+                z = np.array([t[0], t[1], np.arctan2(r[1, 0], r[0, 0])])
+                obs.fused = self.ekf.update(z, fit_covariance(src[keep], r, rms, cfg))
+                obs.d2 = float(self.ekf.last_d2)
+                if obs.fused:
+                    self.fused += 1
+                else:
+                    obs.why = f"Mahalanobis d^2 {obs.d2:.1f} > {cfg.gate_chi2}"
+        x = self.ekf.x
+        self.landmarks = update_map(lm, xy @ _rot(x[2]).T + x[:2], kind, pairs, self.scans, cfg)
+        self.last = obs
+        return obs
