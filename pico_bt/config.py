@@ -209,6 +209,8 @@ class EstimationConfig:
     associate_gate_m: float = param(0.3, "m", "a corner matches a landmark of its kind this close to where "
                                     "the estimate predicts it", lo=0.01)
     confirm_sightings: int = param(5, "-", "consistent sightings that confirm (and freeze) a landmark", lo=1)
+    map_sigma_m: float = param(0.25, "m", "a corner starts or refines a landmark only while the estimate "
+                               "places it this surely (standard deviation, both axes)", lo=0.001)
     forget_scans: int = param(20, "-", "a tentative landmark not seen for this many scans is forgotten", lo=1)
     max_landmarks: int = param(40, "-", "largest number of landmarks kept", lo=3)
     drop_misfits: int = param(5, "-", "a landmark that is the outlier of this many pose fits is dropped", lo=1)

@@ -351,7 +351,12 @@ class CornerLocaliser:
            min_spread_m``): :func:`robust_fit`, then the gated EKF update; pairs
            the fit dropped count as misfits of their landmarks, and do not
            count as sightings;
-        4. the corners predicted again with the (new) estimate update the map.
+        4. the corners predicted again with the (new) estimate update the map,
+           those the estimate is sure enough of (mappable) start and average
+           landmarks: a corner at robot-frame range ``r`` has the predicted
+           position variance ``var(x) + var(y) + r^2 var(a)`` (from ``P``, the
+           two axes summed), which must be below ``map_sigma_m^2``. So a
+           landmark is not frozen with the drift of a long stretch unaided.
         """
         cfg = self.cfg
         self.scans += 1
@@ -384,7 +389,9 @@ class CornerLocaliser:
                     self.fused += 1
                 else:
                     obs.why = f"Mahalanobis d^2 {obs.d2:.1f} > {cfg.gate_chi2}"
-        x = self.ekf.x
-        self.landmarks = update_map(lm, xy @ _rot(x[2]).T + x[:2], kind, pairs, self.scans, cfg)
+        x, p = self.ekf.x, self.ekf.P
+        var = p[0, 0] + p[1, 1] + np.sum(xy * xy, axis=1) * p[2, 2]
+        self.landmarks = update_map(lm, xy @ _rot(x[2]).T + x[:2], kind, pairs, self.scans, cfg,
+                                    mappable=var <= cfg.map_sigma_m ** 2)
         self.last = obs
         return obs

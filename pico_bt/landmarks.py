@@ -7,9 +7,11 @@ OPEN nodes are not landmarks: a wall end seen as OPEN moves with the view.
 Life of a landmark (:func:`update_map`):
 
 * a corner seen for the first time, farther than the association gate from
-  every landmark, starts a *tentative* landmark at its predicted position;
-* each consistent sighting (associated within the gate) adds one and moves a
-  tentative landmark to the running mean of its sightings;
+  every landmark, starts a *tentative* landmark at its predicted position,
+  if that prediction is *mappable*: the estimate is sure enough of it
+  (see :meth:`pico_bt.estimation.CornerLocaliser.observe`);
+* each consistent mappable sighting (associated within the gate) adds one and
+  moves a tentative landmark to the running mean of its sightings;
 * after ``confirm_sightings`` sightings it is *confirmed* and frozen: only
   confirmed landmarks yield pose measurements, and a frozen position is what
   anchors the estimate against odometry drift;
@@ -98,7 +100,7 @@ def associate(obs_xy: np.ndarray, obs_kind: np.ndarray, lm: LandmarkMap, gate_m:
 
 
 def update_map(lm: LandmarkMap, obs_xy: np.ndarray, obs_kind: np.ndarray, pairs: np.ndarray,
-               scan: int, cfg: EstimationConfig) -> LandmarkMap:
+               scan: int, cfg: EstimationConfig, mappable: np.ndarray | None = None) -> LandmarkMap:
     """The map after one scan: sightings counted, tentative landmarks averaged, new ones started.
 
     ``obs_xy`` (K, 2): observed corners in the map frame (predicted with the
@@ -107,13 +109,17 @@ def update_map(lm: LandmarkMap, obs_xy: np.ndarray, obs_kind: np.ndarray, pairs:
     running mean ``l <- l + (o - l) / n``; confirmed landmarks do not move.
     Unmatched observations farther than the gate from every landmark start
     new tentative landmarks while there is room (``max_landmarks``).
+    ``mappable`` (K,) bool (None: all): only those observations start or
+    average landmarks; the others just count as seen (not forgotten).
     """
+    mappable = np.ones(len(obs_xy), bool) if mappable is None else np.asarray(mappable, bool)
     xy, sightings = lm.xy.copy(), lm.sightings.copy()
     confirmed, last_seen = lm.confirmed.copy(), lm.last_seen.copy()
     if len(pairs):
-        i, j = pairs[:, 0], pairs[:, 1]
+        last_seen[pairs[:, 1]] = scan
+        good = pairs[mappable[pairs[:, 0]]]
+        i, j = good[:, 0], good[:, 1]
         sightings[j] += 1
-        last_seen[j] = scan
         moving = ~confirmed[j]
         jm = j[moving]
         xy[jm] += (obs_xy[i[moving]] - xy[jm]) / sightings[jm, None]
@@ -126,6 +132,7 @@ def update_map(lm: LandmarkMap, obs_xy: np.ndarray, obs_kind: np.ndarray, pairs:
     unmatched = np.ones(len(obs_xy), bool)
     if len(pairs):
         unmatched[pairs[:, 0]] = False
+    unmatched &= mappable
     new_xy, new_kind = obs_xy[unmatched], obs_kind[unmatched]
     if len(new_xy) and len(out):
         near = np.linalg.norm(new_xy[:, None, :] - out.xy[None, :, :], axis=2).min(axis=1)

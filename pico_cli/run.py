@@ -14,7 +14,7 @@ from pico_bt.errors import UserError
 from pico_bt.loop import Command, run_loop
 from pico_cli.configs import Configs
 from sim.builtin import builtin_world_path
-from sim.render import VideoRecorder, render_run
+from sim.render import VideoRecorder, caption, render_run
 from sim.simulator import Simulator
 from sim.world import Pose, World, default_start, load_world
 
@@ -66,6 +66,8 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
         start = default_start(world, req.configs.sim.footprint.radius_m)
         req.notes.append(f"world has no start pose: starting at the most open enclosed point "
                          f"({start.x:.2f}, {start.y:.2f}, heading {start.a:.2f})")
+    if req.task == "escape-room" and world.finish is None:
+        req.notes.append("world has no finish line: the escape room cannot be finished in it")
     controller = trees.build_controller(req.task, req.strategy, req.configs.controller)
     sim = Simulator(world, req.configs.sim, seed=req.seed, task=req.task, start=start,
                     realtime=req.realtime)
@@ -74,10 +76,18 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
         out.mkdir(parents=True, exist_ok=True)
     recorder = None
     if req.video and out is not None:
-        recorder = VideoRecorder(out / "run.mp4", world, sim, controller)
+        recorder = VideoRecorder(out / "run.mp4", world, req.configs.sim.render.video_fps,
+                                 req.configs.sim.footprint, start)
+    next_frame_s = 0.0
 
     def after_tick(_cmd: Command) -> None:
-        recorder.maybe_frame()
+        """A video frame whenever 1 / fps of simulated time has passed."""
+        nonlocal next_frame_s
+        if sim.time_s + 1e-9 < next_frame_s:
+            return
+        next_frame_s = sim.time_s + 1.0 / recorder.fps
+        beliefs = controller.beliefs()
+        recorder.frame_from_sim(sim, beliefs, f"t = {sim.time_s:6.1f} s  {beliefs.state}")
 
     wall0 = time.perf_counter()
     outcome_override = None
@@ -105,7 +115,8 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
         report["notes"] = list(req.notes)
     if out is not None:
         if req.pictures:
-            render_run(world, sim, controller.beliefs(), out / "run.png", report)
+            render_run(world, sim.path, sim.true_pose, controller.beliefs(), out / "run.png", caption(report),
+                       start=start, footprint=req.configs.sim.footprint)
             report["picture"] = str(out / "run.png")
         if recorder is not None:
             report["video"] = str(out / "run.mp4")

@@ -123,7 +123,13 @@ class RulesConfig:
     parked_phrase: str = param("I am parked!", "-", "what the robot says when parked")
     found_phrase: str = param("I found the object!", "-", "what the robot says at the object")
     path_sample_hz: float = param(10.0, "Hz", "rate at which the true path is recorded", lo=0.1, hi=1000.0)
-    seed: int = param(0, "-", "default random seed (sensor noise, odometry gains)", lo=0)
+
+
+@dataclass
+class RenderConfig:
+    """Pictures and videos of runs."""
+
+    video_fps: float = param(10.0, "Hz", "frames per second of simulated time in run.mp4", lo=0.5, hi=60.0)
 
 
 @dataclass
@@ -136,6 +142,7 @@ class SimConfig:
     odometry: OdometryConfig = section(OdometryConfig)
     footprint: FootprintConfig = section(FootprintConfig)
     rules: RulesConfig = section(RulesConfig)
+    render: RenderConfig = section(RenderConfig)
 
     def validate(self) -> str | None:
         for part in (self.faults,):

@@ -170,38 +170,32 @@ def render_world_png(world: World, out_png: str | Path) -> Path:
     return _write_png(img, out_png)
 
 
-def render_run(world: World, path, final_pose, beliefs: Beliefs | None, out_png: str | Path,
-               outcome_text=None, start: Pose | None = None, footprint: FootprintConfig | None = None) -> Path:
+def render_run(world: World, path: np.ndarray, final_pose: Pose, beliefs: Beliefs | None, out_png: str | Path,
+               caption: str = "", start: Pose | None = None, footprint: FootprintConfig | None = None) -> Path:
     """Write ``run.png``: the world, the path driven (K, 2+) [m], the final footprint and the beliefs overlaid.
 
-    ``start`` is the true start pose (default ``world.start``) that places the odometry-frame beliefs.
-    Also callable as ``render_run(world, sim, beliefs, out_png, report)`` with a
-    :class:`sim.simulator.Simulator` and a report dict: path, final pose, start
-    and footprint then come from the simulator, the caption from the report.
+    ``start`` is the true start pose (default ``world.start``) that places the
+    odometry-frame beliefs; the picture's extent covers the world and the path.
     """
-    if hasattr(path, "true_pose"):                       # the (world, sim, beliefs, out_png, report) form
-        sim, beliefs, out_png, report = path, final_pose, beliefs, out_png
-        path, final_pose = sim.path, sim.true_pose
-        start, footprint = Pose(*sim.start_pose), sim.config.footprint
-        outcome_text = _caption(report if isinstance(report, dict) else sim.report_fields())
-    elif outcome_text is None:
-        outcome_text = ""
-    elif isinstance(outcome_text, dict):
-        outcome_text = _caption(outcome_text)
     start = start or world.start or Pose(0.0, 0.0, 0.0)
     footprint = footprint or FootprintConfig()
-    img, view = draw_world(world)
+    path = np.asarray(path, dtype=float)
+    bounds = world_bounds(world)
+    if path.ndim == 2 and len(path):
+        r = footprint.bounding_radius_m()
+        bounds = (min(bounds[0], float(path[:, 0].min()) - r), min(bounds[1], float(path[:, 1].min()) - r),
+                  max(bounds[2], float(path[:, 0].max()) + r), max(bounds[3], float(path[:, 1].max()) + r))
+    img, view = draw_world(world, View.fit(bounds))
     if beliefs is not None:
         draw_beliefs(img, view, beliefs, start)
-    path = np.asarray(path, dtype=float)
     if path.ndim == 2 and len(path) > 1:
         cv2.polylines(img, [view.px(path[:, :2])], False, PATH, 2, cv2.LINE_AA)
     draw_footprint(img, view, final_pose, footprint)
-    _text(img, f"{world.name}: {outcome_text}", (8, 18))
+    _text(img, f"{world.name}: {caption}" if caption else world.name, (8, 18))
     return _write_png(img, out_png)
 
 
-def _caption(report: dict) -> str:
+def caption(report: dict) -> str:
     """One line from a report: outcome, sim time, bumps."""
     parts = [str(report.get("outcome"))]
     if "sim_time_s" in report:
@@ -222,29 +216,20 @@ def _write_png(img: np.ndarray, out_png: str | Path) -> Path:
 class VideoRecorder:
     """An MP4 (fourcc 'mp4v') of a run: the true robot, the newest scan's points, the beliefs overlay.
 
-    ``VideoRecorder(path, world, fps)`` and :meth:`frame` / :meth:`frame_from_sim`
-    per frame; or ``VideoRecorder(path, world, sim, controller)`` bound to a
-    simulator and a controller, and :meth:`maybe_frame` after every tick (a
-    frame whenever ``1 / video_fps`` of sim time has passed).
+    One :meth:`frame` (or :meth:`frame_from_sim`) per video frame; the caller
+    decides when (e.g. every ``1 / fps`` of simulated time).
     """
 
-    def __init__(self, path: str | Path, world: World, fps=10.0, controller=None,
-                 footprint: FootprintConfig | None = None, start: Pose | None = None,
-                 video_fps: float = 10.0) -> None:
+    def __init__(self, path: str | Path, world: World, fps: float = 10.0,
+                 footprint: FootprintConfig | None = None, start: Pose | None = None) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.world = world
-        self.sim, self.controller = None, controller
-        if not isinstance(fps, (int, float)):             # the (path, world, sim, controller) form
-            self.sim, fps = fps, video_fps
-            footprint = footprint or self.sim.config.footprint
-            start = start or Pose(*self.sim.start_pose)
         self.fps = float(fps)
-        self._next_frame_s = 0.0
         self.footprint = footprint or FootprintConfig()
         self.start = start or world.start or Pose(0.0, 0.0, 0.0)
         self._background, self.view = draw_world(world, show_object=False)
-        self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), float(fps),
+        self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps,
                                        (self.view.width, self.view.height))
         if not self._writer.isOpened():
             raise OSError(f"could not open a video writer for {self.path}")
@@ -264,8 +249,11 @@ class VideoRecorder:
             ok = np.isfinite(r) & (r > 0)
             a = sp.a + np.asarray(scan_angles)[ok]
             pts = np.column_stack([sp.x + r[ok] * np.cos(a), sp.y + r[ok] * np.sin(a)])
-            for u, v in self.view.px(pts):
-                cv2.circle(img, (int(u), int(v)), 1, LASER, -1)
+            uv = self.view.px(pts)
+            inside = (uv[:, 0] >= 1) & (uv[:, 0] < self.view.width - 1) & (uv[:, 1] >= 1) & (uv[:, 1] < self.view.height - 1)
+            u, v = uv[inside, 0], uv[inside, 1]
+            for du, dv in ((0, 0), (1, 0), (0, 1), (1, 1)):      # 2 x 2 px dots, all beams at once
+                img[v + dv, u + du] = LASER
         if beliefs is not None:
             draw_beliefs(img, self.view, beliefs, self.start)
         draw_footprint(img, self.view, pose, self.footprint)
@@ -284,16 +272,6 @@ class VideoRecorder:
             angles = lc.angle_min_rad + lc.beam_step_rad * np.arange(len(ranges))   # true beam directions
         label = text or f"t = {sim.time_s:6.1f} s"
         self.frame(sim.true_pose, ranges, angles, sim.scan_pose(), beliefs, label, sim.segments)
-
-    def maybe_frame(self) -> bool:
-        """Add a frame of the bound simulator if ``1 / fps`` of sim time passed since the last; True if added."""
-        if self.sim is None or self.sim.time_s < self._next_frame_s - 1e-9:
-            return False
-        self._next_frame_s = self.sim.time_s + 1.0 / self.fps
-        beliefs = self.controller.beliefs() if self.controller is not None else None
-        state = f"  {beliefs.state}" if beliefs is not None and beliefs.state else ""
-        self.frame_from_sim(self.sim, beliefs, f"t = {self.sim.time_s:6.1f} s{state}")
-        return True
 
     def close(self) -> None:
         self._writer.release()

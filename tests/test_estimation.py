@@ -15,8 +15,9 @@ from pico_bt.worldmodel import WorldModel
 CFG = EstimationConfig()
 INWARD, OUTWARD, OPEN = int(NodeKind.INWARD), int(NodeKind.OUTWARD), int(NodeKind.OPEN)
 
-#: a 4 m square room around the start; the start pose (0, 0, 0) is the odometry frame's origin
-SQUARE_ROOM = np.array([[-2.0, -1.0], [2.0, -1.0], [2.0, 3.0], [-2.0, 3.0]])
+#: a 4.5 m square room around the start (the start pose is the odometry frame's origin); facing
+#: (1, 1) from the origin the laser sees three of its corners
+SQUARE_ROOM = np.array([[-2.5, -1.5], [2.0, -1.5], [2.0, 3.0], [-2.5, 3.0]])
 
 
 def rot(a: float) -> np.ndarray:
@@ -85,6 +86,9 @@ def drive_circle(loc: CornerLocaliser | None, scale: float, heading_bias_rad_per
                  rate_hz: float = 30.0, scan_every: int = 3, seed: int = 3):
     """Drive a 1 m circle (0.3 m/s, 0.3 rad/s) in the square room with biased odometry.
 
+    The robot starts at the origin facing (1, 1), the odometry frame's
+    heading; the truth and odometry both start at (0, 0, pi/4).
+
     Odometry increments are the true ones with translation scaled by ``scale``
     and the heading increment biased by ``heading_bias_rad_per_m`` per metre.
     Returns (true pose, dead-reckoned odometry pose, estimate) at the end.
@@ -94,7 +98,9 @@ def drive_circle(loc: CornerLocaliser | None, scale: float, heading_bias_rad_per
     u_true = np.array([np.sin(dth), 1 - np.cos(dth), dth])             # radius 1 m
     d = float(np.hypot(*u_true[:2]))
     u_odo = np.array([scale * u_true[0], scale * u_true[1], dth + heading_bias_rad_per_m * d])
-    truth, odo = np.zeros(3), np.zeros(3)
+    truth, odo = np.array([0.0, 0.0, np.pi / 4]), np.array([0.0, 0.0, np.pi / 4])
+    if loc is not None:
+        loc.reset(truth)
     for k in range(int(laps * 2 * np.pi / dth)):
         truth, odo = motion_model(truth, u_true), motion_model(odo, u_odo)
         if loc is not None:
@@ -202,14 +208,14 @@ def corner_features(xy: np.ndarray) -> Features:
 def test_world_model_pose_is_the_estimate_and_raw_odometry_stays_available():
     """Odometry overstates a 1 m drive by 10 cm; the room's corners pull the pose back, odom_pose keeps it."""
     wm = WorldModel(localiser=CornerLocaliser(CFG))
-    truth = np.zeros(3)
-    for k in range(40):
+    heading = np.array([np.cos(np.pi / 4), np.sin(np.pi / 4)])      # facing three of the room's corners
+    for k in range(41):
         wm.begin_tick(0.05 * k)
-        truth = np.array([0.025 * k, 0.0, 0.0])
-        wm.update_odometry(1.1 * truth[0], 0.0, 0.0)
+        truth = np.array([*(0.025 * k * heading), np.pi / 4])
+        wm.update_odometry(*(1.1 * truth[:2]), np.pi / 4)
         wm.update_scan(corner_features(sightings(SQUARE_ROOM, truth)), 1000)
-    assert wm.odom_pose[0] == pytest.approx(1.1 * truth[0])
-    assert abs(wm.pose[0] - truth[0]) < 0.02 and wm.scan_pose == pytest.approx(wm.pose)
+    assert wm.odom_pose[:2] == pytest.approx(1.1 * truth[:2])
+    assert np.linalg.norm(wm.pose[:2] - truth[:2]) < 0.02 and wm.scan_pose == pytest.approx(wm.pose)
 
 
 def test_estimation_is_on_by_default_and_off_by_config():
