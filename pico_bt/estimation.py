@@ -369,7 +369,7 @@ class CornerLocaliser:
         fit_pairs = pairs[lm.confirmed[pairs[:, 1]]] if len(pairs) else pairs
         if len(fit_pairs) < cfg.min_matches:
             obs.why = f"{len(fit_pairs)} matches on confirmed landmarks (< {cfg.min_matches})"
-        elif principal_spread(xy[fit_pairs[:, 0]]) < cfg.min_spread_m:
+        elif cfg.min_spread_m > 0 and principal_spread(xy[fit_pairs[:, 0]]) < cfg.min_spread_m:
             obs.why = "matched corners nearly collinear"
         else:
             src, dst = xy[fit_pairs[:, 0]], lm.xy[fit_pairs[:, 1]]
@@ -379,8 +379,8 @@ class CornerLocaliser:
             else:
                 r, t, rms, keep = fit
                 lm.misfits[fit_pairs[~keep, 1]] += 1
-                dropped = set(fit_pairs[~keep, 0].tolist())
-                pairs = np.asarray([p for p in pairs if p[0] not in dropped], int).reshape(-1, 2)
+                if not keep.all():
+                    pairs = pairs[~np.isin(pairs[:, 0], fit_pairs[~keep, 0])]
                 obs.fitted, obs.rms = int(keep.sum()), rms
                 z = np.array([t[0], t[1], np.arctan2(r[1, 0], r[0, 0])])
                 obs.fused = self.ekf.update(z, fit_covariance(src[keep], r, rms, cfg))

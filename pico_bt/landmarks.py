@@ -68,7 +68,7 @@ def landmark_nodes(xy: np.ndarray, kind: np.ndarray, max_range_m: float) -> tupl
     """
     xy = np.asarray(xy, float).reshape(-1, 2)
     kind = np.asarray(kind, int).reshape(-1)
-    keep = np.isin(kind, LANDMARK_KINDS) & (np.hypot(xy[:, 0], xy[:, 1]) <= max_range_m)
+    keep = ((kind == LANDMARK_KINDS[0]) | (kind == LANDMARK_KINDS[1])) & (np.hypot(xy[:, 0], xy[:, 1]) <= max_range_m)
     return xy[keep], kind[keep]
 
 
