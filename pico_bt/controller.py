@@ -111,6 +111,10 @@ class TreeController:
                 b.node_kinds = np.asarray(f.nodes.kind, int)
         if wm.candidates:
             b.gaps = np.array([[*c.a, *c.b] for c in wm.candidates if c.confirmed] or np.zeros((0, 4)))
+        loc = wm.localiser
+        if loc is not None:
+            b.landmarks = loc.landmarks.xy[loc.landmarks.confirmed].copy()
+            b.odometry_pose = tuple(float(v) for v in wm.odom_pose)
         if wm.drive.target is not None:
             b.target = (float(wm.drive.target[0]), float(wm.drive.target[1]))
         return b

@@ -38,6 +38,8 @@ class Beliefs:
     gaps: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))       # (G, 4): a, b
     target: tuple[float, float] | None = None
     state: str = ""                                                          # planning state
+    landmarks: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (L, 2) confirmed, for localisation
+    odometry_pose: tuple[float, float, float] | None = None                  # raw odometry, beside ``pose``
 
 
 class Controller(Protocol):

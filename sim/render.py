@@ -33,6 +33,7 @@ LASER = (90, 0, 170)
 BELIEF_SEG = (0, 170, 255)
 GAP = (200, 200, 0)
 TARGET = (255, 0, 200)
+LANDMARK = (120, 60, 0)
 TEXT = (20, 20, 20)
 # Corner-node kinds as pico_bt.perception.types.NodeKind numbers them: open, inward, outward.
 NODE_COLOURS = {0: (0, 200, 230), 1: (0, 160, 0), 2: (0, 0, 220)}
@@ -146,7 +147,7 @@ def draw_footprint(img: np.ndarray, view: View, pose: Pose, footprint: Footprint
 
 
 def draw_beliefs(img: np.ndarray, view: View, beliefs: Beliefs, start: Pose) -> None:
-    """The controller's beliefs (odometry frame) in the world: segments, gaps, corner nodes, target, pose, state."""
+    """The controller's beliefs (start frame) in the world: segments, gaps, corner nodes, landmarks, target, pose, state."""
     if len(beliefs.segments):
         _segments(img, view, odom_to_world(start, np.asarray(beliefs.segments).reshape(-1, 2)), BELIEF_SEG, 2)
     if len(beliefs.gaps):
@@ -154,6 +155,8 @@ def draw_beliefs(img: np.ndarray, view: View, beliefs: Beliefs, start: Pose) -> 
     for (u, v), kind in zip(view.px(odom_to_world(start, np.asarray(beliefs.nodes).reshape(-1, 2))),
                             np.asarray(beliefs.node_kinds).reshape(-1)):
         cv2.circle(img, (int(u), int(v)), 4, NODE_COLOURS.get(int(kind), TEXT), -1, cv2.LINE_AA)
+    for u, v in view.px(odom_to_world(start, np.asarray(beliefs.landmarks).reshape(-1, 2))):
+        cv2.rectangle(img, (int(u) - 5, int(v) - 5), (int(u) + 5, int(v) + 5), LANDMARK, 1, cv2.LINE_AA)
     if beliefs.target is not None:
         u, v = view.px(odom_to_world(start, np.asarray(beliefs.target)))
         cv2.drawMarker(img, (int(u), int(v)), TARGET, cv2.MARKER_CROSS, 14, 2)
