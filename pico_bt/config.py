@@ -63,7 +63,6 @@ class SafetyConfig:
     side_margin_m: float = param(0.02, "m", "extra clearance across the swept path (a 0.5 m corridor leaves 0.05)",
                                  lo=0.0)
     stop_gap_m: float = param(0.04, "m", "free distance along the motion at which the guard stops", lo=0.0)
-    slow_zone_m: float = param(0.5, "m", "free distance below which the speed is scaled down", lo=0.01)
     horizon_s: float = param(1.0, "s", "how far ahead the swept footprint is predicted", lo=0.05)
     backoff_margin_m: float = param(0.015, "m", "a point closer than footprint + this makes the robot back off",
                                     lo=0.0)
@@ -137,7 +136,6 @@ class EscapeConfig:
     entry_reached_m: float = param(0.2, "m", "closer than this to the entry point starts the corridor", lo=0.01)
     traverse_distance_m: float = param(7.0, "m", "corridor set-point: this far past the gap along its normal",
                                        lo=0.5)
-    open_space_m: float = param(2.5, "m", "no wall within this in front or at the sides: open space", lo=0.1)
     dead_end_m: float = param(0.45, "m", "front clearance below this in the corridor: dead end", lo=0.0)
     vantage_step_m: float = param(1.5, "m", "Go_To_Vantage_Point: longest drive to a new vantage point", lo=0.1)
     vantage_wall_m: float = param(0.7, "m", "Go_To_Vantage_Point: stay this far from the wall ahead", lo=0.2)
