@@ -143,10 +143,3 @@ class SimConfig:
     footprint: FootprintConfig = section(FootprintConfig)
     rules: RulesConfig = section(RulesConfig)
     render: RenderConfig = section(RenderConfig)
-
-    def validate(self) -> str | None:
-        for part in (self.faults,):
-            problem = part.validate()
-            if problem:
-                return problem
-        return None
