@@ -105,6 +105,10 @@ def main(argv: list[str] | None = None) -> int:
     except UserError as exc:
         print(f"pico: {exc}" if not str(exc).startswith("pico") else str(exc), file=sys.stderr)
         return 2
+    except OSError as exc:  # an output path that cannot be written: the user's to fix
+        where = exc.filename if exc.filename is not None else "output"
+        print(f"pico: {where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("pico: interrupted", file=sys.stderr)
         return 130

@@ -16,7 +16,7 @@ from pico_cli.configs import Configs
 from sim.builtin import builtin_world_path
 from sim.render import VideoRecorder, caption, render_run
 from sim.simulator import Simulator
-from sim.world import Pose, World, default_start, load_world
+from sim.world import Pose, World, default_start, load_world, start_problem
 
 
 @dataclass
@@ -62,6 +62,10 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
     """
     world = resolve_world(req.task, req.world)
     start = req.start or world.start
+    if req.start is not None:
+        problem = start_problem(world, req.start)
+        if problem:
+            raise UserError(f"--start: {problem}")
     if start is None:
         start = default_start(world, req.configs.sim.footprint.radius_m)
         req.notes.append(f"world has no start pose: starting at the most open enclosed point "

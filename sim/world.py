@@ -409,15 +409,30 @@ def _heightmap(path: Path, check: _Checker, key: str, resolution_m: float, thres
     return segs, (mask, resolution_m)
 
 
-def _check_start(world: World, check: _Checker) -> None:
-    if world.start is None:
-        return
-    xy = (world.start.x, world.start.y)
+def start_problem(world: World, start: Pose) -> str | None:
+    """Why ``start`` cannot be a start pose in ``world`` (None: it can).
+
+    Refused: on a wall (within ``START_ON_WALL_TOL_M``), inside a cabinet or
+    obstacle, or outside the bounding box of the walls (the robot would see nothing).
+    """
+    xy = (start.x, start.y)
+    where = f"({start.x:g}, {start.y:g})"
+    x0, y0, x1, y1 = world.bounds()
+    if not (x0 <= start.x <= x1 and y0 <= start.y <= y1):
+        return f"{where} lies outside the world (x {x0:g} to {x1:g}, y {y0:g} to {y1:g})"
     d = world.clearance(xy)
     if d < START_ON_WALL_TOL_M:
-        check.fail("start", f"({world.start.x:g}, {world.start.y:g}) lies on a wall ({d:.3f} m from it)")
+        return f"{where} lies on a wall ({d:.3f} m from it)"
     if world.inside_solid(xy):
-        check.fail("start", f"({world.start.x:g}, {world.start.y:g}) lies inside a cabinet or obstacle")
+        return f"{where} lies inside a cabinet or obstacle"
+    return None
+
+
+def _check_start(world: World, check: _Checker) -> None:
+    if world.start is not None:
+        problem = start_problem(world, world.start)
+        if problem:
+            check.fail("start", problem)
 
 
 # --------------------------------------------------------------------------- saving

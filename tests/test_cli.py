@@ -95,3 +95,15 @@ def test_escape_room_run_writes_the_contract_report(tmp_path):
     assert report["outcome"] == "finished", report
     assert report["bumps"] == 0
     assert (out / "run.png").stat().st_size > 1000
+
+
+def test_start_outside_the_world_is_refused(capsys, tmp_path):
+    code, _out, err = run_cli(["run", "escape-room", "--start", "100,100,0", "--out", str(tmp_path / "o")], capsys)
+    assert_one_line_error(code, err, "--start", "outside the world")
+
+
+def test_an_output_folder_that_is_a_file_is_one_line(capsys, tmp_path):
+    blocker = tmp_path / "taken"
+    blocker.write_text("not a folder")
+    code, _out, err = run_cli(["run", "escape-room", "--out", str(blocker)], capsys)
+    assert_one_line_error(code, err, "taken")
