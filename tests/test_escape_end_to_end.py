@@ -37,3 +37,11 @@ def test_seed_strategy_runs_to_an_outcome_and_the_report_says_which():
     assert report["outcome"] in {"finished", "bumped", "stalled", "timeout"}
     assert report["success"] == (report["outcome"] == "finished")
     assert report["ticks"] > 0
+
+
+def test_the_same_seed_gives_the_same_run_and_another_seed_another():
+    world = generate_escape_room(11)
+    first, again, other = run(world, seed=11), run(world, seed=11), run(world, seed=12)
+    keys = ("outcome", "sim_time_s", "path_length_m", "ticks", "max_standstill_s")
+    assert [first[k] for k in keys] == [again[k] for k in keys]
+    assert first["path_length_m"] != other["path_length_m"]
