@@ -83,6 +83,34 @@ def along_corridor(c: ExitCandidate, xy: np.ndarray) -> float:
     return float(np.dot(np.asarray(xy) - c.midpoint, c.inward))
 
 
+def wall_across(c: ExitCandidate, seg_odom: np.ndarray, pose: np.ndarray, cfg: EscapeConfig) -> bool:
+    """Is a fitted wall across the corridor of ``c`` just ahead of the robot at ``pose``?
+
+    With the corridor axis ``n`` (the gap's inward normal) and its lateral
+    axis ``t = R(90 deg) n``, a segment ``p0 p1`` (odometry frame) is across
+    when ``|u . n| <= sin(dead_end_angle)`` for its unit direction ``u``, it
+    lies ahead within ``dead_end_m``: ``0 < (m - x) . n < dead_end_m`` for its
+    midpoint ``m`` and the robot's position ``x``, and its lateral extent
+    ``[p0 . t, p1 . t]`` covers the robot's ``x . t``. Single
+    points (a spike, a self-hit) never form a segment, so they cannot end a
+    corridor.
+    """
+    if len(seg_odom) == 0:
+        return False
+    n = c.inward
+    t = np.array([-n[1], n[0]])
+    p0, p1 = seg_odom[:, :2], seg_odom[:, 2:]
+    d = p1 - p0
+    u = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-9)
+    square = np.abs(u @ n) <= math.sin(cfg.dead_end_angle_rad)
+    ahead = (0.5 * (p0 + p1) - pose[:2]) @ n
+    near = (ahead > 0.0) & (ahead < cfg.dead_end_m)
+    lo, hi = np.minimum(p0 @ t, p1 @ t), np.maximum(p0 @ t, p1 @ t)
+    x = float(pose[:2] @ t)
+    covers = (lo <= x) & (hi >= x)
+    return bool(np.any(square & near & covers))
+
+
 def vantage_point(points_odom: np.ndarray, pose: np.ndarray, cfg: EscapeConfig) -> np.ndarray:
     """Where to look from next, given the points seen while scanning (odometry frame).
 
@@ -119,6 +147,7 @@ class EscapePlanner:
         self.vantage: np.ndarray | None = None
         self.vantage_since_s = 0.0
         self.exit_id: int | None = None
+        self.dead_end_since_s: float | None = None      # when a wall across the corridor was first seen
         self.empty_scans = 0                            # completed Scans that found no exit
         self.follow_since_s = 0.0
         self.follow_driven_m = 0.0
@@ -151,12 +180,17 @@ class EscapePlanner:
             self.cfg.traverse_distance_m - self.cfg.entry_reached_m
 
     def dead_end(self) -> bool:
-        """Inside the corridor with a wall ``dead_end_m`` ahead: the exit was not one."""
+        """Inside the corridor, a fitted wall across it ahead (:func:`wall_across`) for ``dead_end_hold_s``:
+        the exit was not one."""
         c = self.current_exit()
-        if c is None:
+        across = c is not None and along_corridor(c, self.wm.pose[:2]) > 0.0 and \
+            wall_across(c, self.wm.segments_odom(), self.wm.pose, self.cfg)
+        if not across:
+            self.dead_end_since_s = None
             return False
-        inside = along_corridor(c, self.wm.pose[:2]) > 0.0
-        return inside and self.wm.clearances().front < self.cfg.dead_end_m
+        if self.dead_end_since_s is None:
+            self.dead_end_since_s = self.wm.now_s
+        return self.wm.now_s - self.dead_end_since_s >= self.cfg.dead_end_hold_s
 
     def looked_from_enough_places(self) -> bool:
         """This completed Scan makes ``follow_after_scans`` Scans without an exit: no exit is

@@ -136,7 +136,12 @@ class EscapeConfig:
     entry_reached_m: float = param(0.2, "m", "closer than this to the entry point starts the corridor", lo=0.01)
     traverse_distance_m: float = param(7.0, "m", "corridor set-point: this far past the gap along its normal",
                                        lo=0.5)
-    dead_end_m: float = param(0.45, "m", "front clearance below this in the corridor: dead end", lo=0.0)
+    dead_end_m: float = param(0.45, "m", "a fitted wall across the corridor closer than this ahead: dead end",
+                              lo=0.0)
+    dead_end_angle_rad: float = param(0.5, "rad", "a wall 'across' the corridor: its direction within this of "
+                                      "square to the corridor axis", lo=0.0, hi=math.pi / 2)
+    dead_end_hold_s: float = param(0.5, "s", "the wall across must be seen this long before the exit is "
+                                   "rejected (rejection is final: no single scan decides it)", lo=0.0)
     vantage_step_m: float = param(1.5, "m", "Go_To_Vantage_Point: longest drive to a new vantage point", lo=0.1)
     vantage_wall_m: float = param(0.7, "m", "Go_To_Vantage_Point: stay this far from the wall ahead", lo=0.2)
     vantage_timeout_s: float = param(10.0, "s", "Go_To_Vantage_Point gives up on a vantage point after this",

@@ -103,9 +103,7 @@ class TreeController:
         b = Beliefs(pose=tuple(float(v) for v in wm.pose), state=wm.planning_state)
         f = wm.features
         if f is not None:
-            seg = f.segments
-            if len(seg):
-                b.segments = np.hstack([robot_to_odom(seg.p0, wm.scan_pose), robot_to_odom(seg.p1, wm.scan_pose)])
+            b.segments = wm.segments_odom()
             if len(f.nodes.xy):
                 b.nodes = robot_to_odom(f.nodes.xy, wm.scan_pose)
                 b.node_kinds = np.asarray(f.nodes.kind, int)

@@ -347,6 +347,13 @@ class WorldModel:
         """The last good scan's valid points in the robot frame at the current pose (N, 2)."""
         return odom_to_robot(self.points_odom, self.pose)
 
+    def segments_odom(self) -> np.ndarray:
+        """The last good scan's fitted wall segments (M, 4) as rows x0, y0, x1, y1, odometry frame."""
+        if self.features is None or len(self.features.segments) == 0:
+            return np.zeros((0, 4))
+        seg = self.features.segments
+        return np.hstack([robot_to_odom(seg.p0, self.scan_pose), robot_to_odom(seg.p1, self.scan_pose)])
+
     def clearances(self) -> Clearances:
         """Nearest points per sector, from the current pose."""
         return clearances(self.points_robot(), self.cfg)

@@ -45,3 +45,21 @@ def test_the_same_seed_gives_the_same_run_and_another_seed_another():
     keys = ("outcome", "sim_time_s", "path_length_m", "ticks", "max_standstill_s")
     assert [first[k] for k in keys] == [again[k] for k in keys]
     assert first["path_length_m"] != other["path_length_m"]
+
+
+def test_a_dead_end_niche_is_rejected_and_the_real_exit_taken():
+    """The robot faces a 0.8 m niche that ends after 1 m; the exit corridor is in the top wall."""
+    import numpy as np
+
+    from sim.world import Pose, World
+    walls = np.array([
+        [0, 0, 5, 0], [0, 0, 0, 4],
+        [5, 0, 5, 1.6], [5, 2.4, 5, 4],                      # right wall with the niche's mouth
+        [5, 1.6, 6, 1.6], [5, 2.4, 6, 2.4], [6, 1.6, 6, 2.4],  # the niche, closed
+        [0, 4, 1, 4], [2, 4, 5, 4],                          # top wall with the exit
+        [1, 4, 1, 9], [2, 4, 2, 9],                          # the corridor, open at y = 9
+    ], float)
+    world = World(name="niche", segments=walls, n_walls=len(walls), task="escape-room",
+                  start=Pose(3.5, 2.0, 0.0), finish=np.array([[1.0, 7.5], [2.0, 7.5]]))
+    report = run(world, seed=0)
+    assert report["outcome"] == "finished" and report["bumps"] == 0, report

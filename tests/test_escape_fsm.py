@@ -136,17 +136,43 @@ def test_two_scans_from_two_vantage_points_found_nothing_follows_the_nearest_wal
     assert np.allclose(wm.drive.target, [vantage[0] + look, -1.5 + d], atol=1e-6)
 
 
-def test_dead_end_in_the_corridor_rejects_the_exit_and_scans_again():
+def in_corridor(wm: WorldModel, walls_odom: list, t: float) -> None:
+    """One tick at (2.5, 1.0), heading down the corridor, with a scan of ``walls_odom``."""
+    pose = np.array([2.5, 1.0, 0.0])                                      # inside, past the gap line
+    wm.begin_tick(t)
+    wm.update_odometry(*pose)
+    wm.update_scan(wall_features(walls_odom, pose), 1000)
+
+
+def test_a_wall_across_the_corridor_held_for_a_while_is_a_dead_end_and_the_exit_is_rejected():
     wm = WorldModel(cfg=CFG.worldmodel)
     c = confirmed_exit(wm)
     p = planner(wm)
     p.plan()
-    wm.pose = np.array([2.5, 1.0, 0.0])                                   # inside, past the gap line
-    wm.update_scan(features(points=[[0.3, y] for y in np.linspace(-0.5, 0.5, 20)]), 1000)
+    across = [((2.8, 0.5), (2.8, 1.5))]                                   # 0.3 m ahead, wall to wall
+    in_corridor(wm, across, 0.0)
     p.plan()
     assert p.state == "Traverse_Corridor"
+    in_corridor(wm, across, 0.05)
+    p.plan()
+    assert p.state == "Traverse_Corridor" and not c.rejected              # one glimpse decides nothing
+    in_corridor(wm, across, CFG.escape.dead_end_hold_s + 0.1)
     p.plan()
     assert p.state == "Scan" and c.rejected and wm.exit() is None
+
+
+def test_a_close_point_ahead_that_is_no_wall_is_not_a_dead_end():
+    """A spike or a self-hit 0.2 m ahead fooled the first dead-end check (front clearance alone)."""
+    wm = WorldModel(cfg=CFG.worldmodel)
+    c = confirmed_exit(wm)
+    p = planner(wm)
+    p.plan()
+    side_walls = [((2.0, 0.5), (6.0, 0.5)), ((2.0, 1.5), (6.0, 1.5))]
+    for k in range(20):
+        in_corridor(wm, side_walls, 0.1 * k)
+        wm.points_odom = np.vstack([wm.points_odom, [[2.72, 1.0]]])      # one stray reading 0.22 m ahead
+        p.plan()
+    assert p.state == "Traverse_Corridor" and not c.rejected
 
 
 def test_far_down_the_corridor_is_finished_and_stops():
