@@ -48,6 +48,13 @@ def _run_one(job: Job) -> dict:
 
 
 def _progress(done: int, total: int, t0: float, stream=sys.stderr) -> None:
+    """A progress bar on a terminal; on a pipe or log, one line per tenth of the runs."""
+    if not stream.isatty():
+        step = max(1, total // 10)
+        if done % step == 0 or done == total:
+            stream.write(f"{done}/{total} runs, {time.perf_counter() - t0:.0f} s elapsed\n")
+            stream.flush()
+        return
     width = 30
     filled = int(width * done / total)
     elapsed = time.perf_counter() - t0
