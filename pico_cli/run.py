@@ -61,6 +61,7 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
     ``keep_ticks`` adds the raw tick times under ``_tick_ms`` (for pooled benchmark percentiles).
     """
     world = resolve_world(req.task, req.world)
+    notes = list(req.notes)
     start = req.start or world.start
     if req.start is not None:
         problem = start_problem(world, req.start)
@@ -68,10 +69,10 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
             raise UserError(f"--start: {problem}")
     if start is None:
         start = default_start(world, req.configs.sim.footprint.radius_m)
-        req.notes.append(f"world has no start pose: starting at the most open enclosed point "
+        notes.append(f"world has no start pose: starting at the most open enclosed point "
                          f"({start.x:.2f}, {start.y:.2f}, heading {start.a:.2f})")
     if req.task == "escape-room" and world.finish is None:
-        req.notes.append("world has no finish line: the escape room cannot be finished in it")
+        notes.append("world has no finish line: the escape room cannot be finished in it")
     controller = trees.build_controller(req.task, req.strategy, req.configs.controller)
     sim = Simulator(world, req.configs.sim, seed=req.seed, task=req.task, start=start,
                     realtime=req.realtime)
@@ -115,8 +116,8 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
     report["tick_ms"] = stats.summary() if stats else {"p50": 0.0, "p99": 0.0, "max": 0.0}
     report["wall_time_s"] = round(wall, 3)
     report["realtime_factor"] = round(report["sim_time_s"] / wall, 1) if wall > 0 else None
-    if req.notes:
-        report["notes"] = list(req.notes)
+    if notes:
+        report["notes"] = notes
     if out is not None:
         if req.pictures:
             render_run(world, sim.path, sim.true_pose, controller.beliefs(), out / "run.png", caption(report),
