@@ -187,7 +187,8 @@ def _cmd_config(args: argparse.Namespace) -> int:
     configs = load_configs(args.config)
     for top, obj in (("sim", configs.sim), ("controller", configs.controller)):
         for path, value, unit, doc in describe(obj, top):
-            print(f"{path:48s} {value!s:>12s} {unit:8s} {doc}")
+            shown = f"{value:.6g}" if isinstance(value, float) else str(value)
+            print(f"{path:48s} {shown:>14s} {unit:8s} {doc}")
     return 0
 
 
