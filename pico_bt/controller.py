@@ -12,14 +12,17 @@ Each tick (:meth:`TreeController.tick`):
    the last good scan, and the tree's sensor watchdog slows and then stops
    the robot as it grows stale;
 2. the py_trees root ticks once and leaves its command in the world model
-   (no command: stop);
-   (the tree's safety guard has the last word on it, and cuts translation
-   towards directions the last good scan knows nothing about);
+   (no command: stop); the tree's safety guard, last in the tree, has the
+   last word on it and cuts translation towards directions the last good
+   scan knows nothing about;
 3. the command passes the motion limits (velocity caps, acceleration
-   limiter) and is returned.
+   limiter) and is returned. The limiter only ever brakes at ``decel_m_s2``,
+   the braking the guard's speed bound ``sqrt(2 a d)`` assumes, so a stop the
+   guard orders is reached within the free distance it measured.
 
 The tree is built by a strategy's ``build_tree(config, world_model)``; the
-seed wall follower and the escape-room tree both run in this controller.
+escape-room tree runs in this controller (the 2018 seed wall follower has a
+small controller of its own, as its group built it).
 """
 from __future__ import annotations
 
@@ -31,8 +34,7 @@ import py_trees
 from pico_bt import motion
 from pico_bt.config import ControllerConfig
 from pico_bt.estimation import CornerLocaliser
-from pico_bt.io import LaserData, OdometryData
-from pico_bt.loop import Beliefs, Command
+from pico_bt.io import Beliefs, Command, LaserData, OdometryData
 from pico_bt.perception.scan import classify_ranges
 from pico_bt.perception.types import Features
 from pico_bt.worldmodel import WorldModel, robot_to_odom
@@ -87,11 +89,20 @@ class TreeController:
                                      f"(< {self.config.watchdog.min_informative_beams})", n_read)
         self.tree.tick()
         wanted = wm.command if wm.command is not None else Command()
-        dt = 1.0 / self.config.loop.rate_hz if self._last_tick_s is None else now - self._last_tick_s
+        # A clock that did not advance (or went back) must not freeze the last command:
+        # the limiter then works over one nominal period.
+        period = 1.0 / self.config.loop.rate_hz
+        dt = period if self._last_tick_s is None or now <= self._last_tick_s else now - self._last_tick_s
         self._last_tick_s = now
         sent = motion.limit(wanted, wm.previous_command, dt, self.config.motion)
         wm.previous_command = Command(sent.vx, sent.vy, sent.va)
         return sent
+
+    def close(self) -> None:
+        """Shut the tree down and take this controller's keys off py_trees' (process-wide) blackboard."""
+        self.tree.shutdown()
+        for key in getattr(self.root, "blackboard_keys", ()):
+            py_trees.blackboard.Blackboard.unset(key)
 
     def beliefs(self) -> Beliefs:
         """Segments, nodes and gaps of the last scan and the tracked exit, target and state.

@@ -121,3 +121,31 @@ class Rate:
             self._next += self.period_s
         else:
             self._next = now + self.period_s
+
+
+@dataclass
+class Command:
+    """What one controller tick asks of the robot: a velocity [m/s, m/s, rad/s] and speech."""
+
+    vx: float = 0.0
+    vy: float = 0.0
+    va: float = 0.0
+    say: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Beliefs:
+    """What the controller believes, for pictures. All in the odometry frame [m].
+
+    ``pose`` is the controller's estimate of its own pose (x, y, a).
+    """
+
+    pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    segments: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))   # (M, 4)
+    nodes: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))      # (K, 2)
+    node_kinds: np.ndarray = field(default_factory=lambda: np.zeros(0, int))  # (K,)
+    gaps: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))       # (G, 4): a, b
+    target: tuple[float, float] | None = None
+    state: str = ""                                                          # planning state
+    landmarks: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (L, 2) confirmed, for localisation
+    odometry_pose: tuple[float, float, float] | None = None                  # raw odometry, beside ``pose``

@@ -27,7 +27,7 @@ from enum import Enum
 import numpy as np
 
 from pico_bt.config import MotionConfig
-from pico_bt.loop import Command
+from pico_bt.io import Command
 
 
 class Region(str, Enum):
@@ -75,13 +75,12 @@ def translate_along(bearing: float, speed: float, cfg: MotionConfig) -> tuple[fl
     return vx * k, vy * k
 
 
-def drive_to_point(x: float, y: float, cfg: MotionConfig, heading_error: float | None = None,
+def drive_to_point(x: float, y: float, cfg: MotionConfig,
                    v_max: float | None = None) -> tuple[Command, Region]:
     """The seed's drive-to-point law for a robot-frame target (x, y) [m].
 
-    ``heading_error`` (optional, [rad], desired heading minus current): hold
-    that heading instead of turning to face the target; the holonomic base
-    translates at the target anyway. Returns the command and its region.
+    The holonomic base translates straight at the target while the heading
+    turns towards it. Returns the command and its region.
     """
     region = region_of(x, y, cfg)
     b = math.atan2(y, x)
@@ -95,9 +94,7 @@ def drive_to_point(x: float, y: float, cfg: MotionConfig, heading_error: float |
         return Command(va=turn_rate(b, cfg)), region
     v = approach_speed(math.hypot(x, y), cfg, v_max)
     vx, vy = translate_along(b, v, cfg)
-    if heading_error is not None:
-        va = turn_rate(heading_error, cfg, floor=False)
-    elif region is Region.DRIVE_ROTATE:
+    if region is Region.DRIVE_ROTATE:
         va = turn_rate(b, cfg, floor=False)
     else:
         va = 0.0

@@ -32,7 +32,7 @@ from typing import Callable
 import numpy as np
 
 from pico_bt.config import SafetyConfig
-from pico_bt.loop import Command
+from pico_bt.io import Command
 
 
 @dataclass
@@ -79,7 +79,11 @@ def guard(cmd: Command, points: np.ndarray, cfg: SafetyConfig, brake_m_s2: float
 
     ``brake_m_s2``: the braking the base can do (motion's decel limit);
     ``blind_travel_m``: distance already travelled into the unseen zone.
+    Points that are not finite (a broken pose or scan upstream) mean the guard
+    cannot see: it stops the translation rather than call the way clear.
     """
+    if not np.all(np.isfinite(points)):
+        return Command(va=0.0, say=list(cmd.say)), Verdict("stopped", 0.0, 0.0)
     r = cfg.footprint_radius_m
     band = r + cfg.side_margin_m
     s = math.hypot(cmd.vx, cmd.vy)

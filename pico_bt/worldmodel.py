@@ -22,7 +22,7 @@ import numpy as np
 
 from pico_bt.config import WatchdogConfig, WorldModelConfig
 from pico_bt.estimation import CornerLocaliser, odometry_increment
-from pico_bt.loop import Command
+from pico_bt.io import Command
 from pico_bt.perception.types import Features
 
 
@@ -65,7 +65,6 @@ class DriveRequest:
     state: DriveState = DriveState.STOP
     target: np.ndarray | None = None
     rotate_rad_s: float = 0.0
-    heading: float | None = None    # odometry-frame heading to hold while driving [rad], None: face the target
     centre: bool = False            # centre sideways between the side walls (corridor)
     max_speed_m_s: float | None = None
 
@@ -236,6 +235,7 @@ class WorldModel:
     scans: int = 0
     history: deque = field(default_factory=lambda: deque(maxlen=4000))  # (t, x, y, unwrapped a)
     _a_unwrapped: float = 0.0
+    faulty_odometry: int = 0                                              # non-finite odometry messages ignored
 
     # ----------------------------------------------------------------- updates
     def begin_tick(self, now_s: float) -> None:
@@ -244,12 +244,24 @@ class WorldModel:
         self.command = None
 
     def update_odometry(self, x: float, y: float, a: float) -> None:
-        """New odometry [m, m, rad]; keeps the pose history for the standstill watchdog.
+        """New odometry [m, m, rad]; keeps the odometry history for the standstill watchdog.
 
         With a localiser, the increment since the last odometry predicts the
         estimate (the first odometry starts it) and ``pose`` is the estimate.
+        Non-finite odometry is a sensor fault: it is recorded and ignored, so it
+        can never poison the pose (and with it every point the guard checks).
+        The history and the unwrapped heading follow odometry, not the estimate:
+        they measure the robot's own motion, which a filter correction is not.
         """
         odom = np.array([x, y, a], float)
+        if not np.all(np.isfinite(odom)):
+            self.sensor_fault = f"odometry not finite ({x}, {y}, {a})"
+            self.faulty_odometry += 1
+            return
+        if self.have_odometry:
+            self._a_unwrapped += float(wrap_angle(odom[2] - self.odom_pose[2]))
+        else:
+            self._a_unwrapped = float(odom[2])
         if self.localiser is not None:
             if self.have_odometry:
                 self.localiser.predict(odometry_increment(self.odom_pose, odom))
@@ -260,8 +272,7 @@ class WorldModel:
             self._set_pose(odom)
         self.odom_pose = odom
         self.have_odometry = True
-        x, y = float(self.pose[0]), float(self.pose[1])
-        self.history.append((self.now_s, x, y, self._a_unwrapped))
+        self.history.append((self.now_s, float(odom[0]), float(odom[1]), self._a_unwrapped))
         horizon = self.now_s - 2 * self.watchdog.standstill_window_s
         while self.history and self.history[0][0] < horizon:
             self.history.popleft()
@@ -289,13 +300,8 @@ class WorldModel:
             self.candidates, ga, gb, gn, self.scan_pose, self.cfg, self.next_candidate_id)
 
     def _set_pose(self, new: np.ndarray) -> None:
-        """``pose <- new``, with the turn added to the unwrapped heading (the first pose starts it)."""
-        new = np.asarray(new, float)
-        if self.have_odometry:
-            self._a_unwrapped += float(wrap_angle(new[2] - self.pose[2]))
-        else:
-            self._a_unwrapped = float(new[2])
-        self.pose = new
+        """``pose <- new`` (the estimate, or odometry without a localiser)."""
+        self.pose = np.asarray(new, float)
 
     def note_sensor_fault(self, why: str, valid_beams: int = 0) -> None:
         """A scan arrived but is unusable (too few informative beams): keep the old one, let it age.
@@ -311,7 +317,7 @@ class WorldModel:
     # ----------------------------------------------------------------- queries
     @property
     def heading_unwrapped(self) -> float:
-        """Heading [rad] counted continuously since the start (turns add up, no wrap)."""
+        """Odometry heading [rad] counted continuously since the start (turns add up, no wrap)."""
         return self._a_unwrapped
 
     def scan_age_s(self) -> float:
@@ -382,4 +388,4 @@ class WorldModel:
     def reset_progress(self) -> None:
         """Forget the pose history (after a recovery, so it is judged afresh)."""
         self.history.clear()
-        self.history.append((self.now_s, *self.pose[:2], self._a_unwrapped))
+        self.history.append((self.now_s, *self.odom_pose[:2], self._a_unwrapped))

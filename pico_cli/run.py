@@ -11,7 +11,7 @@ from pathlib import Path
 
 import trees
 from pico_bt.errors import UserError
-from pico_bt.loop import Command, run_loop
+from pico_bt.loop import Command, LoopStats, run_loop
 from pico_cli.configs import Configs
 from sim.builtin import builtin_world_path
 from sim.render import VideoRecorder, caption, render_run
@@ -45,14 +45,17 @@ def resolve_world(task: str, world: str | Path | World | None) -> World:
 
 
 def fresh_run_dir(task: str, root: Path = Path("runs")) -> Path:
-    """A new folder under ``runs/`` named after the task and the time."""
+    """A folder name under ``runs/`` not taken yet, after the task and the time.
+
+    It is made only once the run has started (:func:`run_task`), so a refused
+    world or config leaves nothing behind.
+    """
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     for i in range(1000):
         d = root / f"{task}-{stamp}" if i == 0 else root / f"{task}-{stamp}-{i}"
         if not d.exists():
-            d.mkdir(parents=True)
             return d
-    raise UserError(f"{root}: cannot make a fresh run folder")
+    raise UserError(f"{root}: cannot find a fresh run folder name")
 
 
 def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
@@ -95,25 +98,25 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
         recorder.frame_from_sim(sim, beliefs, f"t = {sim.time_s:6.1f} s  {beliefs.state}")
 
     wall0 = time.perf_counter()
-    outcome_override = None
+    stats = LoopStats()
     try:
         rate_hz = getattr(controller, "rate_hz", req.configs.controller.loop.rate_hz)
-        stats = run_loop(sim, controller, rate_hz,
-                         after_tick if recorder is not None else None)
+        run_loop(sim, controller, rate_hz, after_tick if recorder is not None else None, stats)
     except Exception:  # a controller bug: keep its traceback, score the run as an error
         traceback.print_exc()
-        outcome_override = "error"
-        stats = None
+        sim.end("error")
+    finally:
+        close = getattr(controller, "close", None)
+        if callable(close):
+            close()
     wall = time.perf_counter() - wall0
     if recorder is not None:
         recorder.close()
 
     report = {"task": req.task, "world": world.name, "seed": req.seed, "strategy": req.strategy}
     report.update(sim.report_fields())
-    if outcome_override is not None:
-        report["outcome"], report["success"] = outcome_override, False
-    report["ticks"] = len(stats.tick_ms) if stats else 0
-    report["tick_ms"] = stats.summary() if stats else {"p50": 0.0, "p99": 0.0, "max": 0.0}
+    report["ticks"] = len(stats.tick_ms)
+    report["tick_ms"] = stats.summary()
     report["wall_time_s"] = round(wall, 3)
     report["realtime_factor"] = round(report["sim_time_s"] / wall, 1) if wall > 0 else None
     if notes:
@@ -127,7 +130,7 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
             report["video"] = str(out / "run.mp4")
         (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     if keep_ticks:
-        report["_tick_ms"] = list(stats.tick_ms) if stats else []
+        report["_tick_ms"] = list(stats.tick_ms)
     return report
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pico_bt.loop import Beliefs
+from pico_bt.io import Beliefs
 from sim.config import FootprintConfig
 from sim.world import Pose, World
 

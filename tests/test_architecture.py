@@ -8,8 +8,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: what sim/ may use of the controller side: the robot interface and neutral records/helpers
-SIM_MAY_IMPORT = {"pico_bt.io", "pico_bt.loop", "pico_bt.params", "pico_bt.errors"}
+#: what sim/ may use of the controller side: the robot interface (with its records) and neutral helpers
+SIM_MAY_IMPORT = {"pico_bt.io", "pico_bt.params", "pico_bt.errors"}
 
 
 def imported_modules(path: Path) -> set[str]:

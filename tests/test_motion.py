@@ -8,7 +8,7 @@ import pytest
 
 from pico_bt import motion, safety
 from pico_bt.config import MotionConfig, SafetyConfig
-from pico_bt.loop import Command
+from pico_bt.io import Command
 
 M = MotionConfig()
 S = SafetyConfig()

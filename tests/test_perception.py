@@ -67,6 +67,23 @@ def test_tls_fit_recovers_a_noisy_wall_at_any_orientation(deg):
 
 # --- scan filtering --------------------------------------------------------------------------
 
+def test_corners_carry_no_bearing_bias_from_the_reported_increment():
+    """A corner far to the left, where 4/999 against 0.004 makes 4 mrad: 2 cm at 5 m."""
+    from dataclasses import replace
+    room = square_room(10.0)
+    pose = (0.0, 0.0, -0.8)                                  # the room's (5, 5) corner 0.8 + pi/4 rad to the left
+    truth = np.array([5.0, 5.0])
+    scan = laser_from(room.segments, pose)
+    c, s_ = np.cos(-pose[2]), np.sin(-pose[2])
+    want = np.array([c * truth[0] - s_ * truth[1], s_ * truth[0] + c * truth[1]])
+
+    def error(cfg) -> float:
+        nodes = extract_features(scan, cfg).nodes.xy
+        return float(np.min(np.linalg.norm(nodes - want, axis=1)))
+    assert error(CFG) < 0.005
+    assert error(replace(CFG, use_reported_increment=True)) > 0.01
+
+
 def test_invalid_ranges_are_masked_and_no_returns_told_apart_from_self_hits():
     scan = laser_from(square_room(4.0).segments, (0.0, 0.0, 0.0))
     bad = {100: 0.0, 200: np.nan, 300: np.inf, 400: 10.5, 500: 0.1, 600: -1.0}
@@ -82,8 +99,8 @@ def test_invalid_ranges_are_masked_and_no_returns_told_apart_from_self_hits():
     assert not pts.no_return[200] and not pts.no_return[500]
     assert not pts.valid[:CFG.edge_beams].any() and not pts.valid[-CFG.edge_beams:].any()
     assert pts.valid.sum() == 1000 - 2 * CFG.edge_beams - len(bad)
-    # the message's angles are used: beam i at angle_min + i * angle_increment
-    assert pts.angles[999] == pytest.approx(2.0)
+    # PICO's true beam step is used (beam i at angle_min + 0.004 i), not the reported 4/999
+    assert pts.angles[999] == pytest.approx(-2.0 + 0.004 * 999)
     f = extract_features(scan, CFG)
     assert len(f.segments) >= 3          # single bad beams do not break the walls apart for good
 

@@ -10,18 +10,17 @@ import math
 
 import numpy as np
 import pytest
+from scenes import laser_from, room_with_exit
 
 from pico_bt.config import ControllerConfig
 from pico_bt.controller import count_beams
-from pico_bt.safety import stop_if_unknown_ahead
-from pico_bt.io import OdometryData
-from pico_bt.loop import Command
+from pico_bt.io import Command, OdometryData
 from pico_bt.params import apply_overrides
 from pico_bt.perception.pipeline import extract_features
+from pico_bt.safety import stop_if_unknown_ahead
 from pico_bt.worldmodel import WorldModel
 from pico_cli.configs import load_configs
 from pico_cli.run import RunRequest, run_task
-from scenes import laser_from, room_with_exit
 from sim.generate import generate_escape_room
 from trees.escape import build_controller
 
@@ -95,6 +94,46 @@ def test_missing_scans_are_no_data_first_a_slow_down_then_a_stop():
     brake_s = cfg.watchdog.scan_stale_s + first[1] / cfg.motion.decel_m_s2 + DT
     assert all(s == 0.0 and va == 0.0 for age, s, va in seen if age > brake_s)
     assert seen[-1][0] > brake_s
+
+
+def test_nan_odometry_is_ignored_and_never_reaches_the_pose():
+    ctl = build_controller(ControllerConfig())
+    t, moving = drive_towards_exit(ctl, 30)
+    pose = ctl.world_model.pose.copy()
+    scene = room_with_exit(width_m=1.0, exit_side="east")
+    for k in range(5):
+        t += DT
+        cmd = ctl.tick(laser_from(scene.segments, (0.0, 0.0, 0.0)), OdometryData(np.nan, 0.0, np.inf, t), t)
+    wm = ctl.world_model
+    assert np.all(np.isfinite(wm.pose)) and np.allclose(wm.pose, pose, atol=1e-6)
+    assert wm.faulty_odometry == 5
+    assert np.all(np.isfinite([cmd.vx, cmd.vy, cmd.va]))
+
+
+def test_the_guard_stops_when_what_it_checks_is_not_finite():
+    from pico_bt.safety import guard
+    cfg = ControllerConfig()
+    points = np.array([[2.0, 0.0], [np.nan, np.nan]])
+    safe, verdict = guard(Command(vx=0.4), points, cfg.safety, cfg.motion.decel_m_s2)
+    assert (safe.vx, safe.vy) == (0.0, 0.0) and verdict.action == "stopped"
+
+
+def test_blind_travel_is_net_so_alternating_commands_cannot_add_up():
+    """Backing up blind, a tick forward, backing up again: the blind budget is not reset by the tick forward."""
+    from trees.behaviours import SafetyGuard
+    cfg = ControllerConfig()
+    ctl = build_controller(cfg)
+    drive_towards_exit(ctl, 5)
+    wm = ctl.world_model
+    guard_node = next(b for b in ctl.root.iterate() if isinstance(b, SafetyGuard))
+    dt = 1.0 / cfg.loop.rate_hz
+    wm.points_odom = np.zeros((0, 2))                                  # nothing near: only the blind rule acts
+    net_back = 0.0
+    for k in range(200):
+        wm.command = Command(vx=-0.2) if k % 5 else Command(vx=0.2)   # four ticks back, one forward
+        guard_node.update()
+        net_back -= wm.command.vx * dt
+    assert net_back <= cfg.safety.blind_distance_m + 0.2 * dt
 
 
 def test_open_space_is_no_fault_and_the_robot_keeps_looking_around():

@@ -16,7 +16,7 @@ from py_trees.common import Access, Status
 from fsm.escape import EscapePlanner, build_machine
 from pico_bt import motion, safety
 from pico_bt.config import ControllerConfig
-from pico_bt.loop import Command
+from pico_bt.io import Command
 from pico_bt.worldmodel import DriveState, WorldModel
 
 WORLD_MODEL_KEY = "world_model"
@@ -214,7 +214,7 @@ class SafetyGuard(WorldModelBehaviour):
     nothing about (:func:`pico_bt.safety.stop_if_unknown_ahead`): never drive
     blind. Reads ``world_model.command`` (None: stop), ``points_robot()``,
     ``known_fraction()`` and ``blind_travel_m``; writes the safe ``world_model.command`` and updates
-    ``blind_travel_m`` (distance driven into the unseen zone). Always RUNNING:
+    ``blind_travel_m`` (net distance driven into the unseen zone). Always RUNNING:
     it never ends and never yields.
     """
 
@@ -225,10 +225,12 @@ class SafetyGuard(WorldModelBehaviour):
         safe, verdict = safety.guard(cmd, wm.points_robot(), sc, self.config.motion.decel_m_s2, wm.blind_travel_m)
         dt = 1.0 / self.config.loop.rate_hz
         speed = math.hypot(safe.vx, safe.vy)
+        # Net travel into the unseen zone: driving where the laser looks pays it back
+        # metre for metre, so alternating commands cannot add up to a long blind drive.
         if speed > 0 and safety.is_blind(safe.vx, safe.vy, sc):
             wm.blind_travel_m += speed * dt
         elif speed > 0:
-            wm.blind_travel_m = 0.0
+            wm.blind_travel_m = max(0.0, wm.blind_travel_m - speed * dt)
         wm.command = safe
         wm.safety_verdict = verdict
         self.feedback_message = f"{verdict.action} (free {verdict.free_m:.2f} m, x{verdict.scale:.2f})"

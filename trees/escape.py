@@ -56,6 +56,7 @@ def build_tree(config: ControllerConfig, world_model: WorldModel) -> py_trees.be
         "Escape Room", policy=py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=False),
         children=[decide, SafetyGuard("Safety Guard", ns, config)])
     root.blackboard_writer = writer  # keep the client (and so the key's ownership) alive
+    root.blackboard_keys = [f"{ns}/{WORLD_MODEL_KEY}"]  # what TreeController.close() removes
     return root
 
 

@@ -21,10 +21,15 @@ from __future__ import annotations
 import numpy as np
 import py_trees
 
-from fsm.seed import DRIVE_FORWARD, ROTATE_CLOCKWISE, ROTATE_COUNTERCLOCKWISE, WallFlags, build_machine
+from fsm.seed import (
+    DRIVE_FORWARD,
+    ROTATE_CLOCKWISE,
+    ROTATE_COUNTERCLOCKWISE,
+    WallFlags,
+    build_machine,
+)
 from pico_bt.config import ControllerConfig, SeedConfig
-from pico_bt.io import LaserData, OdometryData
-from pico_bt.loop import Beliefs, Command
+from pico_bt.io import Beliefs, Command, LaserData, OdometryData
 
 
 def sector_masks(angles: np.ndarray, seed: SeedConfig) -> np.ndarray:

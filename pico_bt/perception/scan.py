@@ -43,8 +43,9 @@ def classify_ranges(ranges: np.ndarray, range_min: float, range_max: float) -> t
 def filter_ranges(laser: LaserData, cfg: PerceptionConfig) -> ScanPoints:
     """Polar scan -> Cartesian points in the robot frame (x forward, y left) [m], no outlier removal.
 
-    Beam ``i`` points at ``phi_i = angle_min + i * angle_increment`` (the
-    message's own angles); a valid beam of range ``r_i`` gives
+    Beam ``i`` points at ``phi_i = angle_min + i * beam_step_rad`` (PICO's true
+    step; ``use_reported_increment`` takes the message's ``angle_increment``
+    instead); a valid beam of range ``r_i`` gives
     ``p_i = r_i (cos phi_i, sin phi_i)``.
 
     A beam is valid when its range is finite and
@@ -57,7 +58,8 @@ def filter_ranges(laser: LaserData, cfg: PerceptionConfig) -> ScanPoints:
     """
     r = np.asarray(laser.ranges, dtype=np.float64)
     n = len(r)
-    phi = laser.angle_min + laser.angle_increment * np.arange(n, dtype=np.float64)
+    step = laser.angle_increment if cfg.use_reported_increment else cfg.beam_step_rad
+    phi = laser.angle_min + step * np.arange(n, dtype=np.float64)
     reading, no_return = classify_ranges(r, laser.range_min + cfg.range_min_margin_m,
                                          laser.range_max - cfg.range_max_margin_m)
     with np.errstate(invalid="ignore"):

@@ -1,0 +1,88 @@
+"""The control loop and the run around it, when things go wrong."""
+from __future__ import annotations
+
+import py_trees
+import pytest
+
+import trees
+from pico_bt.io import Command, WallClock
+from pico_bt.loop import LoopStats, run_loop
+from pico_cli.configs import load_configs
+from pico_cli.run import RunRequest, run_task
+from sim.generate import generate_escape_room
+
+
+class RecordingIO:
+    """A robot that records the commands it is sent and runs for ``ticks`` loop periods."""
+
+    def __init__(self, ticks: int) -> None:
+        self.clock = WallClock()
+        self.left = ticks
+        self.sent: list[tuple[float, float, float]] = []
+
+    def read_laser_data(self):
+        return None
+
+    def read_odometry_data(self):
+        return None
+
+    def send_base_reference(self, vx: float, vy: float, va: float) -> None:
+        self.sent.append((vx, vy, va))
+
+    def speak(self, text: str) -> None:
+        pass
+
+    def ok(self) -> bool:
+        self.left -= 1
+        return self.left >= 0
+
+
+class CrashesOnTick3:
+    def __init__(self) -> None:
+        self.n = 0
+
+    def tick(self, laser, odom, now) -> Command:
+        self.n += 1
+        if self.n == 3:
+            raise RuntimeError("a controller bug")
+        return Command(vx=0.3)
+
+    def beliefs(self):
+        raise AssertionError("not needed")
+
+
+def test_a_controller_that_raises_leaves_the_robot_stopped_and_its_ticks_counted():
+    io, stats = RecordingIO(ticks=10), LoopStats()
+    with pytest.raises(RuntimeError):
+        run_loop(io, CrashesOnTick3(), rate_hz=1000.0, stats=stats)
+    assert io.sent[-1] == (0.0, 0.0, 0.0)          # the last word is a stop, not "drive on at 0.3"
+    assert len(stats.tick_ms) == 2
+
+
+def test_a_run_whose_controller_raises_is_scored_error_with_its_ticks(monkeypatch, capsys):
+    real = trees.build_controller
+
+    def flaky(task, strategy, config):
+        controller = real(task, strategy, config)
+        tick, n = controller.tick, [0]
+
+        def tick_then_fail(*args):
+            n[0] += 1
+            if n[0] > 40:
+                raise RuntimeError("a controller bug")
+            return tick(*args)
+        controller.tick = tick_then_fail
+        return controller
+    monkeypatch.setattr(trees, "build_controller", flaky)
+    report = run_task(RunRequest(task="escape-room", configs=load_configs(None), world=generate_escape_room(2)))
+    assert report["outcome"] == "error" and report["success"] is False
+    assert report["ticks"] == 40
+    assert "a controller bug" in capsys.readouterr().err     # the bug keeps its traceback
+
+
+def test_runs_leave_nothing_behind_on_the_blackboard():
+    before = set(py_trees.blackboard.Blackboard.storage)
+    for seed in (0, 1):
+        run_task(RunRequest(task="escape-room", configs=load_configs(None), world=generate_escape_room(seed),
+                            seed=seed))
+    assert set(py_trees.blackboard.Blackboard.storage) == before
