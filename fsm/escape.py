@@ -8,10 +8,17 @@ States (what the robot is doing about the task):
 * ``Go_To_Exit``: drive to the entry set-point, ``entry_offset_m`` in front
   of the confirmed gap's midpoint on the room side:
   ``entry = m - entry_offset n`` (``m`` midpoint, ``n`` inward normal).
+  The exit is chosen on entry (the confirmed one with most sightings) and
+  kept: another candidate gaining more sightings later changes nothing.
+  In the room the chosen gap is in view, so if the world model stops
+  tracking it (dropped after its misses, or no longer confirmed) it was not
+  there: back to ``Scan``.
 * ``Traverse_Corridor``: one long set-point far down the corridor,
   ``far = m + traverse_distance n``; drive there, centred sideways between
   the corridor walls. No reaction to individual walls: only the safety guard
-  and a dead-end check remain (the seed's lesson).
+  and a dead-end check remain (the seed's lesson). Inside the corridor the
+  gap is beside or behind the robot and cannot be re-seen, so losing its
+  track is expected: the planner drives on the last estimate it kept.
 * ``Go_To_Vantage_Point``: a full turn found no exit: drive to a new vantage
   point (the centre of what was seen, or a step towards the farthest point
   seen), then ``Scan`` again.
@@ -26,6 +33,11 @@ States (what the robot is doing about the task):
   comes back to ``Follow_Wall``).
 * ``Finished``: far down the corridor: stop.
 
+Every condition about the exit being driven to uses the chosen exit
+(:meth:`EscapePlanner.current_exit`); only ``exit_confirmed`` (any exit
+known, to leave ``Scan``, ``Go_To_Vantage_Point`` or ``Follow_Wall``) asks
+the world model for its best one.
+
 Every condition is a named method of :class:`EscapePlanner` that reads the
 world model; each state's ``plan_<State>`` writes the world model's drive
 request, which the tree's ``Drive`` behaviour turns into a command.
@@ -34,6 +46,7 @@ All positions are in the odometry frame [m].
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from transitions import Machine
@@ -56,7 +69,7 @@ TRANSITIONS: list[dict] = [
      "conditions": ["scan_complete", "looked_from_enough_places"], "after": "count_empty_scan"},
     {"trigger": TRIGGER, "source": "Scan", "dest": "Go_To_Vantage_Point", "conditions": ["scan_complete"],
      "unless": ["looked_from_enough_places"], "after": "count_empty_scan"},
-    {"trigger": TRIGGER, "source": "Go_To_Exit", "dest": "Scan", "unless": ["exit_confirmed"]},
+    {"trigger": TRIGGER, "source": "Go_To_Exit", "dest": "Scan", "unless": ["chosen_exit_tracked"]},
     {"trigger": TRIGGER, "source": "Go_To_Exit", "dest": "Traverse_Corridor", "conditions": ["at_entry_point"]},
     {"trigger": TRIGGER, "source": "Traverse_Corridor", "dest": "Finished", "conditions": ["far_down_corridor"]},
     {"trigger": TRIGGER, "source": "Traverse_Corridor", "dest": "Scan", "conditions": ["dead_end"],
@@ -66,6 +79,11 @@ TRANSITIONS: list[dict] = [
     {"trigger": TRIGGER, "source": "Follow_Wall", "dest": "Go_To_Exit", "conditions": ["exit_confirmed"]},
     {"trigger": TRIGGER, "source": "Follow_Wall", "dest": "Scan", "conditions": ["follow_budget_spent"]},
 ]
+
+
+def copy_candidate(c: ExitCandidate) -> ExitCandidate:
+    """An independent copy of ``c`` (posts and normal copied), unaffected by later tracking updates."""
+    return replace(c, a=c.a.copy(), b=c.b.copy(), inward=c.inward.copy())
 
 
 def entry_point(c: ExitCandidate, cfg: EscapeConfig) -> np.ndarray:
@@ -146,7 +164,8 @@ class EscapePlanner:
         self.scan_seen: list[np.ndarray] = []
         self.vantage: np.ndarray | None = None
         self.vantage_since_s = 0.0
-        self.exit_id: int | None = None
+        self.exit_id: int | None = None                 # ident of the exit chosen on entering Go_To_Exit
+        self.exit_kept: ExitCandidate | None = None     # its last tracked estimate (a copy of the candidate)
         self.dead_end_since_s: float | None = None      # when a wall across the corridor was first seen
         self.empty_scans = 0                            # completed Scans that found no exit
         self.follow_since_s = 0.0
@@ -164,9 +183,15 @@ class EscapePlanner:
         """Scan has turned ``scan_turn_rad`` without confirming an exit."""
         return abs(self.wm.heading_unwrapped - self.scan_start_heading) >= self.cfg.scan_turn_rad
 
+    def chosen_exit_tracked(self) -> bool:
+        """The exit chosen on entering Go_To_Exit is still tracked by the world model, confirmed and not
+        rejected (in the room it is in view: a dropped track means it was not there)."""
+        c = self.tracked_exit()
+        return c is not None and c.confirmed
+
     def at_entry_point(self) -> bool:
-        """Within ``entry_reached_m`` of the entry set-point, or already past the gap line."""
-        c = self.wm.exit()
+        """Within ``entry_reached_m`` of the chosen exit's entry set-point, or already past its gap line."""
+        c = self.current_exit()
         if c is None:
             return False
         here = self.wm.pose[:2]
@@ -210,12 +235,33 @@ class EscapePlanner:
         return bool(near or self.wm.now_s - self.vantage_since_s > self.cfg.vantage_timeout_s)
 
     # ----------------------------------------------------------------- helpers
-    def current_exit(self) -> ExitCandidate | None:
-        """The exit being driven to: the one chosen on entering Go_To_Exit, if still tracked."""
+    def tracked_exit(self) -> ExitCandidate | None:
+        """The world model's candidate for the chosen exit (same ident), if tracked and not rejected."""
+        if self.exit_id is None:
+            return None
         for c in self.wm.candidates:
-            if c.ident == self.exit_id and not c.rejected:
-                return c
-        return self.wm.exit()
+            if c.ident == self.exit_id:
+                return None if c.rejected else c
+        return None
+
+    def current_exit(self) -> ExitCandidate | None:
+        """The exit being driven to: the one chosen on entering Go_To_Exit.
+
+        While the world model tracks it, its candidate (the estimate keeps
+        improving, and a copy of it is kept); once the track is dropped (in
+        the corridor the gap cannot be re-seen), the last kept estimate.
+        None only when nothing was chosen or the choice was rejected.
+        """
+        c = self.tracked_exit()
+        if c is not None:
+            self.exit_kept = copy_candidate(c)
+            return c
+        kept = self.exit_kept
+        return None if kept is None or kept.rejected or self.exit_rejected_in_wm() else kept
+
+    def exit_rejected_in_wm(self) -> bool:
+        """The world model still holds the chosen exit's candidate, marked rejected."""
+        return any(c.ident == self.exit_id and c.rejected for c in self.wm.candidates)
 
     def count_empty_scan(self) -> None:
         """A Scan ended without an exit: one more place looked from."""
@@ -232,10 +278,11 @@ class EscapePlanner:
 
     def reject_exit(self) -> None:
         """The chosen exit was a dead end: never choose it again."""
-        c = self.current_exit()
-        if c is not None:
-            c.rejected = True
+        for c in (self.tracked_exit(), self.exit_kept):
+            if c is not None:
+                c.rejected = True
         self.exit_id = None
+        self.exit_kept = None
 
     # ----------------------------------------------------------------- state entry
     def on_enter_Scan(self) -> None:
@@ -243,8 +290,10 @@ class EscapePlanner:
         self.scan_seen = []
 
     def on_enter_Go_To_Exit(self) -> None:
+        """Choose the exit to drive to (the world model's best) and keep a copy of it."""
         c = self.wm.exit()
         self.exit_id = None if c is None else c.ident
+        self.exit_kept = None if c is None else copy_candidate(c)
 
     def on_enter_Go_To_Vantage_Point(self) -> None:
         seen = np.vstack(self.scan_seen) if self.scan_seen else np.zeros((0, 2))
@@ -270,11 +319,11 @@ class EscapePlanner:
         self.wm.drive = DriveRequest(DriveState.ROTATE, rotate_rad_s=self.cfg.scan_rotate_rad_s)
 
     def plan_Go_To_Exit(self) -> None:
-        c = self.current_exit()
+        c = self.current_exit()          # tracked: otherwise this tick's step went back to Scan
         self.wm.drive = DriveRequest(DriveState.DRIVE, target=entry_point(c, self.cfg))
 
     def plan_Traverse_Corridor(self) -> None:
-        c = self.current_exit()
+        c = self.current_exit()          # the kept estimate once the track is dropped; rejected: Scan
         self.wm.drive = DriveRequest(DriveState.DRIVE, target=far_point(c, self.cfg), centre=True)
 
     def plan_Go_To_Vantage_Point(self) -> None:

@@ -34,17 +34,8 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
 from pico_bt.config import EstimationConfig
+from pico_bt.frames import rotation, wrap_angle
 from pico_bt.landmarks import LandmarkMap, associate, landmark_nodes, update_map
-
-
-def wrap(a: float | np.ndarray) -> float | np.ndarray:
-    """Angle wrapped into [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
-
-
-def _rot(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s], [s, c]])
 
 
 # --------------------------------------------------------------------------- motion
@@ -53,12 +44,12 @@ def motion_model(x: np.ndarray, u: np.ndarray) -> np.ndarray:
 
         x' = x + cos(a) dx - sin(a) dy
         y' = y + sin(a) dx + cos(a) dy
-        a' = wrap(a + da)
+        a' = wrap_angle(a + da)
     """
     x = np.asarray(x, float).reshape(3)
     u = np.asarray(u, float).reshape(3)
     c, s = np.cos(x[2]), np.sin(x[2])
-    return np.array([x[0] + c * u[0] - s * u[1], x[1] + s * u[0] + c * u[1], float(wrap(x[2] + u[2]))])
+    return np.array([x[0] + c * u[0] - s * u[1], x[1] + s * u[0] + c * u[1], float(wrap_angle(x[2] + u[2]))])
 
 
 def jacob_f(x: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -85,7 +76,7 @@ def jacob_u(x: np.ndarray) -> np.ndarray:
     """
     a = float(np.asarray(x, float).reshape(3)[2])
     g = np.eye(3)
-    g[:2, :2] = _rot(a)
+    g[:2, :2] = rotation(a)
     return g
 
 
@@ -112,12 +103,12 @@ def process_noise(x: np.ndarray, u: np.ndarray, cfg: EstimationConfig) -> np.nda
 def odometry_increment(prev: np.ndarray, new: np.ndarray) -> np.ndarray:
     """The increment ``u`` with ``motion_model(prev, u) = new`` (the inverse of the composition)::
 
-        (dx, dy) = R(a_prev)^T (p_new - p_prev),   da = wrap(a_new - a_prev)
+        (dx, dy) = R(a_prev)^T (p_new - p_prev),   da = wrap_angle(a_new - a_prev)
     """
     prev = np.asarray(prev, float).reshape(3)
     new = np.asarray(new, float).reshape(3)
-    d = _rot(prev[2]).T @ (new[:2] - prev[:2])
-    return np.array([d[0], d[1], float(wrap(new[2] - prev[2]))])
+    d = rotation(prev[2]).T @ (new[:2] - prev[:2])
+    return np.array([d[0], d[1], float(wrap_angle(new[2] - prev[2]))])
 
 
 # --------------------------------------------------------------------------- pose from matched points
@@ -146,7 +137,7 @@ def rigid_transform_2d(src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np
     p, q = src - s0, dst - d0
     h = p.T @ q
     theta = np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
-    r = _rot(theta)
+    r = rotation(theta)
     t = d0 - r @ s0
     res = src @ r.T + t - dst
     return r, t, float(np.sqrt(np.mean(np.sum(res * res, axis=1))))
@@ -195,7 +186,7 @@ def fit_covariance(src: np.ndarray, r: np.ndarray, rms: float, cfg: EstimationCo
 def pose_residual(z: np.ndarray, hx: np.ndarray) -> np.ndarray:
     """``z - h(x)`` for poses (3, 1), the angle wrapped into [-pi, pi)."""
     y = np.asarray(z, float) - np.asarray(hx, float)
-    y[2] = wrap(y[2])
+    y[2] = wrap_angle(y[2])
     return y
 
 
@@ -267,7 +258,7 @@ class Ekf:
         if self.last_d2 > self.cfg.gate_chi2:
             return False
         self.f.update(z, HJacobian=_identity_h, Hx=_pose_h, R=r, residual=pose_residual)
-        self.f.x[2, 0] = wrap(self.f.x[2, 0])
+        self.f.x[2, 0] = wrap_angle(self.f.x[2, 0])
         return True
 
 
@@ -364,7 +355,7 @@ class CornerLocaliser:
         obs = Observation(corners=len(xy))
         lm = self.landmarks
         x = self.ekf.x
-        pairs = associate(xy @ _rot(x[2]).T + x[:2], kind, lm, cfg.associate_gate_m)
+        pairs = associate(xy @ rotation(x[2]).T + x[:2], kind, lm, cfg.associate_gate_m)
         obs.matched = len(pairs)
         fit_pairs = pairs[lm.confirmed[pairs[:, 1]]] if len(pairs) else pairs
         if len(fit_pairs) < cfg.min_matches:
@@ -391,7 +382,7 @@ class CornerLocaliser:
                     obs.why = f"Mahalanobis d^2 {obs.d2:.1f} > {cfg.gate_chi2}"
         x, p = self.ekf.x, self.ekf.P
         var = p[0, 0] + p[1, 1] + np.sum(xy * xy, axis=1) * p[2, 2]
-        self.landmarks = update_map(lm, xy @ _rot(x[2]).T + x[:2], kind, pairs, self.scans, cfg,
+        self.landmarks = update_map(lm, xy @ rotation(x[2]).T + x[:2], kind, pairs, self.scans, cfg,
                                     mappable=var <= cfg.map_sigma_m ** 2)
         self.last = obs
         return obs

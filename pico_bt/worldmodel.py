@@ -22,30 +22,11 @@ import numpy as np
 
 from pico_bt.config import WatchdogConfig, WorldModelConfig
 from pico_bt.estimation import CornerLocaliser, odometry_increment
+from pico_bt.frames import odom_to_robot, robot_to_odom, rotation, wrap_angle
 from pico_bt.io import Command
 from pico_bt.perception.types import Features
 
-
-# --------------------------------------------------------------------------- frames
-def rotation(a: float) -> np.ndarray:
-    """R(a) = [[cos a, -sin a], [sin a, cos a]]: robot-frame vectors into the odometry frame."""
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s], [s, c]])
-
-
-def robot_to_odom(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    """p_odom = R(a) p_robot + t for rows of ``xy`` (..., 2); ``pose`` = (x, y, a)."""
-    return np.asarray(xy, float) @ rotation(pose[2]).T + pose[:2]
-
-
-def odom_to_robot(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    """p_robot = R(a)^T (p_odom - t) for rows of ``xy`` (..., 2); ``pose`` = (x, y, a)."""
-    return (np.asarray(xy, float) - pose[:2]) @ rotation(pose[2])
-
-
-def wrap_angle(a: float | np.ndarray) -> float | np.ndarray:
-    """Angle wrapped into [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+__all__ = ["odom_to_robot", "robot_to_odom", "rotation", "wrap_angle"]  # frames, re-exported for callers
 
 
 # --------------------------------------------------------------------------- drive request

@@ -191,3 +191,94 @@ def test_graph_machine_builds_from_the_same_declaration():
     pytest.importorskip("pygraphviz")
     m = build_machine(EscapePlanner(WorldModel(), CFG.escape, CFG.worldmodel), graph=True)
     assert set(m.states) == set(STATES)
+
+
+def drive_tick(p: EscapePlanner, xy, t: float, f=None) -> None:
+    """One tick at ``xy`` heading +x (odometry frame) with the scan ``f`` (default: no gap seen), then plan."""
+    p.wm.pose = np.array([xy[0], xy[1], 0.0])
+    scan(p.wm, features() if f is None else f, t)
+    p.plan()
+
+
+@pytest.mark.parametrize("other_exit", [False, True], ids=["no exit left", "another exit confirmed"])
+def test_in_the_corridor_the_exits_track_is_dropped_the_robot_keeps_driving_to_the_far_point_it_chose(other_exit):
+    """At the mouth the posts are still in view but show no gap: the world model drops the exit after its
+    misses. The robot keeps driving to the far set-point of the exit it chose (this was an error: no exit)."""
+    wm = WorldModel(cfg=CFG.worldmodel)
+    c = confirmed_exit(wm)
+    c.hits += 1
+    if other_exit:                                   # behind the robot: never in view, never dropped
+        wm.candidates.append(ExitCandidate(7, np.array([-3.0, 2.5]), np.array([-3.0, 3.5]), np.array([-1.0, 0.0]),
+                                           hits=CFG.worldmodel.confirm_hits, confirmed=True))
+    far = far_point(c, CFG.escape).copy()
+    p = planner(wm)
+    p.plan()
+    assert p.state == "Go_To_Exit"
+    mouth = (c.midpoint[0] - 0.15, c.midpoint[1])     # past the entry point, the posts beside it at +-1.3 rad
+    t = 0.0
+    for _ in range(CFG.worldmodel.drop_misses):
+        drive_tick(p, mouth, t)
+        t += 0.05
+        assert p.state == "Traverse_Corridor"
+    assert all(k.ident != c.ident for k in wm.candidates)                  # the world model dropped it
+    assert (wm.exit() is None) != other_exit
+    for x in np.linspace(mouth[0], far[0] - 1.0, 10):
+        drive_tick(p, (x, mouth[1]), t)
+        t += 0.05
+        assert p.state == "Traverse_Corridor" and wm.drive.centre
+        assert np.allclose(wm.drive.target, far)
+    drive_tick(p, far, t)
+    assert p.state == "Finished"
+
+
+def two_exits(wm: WorldModel) -> tuple[ExitCandidate, ExitCandidate]:
+    """A (ahead, 1 m gap at x = 2, chosen first: more sightings) and B (in the wall y = -2, 3 m away)."""
+    h = CFG.worldmodel.confirm_hits
+    a = ExitCandidate(0, np.array([2.0, 0.5]), np.array([2.0, 1.5]), np.array([1.0, 0.0]), hits=h + 1, confirmed=True)
+    b = ExitCandidate(1, np.array([-0.5, -2.0]), np.array([-1.5, -2.0]), np.array([0.0, -1.0]), hits=h,
+                      confirmed=True)
+    wm.candidates = [a, b]
+    return a, b
+
+
+def test_two_exits_the_second_gains_more_sightings_the_target_and_the_corridor_stay_the_first():
+    """B overtook A in sightings while the robot drove to A: reaching B's entry point started the corridor
+    aimed at A, 3.5 m away. Now every condition about the exit being driven to uses the chosen one (A)."""
+    wm = WorldModel(cfg=CFG.worldmodel)
+    a, b = two_exits(wm)
+    p = planner(wm)
+    p.plan()
+    assert p.state == "Go_To_Exit" and np.allclose(wm.drive.target, entry_point(a, CFG.escape))
+    b.hits += 10
+    assert wm.exit() is b
+    wm.pose = np.array([*entry_point(b, CFG.escape), 0.0])               # at B's entry point
+    p.plan()
+    assert np.linalg.norm(entry_point(a, CFG.escape) - wm.pose[:2]) > 3.0
+    assert p.state == "Go_To_Exit" and np.allclose(wm.drive.target, entry_point(a, CFG.escape))
+    wm.pose = np.array([*entry_point(a, CFG.escape), 0.0])
+    p.plan()
+    assert p.state == "Traverse_Corridor" and np.allclose(wm.drive.target, far_point(a, CFG.escape))
+
+
+def test_the_chosen_exit_is_dropped_while_still_in_the_room_back_to_scan():
+    """In the room the chosen gap is in view; the world model dropping it means it was not there: Scan, even
+    though another exit is confirmed meanwhile (it used to drive on to that one without choosing it)."""
+    exit_b = ((2.0, -1.5), (2.0, -0.5))
+    wm = WorldModel(cfg=CFG.worldmodel)
+    p = planner(wm)
+    t = 0.0
+    drive_tick(p, (0.0, 0.0), t, features([EXIT_AHEAD_LEFT]))            # A first seen one scan before B
+    for _ in range(CFG.worldmodel.confirm_hits - 1):
+        t += 0.05
+        drive_tick(p, (0.0, 0.0), t, features([EXIT_AHEAD_LEFT, exit_b]))
+    assert p.state == "Go_To_Exit"
+    a = next(c for c in wm.candidates if c.ident == p.exit_id)
+    assert np.allclose(a.midpoint, [2.0, 1.0])
+    states = []
+    for _ in range(CFG.worldmodel.drop_misses):                           # A in view, no longer seen; B seen
+        t += 0.05
+        drive_tick(p, (0.0, 0.0), t, features([exit_b]))
+        states.append(p.state)
+    assert wm.exit() is not None and np.allclose(wm.exit().midpoint, [2.0, -1.0])
+    assert all(c.ident != a.ident for c in wm.candidates)
+    assert states[:-1] == ["Go_To_Exit"] * (CFG.worldmodel.drop_misses - 1) and states[-1] == "Scan"

@@ -7,9 +7,23 @@ import numpy as np
 import pytest
 
 from pico_bt.config import EstimationConfig, load_controller_config
-from pico_bt.estimation import (CornerLocaliser, Ekf, jacob_f, motion_model, odometry_increment,
-                                rigid_transform_2d, wrap)
-from pico_bt.perception.types import Features, Gaps, Nodes, NodeKind, ScanPoints, Segments
+from pico_bt.estimation import (
+    CornerLocaliser,
+    Ekf,
+    jacob_f,
+    motion_model,
+    odometry_increment,
+    rigid_transform_2d,
+)
+from pico_bt.frames import wrap_angle as wrap
+from pico_bt.perception.types import (
+    Features,
+    Gaps,
+    NodeKind,
+    Nodes,
+    ScanPoints,
+    Segments,
+)
 from pico_bt.worldmodel import WorldModel
 
 CFG = EstimationConfig()

@@ -16,6 +16,7 @@ from py_trees.common import Access, Status
 from fsm.escape import EscapePlanner, build_machine
 from pico_bt import motion, safety
 from pico_bt.config import ControllerConfig
+from pico_bt.frames import rotation
 from pico_bt.io import Command
 from pico_bt.worldmodel import DriveState, WorldModel
 
@@ -100,10 +101,7 @@ class BackUp(WorldModelBehaviour):
             self.away_odom = -(near / max(np.hypot(*near), 1e-9))
         else:
             self.away_odom = np.array([-1.0, 0.0])
-        a = self.wm.pose[2]
-        c, s = math.cos(a), math.sin(a)
-        self.away_odom = np.array([c * self.away_odom[0] - s * self.away_odom[1],
-                                   s * self.away_odom[0] + c * self.away_odom[1]])
+        self.away_odom = rotation(self.wm.pose[2]) @ self.away_odom
 
     def update(self) -> Status:
         wd, wm = self.config.watchdog, self.wm
@@ -112,9 +110,7 @@ class BackUp(WorldModelBehaviour):
             wm.command = Command()
             self.feedback_message = f"backed off {done:.2f} m"
             return Status.SUCCESS
-        a = wm.pose[2]
-        c, s = math.cos(a), math.sin(a)
-        ux, uy = c * self.away_odom[0] + s * self.away_odom[1], -s * self.away_odom[0] + c * self.away_odom[1]
+        ux, uy = rotation(wm.pose[2]).T @ self.away_odom
         v = self.config.safety.backoff_speed_m_s
         wm.command = Command(vx=v * ux, vy=v * uy)
         self.feedback_message = f"backing off, {done:.2f} of {wd.recovery_backoff_m:.2f} m"

@@ -1,0 +1,29 @@
+"""Frames: the robot frame (x forward, y left) and the odometry frame (origin at the start pose).
+
+A pose ``(x, y, a)`` places the robot frame in the odometry frame; row
+vectors of points are mapped with ``R(a)``, written out in each docstring.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def wrap_angle(a: float | np.ndarray) -> float | np.ndarray:
+    """Angle wrapped into [-pi, pi): ``(a + pi) mod 2 pi - pi``."""
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def rotation(a: float) -> np.ndarray:
+    """R(a) = [[cos a, -sin a], [sin a, cos a]]: robot-frame vectors into the odometry frame."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s], [s, c]])
+
+
+def robot_to_odom(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """p_odom = R(a) p_robot + t for rows of ``xy`` (..., 2); ``pose`` = (x, y, a)."""
+    return np.asarray(xy, float) @ rotation(pose[2]).T + np.asarray(pose[:2], float)
+
+
+def odom_to_robot(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """p_robot = R(a)^T (p_odom - t) for rows of ``xy`` (..., 2); ``pose`` = (x, y, a)."""
+    return (np.asarray(xy, float) - np.asarray(pose[:2], float)) @ rotation(pose[2])
