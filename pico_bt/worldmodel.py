@@ -112,7 +112,8 @@ def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward:
     new candidates. An unmatched candidate that should have been visible gets
     a miss; a hit resets the misses. Confirmed at ``confirm_hits`` hits,
     dropped at ``drop_misses`` consecutive misses (hysteresis: confirmation is
-    not revoked by one bad scan).
+    not revoked by one bad scan). A rejected candidate (a dead end) is never
+    dropped, so the same opening seen again joins it and stays rejected.
     """
     w = cfg.smoothing
     mids = 0.5 * (a + b)
@@ -144,7 +145,7 @@ def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward:
     for i, c in enumerate(cands):
         if i not in matched and candidate_visible(c, pose, cfg):
             c.misses += 1
-        if c.misses < cfg.drop_misses:
+        if c.misses < cfg.drop_misses or c.rejected:   # a known dead end is remembered, never re-proposed
             kept.append(c)
     for gi in np.flatnonzero(~taken):
         kept.append(ExitCandidate(next_id, a[gi].copy(), b[gi].copy(), inward[gi].copy(),

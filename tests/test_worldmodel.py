@@ -117,3 +117,16 @@ def test_scan_age_and_progress_window():
     assert wm.scan_age_s() == pytest.approx(4.0)
     moved, turned, span = wm.progress(3.0)
     assert moved == pytest.approx(0.03, abs=1e-6) and turned == 0.0 and span == pytest.approx(3.0)
+
+
+def test_a_rejected_dead_end_is_remembered_when_seen_again_after_being_out_of_view():
+    wm = WorldModel(cfg=CFG)
+    for k in range(CFG.confirm_hits):
+        scan(wm, features([EXIT_AHEAD_LEFT]), 0.05 * k)
+    wm.exit().rejected = True
+    for k in range(3 * CFG.drop_misses):                       # in view, not seen: misses pile up
+        scan(wm, features(), 1.0 + 0.05 * k)
+    scan(wm, features([EXIT_AHEAD_LEFT]), 5.0)                 # the same opening again
+    for k in range(CFG.confirm_hits):
+        scan(wm, features([EXIT_AHEAD_LEFT]), 5.05 + 0.05 * k)
+    assert wm.exit() is None
