@@ -32,9 +32,9 @@ class LoopConfig:
 class MotionConfig:
     """Motion primitives: the seed's drive-to-point regions, caps and acceleration limits."""
 
-    max_vx_m_s: float = param(0.5, "m/s", "cap on |vx| (PICO: 0.5)", lo=0.0, hi=PICO_MAX_TRANSLATION_M_S)
-    max_vy_m_s: float = param(0.5, "m/s", "cap on |vy| (PICO: 0.5)", lo=0.0, hi=PICO_MAX_TRANSLATION_M_S)
-    max_va_rad_s: float = param(1.2, "rad/s", "cap on |va| (PICO: 1.2)", lo=0.0, hi=PICO_MAX_ROTATION_RAD_S)
+    max_vx_m_s: float = param(0.5, "m/s", "cap on |vx| (PICO: 0.5)", lo=0.01, hi=PICO_MAX_TRANSLATION_M_S)
+    max_vy_m_s: float = param(0.5, "m/s", "cap on |vy| (PICO: 0.5)", lo=0.01, hi=PICO_MAX_TRANSLATION_M_S)
+    max_va_rad_s: float = param(1.2, "rad/s", "cap on |va| (PICO: 1.2)", lo=0.01, hi=PICO_MAX_ROTATION_RAD_S)
     accel_m_s2: float = param(1.0, "m/s^2", "largest increase of |vx|, |vy| per second", lo=0.01)
     decel_m_s2: float = param(1.0, "m/s^2", "largest decrease of |vx|, |vy| per second (braking)", lo=0.01)
     accel_rad_s2: float = param(3.0, "rad/s^2", "largest change of va per second", lo=0.01)
@@ -66,7 +66,7 @@ class SafetyConfig:
     horizon_s: float = param(1.0, "s", "how far ahead the swept footprint is predicted", lo=0.05)
     backoff_margin_m: float = param(0.015, "m", "a point closer than footprint + this makes the robot back off",
                                     lo=0.0)
-    backoff_speed_m_s: float = param(0.1, "m/s", "speed of the back-off move, away from the nearest point", lo=0.0)
+    backoff_speed_m_s: float = param(0.1, "m/s", "speed of the back-off move, away from the nearest point", lo=0.01)
     fov_half_rad: float = param(2.0, "rad", "half the laser's field of view; beyond it the robot is blind", lo=0.1,
                                 hi=math.pi)
     blind_margin_rad: float = param(0.3, "rad", "motion closer than this to the blind zone counts as blind", lo=0.0)
@@ -106,7 +106,7 @@ class WatchdogConfig:
     """Sensor and standstill watchdogs."""
 
     scan_slow_s: float = param(0.15, "s", "scan age above which the robot slows down", lo=0.0)
-    scan_stale_s: float = param(0.4, "s", "scan age above which the robot stops", lo=0.0)
+    scan_stale_s: float = param(0.4, "s", "scan age above which the robot stops", lo=0.05)
     min_informative_beams: int = param(100, "-", "a scan with fewer informative beams is a sensor fault: "
                                        "readings and no-returns (nothing within range: free space) count, "
                                        "NaN and -inf do not", lo=1)
@@ -178,8 +178,8 @@ class SeedConfig:
     min_distance_wall_m: float = param(0.25, "m", "MIN_DISTANCE_WALL: a sector is TRUE inside this circle",
                                        lo=0.01)
     rate_hz: float = param(20.0, "Hz", "FREQ: scan and planning rate", lo=1.0, hi=100.0)
-    forward_speed_m_s: float = param(0.3, "m/s", "FORWARD_SPEED", lo=0.0, hi=PICO_MAX_TRANSLATION_M_S)
-    rotate_speed_rad_s: float = param(0.6, "rad/s", "ROTATE_SPEED", lo=0.0, hi=PICO_MAX_ROTATION_RAD_S)
+    forward_speed_m_s: float = param(0.3, "m/s", "FORWARD_SPEED", lo=0.01, hi=PICO_MAX_TRANSLATION_M_S)
+    rotate_speed_rad_s: float = param(0.6, "rad/s", "ROTATE_SPEED", lo=0.01, hi=PICO_MAX_ROTATION_RAD_S)
     # The seed splits the scan into three beam ranges; equal thirds of the 4 rad view is the plain reading.
     right_sector_rad: list = param([-2.0, -2.0 / 3.0], "rad", "right beam range [from, to)")
     front_sector_rad: list = param([-2.0 / 3.0, 2.0 / 3.0], "rad", "front beam range [from, to]")

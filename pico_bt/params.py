@@ -13,6 +13,7 @@ This module knows nothing of the robot or the simulator; both use it.
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 from dataclasses import dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
@@ -37,29 +38,23 @@ def section(cls: type) -> Any:
     return field(default_factory=cls)
 
 
-def _check_value(path: str, f: dataclasses.Field, value: Any, default: Any) -> Any:
-    """Coerce ``value`` to the type of ``default`` and check the declared range."""
-    meta = f.metadata
-    if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise ConfigError(f"{path}: expected true or false, got {value!r}")
-        return value
-    if isinstance(default, int) and not isinstance(default, bool):
+def _check_number(path: str, meta: Any, value: Any, default: int | float) -> int | float:
+    """``value`` as a finite number of the kind of ``default`` (an int stays an int)."""
+    unit = meta.get("unit", "")
+    if isinstance(default, int):
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{path}: expected an integer, got {value!r}")
-    elif isinstance(default, float):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{path}: expected a number [{meta.get('unit', '')}], got {value!r}")
-        value = float(value)
-        if value != value:
-            raise ConfigError(f"{path}: NaN is not a valid value")
-    elif isinstance(default, str):
-        if not isinstance(value, str):
-            raise ConfigError(f"{path}: expected a string, got {value!r}")
-    elif isinstance(default, (list, tuple)):
-        if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{path}: expected a list, got {value!r}")
-        value = type(default)(value)
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{path}: expected a number [{unit}], got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(f"{path}: expected a finite number [{unit}], got {value}")
+    return value
+
+
+def _check_range(path: str, meta: Any, value: Any) -> None:
+    """``value`` within the declared ``lo``/``hi`` (inclusive) and ``choices``."""
     lo, hi, choices = meta.get("lo"), meta.get("hi"), meta.get("choices")
     if lo is not None and value < lo:
         raise ConfigError(f"{path}: {value} is below the minimum {lo} [{meta.get('unit', '')}]")
@@ -67,11 +62,51 @@ def _check_value(path: str, f: dataclasses.Field, value: Any, default: Any) -> A
         raise ConfigError(f"{path}: {value} is above the maximum {hi} [{meta.get('unit', '')}]")
     if choices is not None and value not in choices:
         raise ConfigError(f"{path}: {value!r} is not one of {', '.join(choices)}")
+
+
+def _is_number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _check_value(path: str, f: dataclasses.Field, value: Any, default: Any) -> Any:
+    """Coerce ``value`` to the type of ``default`` and check the declared range.
+
+    Numbers must be finite (no default is infinite, so no setting takes inf).
+    A list whose default holds numbers must hold as many finite numbers as the
+    default (a sector is [from, to]); the range applies to each element.
+    """
+    meta = f.metadata
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f"{path}: expected true or false, got {value!r}")
+        return value
+    if _is_number(default):
+        value = _check_number(path, meta, value, default)
+    elif isinstance(default, str):
+        if not isinstance(value, str):
+            raise ConfigError(f"{path}: expected a string, got {value!r}")
+    elif isinstance(default, (list, tuple)):
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{path}: expected a list, got {value!r}")
+        if default and all(_is_number(d) for d in default):
+            if len(value) != len(default):
+                raise ConfigError(f"{path}: expected a list of {len(default)} numbers "
+                                  f"[{meta.get('unit', '')}], got {len(value)}: {value!r}")
+            items = []
+            for i, (v, d) in enumerate(zip(value, default)):
+                item = _check_number(f"{path}[{i}]", meta, v, d)
+                _check_range(f"{path}[{i}]", meta, item)
+                items.append(item)
+            return type(default)(items)
+        return type(default)(value)
+    _check_range(path, meta, value)
     return value
 
 
 def apply_overrides(obj: Any, overrides: dict[str, Any], where: str = "") -> Any:
     """A copy of dataclass ``obj`` with ``overrides`` (nested dicts) applied and validated."""
+    if not isinstance(overrides, dict):
+        raise ConfigError(f"{where or 'config'}: expected a table of settings, got {overrides!r}")
     known = {f.name: f for f in fields(obj)}
     changes: dict[str, Any] = {}
     for key, value in overrides.items():

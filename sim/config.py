@@ -55,8 +55,8 @@ class FaultConfig:
 class BaseConfig:
     """The holonomic base: velocity caps, acceleration limits, physics step."""
 
-    max_v_m_s: float = param(0.5, "m/s", "cap on |vx| and on |vy| (each axis, robot frame)", lo=0.0, hi=10.0)
-    max_va_rad_s: float = param(1.2, "rad/s", "cap on |va|", lo=0.0, hi=20.0)
+    max_v_m_s: float = param(0.5, "m/s", "cap on |vx| and on |vy| (each axis, robot frame)", lo=0.01, hi=10.0)
+    max_va_rad_s: float = param(1.2, "rad/s", "cap on |va|", lo=0.01, hi=20.0)
     accel_m_s2: float = param(1.0, "m/s^2", "acceleration limit per translation axis (robot frame)",
                               lo=1e-3, hi=1000.0)
     accel_a_rad_s2: float = param(3.0, "rad/s^2", "angular acceleration limit", lo=1e-3, hi=1000.0)
@@ -109,7 +109,7 @@ class RulesConfig:
     end_on_bump: bool = param(True, "-", "a bump ends the run (false: count bumps and go on)")
     parking_max_speed_m_s: float = param(0.25, "m/s",
                                          "reversing into the parking wall slower than this is a parking touch",
-                                         lo=0.0, hi=10.0)
+                                         lo=0.01, hi=10.0)
     parking_tolerance_m: float = param(0.05, "m",
                                        "the wall touched is the parking wall if its contact point is this close; "
                                        "'I am parked!' counts within this distance of the wall",
@@ -117,9 +117,9 @@ class RulesConfig:
     object_found_distance_m: float = param(0.8, "m", "'I found the object!' counts within this distance of it",
                                            lo=0.0, hi=10.0)
     still_speed_m_s: float = param(0.02, "m/s", "standing still for the object: translation speed below this",
-                                   lo=0.0, hi=1.0)
+                                   lo=0.001, hi=1.0)
     still_speed_rad_s: float = param(0.05, "rad/s", "standing still for the object: turn rate below this",
-                                     lo=0.0, hi=10.0)
+                                     lo=0.001, hi=10.0)
     parked_phrase: str = param("I am parked!", "-", "what the robot says when parked")
     found_phrase: str = param("I found the object!", "-", "what the robot says at the object")
     path_sample_hz: float = param(10.0, "Hz", "rate at which the true path is recorded", lo=0.1, hi=1000.0)

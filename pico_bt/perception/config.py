@@ -25,11 +25,17 @@ class PerceptionConfig:
         0.01, "m", "a beam counts only if its range is at most range_max - this "
         "(later simulators report range_max for no return)", lo=0.0)
     self_hit_m: float = param(
-        0.2, "m", "ranges below this are the robot seeing itself, not the world", lo=0.0)
+        0.2, "m", "ranges below this are the robot seeing itself, not the world", lo=0.0, hi=1.0)
     edge_beams: int = param(
-        5, "beams", "beams dropped at each end of the scan (the unreliable far ends)", lo=0)
+        5, "beams", "beams dropped at each end of the scan (the unreliable far ends)", lo=0, hi=250)
     edge_angle_margin_rad: float = param(
-        0.0, "rad", "beams within this angle of either end of the scan are dropped too", lo=0.0)
+        0.0, "rad", "beams within this angle of either end of the scan are dropped too", lo=0.0, hi=1.0)
+
+    beam_step_rad: float = param(
+        0.004, "rad", "the true angle between beams: PICO's beams are 0.004 rad apart although its "
+        "messages report angle_increment = 4/999 (2 to 4 mrad of bearing error if trusted)", lo=1e-5, hi=0.1)
+    use_reported_increment: bool = param(
+        False, "-", "trust the message's angle_increment instead of beam_step_rad (another laser)")
 
     # --- drop_outliers and bridging (unknown beams are not breaks) ------------------------
     drop_outliers: bool = param(
