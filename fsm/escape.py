@@ -315,7 +315,7 @@ class EscapePlanner:
     def plan_Scan(self) -> None:
         pts = self.wm.points_odom
         if len(pts):
-            self.scan_seen.append(pts[:: max(1, len(pts) // 50)])
+            self.scan_seen.append(pts[:: max(1, len(pts) // self.cfg.scan_memory_points)])
         self.wm.drive = DriveRequest(DriveState.ROTATE, rotate_rad_s=self.cfg.scan_rotate_rad_s)
 
     def plan_Go_To_Exit(self) -> None:

@@ -48,6 +48,8 @@ class MotionConfig:
     min_speed_m_s: float = param(0.05, "m/s", "smallest driving speed before the target is reached", lo=0.0)
     centring_gain_1_s: float = param(2.0, "1/s", "vy = gain * offset from the corridor centre", lo=0.0)
     max_centring_m_s: float = param(0.25, "m/s", "cap on the lateral centring speed", lo=0.0)
+    centring_max_width_m: float = param(3.6, "m", "centre sideways only between side walls closer together "
+                                        "than this (a corridor, not the room)", lo=0.1)
 
     def validate(self) -> str | None:
         if self.align_rad >= self.safe_align_rad:
@@ -114,6 +116,8 @@ class WatchdogConfig:
                                        lo=0.5, hi=25.0)
     standstill_move_m: float = param(0.1, "m", "moving more than this within the window is progress", lo=0.0)
     standstill_turn_rad: float = param(0.5, "rad", "turning more than this within the window is progress", lo=0.0)
+    standstill_coverage: float = param(0.95, "-", "judge standstill only once the pose history covers this "
+                                       "share of the window", lo=0.1, hi=1.0)
     recovery_backoff_m: float = param(0.15, "m", "Recovery: distance to move away from the nearest wall", lo=0.0)
     recovery_spin_rad: float = param(1.5, "rad", "Recovery: angle to spin in place", lo=0.0)
     recovery_timeout_s: float = param(5.0, "s", "Recovery gives up after this long", lo=0.1)
@@ -146,6 +150,8 @@ class EscapeConfig:
     vantage_wall_m: float = param(0.7, "m", "Go_To_Vantage_Point: stay this far from the wall ahead", lo=0.2)
     vantage_timeout_s: float = param(10.0, "s", "Go_To_Vantage_Point gives up on a vantage point after this",
                                      lo=0.5)
+    scan_memory_points: int = param(50, "points", "points kept from each scan while scanning, to choose the "
+                                    "next vantage point", lo=4)
     follow_after_scans: int = param(2, "-", "Follow_Wall after this many Scans found no exit (the start and "
                                     "each vantage point count one)", lo=1)
     follow_side: str = param("right", "-", "Follow_Wall keeps the followed wall on this side",

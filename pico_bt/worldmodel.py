@@ -215,7 +215,9 @@ class WorldModel:
     safety_verdict: object = None   # the safety guard's last verdict (pico_bt.safety.Verdict)
     blind_travel_m: float = 0.0
     scans: int = 0
-    history: deque = field(default_factory=lambda: deque(maxlen=4000))  # (t, x, y, unwrapped a)
+    # (t, x, y, unwrapped a) of odometry; trimmed to twice the standstill window by time, the
+    # length cap only bounds memory should the clock stall
+    history: deque = field(default_factory=lambda: deque(maxlen=4000))
     _a_unwrapped: float = 0.0
     faulty_odometry: int = 0                                              # non-finite odometry messages ignored
 
@@ -327,7 +329,7 @@ class WorldModel:
         rel = float(wrap_angle(bearing_rad + self.pose[2] - self.scan_pose[2]))
         sel = np.abs(wrap_angle(pts.angles - rel)) <= half_width_rad
         n = int(sel.sum())
-        if n < 0.5 * 2.0 * half_width_rad / step:
+        if n < 0.5 * 2.0 * half_width_rad / step:   # less than half the sector lies in the scan's view
             return None
         return float(np.count_nonzero((pts.valid | pts.no_return)[sel])) / n
 

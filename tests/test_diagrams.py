@@ -70,8 +70,7 @@ def mermaid_states(text: str) -> list[str]:
 def test_mermaid_states_are_the_declared_states(generated, name):
     out, _ = generated
     path = out / f"fsm-{name}.mmd"
-    if not path.exists():
-        pytest.skip(f"{fsm.MACHINES[name]} not written yet")
+    assert path.exists(), f"{fsm.MACHINES[name]} drew no Mermaid diagram"
     module = importlib.import_module(fsm.MACHINES[name])
     text = path.read_text()
     declared = [diagrams.state_name(s) for s in module.STATES]

@@ -1,7 +1,6 @@
 """Scenarios for the escape room's lower bound (sim/lowerbound.py): shortest escape of a disc."""
 from __future__ import annotations
 
-import importlib.util
 import math
 
 import numpy as np
@@ -161,7 +160,6 @@ def test_segment_segment_distance_matches_dense_sampling():
     assert np.allclose(d, brute, atol=0.01)
 
 
-@pytest.mark.skipif(importlib.util.find_spec("sim.generate") is None, reason="sim/generate.py not written yet")
 def test_generated_escape_rooms_all_have_a_finite_lower_bound():
     from sim.generate import generate_escape_room
 

@@ -79,7 +79,7 @@ class IsStandingStill(WorldModelBehaviour):
             self.feedback_message = "task done: standing still is fine"
             return Status.FAILURE
         moved, turned, span = wm.progress(wd.standstill_window_s)
-        stuck = span >= wd.standstill_window_s * 0.95 and moved < wd.standstill_move_m \
+        stuck = span >= wd.standstill_window_s * wd.standstill_coverage and moved < wd.standstill_move_m \
             and turned < wd.standstill_turn_rad
         self.feedback_message = f"moved {moved:.2f} m, turned {turned:.2f} rad in {span:.1f} s"
         return Status.SUCCESS if stuck else Status.FAILURE
@@ -189,7 +189,7 @@ class Drive(WorldModelBehaviour):
                 cmd, region = motion.drive_to_point(x, y, mc, v_max=req.max_speed_m_s)
             if req.centre and region is not motion.Region.REACHED:
                 cl = wm.clearances()
-                if cl.left + cl.right < 2 * self.config.worldmodel.max_gap_width_m:
+                if cl.left + cl.right < mc.centring_max_width_m:
                     cmd.vy += motion.centring_vy(cl.left, cl.right, mc)
             self.feedback_message = f"{req.state.value} to ({x:.2f}, {y:.2f}): {region.value}"
             if region is motion.Region.REACHED:
