@@ -66,6 +66,12 @@ def _progress(done: int, total: int, t0: float, stream=sys.stderr) -> None:
         stream.write("\n")
 
 
+def _median(reports: list[dict], key: str) -> float | None:
+    """Median of ``key`` over the reports that have it (None if none do)."""
+    v = [r[key] for r in reports if key in r]
+    return round(float(np.median(v)), 3) if v else None
+
+
 def summarise(reports: list[dict]) -> dict:
     """Outcome counts, times, time ratios and pooled tick percentiles of one strategy's runs."""
     counts = {k: sum(r["outcome"] == k for r in reports) for k in OUTCOMES}
@@ -83,6 +89,8 @@ def summarise(reports: list[dict]) -> dict:
         "worst_time_s": round(float(times.max()), 1) if len(times) else None,
         "median_time_ratio": round(float(np.median(ratios)), 2) if len(ratios) else None,
         "worst_time_ratio": round(float(ratios.max()), 2) if len(ratios) else None,
+        "median_pose_error_m": _median(reports, "pose_error_m"),
+        "median_odometry_error_m": _median(reports, "odometry_error_m"),
         "tick_p50_ms": round(float(np.percentile(ticks, 50)), 2) if len(ticks) else None,
         "tick_p99_ms": round(float(np.percentile(ticks, 99)), 2) if len(ticks) else None,
         "failed_seeds": sorted(r["seed"] for r in reports if r["outcome"] != "finished"),
@@ -98,6 +106,11 @@ def print_table(summaries: dict[str, dict], seeds: range, stream=sys.stdout) -> 
     for name, s in summaries.items():
         cells = ["-" if s[c] is None else str(s[c]) for c in cols]
         print(f"{name:10s} " + " ".join(f"{c:>12s}" for c in cells), file=stream)
+    for name, s in summaries.items():
+        if s["median_pose_error_m"] is not None:
+            odo = s["median_odometry_error_m"]
+            print(f"{name}: final pose error, median {s['median_pose_error_m']} m"
+                  + (f" (raw odometry: {odo} m)" if odo is not None else ""), file=stream)
     for name, s in summaries.items():
         failed = s["failed_seeds"]
         if failed:

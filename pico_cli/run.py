@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 import traceback
@@ -119,6 +120,7 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
     report["tick_ms"] = stats.summary()
     report["wall_time_s"] = round(wall, 3)
     report["realtime_factor"] = round(report["sim_time_s"] / wall, 1) if wall > 0 else None
+    report.update(pose_errors(sim, controller.beliefs()))
     if notes:
         report["notes"] = notes
     if out is not None:
@@ -132,6 +134,23 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
     if keep_ticks:
         report["_tick_ms"] = list(stats.tick_ms)
     return report
+
+
+def pose_errors(sim: Simulator, beliefs) -> dict:
+    """How far the controller's final pose belief and its raw odometry are from the truth (scoring only).
+
+    Both are in the start frame; placed in the world through the true start
+    pose, ``e = |p_true - p|`` [m] and the wrapped heading difference [rad].
+    """
+    truth = sim.true_pose
+    out = {}
+    for key, pose in (("pose_error", beliefs.pose), ("odometry_error", beliefs.odometry_pose)):
+        if pose is None:
+            continue
+        x, y, a = sim.odometry_in_world(tuple(pose))
+        out[f"{key}_m"] = round(math.hypot(truth.x - x, truth.y - y), 4)
+        out[f"{key}_rad"] = round(abs(math.remainder(truth.a - a, 2 * math.pi)), 4)
+    return out
 
 
 def print_summary(report: dict, out_dir: Path | None, stream=sys.stdout) -> None:
