@@ -21,6 +21,7 @@ def test_default_strategy_escapes_the_builtin_room_without_touching_a_wall():
     report = run(None, seed=0)
     assert report["outcome"] == "finished" and report["bumps"] == 0, report
     assert report["max_standstill_s"] < 10.0
+    assert report["pose_error_m"] < 0.2 and report["pose_error_rad"] < 0.1      # it knows where it is
 
 
 @pytest.mark.parametrize("seed", [7, 42])
