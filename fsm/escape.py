@@ -96,6 +96,33 @@ def far_point(c: ExitCandidate, cfg: EscapeConfig) -> np.ndarray:
     return c.midpoint + cfg.traverse_distance_m * c.inward
 
 
+def corridor_axis(seg_odom: np.ndarray, n: np.ndarray, pose: np.ndarray, cfg: EscapeConfig) -> np.ndarray | None:
+    """The corridor's direction as its side walls show it now (odometry frame, unit), or None.
+
+    A side wall is a fitted segment ``p0 p1`` at least ``corridor_axis_min_m``
+    long whose unit direction ``u`` (signed so that ``u . n >= 0``, ``n`` the
+    remembered axis) lies within ``corridor_axis_tol_rad`` of ``n`` and whose
+    line passes within ``corridor_axis_side_m`` of the robot. The axis is the
+    length-weighted mean ``sum(l u) / |sum(l u)|``. The remembered axis was
+    fixed when the exit was seen; odometry drift since then turns the frame
+    under it, and walls seen now are seen in today's frame.
+    """
+    if len(seg_odom) == 0:
+        return None
+    p0, p1 = seg_odom[:, :2], seg_odom[:, 2:]
+    d = p1 - p0
+    length = np.linalg.norm(d, axis=1)
+    u = d / np.maximum(length, 1e-9)[:, None]
+    u *= np.where(u @ n < 0.0, -1.0, 1.0)[:, None]
+    side = np.abs((pose[:2] - p0)[:, 0] * u[:, 1] - (pose[:2] - p0)[:, 1] * u[:, 0])   # |cross|: distance to line
+    ok = (length >= cfg.corridor_axis_min_m) & (u @ n >= math.cos(cfg.corridor_axis_tol_rad)) & \
+        (side <= cfg.corridor_axis_side_m)
+    if not ok.any():
+        return None
+    s = (length[ok, None] * u[ok]).sum(axis=0)
+    return s / np.linalg.norm(s)
+
+
 def along_corridor(c: ExitCandidate, xy: np.ndarray) -> float:
     """Signed distance of ``xy`` past the gap line along its inward normal: (p - m) . n [m]."""
     return float(np.dot(np.asarray(xy) - c.midpoint, c.inward))
@@ -323,8 +350,14 @@ class EscapePlanner:
         self.wm.drive = DriveRequest(DriveState.DRIVE, target=entry_point(c, self.cfg))
 
     def plan_Traverse_Corridor(self) -> None:
+        """One set-point far down the corridor; re-aimed along the side walls when they are in view."""
         c = self.current_exit()          # the kept estimate once the track is dropped; rejected: Scan
-        self.wm.drive = DriveRequest(DriveState.DRIVE, target=far_point(c, self.cfg), centre=True)
+        target = far_point(c, self.cfg)
+        axis = corridor_axis(self.wm.segments_odom(), c.inward, self.wm.pose, self.cfg)
+        if axis is not None:
+            here = self.wm.pose[:2]
+            target = here + float(np.linalg.norm(target - here)) * axis
+        self.wm.drive = DriveRequest(DriveState.DRIVE, target=target, centre=True)
 
     def plan_Go_To_Vantage_Point(self) -> None:
         self.wm.drive = DriveRequest(DriveState.DRIVE, target=self.vantage)

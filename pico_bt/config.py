@@ -140,6 +140,12 @@ class EscapeConfig:
     entry_reached_m: float = param(0.2, "m", "closer than this to the entry point starts the corridor", lo=0.01)
     traverse_distance_m: float = param(7.0, "m", "corridor set-point: this far past the gap along its normal",
                                        lo=0.5)
+    corridor_axis_tol_rad: float = param(0.35, "rad", "a side wall within this of the corridor's remembered "
+                                         "axis re-aims the corridor set-point along it", lo=0.0, hi=1.5)
+    corridor_axis_min_m: float = param(0.5, "m", "shortest side wall that re-aims the corridor set-point",
+                                       lo=0.05)
+    corridor_axis_side_m: float = param(1.0, "m", "side walls farther than this to the side do not count",
+                                        lo=0.1)
     dead_end_m: float = param(0.45, "m", "a fitted wall across the corridor closer than this ahead: dead end",
                               lo=0.0)
     dead_end_angle_rad: float = param(0.5, "rad", "a wall 'across' the corridor: its direction within this of "

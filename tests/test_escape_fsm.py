@@ -175,6 +175,26 @@ def test_a_close_point_ahead_that_is_no_wall_is_not_a_dead_end():
     assert p.state == "Traverse_Corridor" and not c.rejected
 
 
+def test_in_the_corridor_the_set_point_follows_the_side_walls_seen_now():
+    """Drift turned the frame since the exit was seen: the walls now run 0.25 rad off its remembered axis."""
+    wm = WorldModel(cfg=CFG.worldmodel)
+    c = confirmed_exit(wm)                                                # remembered axis: +x
+    p = planner(wm)
+    p.plan()
+    t = np.array([np.cos(0.25), np.sin(0.25)])
+    nrm = np.array([-t[1], t[0]])
+    start = np.array([2.5, 1.0])
+    walls = [tuple(map(tuple, (start + side * 0.4 * nrm, start + side * 0.4 * nrm + 4.0 * t))) for side in (1, -1)]
+    in_corridor(wm, walls, 0.0)
+    p.plan()
+    assert p.state == "Traverse_Corridor"
+    aim = wm.drive.target - wm.pose[:2]
+    assert np.allclose(aim / np.linalg.norm(aim), t, atol=0.02)
+    in_corridor(wm, [], 0.05)                                             # no walls in view: the remembered axis
+    p.plan()
+    assert np.allclose(wm.drive.target, far_point(c, CFG.escape))
+
+
 def test_far_down_the_corridor_is_finished_and_stops():
     wm = WorldModel(cfg=CFG.worldmodel)
     c = confirmed_exit(wm)
