@@ -43,9 +43,13 @@ def test_seed_strategy_runs_to_an_outcome_and_the_report_says_which():
 def test_the_same_seed_gives_the_same_run_and_another_seed_another():
     world = generate_escape_room(11)
     first, again, other = run(world, seed=11), run(world, seed=11), run(world, seed=12)
-    keys = ("outcome", "sim_time_s", "path_length_m", "ticks", "max_standstill_s")
+    keys = ("outcome", "sim_time_s", "path_length_m", "ticks", "max_standstill_s", "pose_error_m",
+            "odometry_error_m")
     assert [first[k] for k in keys] == [again[k] for k in keys]
-    assert first["path_length_m"] != other["path_length_m"]
+    # another seed draws other wheel gains and laser noise (the path itself may well coincide:
+    # the controller drives at its caps most of the way)
+    assert first["odometry_error_m"] != other["odometry_error_m"]
+    assert first["pose_error_m"] != other["pose_error_m"]
 
 
 def test_a_dead_end_niche_is_rejected_and_the_real_exit_taken():
