@@ -47,8 +47,9 @@ def _run_one(job: Job) -> dict:
     return report
 
 
-def _progress(done: int, total: int, t0: float, stream=sys.stderr) -> None:
+def _progress(done: int, total: int, t0: float, stream=None) -> None:
     """A progress bar on a terminal; on a pipe or log, one line per tenth of the runs."""
+    stream = stream if stream is not None else sys.stderr
     if not stream.isatty():
         step = max(1, total // 10)
         if done % step == 0 or done == total:
@@ -97,7 +98,8 @@ def summarise(reports: list[dict]) -> dict:
     }
 
 
-def print_table(summaries: dict[str, dict], seeds: range, stream=sys.stdout) -> None:
+def print_table(summaries: dict[str, dict], seeds: range, stream=None) -> None:
+    stream = stream if stream is not None else sys.stdout
     cols = ["runs", *OUTCOMES, "median_time_s", "worst_time_s", "median_time_ratio", "tick_p50_ms", "tick_p99_ms"]
     heads = ["runs", "finished", "bumped", "stalled", "timeout", "error", "median s", "worst s",
              "median ratio", "tick p50 ms", "tick p99 ms"]

@@ -56,11 +56,12 @@ def _nonneg_int(text: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="pico", description=__doc__.splitlines()[0])
+    p = _Parser(prog="pico", description=__doc__.splitlines()[0].replace("``", ""))
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="run a task in a world and score it")
-    r.add_argument("task", choices=TASK_NAMES)
+    r.add_argument("task", nargs="?", choices=TASK_NAMES,
+                   help="escape-room or hospital; may be left out when the --world file names its task")
     r.add_argument("--world", help="world file (JSON world, EMC map or heightmap); default: the task's built-in world")
     r.add_argument("--seed", type=_nonneg_int, default=0, help="fixes every random draw (default 0)")
     r.add_argument("--strategy", default="default", help="controller strategy: default or seed (the 2018 wall follower)")
@@ -105,6 +106,8 @@ def main(argv: list[str] | None = None) -> int:
     except UserError as exc:
         print(f"pico: {exc}" if not str(exc).startswith("pico") else str(exc), file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader of our output went away (e.g. `| head`): nothing to say
+        return 141
     except OSError as exc:  # an output path that cannot be written: the user's to fix
         where = exc.filename if exc.filename is not None else "output"
         print(f"pico: {where}: {exc.strerror or exc}", file=sys.stderr)
@@ -139,6 +142,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from pico_cli.run import RunRequest, fresh_run_dir, print_summary, run_task
 
     configs = load_configs(args.config)
+    if args.task is None:
+        from sim.world import load_world
+        if args.world is None:
+            raise UserError("pico run: name a task (escape-room or hospital) or a --world file that names one")
+        args.task = load_world(args.world).task
+        if args.task is None:
+            raise UserError(f"pico run: {args.world} names no task: name one (escape-room or hospital)")
     out = args.out if args.out is not None else fresh_run_dir(args.task)
     req = RunRequest(task=args.task, configs=configs, world=args.world, seed=args.seed,
                      strategy=args.strategy, out_dir=out, video=args.video,

@@ -75,6 +75,8 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
         start = default_start(world, req.configs.sim.footprint.radius_m)
         notes.append(f"world has no start pose: starting at the most open enclosed point "
                          f"({start.x:.2f}, {start.y:.2f}, heading {start.a:.2f})")
+    if world.unknown_keys:
+        notes.append(f"world keys not used (not part of the format): {', '.join(world.unknown_keys)}")
     if req.task == "escape-room" and world.finish is None:
         notes.append("world has no finish line: the escape room cannot be finished in it")
     controller = trees.build_controller(req.task, req.strategy, req.configs.controller)
@@ -153,13 +155,15 @@ def pose_errors(sim: Simulator, beliefs) -> dict:
     return out
 
 
-def print_summary(report: dict, out_dir: Path | None, stream=sys.stdout) -> None:
-    """The few lines a user reads after a run."""
+def print_summary(report: dict, out_dir: Path | None, stream=None) -> None:
+    """The few lines a user reads after a run (on ``stream``, default: the current stdout)."""
+    stream = stream if stream is not None else sys.stdout
     for note in report.get("notes", []):
         print(f"note: {note}", file=stream)
     print(f"{report['task']} in {report['world']} (seed {report['seed']}, strategy {report['strategy']}): "
           f"{report['outcome']} after {report['sim_time_s']:.1f} s simulated, "
-          f"{report['path_length_m']:.1f} m driven, {report['bumps']} bumps", file=stream)
+          f"{report['path_length_m']:.1f} m driven, {report['bumps']} bump{'' if report['bumps'] == 1 else 's'}",
+          file=stream)
     t = report["tick_ms"]
     print(f"controller tick p50 {t['p50']:.2f} ms, p99 {t['p99']:.2f} ms, max {t['max']:.2f} ms over "
           f"{report['ticks']} ticks; wall time {report['wall_time_s']:.1f} s "

@@ -106,8 +106,16 @@ def world_to_pixel(xy: np.ndarray, shape: tuple[int, int],
 
 
 def read_image(path: str) -> np.ndarray | None:
-    """The image at ``path`` as 8-bit grayscale, or None when OpenCV cannot read it."""
-    img = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    """The image at ``path`` as 8-bit grayscale, or None when OpenCV cannot read it.
+
+    OpenCV's own log is silenced meanwhile: the caller reports the failure in one line.
+    """
+    level = cv2.utils.logging.getLogLevel()
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+    try:
+        img = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    finally:
+        cv2.utils.logging.setLogLevel(level)
     if img is None or img.size == 0:
         return None
     return img

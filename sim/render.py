@@ -189,6 +189,8 @@ def render_run(world: World, path: np.ndarray, final_pose: Pose, beliefs: Belief
         bounds = (min(bounds[0], float(path[:, 0].min()) - r), min(bounds[1], float(path[:, 1].min()) - r),
                   max(bounds[2], float(path[:, 0].max()) + r), max(bounds[3], float(path[:, 1].max()) + r))
     img, view = draw_world(world, View.fit(bounds))
+    if world.start is None:                              # a start the runner chose: show it too
+        _arrow(img, view, start, 0.4, START, 2)
     if beliefs is not None:
         draw_beliefs(img, view, beliefs, start)
     if path.ndim == 2 and len(path) > 1:
@@ -232,6 +234,8 @@ class VideoRecorder:
         self.footprint = footprint or FootprintConfig()
         self.start = start or world.start or Pose(0.0, 0.0, 0.0)
         self._background, self.view = draw_world(world, show_object=False)
+        if world.start is None:
+            _arrow(self._background, self.view, self.start, 0.4, START, 2)
         self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps,
                                        (self.view.width, self.view.height))
         if not self._writer.isOpened():
@@ -246,7 +250,9 @@ class VideoRecorder:
         img = self._background.copy()
         if segments is not None and len(segments) > len(self.world.segments):
             _segments(img, self.view, segments[len(self.world.segments):], OBJECT, 2)
-        if scan_ranges is not None and scan_angles is not None:
+        if beliefs is not None:
+            draw_beliefs(img, self.view, beliefs, self.start)
+        if scan_ranges is not None and scan_angles is not None:   # on top of the beliefs: what the laser sees
             sp = scan_pose or pose
             r = np.asarray(scan_ranges, dtype=float)
             ok = np.isfinite(r) & (r > 0)
@@ -257,8 +263,6 @@ class VideoRecorder:
             u, v = uv[inside, 0], uv[inside, 1]
             for du, dv in ((0, 0), (1, 0), (0, 1), (1, 1)):      # 2 x 2 px dots, all beams at once
                 img[v + dv, u + du] = LASER
-        if beliefs is not None:
-            draw_beliefs(img, self.view, beliefs, self.start)
         draw_footprint(img, self.view, pose, self.footprint)
         if text:
             _text(img, text, (8, 18))

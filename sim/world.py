@@ -37,6 +37,10 @@ DEFAULT_START_GRID_M = 0.05       # default_start: spacing of the candidate grid
 ENCLOSED_RAYS = 64                # default_start: a point is enclosed when rays this many ways all hit
 
 
+#: the keys of the JSON world format (contracts.md) and the EMC vector map
+KNOWN_KEYS = frozenset({"name", "description", "task", "points", "walls", "cabinets", "start", "finish",
+                        "rooms", "doors", "parking_wall", "object", "hint", "heightmap"})
+
 @dataclass(frozen=True)
 class Pose:
     """A pose in the world frame [m, m, rad]."""
@@ -89,6 +93,7 @@ class World:
     doors: list[Door] = field(default_factory=list)
     description: str = ""
     solid_mask: Any = None                    # heightmap worlds: (mask, resolution_m) for inside tests
+    unknown_keys: list[str] = field(default_factory=list)    # top-level keys the format does not know (kept out)
 
     def bounds(self) -> tuple[float, float, float, float]:
         """(xmin, ymin, xmax, ymax) of all segments [m]."""
@@ -327,6 +332,9 @@ def _from_dict(data: dict, path: Path, check: _Checker, hm_args: dict) -> World:
         if not isinstance(data["hint"], dict):
             check.fail("hint", f"must be an object such as {{\"room\": NAME}}, not {_show(data['hint'])}")
         world.hint = dict(data["hint"])
+    # Extra keys are allowed (the format is a superset, and users add their own), but a
+    # misspelt one would silently change nothing: say which were not used.
+    world.unknown_keys = sorted(k for k in data if k not in KNOWN_KEYS and not k.startswith("_"))
     _check_start(world, check)
     return world
 

@@ -107,3 +107,40 @@ def test_an_output_folder_that_is_a_file_is_one_line(capsys, tmp_path):
     blocker.write_text("not a folder")
     code, _out, err = run_cli(["run", "escape-room", "--out", str(blocker)], capsys)
     assert_one_line_error(code, err, "taken")
+
+
+def test_the_task_may_come_from_the_world_file(capsys, tmp_path):
+    from sim.builtin import builtin_world_path
+    code, out, _err = run_cli(["run", "--world", str(builtin_world_path("escape-room")), "--out",
+                               str(tmp_path / "o")], capsys)
+    assert code == 0 and out.startswith("escape-room in ")
+
+
+def test_no_task_and_a_world_that_names_none_is_one_line(capsys, tmp_path):
+    world = tmp_path / "plain.json"
+    world.write_text(json.dumps({"points": [{"x": 0, "y": 0}, {"x": 3, "y": 0}, {"x": 3, "y": 3}],
+                                 "walls": [[0, 1], [1, 2], [2, 0]]}))
+    code, _out, err = run_cli(["run", "--world", str(world), "--out", str(tmp_path / "o")], capsys)
+    assert_one_line_error(code, err, "names no task")
+
+
+def test_a_misspelt_world_key_is_named_in_a_note(capsys, tmp_path):
+    from sim.builtin import builtin_world_path
+    data = json.loads(builtin_world_path("escape-room").read_text())
+    data["finsh"] = data.pop("finish")
+    world = tmp_path / "typo.json"
+    world.write_text(json.dumps(data))
+    report = json.loads(subprocess.run(
+        [sys.executable, "-m", "pico_cli.main", "run", "escape-room", "--world", str(world), "--json",
+         "--out", str(tmp_path / "o")], capture_output=True, text=True, timeout=300).stdout)
+    assert any("finsh" in n for n in report["notes"])
+
+
+def test_a_corrupt_heightmap_is_exactly_one_line_on_stderr(tmp_path):
+    """OpenCV would log its own error line too; pico keeps it to one."""
+    bad = tmp_path / "corrupt.pgm"
+    bad.write_bytes(b"P5\n10 10\n255\nxx")
+    proc = subprocess.run([sys.executable, "-m", "pico_cli.main", "run", "escape-room", "--world", str(bad)],
+                          capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 2 and len(lines) == 1 and "corrupt.pgm" in lines[0], proc.stderr
