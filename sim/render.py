@@ -206,7 +206,7 @@ def caption(report: dict) -> str:
     if "sim_time_s" in report:
         parts.append(f"after {report['sim_time_s']:.1f} s")
     if "bumps" in report:
-        parts.append(f"{report['bumps']} bumps")
+        parts.append(f"{report['bumps']} bump{'' if report['bumps'] == 1 else 's'}")
     return ", ".join(parts)
 
 
