@@ -8,7 +8,7 @@ import numpy as np
 from pico_bt.io import LaserData
 from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.features import find_gaps, find_nodes
-from pico_bt.perception.scan import drop_outliers, filter_ranges
+from pico_bt.perception.scan import scan_to_points
 from pico_bt.perception.segments import split_and_merge
 from pico_bt.perception.types import Features, Gaps, Nodes, ScanPoints, Segments
 
@@ -20,7 +20,7 @@ def extract_features(laser: LaserData, cfg: PerceptionConfig | None = None) -> F
     split and fit (total least squares) and merge, then the features.
     """
     cfg = cfg if cfg is not None else PerceptionConfig()
-    points = drop_outliers(filter_ranges(laser, cfg), cfg)
+    points = scan_to_points(laser, cfg)          # filter_ranges, then drop_outliers
     segments = split_and_merge(points, cfg)
     nodes = find_nodes(segments, points, cfg)
     gaps = find_gaps(segments, nodes, points, cfg)
