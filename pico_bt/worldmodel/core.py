@@ -1,7 +1,9 @@
-"""The world model: everything the controller knows, in one object on the blackboard.
+"""The world model core: the one object on the blackboard.
 
-Perception writes the newest features into it; monitoring (the exit tracker
-below) turns gaps seen scan after scan into an exit hypothesis with hysteresis;
+Perception writes the newest features into it; the opening tracker
+(:mod:`pico_bt.worldmodel.openings`) turns gaps seen scan after scan into
+exit and door hypotheses with hysteresis; task monitoring (:mod:`pico_bt.monitoring`)
+gives them meaning;
 the planning machine writes the drive request (target and drive state); the
 tree's behaviours write the command of this tick.
 
@@ -16,142 +18,16 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
-from enum import Enum
 
 import numpy as np
 
 from pico_bt.config import WatchdogConfig, WorldModelConfig
 from pico_bt.estimation import CornerLocaliser, odometry_increment
-from pico_bt.frames import odom_to_robot, robot_to_odom, rotation, wrap_angle
+from pico_bt.frames import odom_to_robot, robot_to_odom, wrap_angle
 from pico_bt.io import Command
 from pico_bt.perception.types import Features
-
-__all__ = ["odom_to_robot", "robot_to_odom", "rotation", "wrap_angle"]  # frames, re-exported for callers
-
-
-# --------------------------------------------------------------------------- drive request
-class DriveState(str, Enum):
-    """The seed's drive states: what the planning asks of the motion layer."""
-
-    STOP = "Stop"
-    DRIVE = "Drive"      # drive to point
-    ROTATE = "Rotate"    # rotate in place at ``rotate_rad_s``
-    PARK = "Park"        # drive to point, reversing
-
-
-@dataclass
-class DriveRequest:
-    """Planning's order to the motion layer. ``target`` is in the odometry frame [m]."""
-
-    state: DriveState = DriveState.STOP
-    target: np.ndarray | None = None
-    rotate_rad_s: float = 0.0
-    centre: bool = False            # centre sideways between the side walls (corridor)
-    max_speed_m_s: float | None = None
-
-
-# --------------------------------------------------------------------------- exit hypothesis
-@dataclass
-class ExitCandidate:
-    """A tracked opening, in the odometry frame, with its evidence.
-
-    ``a``, ``b``: posts [m]; ``inward``: unit normal into the opening (away
-    from the room); ``hits``: sightings; ``misses``: consecutive scans in which
-    it should have been seen and was not.
-    """
-
-    ident: int
-    a: np.ndarray
-    b: np.ndarray
-    inward: np.ndarray
-    hits: int = 1
-    misses: int = 0
-    confirmed: bool = False
-    rejected: bool = False          # planning found it a dead end
-
-    @property
-    def midpoint(self) -> np.ndarray:
-        return 0.5 * (self.a + self.b)
-
-    @property
-    def width(self) -> float:
-        return float(np.linalg.norm(self.b - self.a))
-
-
-def gap_arrays_to_odom(a: np.ndarray, b: np.ndarray, inward: np.ndarray,
-                       pose: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Robot-frame gaps (posts a, b and normal) into the odometry frame at ``pose``."""
-    return robot_to_odom(a, pose), robot_to_odom(b, pose), np.asarray(inward, float) @ rotation(pose[2]).T
-
-
-def candidate_visible(cand: ExitCandidate, pose: np.ndarray, cfg: WorldModelConfig) -> bool:
-    """Should a scan from ``pose`` have seen ``cand``?
-
-    Yes when its midpoint is within ``visible_range_m``, both posts lie within
-    ``visible_fov_rad`` of the heading, and the posts are at least
-    ``min_post_separation_rad`` apart in bearing (an opening seen edge-on
-    shows no gap, and that is not evidence against it).
-    """
-    posts = odom_to_robot(np.stack([cand.a, cand.b]), pose)
-    if np.linalg.norm(posts.mean(axis=0)) > cfg.visible_range_m:
-        return False
-    bearings = np.arctan2(posts[:, 1], posts[:, 0])
-    if np.any(np.abs(bearings) > cfg.visible_fov_rad):
-        return False
-    return abs(float(wrap_angle(bearings[1] - bearings[0]))) >= cfg.min_post_separation_rad
-
-
-def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward: np.ndarray,
-               pose: np.ndarray, cfg: WorldModelConfig, next_id: int) -> tuple[list[ExitCandidate], int]:
-    """One scan's gaps (odometry frame, rows) against the tracked candidates.
-
-    Association: a gap joins the nearest candidate whose midpoint is within
-    ``associate_m`` (each candidate takes at most one gap); its posts are
-    ordered to match (a<->a or a<->b, whichever is closer) and blended in with
-    weight ``smoothing``: ``x <- (1 - w) x + w x_new``. Unmatched gaps start
-    new candidates. An unmatched candidate that should have been visible gets
-    a miss; a hit resets the misses. Confirmed at ``confirm_hits`` hits,
-    dropped at ``drop_misses`` consecutive misses (hysteresis: confirmation is
-    not revoked by one bad scan). A rejected candidate (a dead end) is never
-    dropped, so the same opening seen again joins it and stays rejected.
-    """
-    w = cfg.smoothing
-    mids = 0.5 * (a + b)
-    matched: set[int] = set()
-    taken = np.zeros(len(a), bool)
-    if cands and len(a):
-        cmid = np.stack([c.midpoint for c in cands])
-        dist = np.linalg.norm(cmid[:, None, :] - mids[None, :, :], axis=2)   # (C, G)
-        for flat in np.argsort(dist, axis=None):
-            ci, gi = np.unravel_index(flat, dist.shape)
-            if dist[ci, gi] > cfg.associate_m:
-                break
-            if ci in matched or taken[gi]:
-                continue
-            c = cands[ci]
-            ga, gb = a[gi], b[gi]
-            if np.linalg.norm(c.a - gb) + np.linalg.norm(c.b - ga) < np.linalg.norm(c.a - ga) + np.linalg.norm(c.b - gb):
-                ga, gb = gb, ga
-            c.a = (1 - w) * c.a + w * ga
-            c.b = (1 - w) * c.b + w * gb
-            n = (1 - w) * c.inward + w * inward[gi]
-            c.inward = n / max(np.linalg.norm(n), 1e-9)
-            c.hits += 1
-            c.misses = 0
-            c.confirmed = c.confirmed or c.hits >= cfg.confirm_hits
-            matched.add(int(ci))
-            taken[gi] = True
-    kept = []
-    for i, c in enumerate(cands):
-        if i not in matched and candidate_visible(c, pose, cfg):
-            c.misses += 1
-        if c.misses < cfg.drop_misses or c.rejected:   # a known dead end is remembered, never re-proposed
-            kept.append(c)
-    for gi in np.flatnonzero(~taken):
-        kept.append(ExitCandidate(next_id, a[gi].copy(), b[gi].copy(), inward[gi].copy(),
-                                  confirmed=cfg.confirm_hits <= 1))
-        next_id += 1
-    return kept, next_id
+from pico_bt.worldmodel.drive import DriveRequest
+from pico_bt.worldmodel.openings import ExitCandidate, gap_arrays_to_odom, track_gaps
 
 
 # --------------------------------------------------------------------------- clearances

@@ -1,0 +1,15 @@
+"""The world model: what the controller knows, kept in the odometry (start) frame.
+
+* :mod:`pico_bt.worldmodel.core`: :class:`WorldModel`, the one object on the
+  blackboard (pose, the newest features, watchdog state, the drive request);
+* :mod:`pico_bt.worldmodel.drive`: the drive request planning hands to motion;
+* :mod:`pico_bt.worldmodel.openings`: gaps tracked over scans (exit and door hypotheses).
+"""
+from pico_bt.frames import odom_to_robot, robot_to_odom, rotation, wrap_angle
+from pico_bt.worldmodel.core import Clearances, WorldModel, clearances
+from pico_bt.worldmodel.drive import DriveRequest, DriveState
+from pico_bt.worldmodel.openings import ExitCandidate, candidate_visible, gap_arrays_to_odom, track_gaps
+
+__all__ = ["Clearances", "DriveRequest", "DriveState", "ExitCandidate", "WorldModel", "candidate_visible",
+           "clearances", "gap_arrays_to_odom", "odom_to_robot", "robot_to_odom", "rotation", "track_gaps",
+           "wrap_angle"]
