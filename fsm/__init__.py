@@ -11,5 +11,6 @@ from __future__ import annotations
 #: machine name -> module in this package
 MACHINES: dict[str, str] = {
     "escape": "fsm.escape",
+    "hospital": "fsm.hospital",
     "seed_wall_follower": "fsm.seed",
 }

@@ -13,25 +13,38 @@ States (what the robot is doing about the task):
   In the room the chosen gap is in view, so if the world model stops
   tracking it (dropped after its misses, or no longer confirmed) it was not
   there: back to ``Scan``.
-* ``Traverse_Corridor``: one long set-point far down the corridor,
-  ``far = m + traverse_distance n``; drive there, centred sideways between
-  the corridor walls. No reaction to individual walls: only the safety guard
-  and a dead-end check remain (the seed's lesson). Inside the corridor the
+* ``Traverse_Corridor``: follow the corridor as it is seen: the set-point
+  ``corridor_lookahead_m`` ahead on the centre line of the side walls in view
+  (:func:`pico_bt.wallfollow.follow_corridor_setpoint`), the corridor's
+  direction and width re-measured from them every scan, so drift in the
+  frame the exit was remembered in and a corridor that turns change
+  nothing. No reaction to individual walls beyond that (the seed's lesson):
+  only the safety guard and a dead-end check remain. Inside the corridor the
   gap is beside or behind the robot and cannot be re-seen, so losing its
-  track is expected: the planner drives on the last estimate it kept.
+  track is expected: the planner keeps the last estimate it held. There is
+  no distance to drive: the robot cannot see the finish line, and the rules
+  say only that it is more than 3 m in. It drives on until it is out of the
+  corridor by evidence (:meth:`EscapePlanner.out_of_corridor`).
 * ``Go_To_Vantage_Point``: a full turn found no exit: drive to a new vantage
   point (the centre of what was seen, or a step towards the farthest point
   seen), then ``Scan`` again.
 * ``Follow_Wall``: the fallback when no exit is visible from anywhere the
   robot has looked (``follow_after_scans`` Scans, at the start and at vantage
   points, found nothing): follow the wall on ``follow_side`` at
-  ``follow_distance_m`` (:func:`pico_bt.wallfollow.follow_wall_setpoint`), on the fitted wall
-  segments. The exit is in the perimeter, so following the perimeter must
-  pass its mouth; the world model keeps tracking gaps meanwhile and a
-  confirmed exit goes to ``Go_To_Exit``. Bounded by ``follow_budget_s`` and
+  ``follow_distance_m`` (:func:`pico_bt.wallfollow.follow_wall_setpoint`), on
+  the fitted wall segments, through inward and outward corners. The exit is
+  in the perimeter, so following the perimeter passes its mouth; there the
+  followed wall ends (go round its end) or, with an exit flush with a corner,
+  runs on into the corridor past a wall that stops short of it (keep to the
+  middle of the passage): either way the follower turns into the corridor.
+  The world model keeps tracking gaps meanwhile: a confirmed exit goes to
+  ``Go_To_Exit``; side walls on both sides no farther apart than
+  ``corridor_max_width_m`` (a corridor: a room is wider) go straight to
+  ``Traverse_Corridor``. Bounded by ``follow_budget_s`` and
   ``follow_budget_m``, then ``Scan`` again (which, having looked enough,
   comes back to ``Follow_Wall``).
-* ``Finished``: far down the corridor: stop.
+* ``Finished``: out of the corridor (open space on both sides, no wall
+  ahead, for ``out_hold_s``): stop.
 
 Every condition about the exit being driven to uses the chosen exit
 (:meth:`EscapePlanner.current_exit`); only ``exit_confirmed`` (any exit
@@ -53,9 +66,9 @@ from transitions import Machine
 
 from fsm.declare import make_machine
 from pico_bt.config import EscapeConfig, WorldModelConfig
-from pico_bt.wallfollow import SIDE_SIGN, WallFollowPlan, follow_wall_setpoint
-from pico_bt.worldmodel import (DriveRequest, DriveState, ExitCandidate, WorldModel, odom_to_robot, robot_to_odom,
-                               rotation as rotation_matrix)
+from pico_bt.wallfollow import SIDE_SIGN, CorridorPlan, WallFollowPlan, follow_corridor_setpoint, follow_wall_setpoint
+from pico_bt.worldmodel import DriveRequest, DriveState, ExitCandidate, WorldModel, odom_to_robot, robot_to_odom
+from pico_bt.worldmodel import rotation as rotation_matrix
 
 STATES: list[str] = ["Scan", "Go_To_Exit", "Traverse_Corridor", "Go_To_Vantage_Point", "Follow_Wall",
                      "Finished"]
@@ -71,12 +84,13 @@ TRANSITIONS: list[dict] = [
      "unless": ["looked_from_enough_places"], "after": "count_empty_scan"},
     {"trigger": TRIGGER, "source": "Go_To_Exit", "dest": "Scan", "unless": ["chosen_exit_tracked"]},
     {"trigger": TRIGGER, "source": "Go_To_Exit", "dest": "Traverse_Corridor", "conditions": ["at_entry_point"]},
-    {"trigger": TRIGGER, "source": "Traverse_Corridor", "dest": "Finished", "conditions": ["far_down_corridor"]},
+    {"trigger": TRIGGER, "source": "Traverse_Corridor", "dest": "Finished", "conditions": ["out_of_corridor"]},
     {"trigger": TRIGGER, "source": "Traverse_Corridor", "dest": "Scan", "conditions": ["dead_end"],
      "after": "reject_exit"},
     {"trigger": TRIGGER, "source": "Go_To_Vantage_Point", "dest": "Go_To_Exit", "conditions": ["exit_confirmed"]},
     {"trigger": TRIGGER, "source": "Go_To_Vantage_Point", "dest": "Scan", "conditions": ["vantage_done"]},
     {"trigger": TRIGGER, "source": "Follow_Wall", "dest": "Go_To_Exit", "conditions": ["exit_confirmed"]},
+    {"trigger": TRIGGER, "source": "Follow_Wall", "dest": "Traverse_Corridor", "conditions": ["in_corridor"]},
     {"trigger": TRIGGER, "source": "Follow_Wall", "dest": "Scan", "conditions": ["follow_budget_spent"]},
 ]
 
@@ -91,58 +105,24 @@ def entry_point(c: ExitCandidate, cfg: EscapeConfig) -> np.ndarray:
     return c.midpoint - cfg.entry_offset_m * c.inward
 
 
-def far_point(c: ExitCandidate, cfg: EscapeConfig) -> np.ndarray:
-    """far = m + traverse_distance n: the corridor set-point [m, odometry frame]."""
-    return c.midpoint + cfg.traverse_distance_m * c.inward
-
-
-def corridor_axis(seg_odom: np.ndarray, n: np.ndarray, pose: np.ndarray, cfg: EscapeConfig) -> np.ndarray | None:
-    """The corridor's direction as its side walls show it now (odometry frame, unit), or None.
-
-    A side wall is a fitted segment ``p0 p1`` at least ``corridor_axis_min_m``
-    long whose unit direction ``u`` (signed so that ``u . n >= 0``, ``n`` the
-    remembered axis) lies within ``corridor_axis_tol_rad`` of ``n`` and whose
-    line passes within ``corridor_axis_side_m`` of the robot. The axis is the
-    length-weighted mean ``sum(l u) / |sum(l u)|``. The remembered axis was
-    fixed when the exit was seen; odometry drift since then turns the frame
-    under it, and walls seen now are seen in today's frame.
-    """
-    if len(seg_odom) == 0:
-        return None
-    p0, p1 = seg_odom[:, :2], seg_odom[:, 2:]
-    d = p1 - p0
-    length = np.linalg.norm(d, axis=1)
-    u = d / np.maximum(length, 1e-9)[:, None]
-    u *= np.where(u @ n < 0.0, -1.0, 1.0)[:, None]
-    side = np.abs((pose[:2] - p0)[:, 0] * u[:, 1] - (pose[:2] - p0)[:, 1] * u[:, 0])   # |cross|: distance to line
-    ok = (length >= cfg.corridor_axis_min_m) & (u @ n >= math.cos(cfg.corridor_axis_tol_rad)) & \
-        (side <= cfg.corridor_axis_side_m)
-    if not ok.any():
-        return None
-    s = (length[ok, None] * u[ok]).sum(axis=0)
-    return s / np.linalg.norm(s)
-
-
 def along_corridor(c: ExitCandidate, xy: np.ndarray) -> float:
     """Signed distance of ``xy`` past the gap line along its inward normal: (p - m) . n [m]."""
     return float(np.dot(np.asarray(xy) - c.midpoint, c.inward))
 
 
-def wall_across(c: ExitCandidate, seg_odom: np.ndarray, pose: np.ndarray, cfg: EscapeConfig) -> bool:
-    """Is a fitted wall across the corridor of ``c`` just ahead of the robot at ``pose``?
+def wall_across(n: np.ndarray, seg_odom: np.ndarray, pose: np.ndarray, cfg: EscapeConfig) -> bool:
+    """Is a fitted wall across the corridor, whose direction is ``n`` (unit), just ahead of the robot at ``pose``?
 
-    With the corridor axis ``n`` (the gap's inward normal) and its lateral
-    axis ``t = R(90 deg) n``, a segment ``p0 p1`` (odometry frame) is across
-    when ``|u . n| <= sin(dead_end_angle)`` for its unit direction ``u``, it
-    lies ahead within ``dead_end_m``: ``0 < (m - x) . n < dead_end_m`` for its
-    midpoint ``m`` and the robot's position ``x``, and its lateral extent
-    ``[p0 . t, p1 . t]`` covers the robot's ``x . t``. Single
-    points (a spike, a self-hit) never form a segment, so they cannot end a
-    corridor.
+    With the corridor axis ``n`` and its lateral axis ``t = R(90 deg) n``, a
+    segment ``p0 p1`` (odometry frame) is across when ``|u . n| <= sin(dead_end_angle)``
+    for its unit direction ``u``, it lies ahead within ``dead_end_m``:
+    ``0 < (m - x) . n < dead_end_m`` for its midpoint ``m`` and the robot's
+    position ``x``, and its lateral extent ``[p0 . t, p1 . t]`` covers the
+    robot's ``x . t``. Single points (a spike, a self-hit) never form a
+    segment, so they cannot end a corridor.
     """
     if len(seg_odom) == 0:
         return False
-    n = c.inward
     t = np.array([-n[1], n[0]])
     p0, p1 = seg_odom[:, :2], seg_odom[:, 2:]
     d = p1 - p0
@@ -154,6 +134,21 @@ def wall_across(c: ExitCandidate, seg_odom: np.ndarray, pose: np.ndarray, cfg: E
     x = float(pose[:2] @ t)
     covers = (lo <= x) & (hi >= x)
     return bool(np.any(square & near & covers))
+
+
+def clear_around(xy: np.ndarray, axis: np.ndarray, cfg: EscapeConfig) -> bool:
+    """No scan point (robot frame) beside or ahead of the robot: open space on both sides, no wall ahead.
+
+    With the corridor's direction ``axis`` (unit, robot frame), a point ``p``
+    is in the box when ``-out_behind_m <= p . axis <= out_ahead_m`` and
+    ``|axis x p| <= out_side_m``.
+    """
+    if len(xy) == 0:
+        return True
+    along = xy @ axis
+    side = np.abs(axis[0] * xy[:, 1] - axis[1] * xy[:, 0])
+    inside = (along >= -cfg.out_behind_m) & (along <= cfg.out_ahead_m) & (side <= cfg.out_side_m)
+    return not bool(inside.any())
 
 
 def vantage_point(points_odom: np.ndarray, pose: np.ndarray, cfg: EscapeConfig) -> np.ndarray:
@@ -200,6 +195,11 @@ class EscapePlanner:
         self.follow_last_xy: np.ndarray | None = None
         self.follow_direction: np.ndarray | None = None  # odometry frame, unit; kept across entries
         self.follow: WallFollowPlan | None = None        # this tick's wall-following plan (robot frame)
+        self.corridor_axis: np.ndarray | None = None     # odometry frame, unit: the corridor as last seen
+        self.corridor_width_m = 0.0                      # its width as last seen (or the exit's)
+        self.corridor_seen = False                       # side walls on both sides seen since entering it
+        self.corridor: CorridorPlan | None = None        # this tick's corridor plan (robot frame)
+        self.out_since_s: float | None = None            # since when the robot has been out in the open
 
     # ----------------------------------------------------------------- conditions
     def exit_confirmed(self) -> bool:
@@ -225,18 +225,38 @@ class EscapePlanner:
         return bool(np.linalg.norm(entry_point(c, self.cfg) - here) < self.cfg.entry_reached_m
                     or along_corridor(c, here) > -self.cfg.entry_reached_m)
 
-    def far_down_corridor(self) -> bool:
-        """Within ``entry_reached_m`` of the far set-point (or past it)."""
-        c = self.current_exit()
-        return c is not None and along_corridor(c, self.wm.pose[:2]) >= \
-            self.cfg.traverse_distance_m - self.cfg.entry_reached_m
+    def out_of_corridor(self) -> bool:
+        """Out of the corridor by evidence: after side walls were seen on both sides, no scan point
+        beside the robot or ahead of it (:func:`clear_around`, along the corridor's last direction)
+        in scans with at least half their beams known, for ``out_hold_s``. The robot cannot see the
+        finish line; it can see that the corridor is behind it."""
+        f = self.wm.features
+        known = f is not None and len(f.points) > 0 and \
+            float(np.mean(f.points.valid | f.points.no_return)) >= 0.5
+        axis = None if self.corridor_axis is None else rotation_matrix(self.wm.pose[2]).T @ self.corridor_axis
+        out = self.corridor_seen and known and axis is not None and \
+            clear_around(self.wm.points_robot(), axis, self.cfg)
+        if not out:
+            self.out_since_s = None
+            return False
+        if self.out_since_s is None:
+            self.out_since_s = self.wm.now_s
+        return self.wm.now_s - self.out_since_s >= self.cfg.out_hold_s
+
+    def in_corridor(self) -> bool:
+        """Following the wall, side walls on both sides (:func:`follow_corridor_setpoint` along the
+        follower's direction) no farther apart than ``corridor_max_width_m``: a corridor, not a room."""
+        if self.follow is None or self.follow.direction is None:
+            return False
+        plan = follow_corridor_setpoint(*self.walls_robot(), self.follow.direction, 0.0, self.cfg)
+        return plan.left >= 0 and plan.right >= 0 and plan.width_m <= self.cfg.corridor_max_width_m
 
     def dead_end(self) -> bool:
-        """Inside the corridor, a fitted wall across it ahead (:func:`wall_across`) for ``dead_end_hold_s``:
-        the exit was not one."""
+        """Inside the corridor, a fitted wall across it ahead (:func:`wall_across`, along the corridor's
+        direction as last seen) for ``dead_end_hold_s``: the exit was not one."""
         c = self.current_exit()
-        across = c is not None and along_corridor(c, self.wm.pose[:2]) > 0.0 and \
-            wall_across(c, self.wm.segments_odom(), self.wm.pose, self.cfg)
+        inside = self.corridor_axis is not None and (c is None or along_corridor(c, self.wm.pose[:2]) > 0.0)
+        across = inside and wall_across(self.corridor_axis, self.wm.segments_odom(), self.wm.pose, self.cfg)
         if not across:
             self.dead_end_since_s = None
             return False
@@ -327,6 +347,20 @@ class EscapePlanner:
         self.vantage = vantage_point(seen, self.wm.pose, self.cfg)
         self.vantage_since_s = self.wm.now_s
 
+    def on_enter_Traverse_Corridor(self) -> None:
+        """Start following the corridor: along the chosen exit's normal and at its width, or (from
+        Follow_Wall, no exit chosen) along the follower's direction at the width of the walls beside it."""
+        c = self.current_exit()
+        if c is not None:
+            self.corridor_axis, self.corridor_width_m = c.inward.copy(), c.width
+        else:
+            rot = rotation_matrix(self.wm.pose[2])
+            plan = follow_corridor_setpoint(*self.walls_robot(), self.follow.direction, 0.0, self.cfg)
+            self.corridor_axis, self.corridor_width_m = rot @ plan.axis, plan.width_m
+        self.corridor_seen = False
+        self.out_since_s = None
+        self.dead_end_since_s = None
+
     def on_enter_Follow_Wall(self) -> None:
         self.follow_since_s = self.wm.now_s
         self.follow_driven_m = 0.0
@@ -350,14 +384,17 @@ class EscapePlanner:
         self.wm.drive = DriveRequest(DriveState.DRIVE, target=entry_point(c, self.cfg))
 
     def plan_Traverse_Corridor(self) -> None:
-        """One set-point far down the corridor; re-aimed along the side walls when they are in view."""
-        c = self.current_exit()          # the kept estimate once the track is dropped; rejected: Scan
-        target = far_point(c, self.cfg)
-        axis = corridor_axis(self.wm.segments_odom(), c.inward, self.wm.pose, self.cfg)
-        if axis is not None:
-            here = self.wm.pose[:2]
-            target = here + float(np.linalg.norm(target - here)) * axis
-        self.wm.drive = DriveRequest(DriveState.DRIVE, target=target, centre=True)
+        """The set-point ahead on the centre line of the side walls seen now (:func:`follow_corridor_setpoint`);
+        the corridor's direction and width as they show them are kept for the next scan."""
+        rot = rotation_matrix(self.wm.pose[2])
+        plan = follow_corridor_setpoint(*self.walls_robot(), rot.T @ self.corridor_axis, self.corridor_width_m,
+                                        self.cfg)
+        self.corridor = plan
+        self.corridor_axis = rot @ plan.axis
+        if plan.left >= 0 and plan.right >= 0:
+            self.corridor_width_m = plan.width_m
+            self.corridor_seen = True
+        self.wm.drive = DriveRequest(DriveState.DRIVE, target=robot_to_odom(plan.target, self.wm.pose), centre=True)
 
     def plan_Go_To_Vantage_Point(self) -> None:
         self.wm.drive = DriveRequest(DriveState.DRIVE, target=self.vantage)

@@ -13,6 +13,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from pico_bt.hospital_config import HospitalConfig, SearchConfig
+from pico_bt.mapping.config import MappingConfig
+from pico_bt.navigation.config import NavigationConfig
 from pico_bt.params import apply_overrides, param, section
 from pico_bt.perception.config import PerceptionConfig
 
@@ -138,14 +141,25 @@ class EscapeConfig:
                                  lo=0.5)
     entry_offset_m: float = param(0.45, "m", "entry set-point: this far in front of the gap, room side", lo=0.0)
     entry_reached_m: float = param(0.2, "m", "closer than this to the entry point starts the corridor", lo=0.01)
-    traverse_distance_m: float = param(7.0, "m", "corridor set-point: this far past the gap along its normal",
-                                       lo=0.5)
-    corridor_axis_tol_rad: float = param(0.35, "rad", "a side wall within this of the corridor's remembered "
-                                         "axis re-aims the corridor set-point along it", lo=0.0, hi=1.5)
-    corridor_axis_min_m: float = param(0.5, "m", "shortest side wall that re-aims the corridor set-point",
+    corridor_lookahead_m: float = param(1.2, "m", "Traverse_Corridor: set-point this far ahead on the centre "
+                                        "line of the side walls seen now", lo=0.2)
+    corridor_axis_tol_rad: float = param(0.9, "rad", "a side wall runs within this of the corridor's direction "
+                                         "as last measured (a corridor that turns is followed bend by bend)",
+                                         lo=0.0, hi=1.5)
+    corridor_wall_min_m: float = param(0.3, "m", "shortest fitted segment that counts as a corridor side wall",
                                        lo=0.05)
-    corridor_axis_side_m: float = param(1.0, "m", "side walls farther than this to the side do not count",
-                                        lo=0.1)
+    corridor_side_m: float = param(1.5, "m", "side walls whose line passes farther than this from the robot "
+                                   "do not count (the widest corridor is 1.5 m)", lo=0.1)
+    corridor_max_width_m: float = param(1.7, "m", "walls on both sides at most this far apart make a corridor "
+                                        "(the widest legal one, 1.5 m, and a margin; a room is 2 m or more)",
+                                        lo=0.5)
+    out_side_m: float = param(1.5, "m", "out of the corridor: no scan point within this to either side ...",
+                              lo=0.3)
+    out_ahead_m: float = param(1.5, "m", "... nor within this ahead (from out_behind_m behind the robot) ...",
+                               lo=0.0)
+    out_behind_m: float = param(0.3, "m", "... counted from this far behind the robot's centre", lo=0.0)
+    out_hold_s: float = param(0.5, "s", "... for this long, with at least half the last scan's beams known "
+                              "(readings or no-returns): only then is the robot out, and stops", lo=0.0)
     dead_end_m: float = param(0.45, "m", "a fitted wall across the corridor closer than this ahead: dead end",
                               lo=0.0)
     dead_end_angle_rad: float = param(0.5, "rad", "a wall 'across' the corridor: its direction within this of "
@@ -168,6 +182,15 @@ class EscapeConfig:
                                    "corner: follow it next", lo=0.1)
     follow_min_wall_m: float = param(0.3, "m", "Follow_Wall: shortest fitted segment that counts as a wall",
                                      lo=0.0)
+    follow_passage_min_m: float = param(0.45, "m", "Follow_Wall: a wall this close to the followed one leaves "
+                                        "no way between (it meets it); farther, the free space between is a "
+                                        "passage whose middle is kept when narrower than twice the set "
+                                        "distance (the narrowest legal exit is 0.5 m)", lo=0.0)
+    follow_wall_tol_m: float = param(0.08, "m", "Follow_Wall: within this of the followed wall's line is on "
+                                     "it (its continuation, its own corner wall)", lo=0.0)
+    follow_passage_behind_m: float = param(0.3, "m", "Follow_Wall: walls are placed against the followed one "
+                                           "from this far behind the robot to follow_corner_m + "
+                                           "follow_lookahead_m ahead", lo=0.0)
     follow_max_turn_rad: float = param(2.0, "rad", "Follow_Wall: a wall whose direction turns more than this "
                                        "from the current one is not taken (no turning back)", lo=0.0, hi=math.pi)
     follow_pivot_rad: float = param(0.8, "rad", "Follow_Wall, outward corner: the set-point leads the robot by "
@@ -227,7 +250,8 @@ class EstimationConfig:
     map_sigma_m: float = param(0.25, "m", "a corner starts or refines a landmark only while the estimate "
                                "places it this surely (standard deviation, both axes)", lo=0.001)
     forget_scans: int = param(20, "-", "a tentative landmark not seen for this many scans is forgotten", lo=1)
-    max_landmarks: int = param(40, "-", "largest number of landmarks kept", lo=3)
+    max_landmarks: int = param(300, "-", "largest number of landmarks kept (a hospital has a few hundred "
+                               "corners and door posts)", lo=3)
     drop_misfits: int = param(5, "-", "a landmark that is the outlier of this many pose fits is dropped", lo=1)
     min_matches: int = param(3, "-", "matched confirmed landmarks needed for a pose measurement", lo=3)
     min_spread_m: float = param(0.0, "m", "matched corners whose smaller principal spread is below this are "
@@ -239,6 +263,21 @@ class EstimationConfig:
                                  "or is no measurement", lo=0.001)
     gate_chi2: float = param(11.34, "-", "Mahalanobis gate on the pose innovation, d^2 = y^T S^-1 y "
                              "(chi-square, 3 dof: 11.34 is 99 %)", lo=0.0)
+    lines_enabled: bool = param(True, "-", "also correct the pose on long straight walls (wall-line landmarks)")
+    line_min_length_m: float = param(0.8, "m", "a fitted wall at least this long is a line measurement or landmark",
+                                     lo=0.1)
+    line_max_range_m: float = param(5.0, "m", "walls whose midpoint is farther than this are not used", lo=0.1)
+    line_angle_gate_rad: float = param(0.1, "rad", "a wall matches a line whose direction is this close "
+                                       "(through the estimate)", lo=0.0, hi=1.0)
+    line_offset_gate_m: float = param(0.2, "m", "... whose line its midpoint lies this close to ...", lo=0.0)
+    line_extent_gap_m: float = param(0.6, "m", "... and whose extent it overlaps or continues across at most "
+                                     "this (a door is a gap in a wall: the wall beyond is the same line)", lo=0.0)
+    line_confirm_sightings: int = param(8, "-", "consistent sightings that confirm (and freeze) a line", lo=1)
+    line_sigma_rad: float = param(0.01, "rad", "standard deviation of a wall's measured direction", lo=1e-5)
+    line_sigma_m: float = param(0.02, "m", "standard deviation of a wall's measured distance", lo=1e-5)
+    line_gate_chi2: float = param(9.21, "-", "Mahalanobis gate on a line innovation (chi-square, 2 dof: 9.21 is "
+                                  "99 %)", lo=0.0)
+    max_lines: int = param(300, "-", "largest number of wall lines kept", lo=1)
 
 
 @dataclass
@@ -254,6 +293,10 @@ class ControllerConfig:
     escape: EscapeConfig = section(EscapeConfig)
     seed: SeedConfig = section(SeedConfig)
     estimation: EstimationConfig = section(EstimationConfig)
+    mapping: MappingConfig = section(MappingConfig)
+    navigation: NavigationConfig = section(NavigationConfig)
+    hospital: HospitalConfig = section(HospitalConfig)
+    search: SearchConfig = section(SearchConfig)
 
 
 def load_controller_config(overrides: dict[str, Any] | None = None) -> ControllerConfig:

@@ -11,11 +11,13 @@ Each tick (:meth:`TreeController.tick`):
    is no fault: nothing new. Either way the world model keeps the age of
    the last good scan, and the tree's sensor watchdog slows and then stops
    the robot as it grows stale;
-2. the py_trees root ticks once and leaves its command in the world model
+2. the task's monitoring (if any) turns the world model's features into the
+   task's own model (the hospital's map, rooms and doors);
+3. the py_trees root ticks once and leaves its command in the world model
    (no command: stop); the tree's safety guard, last in the tree, has the
    last word on it and cuts translation towards directions the last good
    scan knows nothing about;
-3. the command passes the motion limits (velocity caps, acceleration
+4. the command passes the motion limits (velocity caps, acceleration
    limiter) and is returned. The limiter only ever brakes at ``decel_m_s2``,
    the braking the guard's speed bound ``sqrt(2 a d)`` assumes, so a stop the
    guard orders is reached within the free distance it measured.
@@ -41,6 +43,7 @@ from pico_bt.worldmodel import WorldModel, robot_to_odom
 
 TreeBuilder = Callable[[ControllerConfig, WorldModel], py_trees.behaviour.Behaviour]
 Perceive = Callable[[LaserData, object], Features]
+Monitor = Callable[[WorldModel], None]
 
 
 def count_beams(laser: LaserData) -> tuple[int, int]:
@@ -64,10 +67,14 @@ class TreeController:
     """Implements :class:`pico_bt.loop.Controller` around a py_trees tree and a :class:`WorldModel`."""
 
     def __init__(self, config: ControllerConfig, build_tree: TreeBuilder,
-                 perceive: Perceive | None = None) -> None:
+                 perceive: Perceive | None = None, monitor: Monitor | None = None,
+                 world_model: WorldModel | None = None) -> None:
         self.config = config
-        localiser = CornerLocaliser(config.estimation) if config.estimation.enabled else None
-        self.world_model = WorldModel(cfg=config.worldmodel, watchdog=config.watchdog, localiser=localiser)
+        if world_model is None:
+            localiser = CornerLocaliser(config.estimation) if config.estimation.enabled else None
+            world_model = WorldModel(cfg=config.worldmodel, watchdog=config.watchdog, localiser=localiser)
+        self.world_model = world_model
+        self.monitor = monitor
         self.root = build_tree(config, self.world_model)
         self.tree = py_trees.trees.BehaviourTree(self.root)
         self.tree.setup()
@@ -87,8 +94,13 @@ class TreeController:
             else:
                 wm.note_sensor_fault(f"scan has {n_info} informative beams "
                                      f"(< {self.config.watchdog.min_informative_beams})", n_read)
+        if self.monitor is not None:
+            self.monitor(wm)
         self.tree.tick()
         wanted = wm.command if wm.command is not None else Command()
+        if wm.say:
+            wanted = Command(wanted.vx, wanted.vy, wanted.va, say=[*wanted.say, *wm.say])
+            wm.say = []
         # A clock that did not advance (or went back) must not freeze the last command:
         # the limiter then works over one nominal period.
         period = 1.0 / self.config.loop.rate_hz

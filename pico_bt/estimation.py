@@ -36,6 +36,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 from pico_bt.config import EstimationConfig
 from pico_bt.frames import rotation, wrap_angle
 from pico_bt.landmarks import LandmarkMap, associate, landmark_nodes, update_map
+from pico_bt.linemarks import LineMap, associate_lines, line_measurement, segment_lines, update_lines
 
 
 # --------------------------------------------------------------------------- motion
@@ -190,6 +191,13 @@ def pose_residual(z: np.ndarray, hx: np.ndarray) -> np.ndarray:
     return y
 
 
+def line_residual(z: np.ndarray, hx: np.ndarray) -> np.ndarray:
+    """``z - h(x)`` for lines ``(phi, e)`` (2, 1), the angle wrapped into [-pi, pi)."""
+    y = np.asarray(z, float) - np.asarray(hx, float)
+    y[0] = wrap_angle(y[0])
+    return y
+
+
 # --------------------------------------------------------------------------- the filter
 class _PoseFilter(ExtendedKalmanFilter):
     """filterpy's EKF with the state prediction replaced by :func:`motion_model`."""
@@ -217,6 +225,7 @@ class Ekf:
         self.f = _PoseFilter(dim_x=3, dim_z=3)
         self.reset(np.zeros(3) if x0 is None else x0)
         self.last_d2: float | None = None
+        self.last_line_d2: float | None = None
 
     def reset(self, x0: np.ndarray) -> None:
         """Start at ``x0`` with the initial uncertainty (``initial_sigma_m``, ``initial_sigma_rad``)."""
@@ -247,6 +256,22 @@ class Ekf:
         y = pose_residual(np.asarray(z, float).reshape(3, 1), self.f.x)
         s = self.f.P + r
         return float(y[:, 0] @ np.linalg.solve(s, y[:, 0]))
+
+    def update_line(self, z: np.ndarray, h: np.ndarray, jac: np.ndarray, r: np.ndarray) -> bool:
+        """Fuse a wall-line measurement ``z = (phi, e)`` (2,) whose prediction at the current estimate is ``h`` with
+        Jacobian ``jac`` (2, 3) (:func:`pico_bt.linemarks.line_measurement`), covariance ``r`` (2, 2), unless its
+        Mahalanobis ``d^2 = y^T (H P H^T + R)^-1 y`` exceeds ``line_gate_chi2`` (``y = z - h``, angle wrapped).
+        Returns whether it was fused; ``last_line_d2`` keeps ``d^2``."""
+        y = line_residual(np.asarray(z, float).reshape(2, 1), np.asarray(h, float).reshape(2, 1))
+        s = jac @ self.f.P @ jac.T + r
+        self.last_line_d2 = float(y[:, 0] @ np.linalg.solve(s, y[:, 0]))
+        if self.last_line_d2 > self.cfg.line_gate_chi2:
+            return False
+        hz = np.asarray(h, float).reshape(2, 1)
+        self.f.update(np.asarray(z, float).reshape(2, 1), HJacobian=lambda _x: jac, Hx=lambda _x: hz, R=r,
+                      residual=line_residual)
+        self.f.x[2, 0] = wrap_angle(self.f.x[2, 0])
+        return True
 
     def update(self, z: np.ndarray, r: np.ndarray) -> bool:
         """Fuse the pose measurement ``z`` (3,) with covariance ``r`` unless ``d^2 > gate_chi2``.
@@ -281,6 +306,7 @@ class Observation:
     d2: float = float("nan")
     fused: bool = False
     why: str = ""
+    lines: int = 0              # wall-line measurements fused
 
 
 def robust_fit(src: np.ndarray, dst: np.ndarray,
@@ -305,19 +331,22 @@ def robust_fit(src: np.ndarray, dst: np.ndarray,
 
 
 class CornerLocaliser:
-    """The pose filter together with its corner landmark map: the skill the world model calls.
+    """The pose filter together with its landmark maps, corners and wall lines: the skill the world model calls.
 
-    ``predict(u)`` for every odometry increment, ``observe(xy, kind)`` for
-    every good scan's nodes (robot frame); ``pose`` is the estimate and
-    ``landmarks`` the map, both in the odometry frame.
+    ``predict(u)`` for every odometry increment, ``observe(xy, kind, p0, p1)``
+    for every good scan's nodes and wall segments (robot frame); ``pose`` is
+    the estimate, ``landmarks`` the corner map and ``lines`` the wall-line map
+    (:mod:`pico_bt.linemarks`), all in the odometry frame.
     """
 
     def __init__(self, cfg: EstimationConfig, x0: np.ndarray | None = None) -> None:
         self.cfg = cfg
         self.ekf = Ekf(cfg, x0)
         self.landmarks = LandmarkMap()
+        self.lines = LineMap()
         self.scans = 0
         self.fused = 0
+        self.lines_fused = 0
         self.last = Observation()
 
     def reset(self, x0: np.ndarray) -> None:
@@ -331,7 +360,8 @@ class CornerLocaliser:
     def predict(self, u: np.ndarray) -> None:
         self.ekf.predict(u)
 
-    def observe(self, node_xy: np.ndarray, node_kind: np.ndarray) -> Observation:
+    def observe(self, node_xy: np.ndarray, node_kind: np.ndarray, seg_p0: np.ndarray | None = None,
+                seg_p1: np.ndarray | None = None) -> Observation:
         """One scan's nodes (robot frame, at the current pose): maybe a pose update, then the map update.
 
         1. keep the INWARD/OUTWARD corners within ``max_node_range_m``;
@@ -384,5 +414,52 @@ class CornerLocaliser:
         var = p[0, 0] + p[1, 1] + np.sum(xy * xy, axis=1) * p[2, 2]
         self.landmarks = update_map(lm, xy @ rotation(x[2]).T + x[:2], kind, pairs, self.scans, cfg,
                                     mappable=var <= cfg.map_sigma_m ** 2)
+        if cfg.lines_enabled and seg_p0 is not None and len(seg_p0):
+            obs.lines = self.observe_lines(np.asarray(seg_p0, float), np.asarray(seg_p1, float))
         self.last = obs
         return obs
+
+    def observe_lines(self, p0: np.ndarray, p1: np.ndarray) -> int:
+        """One scan's wall segments (robot frame): updates on the confirmed lines they match, then the line map.
+
+        5. keep segments at least ``line_min_length_m`` long whose midpoint is within ``line_max_range_m``;
+        6. carry them into the map with the estimate and associate them (:func:`pico_bt.linemarks.associate_lines`);
+        7. each match on a confirmed line is a measurement ``z = (phi, e)``, the segment's own line in the
+           robot frame (normal angle, distance), fused one after the other (:meth:`Ekf.update_line`), with
+           ``R = diag(line_sigma_rad^2, line_sigma_m^2)``;
+        8. the segments, carried again with the new estimate, update the line map where it is sure enough of
+           them (the corners' mappability test, at the segment's midpoint).
+
+        Returns the number of line measurements fused.
+        """
+        cfg = self.cfg
+        length = np.linalg.norm(p1 - p0, axis=1)
+        mid = 0.5 * (p0 + p1)
+        keep = (length >= cfg.line_min_length_m) & (np.linalg.norm(mid, axis=1) <= cfg.line_max_range_m)
+        p0, p1, mid = p0[keep], p1[keep], mid[keep]
+        if len(p0) == 0:
+            return 0
+
+        def to_map(q: np.ndarray, x: np.ndarray) -> np.ndarray:
+            return q @ rotation(x[2]).T + x[:2]
+
+        x = self.ekf.x
+        pairs = associate_lines(to_map(p0, x), to_map(p1, x), self.lines, cfg.line_angle_gate_rad,
+                                cfg.line_offset_gate_m, cfg.line_extent_gap_m)
+        fused = 0
+        if len(pairs):
+            n_r, e_r = segment_lines(p0, p1)
+            r = np.diag([cfg.line_sigma_rad ** 2, cfg.line_sigma_m ** 2])
+            for i, j in pairs:
+                if not self.lines.confirmed[j]:
+                    continue
+                h, jac = line_measurement(self.lines.normal[j], self.lines.offset[j], self.ekf.x)
+                z = np.array([np.arctan2(n_r[i, 1], n_r[i, 0]), e_r[i]])
+                fused += self.ekf.update_line(z, h, jac, r)
+        self.lines_fused += fused
+        x, p = self.ekf.x, self.ekf.P
+        var = p[0, 0] + p[1, 1] + np.sum(mid * mid, axis=1) * p[2, 2]
+        self.lines = update_lines(self.lines, to_map(p0, x), to_map(p1, x), pairs, self.scans,
+                                  cfg.line_confirm_sightings, cfg.forget_scans, cfg.max_lines,
+                                  var <= cfg.map_sigma_m ** 2)
+        return fused

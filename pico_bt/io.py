@@ -149,3 +149,9 @@ class Beliefs:
     state: str = ""                                                          # planning state
     landmarks: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (L, 2) confirmed, for localisation
     odometry_pose: tuple[float, float, float] | None = None                  # raw odometry, beside ``pose``
+    map_walls: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # (W, 4) the walls mapped so far
+    doors: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))      # (D, 4) door posts a, b
+    door_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # (D, 4) entry, exit points
+    rooms: list = field(default_factory=list)                                # (name, (x, y) seed, explored)
+    frontiers: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (F, 2) unexplored edges of the room
+    object_xy: tuple[float, float] | None = None                             # the object, once found

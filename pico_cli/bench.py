@@ -158,6 +158,9 @@ def main(args) -> int:
         from pico_cli import perception_bench
         perception_bench.main()
         return 0
+    if args.what == "hospital":
+        from pico_cli import bench_hospital
+        return bench_hospital.main(args)
     strategies = args.strategy or ["default", "seed"]
     t0 = time.perf_counter()
     summaries = bench_escape_room(args.seeds, strategies, args.jobs, args.config, args.out)

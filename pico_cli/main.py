@@ -6,6 +6,7 @@ Exit status: 0 success, 1 a run that did not succeed, 2 bad input or usage
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -42,6 +43,8 @@ def _pose(text: str):
         x, y, a = (float(v) for v in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected X,Y,A in metres and radians, got {text!r}") from None
+    if not all(math.isfinite(v) for v in (x, y, a)):
+        raise argparse.ArgumentTypeError(f"expected finite X,Y,A in metres and radians, got {text!r}")
     return Pose(x, y, a)
 
 
@@ -71,6 +74,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--video", action="store_true", help="also write run.mp4")
     r.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
     r.add_argument("--json", action="store_true", help="print the report as JSON instead of a summary")
+    r.add_argument("--hint", help="hospital: what the object search is told: most-doors-from-hallway or a room name "
+                   "of the saved map (default: the world's hint, handed over as this option)")
+    r.add_argument("--map", type=Path, help="hospital, a second program: start from this saved map "
+                   "(HospitalRoom.json) as the only memory and search for the object")
+    r.add_argument("--start-parked", action="store_true", help="with --map: start at the map's parked pose "
+                   "(else at its origin, the start of the run that saved it)")
 
     w = sub.add_parser("worlds", help="list, generate and draw worlds")
     wsub = w.add_subparsers(dest="worlds_command", required=True, parser_class=_Parser)
@@ -87,12 +96,21 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--out", type=Path, default=Path("diagrams"))
 
     b = sub.add_parser("bench", help="benchmarks: escape-room sweeps, simulator speed, perception speed")
-    b.add_argument("what", choices=("escape-room", "sim", "perception"))
+    b.add_argument("what", choices=("escape-room", "hospital", "sim", "perception"))
     b.add_argument("--seeds", type=_seed_range, default=range(0, 100), help="generated worlds A:B (default 0:100)")
     b.add_argument("--strategy", action="append", help="strategy to run (repeatable; default: default and seed)")
     b.add_argument("--jobs", type=_nonneg_int, default=0, help="parallel processes (default: all cores)")
     b.add_argument("--config", help="TOML file overriding settings")
     b.add_argument("--out", type=Path, help="folder for per-run reports and the summary JSON")
+
+    m = sub.add_parser("map", help="saved maps: score one against the true world")
+    msub = m.add_subparsers(dest="map_command", required=True, parser_class=_Parser)
+    ms = msub.add_parser("score", help="precision and recall of a saved map's walls against a world's")
+    ms.add_argument("map", help="the saved map (HospitalRoom.json)")
+    ms.add_argument("--world", required=True, help="the true world the map was made in")
+    ms.add_argument("--start", type=_pose, help="the true start pose X,Y,A of the run that made it "
+                    "(default: the world's)")
+    ms.add_argument("--json", action="store_true", help="print the scores as JSON")
 
     c = sub.add_parser("config", help="print every setting with its unit and default")
     c.add_argument("--config", help="TOML file to apply first")
@@ -132,6 +150,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         return bench.main(args)
     if args.command == "config":
         return _cmd_config(args)
+    if args.command == "map":
+        return _cmd_map(args)
     raise AssertionError(args.command)
 
 
@@ -149,10 +169,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         args.task = load_world(args.world).task
         if args.task is None:
             raise UserError(f"pico run: {args.world} names no task: name one (escape-room or hospital)")
+    if args.start_parked and args.map is None:
+        raise UserError("pico run: --start-parked needs --map")
     out = args.out if args.out is not None else fresh_run_dir(args.task)
     req = RunRequest(task=args.task, configs=configs, world=args.world, seed=args.seed,
                      strategy=args.strategy, out_dir=out, video=args.video,
-                     realtime=args.realtime, start=args.start)
+                     realtime=args.realtime, start=args.start, hint=args.hint, map_file=args.map,
+                     start_parked=args.start_parked)
     report = run_task(req)
     if args.json:
         print(json.dumps(report, indent=2))
@@ -188,6 +211,31 @@ def _cmd_worlds(args: argparse.Namespace) -> int:
         print(out)
         return 0
     raise AssertionError(args.worlds_command)
+
+
+def _cmd_map(args: argparse.Namespace) -> int:
+    """``pico map score MAP --world TRUE``: the map's precision and recall (contracts.md)."""
+    import json
+
+    from sim.mapscore import TOLERANCE_M, score_map
+    from sim.world import load_world
+
+    world = load_world(args.world)
+    start = args.start or world.start
+    if start is None:
+        raise UserError(f"pico map score: {args.world} has no start pose: give --start X,Y,A")
+    saved = load_world(args.map)
+    precision, recall = score_map(saved.segments[:saved.n_walls], world, start)
+    result = {"map": str(args.map), "world": world.name, "tolerance_m": TOLERANCE_M,
+              "map_precision": None if precision is None else round(precision, 4),
+              "map_recall": None if recall is None else round(recall, 4)}
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        shown = {k: "-" if v is None else f"{v:.3f}" for k, v in result.items() if k.startswith("map_")}
+        print(f"{args.map} in {world.name}: precision {shown['map_precision']}, recall {shown['map_recall']} "
+              f"(walls within {TOLERANCE_M} m)")
+    return 0
 
 
 def _cmd_config(args: argparse.Namespace) -> int:

@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
 
+import numpy as np
+
 import trees
 from pico_bt.errors import UserError
 from pico_bt.loop import Command, LoopStats, run_loop
@@ -33,6 +35,9 @@ class RunRequest:
     video: bool = False
     realtime: bool = False
     start: Pose | None = None
+    hint: str | dict | None = None           # hospital: what the search is told (None: the world's hint)
+    map_file: Path | None = None             # hospital, second program: the saved map to start from
+    start_parked: bool = False               # ... starting at its parked pose (else at its origin)
     pictures: bool = True
     notes: list[str] = field(default_factory=list)
 
@@ -79,16 +84,29 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
         notes.append(f"world keys not used (not part of the format): {', '.join(world.unknown_keys)}")
     if req.task == "escape-room" and world.finish is None:
         notes.append("world has no finish line: the escape room cannot be finished in it")
-    controller = trees.build_controller(req.task, req.strategy, req.configs.controller)
+    origin = start                       # where the controller's frame lies in the world (pictures, scores)
+    options: dict = {}
+    prior = None
+    if req.task == "hospital":
+        hint = req.hint if req.hint is not None else world.hint     # handed over, never read by the controller
+        options = {"map_dir": req.out_dir, "hint": hint}
+        if req.map_file is not None:
+            prior, start, map_start = second_program_start(req, world, origin)
+            options.update(prior_map=prior, start_pose=map_start)
+            notes.append(f"second program: {req.map_file} is the only memory; starting at "
+                         f"{'its parked pose' if req.start_parked else 'its origin'}")
+    elif req.map_file is not None or req.hint is not None:
+        raise UserError("--map and --hint are options of the hospital task")
+    controller = trees.build_controller(req.task, req.strategy, req.configs.controller, **options)
     sim = Simulator(world, req.configs.sim, seed=req.seed, task=req.task, start=start,
-                    realtime=req.realtime)
+                    realtime=req.realtime, parked=prior is not None)
     out = req.out_dir
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
     recorder = None
     if req.video and out is not None:
         recorder = VideoRecorder(out / "run.mp4", world, req.configs.sim.render.video_fps,
-                                 req.configs.sim.footprint, start)
+                                 req.configs.sim.footprint, origin)
     next_frame_s = 0.0
 
     def after_tick(_cmd: Command) -> None:
@@ -122,34 +140,111 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
     report["tick_ms"] = stats.summary()
     report["wall_time_s"] = round(wall, 3)
     report["realtime_factor"] = round(report["sim_time_s"] / wall, 1) if wall > 0 else None
-    report.update(pose_errors(sim, controller.beliefs()))
+    report.update(pose_errors(sim, controller.beliefs(), origin))
+    if req.task == "hospital":
+        report.update(hospital_fields(controller, world, origin, out))
+        report["second_program"] = prior is not None
     if notes:
         report["notes"] = notes
+    report = json_safe(report)
     if out is not None:
         if req.pictures:
             render_run(world, sim.path, sim.true_pose, controller.beliefs(), out / "run.png", caption(report),
-                       start=start, footprint=req.configs.sim.footprint)
+                       start=origin, footprint=req.configs.sim.footprint)
             report["picture"] = str(out / "run.png")
         if recorder is not None:
             report["video"] = str(out / "run.mp4")
-        (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+        (out / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
     if keep_ticks:
         report["_tick_ms"] = list(stats.tick_ms)
     return report
 
 
-def pose_errors(sim: Simulator, beliefs) -> dict:
+def json_safe(value):
+    """``value`` with every non-finite float (NaN, +-inf) replaced by None, recursively.
+
+    JSON has no NaN or Infinity (contracts.md: a field without a value is
+    ``null``); Python's ``json`` would write them and break every strict reader.
+    """
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def hospital_fields(controller, world: World, start: Pose, out: Path | None) -> dict:
+    """The hospital's own report fields: the saved map's file and its score against the world (scoring only).
+
+    ``map_file`` is relative to the run folder; ``map_precision``/``map_recall``
+    score the map the controller saved on parking (:func:`sim.mapscore.score_map`),
+    null when it saved none or the world has no walls to score against.
+    """
+    from pico_bt.mapping.savemap import MAP_FILE
+    from sim.mapscore import score_map
+
+    saved = getattr(controller, "saved_map", None)
+    fields = {"map_file": None, "map_precision": None, "map_recall": None}
+    if out is not None and (out / MAP_FILE).exists():
+        fields["map_file"] = MAP_FILE
+    if saved is not None and len(world.segments):
+        pts = np.array([[p["x"], p["y"]] for p in saved["points"]]).reshape(-1, 2)
+        walls = np.array([[*pts[i], *pts[j]] for i, j in saved["walls"]]).reshape(-1, 4)
+        precision, recall = score_map(walls, world, start)
+        fields["map_precision"] = None if precision is None else round(precision, 4)
+        fields["map_recall"] = None if recall is None else round(recall, 4)
+    planner = getattr(controller, "planner", None)
+    if planner is not None:
+        fields["planning_log"] = [[t, text] for t, text in planner.log]
+    return fields
+
+
+def second_program_start(req: RunRequest, world: World, origin: Pose) -> tuple:
+    """(saved map, world start pose, start pose in the map's frame) of a second program.
+
+    The map is in the start frame of the run that saved it, whose start pose
+    in the world is ``origin`` (the world's, or ``--start``). Started parked,
+    the robot stands at that run's parked pose, ``origin (+) parked``, moved
+    forward out of the wall by the few millimetres the saved pose may lie in it.
+    """
+    from pico_bt.mapping.savemap import MapError, load_saved_map
+    from sim.base import compose_pose
+
+    try:
+        prior = load_saved_map(req.map_file)
+    except MapError as exc:
+        raise UserError(f"--map: {exc}") from None
+    map_start = np.zeros(3)
+    if req.start_parked:
+        if prior.parked_pose is None:
+            raise UserError(f"--start-parked: {req.map_file} has no parked_pose (the run that saved it did not park)")
+        map_start = prior.parked_pose.copy()
+    x, y, a = compose_pose((origin.x, origin.y, origin.a), tuple(map_start))
+    for step in range(21):                                  # at most 2 cm forward, in 1 mm steps
+        cand = Pose(x + 0.001 * step * math.cos(a), y + 0.001 * step * math.sin(a), a)
+        if start_problem(world, cand) is None and Simulator.start_is_free(world, req.configs.sim, cand):
+            return prior, cand, map_start
+    raise UserError(f"--map: the pose {req.map_file} starts from, ({x:.2f}, {y:.2f}), is not free in this world")
+
+
+def pose_errors(sim: Simulator, beliefs, origin: Pose) -> dict:
     """How far the controller's final pose belief and its raw odometry are from the truth (scoring only).
 
-    Both are in the start frame; placed in the world through the true start
-    pose, ``e = |p_true - p|`` [m] and the wrapped heading difference [rad].
+    Both are in the controller's frame, placed in the world through ``origin``
+    (where that frame lies: the true start pose, or for a second program the
+    start of the run that saved its map), ``e = |p_true - p|`` [m] and the
+    wrapped heading difference [rad].
     """
+    from sim.base import compose_pose
+
     truth = sim.true_pose
     out = {}
     for key, pose in (("pose_error", beliefs.pose), ("odometry_error", beliefs.odometry_pose)):
         if pose is None:
             continue
-        x, y, a = sim.odometry_in_world(tuple(pose))
+        x, y, a = compose_pose((origin.x, origin.y, origin.a), tuple(pose))
         out[f"{key}_m"] = round(math.hypot(truth.x - x, truth.y - y), 4)
         out[f"{key}_rad"] = round(abs(math.remainder(truth.a - a, 2 * math.pi)), 4)
     return out

@@ -35,6 +35,11 @@ GAP = (200, 200, 0)
 TARGET = (255, 0, 200)
 LANDMARK = (120, 60, 0)
 TEXT = (20, 20, 20)
+MAP_WALL = (60, 120, 200)
+DOOR = (40, 170, 40)
+ENTRY = (200, 80, 0)
+EXIT = (0, 0, 210)
+FRONTIER = (200, 0, 200)
 # Corner-node kinds as pico_bt.perception.types.NodeKind numbers them: open, inward, outward.
 NODE_COLOURS = {0: (0, 200, 230), 1: (0, 160, 0), 2: (0, 0, 220)}
 ROOM_FILLS = [(235, 225, 245), (225, 245, 230), (245, 235, 220), (220, 235, 250), (240, 240, 215), (230, 230, 230)]
@@ -147,7 +152,23 @@ def draw_footprint(img: np.ndarray, view: View, pose: Pose, footprint: Footprint
 
 
 def draw_beliefs(img: np.ndarray, view: View, beliefs: Beliefs, start: Pose) -> None:
-    """The controller's beliefs (start frame) in the world: segments, gaps, corner nodes, landmarks, target, pose, state."""
+    """The controller's beliefs (start frame) in the world: its map (walls, doors with entry and exit points,
+    rooms, frontiers), this scan's segments, gaps and corner nodes, landmarks, target, pose, state."""
+    if len(beliefs.map_walls):
+        _segments(img, view, odom_to_world(start, np.asarray(beliefs.map_walls).reshape(-1, 2)), MAP_WALL, 1)
+    if len(beliefs.doors):
+        _segments(img, view, odom_to_world(start, np.asarray(beliefs.doors).reshape(-1, 2)), DOOR, 2)
+        pts = view.px(odom_to_world(start, np.asarray(beliefs.door_points).reshape(-1, 2)))
+        for k, (u, v) in enumerate(pts):
+            cv2.circle(img, (int(u), int(v)), 3, ENTRY if k % 2 == 0 else EXIT, -1, cv2.LINE_AA)
+    for name, seed, explored in beliefs.rooms:
+        u, v = view.px(odom_to_world(start, np.asarray(seed, float)))
+        _text(img, f"{name}{'' if explored else ' ?'}", (int(u) - 20, int(v) + 14), DOOR, 0.4)
+    for u, v in view.px(odom_to_world(start, np.asarray(beliefs.frontiers).reshape(-1, 2))):
+        cv2.drawMarker(img, (int(u), int(v)), FRONTIER, cv2.MARKER_DIAMOND, 10, 2)
+    if beliefs.object_xy is not None:
+        u, v = view.px(odom_to_world(start, np.asarray(beliefs.object_xy, float)))
+        cv2.drawMarker(img, (int(u), int(v)), OBJECT, cv2.MARKER_TILTED_CROSS, 16, 2)
     if len(beliefs.segments):
         _segments(img, view, odom_to_world(start, np.asarray(beliefs.segments).reshape(-1, 2)), BELIEF_SEG, 2)
     if len(beliefs.gaps):

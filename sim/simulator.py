@@ -12,6 +12,9 @@ Time advances only through ``clock.sleep(dt)``, in whole physics steps
 5. the rules are checked (finish line, standstill, time limit);
 6. scans and odometry are published when due (newest only).
 
+A hospital run started ``parked`` (a second program, after the run that
+parked) has the object in place from the start and counts as parked.
+
 A scan's noise and faults are drawn from the one seeded generator when it is
 published; the ray casting runs when the scan is first read, from the pose
 and walls of its timestamp, so lazy and eager casting give the same ranges.
@@ -57,7 +60,7 @@ class Simulator:
     """PICO in a world: laser, holonomic base, drifting odometry, contact and the task's rules."""
 
     def __init__(self, world: World, config: SimConfig, seed: int, task: str,
-                 start: Pose | None = None, realtime: bool = False) -> None:
+                 start: Pose | None = None, realtime: bool = False, parked: bool = False) -> None:
         if task not in rules.TASKS:
             raise ConfigError(f"task: {task!r} is not one of {', '.join(rules.TASKS)}")
         start = start if start is not None else world.start
@@ -105,7 +108,15 @@ class Simulator:
         self._path: list[tuple[float, float, float, float]] = []
         self.path_length_m = 0.0
         self._wall_start = time.monotonic()
+        if parked:
+            self._place_object_parked()
         self._publish()
+
+    @staticmethod
+    def start_is_free(world: World, config: SimConfig, start: Pose) -> bool:
+        """Does the footprint at ``start`` stay clear of every wall?"""
+        segs = np.asarray(world.segments, dtype=np.float64).reshape(-1, 4)
+        return ContactChecker(config.footprint, segs).is_free((float(start.x), float(start.y), float(start.a)))
 
     # ------------------------------------------------------------------ RobotIO
     def read_laser_data(self) -> LaserData | None:
@@ -134,9 +145,7 @@ class Simulator:
             return
         r = self.config.rules
         if rules.phrase_matches(text, r.parked_phrase) and not self.score.parked and self._at_parking_wall():
-            self.score.parked = True
-            if self.world.object_polygon is not None:
-                self._set_segments(np.vstack([self._segments, polygon_edges(self.world.object_polygon)]))
+            self._place_object_parked()
         elif rules.phrase_matches(text, r.found_phrase) and self.score.parked and not self.score.object_found:
             if self._standing_still() and self._near_object():
                 self.score.object_found = True
@@ -294,6 +303,14 @@ class Simulator:
         wall_seg = np.asarray(wall, dtype=float).reshape(1, 4)
         touched = nearest_points_on_segments(self._segments[hit], pose[0], pose[1])
         return all(distances_to_segments(wall_seg, px, py)[0] <= r.parking_tolerance_m for px, py in touched)
+
+    def _place_object_parked(self) -> None:
+        """The robot has parked (now, or in the run that came before a second program): the object appears."""
+        if self.task != "hospital" or self.score.parked:
+            return
+        self.score.parked = True
+        if self.world.object_polygon is not None:
+            self._set_segments(np.vstack([self._segments, polygon_edges(self.world.object_polygon)]))
 
     def _at_parking_wall(self) -> bool:
         wall = self.world.parking_wall

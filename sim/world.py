@@ -39,7 +39,9 @@ ENCLOSED_RAYS = 64                # default_start: a point is enclosed when rays
 
 #: the keys of the JSON world format (contracts.md) and the EMC vector map
 KNOWN_KEYS = frozenset({"name", "description", "task", "points", "walls", "cabinets", "start", "finish",
-                        "rooms", "doors", "parking_wall", "object", "hint", "heightmap"})
+                        "rooms", "doors", "parking_wall", "object", "hint", "heightmap",
+                        # the robot's saved map (HospitalRoom.json) adds these; a world ignores them
+                        "frame", "hallway_end", "parked_pose", "landmarks"})
 
 @dataclass(frozen=True)
 class Pose:
@@ -420,9 +422,13 @@ def _heightmap(path: Path, check: _Checker, key: str, resolution_m: float, thres
 def start_problem(world: World, start: Pose) -> str | None:
     """Why ``start`` cannot be a start pose in ``world`` (None: it can).
 
-    Refused: on a wall (within ``START_ON_WALL_TOL_M``), inside a cabinet or
-    obstacle, or outside the bounding box of the walls (the robot would see nothing).
+    Refused: a coordinate or heading that is not a finite number, on a wall
+    (within ``START_ON_WALL_TOL_M``), inside a cabinet or obstacle, or outside
+    the bounding box of the walls (the robot would see nothing).
     """
+    for name, value in (("x", start.x), ("y", start.y), ("heading", start.a)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value)):
+            return f"{name} {value!r} is not a finite number"
     xy = (start.x, start.y)
     where = f"({start.x:g}, {start.y:g})"
     x0, y0, x1, y1 = world.bounds()

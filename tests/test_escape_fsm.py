@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fsm.escape import INITIAL, STATES, TRANSITIONS, EscapePlanner, build_machine, entry_point, far_point
+from fsm.escape import INITIAL, STATES, TRANSITIONS, EscapePlanner, build_machine, entry_point
 from pico_bt.config import ControllerConfig
 from pico_bt.worldmodel import DriveState, ExitCandidate, WorldModel, odom_to_robot
 from test_escape_follow_wall import wall_features
@@ -61,7 +61,12 @@ def test_gap_seen_once_does_not_start_the_drive():
     assert p.state == "Scan"
 
 
-def test_at_the_entry_point_traverses_to_far_down_the_corridor_axis():
+def ahead(wm: WorldModel, direction) -> np.ndarray:
+    """The point ``corridor_lookahead_m`` ahead of the robot along ``direction`` (odometry frame)."""
+    return wm.pose[:2] + CFG.escape.corridor_lookahead_m * np.asarray(direction, float)
+
+
+def test_at_the_entry_point_traverses_along_the_exits_axis_while_no_side_wall_is_seen():
     wm = WorldModel(cfg=CFG.worldmodel)
     c = confirmed_exit(wm)
     p = planner(wm)
@@ -70,7 +75,7 @@ def test_at_the_entry_point_traverses_to_far_down_the_corridor_axis():
     wm.pose = np.array([*entry_point(c, CFG.escape), 0.0])
     p.plan()
     assert p.state == "Traverse_Corridor"
-    assert wm.drive.centre and np.allclose(wm.drive.target, [2.0 + CFG.escape.traverse_distance_m, 1.0])
+    assert wm.drive.centre and np.allclose(wm.drive.target, ahead(wm, c.inward))
 
 
 def scan_the_room(p: EscapePlanner, room: np.ndarray, walls: list, xy=(0.0, 0.0), t0: float = 0.0) -> float:
@@ -190,21 +195,83 @@ def test_in_the_corridor_the_set_point_follows_the_side_walls_seen_now():
     assert p.state == "Traverse_Corridor"
     aim = wm.drive.target - wm.pose[:2]
     assert np.allclose(aim / np.linalg.norm(aim), t, atol=0.02)
-    in_corridor(wm, [], 0.05)                                             # no walls in view: the remembered axis
+    in_corridor(wm, [], 0.05)                                   # no walls in view: the axis they showed last
     p.plan()
-    assert np.allclose(wm.drive.target, far_point(c, CFG.escape))
+    assert np.allclose(wm.drive.target, ahead(wm, t), atol=1e-6)
 
 
-def test_far_down_the_corridor_is_finished_and_stops():
+def test_a_corridor_that_turns_is_followed_as_it_turns():
+    """The side walls ahead run 0.5 rad (29 deg) off the way the robot came in: the set-point follows them."""
     wm = WorldModel(cfg=CFG.worldmodel)
-    c = confirmed_exit(wm)
+    confirmed_exit(wm)
     p = planner(wm)
     p.plan()
-    wm.pose = np.array([*entry_point(c, CFG.escape), 0.0])
+    t = np.array([np.cos(0.5), np.sin(0.5)])
+    nrm = np.array([-t[1], t[0]])
+    bend = np.array([2.7, 1.0])                                   # the centre line turns 0.2 m ahead
+    walls = [tuple(map(tuple, (bend + side * 0.4 * nrm, bend + side * 0.4 * nrm + 4.0 * t))) for side in (1, -1)]
+    for k in range(3):
+        in_corridor(wm, walls, 0.05 * k)
+        p.plan()
+    assert p.state == "Traverse_Corridor"
+    assert np.allclose(p.corridor_axis, t, atol=0.02)
+    assert abs(float(np.dot(wm.drive.target - bend, nrm))) < 0.05          # on the centre line after the bend
+
+
+def in_the_open(wm: WorldModel, walls_odom: list, t: float, pose=(8.0, 1.0, 0.0)) -> None:
+    """One tick at ``pose`` with a scan that sees ``walls_odom`` and nothing else (no return elsewhere)."""
+    pose = np.array(pose, float)
+    wm.begin_tick(t)
+    wm.update_odometry(*pose)
+    f = wall_features(walls_odom, pose)
+    ang = np.linspace(-2.0, 2.0, 1000)
+    f.points.no_return = np.zeros(len(f.points), bool)
+    if not len(f.points):                                        # nothing seen at all: every beam a no-return
+        f.points.ranges, f.points.angles = np.zeros(1000), ang
+        f.points.xy, f.points.valid = np.full((1000, 2), np.nan), np.zeros(1000, bool)
+        f.points.no_return = np.ones(1000, bool)
+    wm.update_scan(f, 1000)
+
+
+def test_out_of_the_corridor_by_what_it_sees_is_finished_and_stops():
+    """No distance decides: walls on both sides first, then nothing beside or ahead for out_hold_s."""
+    wm = WorldModel(cfg=CFG.worldmodel)
+    confirmed_exit(wm)
+    p = planner(wm)
     p.plan()
-    wm.pose = np.array([*far_point(c, CFG.escape), 0.0])
+    side_walls = [((2.0, 0.5), (7.5, 0.5)), ((2.0, 1.5), (7.5, 1.5))]
+    t = 0.0
+    for x in np.arange(2.5, 7.6, 0.25):                            # down the corridor, walls on both sides
+        in_the_open(wm, side_walls, t, (x, 1.0, 0.0))
+        p.plan()
+        t += 0.05
+        assert p.state == "Traverse_Corridor"
+    in_the_open(wm, [((2.0, 0.5), (7.5, 0.5)), ((2.0, 1.5), (7.5, 1.5))], t, (7.9, 1.0, 0.0))
     p.plan()
+    assert p.state == "Traverse_Corridor"                          # the walls' ends still beside it
+    t0 = t
+    while t < t0 + CFG.escape.out_hold_s + 0.2:
+        t += 0.05
+        in_the_open(wm, [], t, (8.5, 1.0, 0.0))
+        p.plan()
+        if p.state == "Finished":
+            break
     assert p.state == "Finished" and wm.drive.state is DriveState.STOP
+    assert t >= t0 + CFG.escape.out_hold_s
+
+
+def test_open_space_before_any_corridor_wall_was_seen_is_not_the_end():
+    """From a wide room the robot crossed a 'gap' into open space without ever having walls on both sides:
+    that was no corridor, and open space alone ends nothing."""
+    wm = WorldModel(cfg=CFG.worldmodel)
+    confirmed_exit(wm)
+    p = planner(wm)
+    p.plan()
+    wm.pose = np.array([2.0, 1.0, 0.0])
+    for k in range(40):
+        in_the_open(wm, [], 0.05 * k, (2.5 + 0.05 * k, 1.0, 0.0))
+        p.plan()
+    assert p.state == "Traverse_Corridor" and wm.drive.state is DriveState.DRIVE
 
 
 def test_graph_machine_builds_from_the_same_declaration():
@@ -221,16 +288,16 @@ def drive_tick(p: EscapePlanner, xy, t: float, f=None) -> None:
 
 
 @pytest.mark.parametrize("other_exit", [False, True], ids=["no exit left", "another exit confirmed"])
-def test_in_the_corridor_the_exits_track_is_dropped_the_robot_keeps_driving_to_the_far_point_it_chose(other_exit):
+def test_in_the_corridor_the_exits_track_is_dropped_the_robot_keeps_driving_down_the_corridor(other_exit):
     """At the mouth the posts are still in view but show no gap: the world model drops the exit after its
-    misses. The robot keeps driving to the far set-point of the exit it chose (this was an error: no exit)."""
+    misses. The robot keeps driving down the corridor of the exit it chose (this was an error: no exit),
+    and, with no distance to stop at, never stops inside it."""
     wm = WorldModel(cfg=CFG.worldmodel)
     c = confirmed_exit(wm)
     c.hits += 1
     if other_exit:                                   # behind the robot: never in view, never dropped
         wm.candidates.append(ExitCandidate(7, np.array([-3.0, 2.5]), np.array([-3.0, 3.5]), np.array([-1.0, 0.0]),
                                            hits=CFG.worldmodel.confirm_hits, confirmed=True))
-    far = far_point(c, CFG.escape).copy()
     p = planner(wm)
     p.plan()
     assert p.state == "Go_To_Exit"
@@ -242,13 +309,11 @@ def test_in_the_corridor_the_exits_track_is_dropped_the_robot_keeps_driving_to_t
         assert p.state == "Traverse_Corridor"
     assert all(k.ident != c.ident for k in wm.candidates)                  # the world model dropped it
     assert (wm.exit() is None) != other_exit
-    for x in np.linspace(mouth[0], far[0] - 1.0, 10):
+    for x in np.linspace(mouth[0], mouth[0] + 12.0, 40):
         drive_tick(p, (x, mouth[1]), t)
         t += 0.05
         assert p.state == "Traverse_Corridor" and wm.drive.centre
-        assert np.allclose(wm.drive.target, far)
-    drive_tick(p, far, t)
-    assert p.state == "Finished"
+        assert np.allclose(wm.drive.target, ahead(wm, c.inward))
 
 
 def two_exits(wm: WorldModel) -> tuple[ExitCandidate, ExitCandidate]:
@@ -277,7 +342,7 @@ def test_two_exits_the_second_gains_more_sightings_the_target_and_the_corridor_s
     assert p.state == "Go_To_Exit" and np.allclose(wm.drive.target, entry_point(a, CFG.escape))
     wm.pose = np.array([*entry_point(a, CFG.escape), 0.0])
     p.plan()
-    assert p.state == "Traverse_Corridor" and np.allclose(wm.drive.target, far_point(a, CFG.escape))
+    assert p.state == "Traverse_Corridor" and np.allclose(wm.drive.target, ahead(wm, a.inward))
 
 
 def test_the_chosen_exit_is_dropped_while_still_in_the_room_back_to_scan():

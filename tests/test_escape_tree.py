@@ -91,7 +91,7 @@ def test_in_the_corridor_drives_forward_and_centres_sideways():
     assert wm.planning_state == "Traverse_Corridor"
     assert cmd.vx > 0.4                                                 # mostly forward, near the cap
     assert 0.05 < cmd.vy <= ctl.config.motion.max_centring_m_s + 0.05   # centring to the left
-    assert abs(cmd.va) < 0.1
+    assert 0.0 <= cmd.va < 0.3          # at most a gentle turn towards the centre line ahead (left)
 
 
 def test_safety_guard_has_the_last_word_against_a_wall_ahead():

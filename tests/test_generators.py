@@ -2,13 +2,12 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
 
-from sim.generate import (CheckConfig, EscapeRoomRules, HospitalRules, check_escape_room, check_hospital,
-                          generate_escape_room, generate_hospital)
+from sim.generate import (CheckConfig, EscapeRoomRules, check_escape_room, check_hospital, generate_escape_room,
+                          generate_hospital)
 from sim.world import Pose
 
 SEEDS = range(200)
@@ -18,11 +17,6 @@ FAST = CheckConfig(cell_m=0.1, leak_clearance_m=0.08)
 
 def test_escape_rooms_keep_the_2018_rules_over_200_seeds():
     problems = {s: p for s in SEEDS if (p := check_escape_room(generate_escape_room(s), config=FAST))}
-    assert problems == {}
-
-
-def test_hospitals_keep_the_2018_rules_over_200_seeds():
-    problems = {s: p for s in SEEDS if (p := check_hospital(generate_hospital(s), config=FAST))}
     assert problems == {}
 
 
@@ -61,26 +55,6 @@ def test_escape_generator_follows_its_rules_object():
     assert check_escape_room(w, rules) == []
 
 
-def test_hospitals_have_3_to_6_rooms_some_behind_another_and_one_target():
-    counts = set()
-    for s in range(60):
-        w = generate_hospital(s)
-        counts.add(len(w.rooms) - 1)
-        hallway_doors = sum("hallway" in d.rooms for d in w.doors)
-        assert hallway_doors < len(w.rooms) - 1                 # some room only through another
-        assert w.hint == {"rule": "most-doors-from-hallway"}
-        side = np.ptp(w.object_polygon, axis=0)
-        np.testing.assert_allclose(side, [0.3, 0.3])
-    assert counts == {3, 4, 5, 6}
-
-
-def test_hospital_start_is_near_the_parking_wall_facing_away():
-    for s in range(30):
-        w = generate_hospital(s)
-        assert w.start.x <= 1.0 and abs(w.start.a) <= HospitalRules().start_heading_max_rad
-        assert w.parking_wall[:, 0].tolist() == [0.0, 0.0]
-
-
 # --------------------------------------------------------------------------- the checks can fail
 
 
@@ -90,7 +64,8 @@ def test_check_escape_room_reports_a_leak_a_shallow_finish_and_a_start_in_the_co
     assert any("leaks" in p for p in check_escape_room(leaky))
     rooms = {r.name: r.polygon for r in w.rooms}
     a, a2, b2, b = rooms["corridor"]
-    shallow = dataclasses.replace(w, finish=np.vstack([a + 0.3 * (a2 - a), b + 0.3 * (b2 - b)]))
+    in_m = 2.5 / np.linalg.norm(a2 - a)                                              # 2.5 m in: too shallow
+    shallow = dataclasses.replace(w, finish=np.vstack([a + in_m * (a2 - a), b + in_m * (b2 - b)]))
     assert any("into the corridor" in p for p in check_escape_room(shallow))
     corner = rooms["room"][0] + 0.1
     cramped = dataclasses.replace(w, start=Pose(float(corner[0]), float(corner[1]), 0.0))
@@ -102,21 +77,3 @@ def test_check_escape_room_reports_a_corridor_closed_at_its_end():
     a, a2, b2, b = {r.name: r.polygon for r in w.rooms}["corridor"]
     closed = dataclasses.replace(w, segments=np.vstack([w.segments, [*a2, *b2]]))
     assert any("not open" in p for p in check_escape_room(closed))
-
-
-def test_check_hospital_reports_a_blocked_door_a_leak_and_a_narrow_door():
-    w = generate_hospital(4)
-    door = w.doors[0].segment
-    blocked = dataclasses.replace(w, segments=np.vstack([w.segments, door.reshape(1, 4)]))
-    problems = check_hospital(blocked)
-    assert any("blocked" in p for p in problems) and any("cannot be reached" in p for p in problems)
-    leaky = dataclasses.replace(w, segments=w.segments[np.argsort(-np.hypot(*(w.segments[:, 2:] - w.segments[:, :2]).T))[1:]])
-    assert any("not closed" in p for p in check_hospital(leaky))
-    narrow = check_hospital(w, dataclasses.replace(HospitalRules(), door_width_m=(1.3, 1.5)))
-    assert any("wide" in p for p in narrow)
-
-
-def test_check_hospital_reports_a_start_facing_the_parking_wall():
-    w = generate_hospital(4)
-    turned = dataclasses.replace(w, start=Pose(w.start.x, w.start.y, math.pi))
-    assert any("behind" in p for p in check_hospital(turned))

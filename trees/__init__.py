@@ -19,6 +19,7 @@ from pico_bt.errors import UserError
 STRATEGIES: dict[tuple[str, str], str] = {
     ("escape-room", "default"): "trees.escape",
     ("escape-room", "seed"): "trees.seed",
+    ("hospital", "default"): "trees.hospital",
 }
 
 TASKS = ("escape-room", "hospital")
@@ -36,6 +37,7 @@ def strategy_module(task: str, strategy: str = "default") -> ModuleType:
     return importlib.import_module(STRATEGIES[key])
 
 
-def build_controller(task: str, strategy: str, config):
-    """The controller for ``task`` with ``strategy``, configured by ``config``."""
-    return strategy_module(task, strategy).build_controller(config)
+def build_controller(task: str, strategy: str, config, **options):
+    """The controller for ``task`` with ``strategy``, configured by ``config``; ``options`` are the task's own
+    (the hospital's ``map_dir``, ...)."""
+    return strategy_module(task, strategy).build_controller(config, **options)

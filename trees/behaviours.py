@@ -8,6 +8,8 @@ tick to ``world_model.command``. Skills live in ``pico_bt.motion``,
 from __future__ import annotations
 
 import math
+from dataclasses import replace
+from typing import Callable
 
 import numpy as np
 import py_trees
@@ -209,13 +211,18 @@ class SafetyGuard(WorldModelBehaviour):
     First cuts translation towards a direction the last good scan knows
     nothing about (:func:`pico_bt.safety.stop_if_unknown_ahead`): never drive
     blind. Reads ``world_model.command`` (None: stop), ``points_robot()``,
-    ``known_fraction()`` and ``blind_travel_m``; writes the safe ``world_model.command`` and updates
+    ``known_fraction()``, ``blind_travel_m`` and the drive request's ``blind_allowance_m`` (parking
+    reverses further into the unseen zone than ``blind_distance_m``, as far as the map says the wall
+    is); writes the safe ``world_model.command`` and updates
     ``blind_travel_m`` (net distance driven into the unseen zone). Always RUNNING:
     it never ends and never yields.
     """
 
     def update(self) -> Status:
         wm, sc = self.wm, self.config.safety
+        allowance = getattr(wm.drive, "blind_allowance_m", None)
+        if allowance is not None:        # parking: the request knows how far the wall behind is
+            sc = replace(sc, blind_distance_m=max(sc.blind_distance_m, allowance))
         cmd = wm.command if wm.command is not None else Command()
         cmd = safety.stop_if_unknown_ahead(cmd, wm.known_fraction, sc)
         safe, verdict = safety.guard(cmd, wm.points_robot(), sc, self.config.motion.decel_m_s2, wm.blind_travel_m)
@@ -231,3 +238,49 @@ class SafetyGuard(WorldModelBehaviour):
         wm.safety_verdict = verdict
         self.feedback_message = f"{verdict.action} (free {verdict.free_m:.2f} m, x{verdict.scale:.2f})"
         return Status.RUNNING
+
+
+HOSPITAL_KEY = "hospital"
+
+
+class PlanHospital(WorldModelBehaviour):
+    """Step the hospital planning machine (:mod:`fsm.hospital`) once.
+
+    Reads the world model and the hospital model (``hospital`` on the
+    blackboard: rooms, doors, the map); writes ``world_model.drive``,
+    ``world_model.planning_state`` and ``world_model.say``. Always SUCCESS, so
+    that ``Drive`` runs after it in the sequence.
+    """
+
+    def __init__(self, name: str, namespace: str, config: ControllerConfig,
+                 make_planner: Callable[[WorldModel, object], object]) -> None:
+        super().__init__(name, namespace, config)
+        self.bb.register_key(key=HOSPITAL_KEY, access=Access.READ)
+        self.make_planner = make_planner
+        self.planner = None
+
+    def setup(self, **kwargs) -> None:
+        from fsm.hospital import build_machine
+        self.planner = self.make_planner(self.wm, self.bb.hospital)
+        if not hasattr(self.planner, "state"):           # the first of the branches to set up builds it
+            build_machine(self.planner)
+            self.planner.on_enter_Initialize()
+
+    def update(self) -> Status:
+        self.planner.plan()
+        self.feedback_message = f"{self.planner.state}: {self.bb.hospital.skill}"
+        return Status.SUCCESS
+
+
+class IsParked(WorldModelBehaviour):
+    """SUCCESS once the robot has parked and saved its map (or started from a saved one): the object search is
+    the task now. Reads ``hospital.parking.parked``."""
+
+    def __init__(self, name: str, namespace: str, config: ControllerConfig) -> None:
+        super().__init__(name, namespace, config)
+        self.bb.register_key(key=HOSPITAL_KEY, access=Access.READ)
+
+    def update(self) -> Status:
+        parked = self.bb.hospital.parking.parked
+        self.feedback_message = "parked: searching" if parked else "not parked yet"
+        return Status.SUCCESS if parked else Status.FAILURE

@@ -88,8 +88,10 @@ class PerceptionConfig:
     gap_width_tol_m: float = param(
         0.1, "m", "tolerance on both width limits (post positions are a beam or so off)", lo=0.0)
     gap_depth_m: float = param(
-        0.3, "m", "a beam between the posts sees 'through' the gap when it ends at least this "
-        "far beyond the post-to-post line, or gets no return", lo=0.0)
+        0.3, "m", "a beam between the posts sees 'through' the gap when it travels at least this far "
+        "beyond the post-to-post line (and ends more than gap_block_tol_m behind it), or gets no return; "
+        "measured along the beam, so an opening seen at a grazing angle, whose beams hit the corridor "
+        "wall just behind its mouth, still counts", lo=0.0)
     gap_open_fraction: float = param(
         0.25, "-", "fraction of the beams between the posts that must see through the gap "
         "(seen obliquely, most beams through a narrow exit hit the corridor wall near its mouth)",
@@ -104,6 +106,13 @@ class PerceptionConfig:
         0.15, "m", "... and the other post must lie within this of that wall's line", lo=0.0)
     gap_min_beams: int = param(
         3, "beams", "an opening must span at least this many beams between its posts", lo=1)
+    gap_wall_min_m: float = param(
+        0.3, "m", "an opening bounded by one post and a wall that continues: the post's wall must be at "
+        "least this long for its line to be carried across the opening", lo=0.0)
+    gap_cross_min_rad: float = param(
+        math.radians(45.0), "rad", "... and the wall that continues must cross that line at least at this "
+        "angle (a wall along the line is the same wall, not the other side of an opening)",
+        lo=0.0, hi=math.pi / 2)
 
     def validate(self) -> str | None:
         """Cross-field checks: the windows must be windows."""

@@ -8,12 +8,15 @@ from __future__ import annotations
 import numpy as np
 
 from pico_bt.perception.config import PerceptionConfig
-from pico_bt.perception.scan import known_neighbours
+from pico_bt.perception.scan import jump_threshold, known_neighbours
 from pico_bt.perception.segments import beam_links
 from pico_bt.perception.types import Gaps, NodeKind, Nodes, ScanPoints, Segments
 
 #: below this |cross(n_j, n_k)| two lines count as parallel (no intersection) [-]
 _PARALLEL = 1e-6
+#: ``Gaps.kind_a`` / ``kind_b`` of a side that is no node: where a post's wall line, carried across
+#: the opening, meets a wall that continues (see :func:`find_gaps`)
+ON_WALL = -1
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -77,7 +80,8 @@ def corner_candidates(segments: Segments, cfg: PerceptionConfig) -> tuple[np.nda
     return is_corner, x, kind
 
 
-def _beyond_is_occluded(points: ScanPoints, end_beam: np.ndarray, out_beam: np.ndarray) -> np.ndarray:
+def _beyond_is_occluded(points: ScanPoints, end_beam: np.ndarray, out_beam: np.ndarray,
+                        cfg: PerceptionConfig) -> np.ndarray:
     """For segment ends at ``end_beam`` whose beam beyond is ``out_beam`` (-1: none): is what lies beyond hidden?
 
     The beam beyond is the nearest *known* one outward (valid or no-return),
@@ -85,12 +89,19 @@ def _beyond_is_occluded(points: ScanPoints, end_beam: np.ndarray, out_beam: np.n
     says nothing, see :func:`pico_bt.perception.scan.known_neighbours`).
     Hidden (True) when there is none (the edge of the field of view, the
     robot itself, the dropped far ends, a long run of unknown beams) or it is
-    valid and nearer than the end. Not hidden (False) when it got no return
-    or ends farther: the wall really stops there, as seen from here.
+    valid and nearer than the end by more than a range jump,
+    ``r_end - r_out > jump_abs_m + jump_rel * r_out`` (something in front).
+    Not hidden (False) when it got no return or ends farther: the wall
+    really stops there, as seen from here; nor when it is nearer by less than
+    a jump: the surface runs on from the end without a break, around a bend
+    whose short piece was too short to fit (the corridor wall behind an
+    exit's post, seen at a grazing angle), so the wall stops there too.
     """
     found = out_beam >= 0
     ob = np.where(found, out_beam, 0)
-    nearer = points.valid[ob] & (points.ranges[ob] < points.ranges[end_beam])
+    r_end, r_out = points.ranges[end_beam], points.ranges[ob]
+    with np.errstate(invalid="ignore"):
+        nearer = points.valid[ob] & (r_end - r_out > jump_threshold(r_out, r_end, cfg))
     return ~found | nearer
 
 
@@ -133,9 +144,9 @@ def find_nodes(segments: Segments, points: ScanPoints, cfg: PerceptionConfig) ->
     beam = [segments.i0[open_p0], segments.i1[:-1][is_corner], segments.i1[open_p1]]
     prev, nxt = known_neighbours(points.valid | points.no_return, cfg.bridge_max_beams)
     i0, i1 = segments.i0[open_p0], segments.i1[open_p1]
-    occl = [_beyond_is_occluded(points, i0, prev[i0]),
+    occl = [_beyond_is_occluded(points, i0, prev[i0], cfg),
             np.zeros(is_corner.sum(), dtype=bool),
-            _beyond_is_occluded(points, i1, nxt[i1])]
+            _beyond_is_occluded(points, i1, nxt[i1], cfg)]
     beam_a = np.concatenate(beam)
     # stable sort by beam; at a shared beam a p1 end (end=1) precedes the next segment's p0
     order = np.lexsort((-np.concatenate(end), beam_a))
@@ -149,10 +160,19 @@ def _sees_through(points: ScanPoints, ia: int, ib: int, a: np.ndarray, n_in: np.
                   cfg: PerceptionConfig) -> bool:
     """Do the beams strictly between posts ``a`` (beam ia) and ``b`` (beam ib) see through the opening?
 
-    With the depth of a point beyond the post line, ``h = n_in . (p - a)``:
-    no valid beam may have ``h < -gap_block_tol_m`` (something in front of
-    the opening), and at least ``gap_open_fraction`` of the beams that are
-    valid or no-return must have ``h > gap_depth_m`` or no return.
+    With the depth of a point beyond the post line, ``h = n_in . (p - a)``,
+    and the distance the beam travels beyond that line before it ends,
+    ``e = h / (n_in . u)`` (``u`` the beam's unit direction: a beam that
+    crosses the line obliquely travels farther behind it than it gets deep):
+
+    * no valid beam may have ``h < -gap_block_tol_m`` (something in front of
+      the opening), and
+    * at least ``gap_open_fraction`` of the beams that are valid or no-return
+      must get no return or have ``e > gap_depth_m`` and ``h > gap_block_tol_m``.
+
+    Measured along the beam, an exit seen at a grazing angle, whose beams all
+    end on the corridor's side wall a few centimetres behind its mouth, is
+    seen through; a wall on the post line (``h`` within the noise) never is.
     """
     sl = slice(ia + 1, ib)
     if ib - ia - 1 < cfg.gap_min_beams:
@@ -165,51 +185,38 @@ def _sees_through(points: ScanPoints, ia: int, ib: int, a: np.ndarray, n_in: np.
     counted = int((valid | nothing).sum())
     if counted < cfg.gap_min_beams:
         return False
-    deep = int((nothing | (valid & (h > cfg.gap_depth_m))).sum())
+    ang = points.angles[sl]
+    cos_in = np.cos(ang) * n_in[0] + np.sin(ang) * n_in[1]
+    beyond = h / np.maximum(cos_in, 1e-3)
+    deep = int((nothing | (valid & (h > cfg.gap_block_tol_m) & (beyond > cfg.gap_depth_m))).sum())
     return deep >= cfg.gap_open_fraction * counted
 
 
-def find_gaps(segments: Segments, nodes: Nodes, points: ScanPoints, cfg: PerceptionConfig) -> Gaps:
-    """Openings 0.5-1.5 m wide between two posts, behind which the scan sees farther (robot frame).
+def _inward_normals(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Unit normals (G, 2) of the lines ``a b``, ``unit(perp(b - a))`` with ``perp(x, y) = (-y, x)``,
+    signed so that ``n . (a + b) / 2 > 0``: away from the robot, into the opening."""
+    n_in = _unit((b - a) @ np.array([[0.0, 1.0], [-1.0, 0.0]]))
+    return n_in * np.where(((a + b) * n_in).sum(axis=1) < 0.0, -1.0, 1.0)[:, None]
 
-    Posts are OUTWARD corners and OPEN ends that are not occluded; the lower
-    post ``a`` must be an OUTWARD corner or the ``p1`` end of its segment (the
-    opening follows it in beam order), the upper post ``b`` an OUTWARD corner
-    or a ``p0`` end. A pair is a gap when
 
-    * ``gap_width_min_m - tol <= |b - a| <= gap_width_max_m + tol``,
-    * each post ends a wall that runs along the post-to-post line: for the
-      post's segment (either of the two at a corner),
-      ``|unit(p1 - p0) . unit(b - a)| >= cos(gap_align_rad)`` and the other
-      post lies within ``gap_inline_m`` of its line, ``|n . q - c|``: a door
-      sits in a wall, and two wall ends seen across a narrow corridor are no door, and
-    * the beams between the posts see through it (:func:`_sees_through`).
+def _post_pairs(segments: Segments, nodes: Nodes, cfg: PerceptionConfig) -> tuple[np.ndarray, ...]:
+    """Candidate openings between two posts in line (node pairs ``ka < kb`` by beam).
 
-    The inward normal is ``n = unit(perp(b - a))`` with ``perp(x, y) = (-y, x)``,
-    signed so that ``n . (a + b)/2 > 0``: away from the robot, into the opening.
-    A corridor mouth seen obliquely has one post as an OPEN room-wall end; it
-    pairs with the corner across. When accepted pairs overlap in beam range
-    (e.g. a corridor's mouth and its open far end, seen through it), the one
-    nearest the robot is kept: the rest is seen through it.
+    Returns ``(a, b, ia, ib, kind_a, kind_b)`` rows, before the see-through test;
+    see :func:`find_gaps` for the conditions.
     """
-    if len(nodes) < 2:
-        return Gaps.empty()
     kind = nodes.kind
     outward = kind == int(NodeKind.OUTWARD)
     free_end = (kind == int(NodeKind.OPEN)) & ~nodes.occluded
     cand_a = np.flatnonzero(outward | (free_end & (nodes.end == 1)))
     cand_b = np.flatnonzero(outward | (free_end & (nodes.end == 0)))
-    if len(cand_a) == 0 or len(cand_b) == 0:
-        return Gaps.empty()
     ka, kb = np.meshgrid(cand_a, cand_b, indexing="ij")
     ka, kb = ka.ravel(), kb.ravel()
     width = np.linalg.norm(nodes.xy[kb] - nodes.xy[ka], axis=1)
     fits = ((nodes.beam[ka] < nodes.beam[kb])
             & (width >= cfg.gap_width_min_m - cfg.gap_width_tol_m)
             & (width <= cfg.gap_width_max_m + cfg.gap_width_tol_m))
-    ka, kb, width = ka[fits], kb[fits], width[fits]
-    if len(ka) == 0:
-        return Gaps.empty()
+    ka, kb = ka[fits], kb[fits]
     # a door sits in a wall: each post ends a wall (for a corner, one of its two) along a-b
     a, b = nodes.xy[ka], nodes.xy[kb]
     along = _unit(b - a)
@@ -225,24 +232,185 @@ def find_gaps(segments: Segments, nodes: Nodes, points: ScanPoints, cfg: Percept
         j2 = np.minimum(j + 1, len(segments) - 1)             # a corner's second wall
         return wall_ok(j) | ((kind[k] == int(NodeKind.OUTWARD)) & wall_ok(j2))
 
-    inline = aligned(ka, b) & aligned(kb, a)
-    ka, kb, width, a, b = ka[inline], kb[inline], width[inline], a[inline], b[inline]
-    if len(ka) == 0:
+    ok = aligned(ka, b) & aligned(kb, a)
+    ka, kb = ka[ok], kb[ok]
+    return (nodes.xy[ka], nodes.xy[kb], nodes.beam[ka], nodes.beam[kb], kind[ka], kind[kb])
+
+
+def _beam_of(points: ScanPoints, xy: np.ndarray) -> np.ndarray:
+    """Index (K,) of the beam nearest in bearing to each robot-frame point ``xy`` (K, 2); -1 outside the scan."""
+    ang = points.angles
+    if len(ang) < 2:
+        return np.full(len(xy), -1)
+    bearing = np.arctan2(xy[:, 1], xy[:, 0])
+    i = np.clip(np.searchsorted(ang, bearing), 1, len(ang) - 1)
+    i = np.where(np.abs(ang[i - 1] - bearing) < np.abs(ang[i] - bearing), i - 1, i)
+    half = 0.5 * abs(float(ang[1] - ang[0]))
+    inside = (bearing >= ang[0] - half) & (bearing <= ang[-1] + half)
+    return np.where(inside, i, -1)
+
+
+def _wall_end_openings(segments: Segments, nodes: Nodes, points: ScanPoints,
+                       cfg: PerceptionConfig) -> tuple[np.ndarray, ...]:
+    """Candidate openings bounded by one post and a wall that continues, before the see-through test.
+
+    For each post ``P`` (an OUTWARD corner or an OPEN end that is not
+    occluded) and each wall ``j`` it ends that is at least ``gap_wall_min_m``
+    long, the wall's line is carried on past ``P``: the ray ``P + s e``,
+    ``e`` the wall's unit direction towards ``P`` (for a ``p1`` end, and for
+    the earlier wall of a corner, ``e = unit(p1 - p0)``; the opening then
+    follows ``P`` in beam order; for a ``p0`` end and a corner's later wall
+    ``e = unit(p0 - p1)`` and it precedes). Each other segment ``k``
+    (``p0_k + w q_k``, ``q_k = p1_k - p0_k``) crosses it where, with
+    ``a x b = a_x b_y - a_y b_x``::
+
+        s = ((p0_k - P) x q_k) / (e x q_k),    w = ((p0_k - P) x e) / (e x q_k)
+
+    The first crossing ``Q = P + s e`` (smallest ``s > 0``) of a segment that
+    crosses at ``|sin| = |e x unit(q_k)| >= sin(gap_cross_min_rad)``, on its
+    fitted extent (``-gap_inline_m <= w |q_k| <= |q_k| + gap_inline_m``), and
+    seen there (the beam towards ``Q`` lies within the segment's beams,
+    ``bridge_max_beams`` either side), is the other side of the opening, when
+    ``|PQ|`` fits the width window: the corner exit, whose corridor wall
+    carries a room wall on, or an opening whose far post hides behind its
+    own corridor wall. A segment cut by the edge of the field of view (its
+    end beam within ``bridge_max_beams + 1`` of the first or last beam that
+    knows anything) may be crossed beyond that end, and ``Q`` may lie beyond
+    the view when that segment runs out of view towards it: the opening is
+    then partly hidden behind the robot's own view limit, its far side the
+    seen wall's line carried on (its beam index is then one past the edge,
+    and only the beams in view are tested for seeing through). Returns
+    ``(a, b, ia, ib, kind_a, kind_b)`` rows, ``Q`` with kind :data:`ON_WALL`.
+    """
+    m = len(segments)
+    kind = nodes.kind
+    is_post = (kind == int(NodeKind.OUTWARD)) | ((kind == int(NodeKind.OPEN)) & ~nodes.occluded)
+    lengths = segments.lengths()
+    dirs = _unit(segments.p1 - segments.p0)
+    rows: list[tuple[int, int, float]] = []       # (node, wall, side): side +1 opening after P, -1 before
+    for k in np.flatnonzero(is_post):
+        j = int(nodes.segment[k])
+        if kind[k] == int(NodeKind.OUTWARD):
+            rows += [(k, j, 1.0), (k, min(j + 1, m - 1), -1.0)]
+        else:
+            rows.append((k, j, 1.0 if nodes.end[k] == 1 else -1.0))
+    rows = [r for r in rows if lengths[r[1]] >= cfg.gap_wall_min_m]
+    empty = (np.zeros((0, 2)), np.zeros((0, 2)), *(np.zeros(0, dtype=int) for _ in range(4)))
+    if not rows or m < 2:
+        return empty
+    k_idx = np.array([r[0] for r in rows])
+    wall = np.array([r[1] for r in rows])
+    side = np.array([r[2] for r in rows])
+    post = nodes.xy[k_idx]                                        # (R, 2)
+    e = dirs[wall] * side[:, None]                                # (R, 2): past the post, along its wall
+    q = segments.p1 - segments.p0                                 # (M, 2)
+    d0 = segments.p0[None, :, :] - post[:, None, :]               # (R, M, 2)
+    den = _cross(e[:, None, :], q[None, :, :])                    # (R, M)
+    crosses = np.abs(den) >= np.sin(cfg.gap_cross_min_rad) * lengths[None, :]
+    den = np.where(crosses, den, 1.0)
+    s = _cross(d0, q[None, :, :]) / den
+    w_m = _cross(d0, e[:, None, :]) / den * lengths[None, :]      # along segment k from p0_k [m]
+    own = (np.arange(m)[None, :] == wall[:, None]) | \
+        ((kind[k_idx] == int(NodeKind.OUTWARD))[:, None]
+         & (np.abs(np.arange(m)[None, :] - nodes.segment[k_idx][:, None] - 0.5) < 1.0))
+    # the field of view: the first and last beams that know anything (readings or no-returns)
+    known = np.flatnonzero(points.valid | points.no_return)
+    if len(known) == 0:
+        return empty
+    first_in, last_in = int(known[0]), int(known[-1])
+    reach = cfg.bridge_max_beams + 1
+    cut_lo = segments.i0 <= first_in + reach                      # (M,): p0 end at the edge of the view
+    cut_hi = segments.i1 >= last_in - reach                       # (M,): p1 end at the edge of the view
+    on_extent = ((w_m >= -cfg.gap_inline_m) | cut_lo[None, :]) & \
+        ((w_m <= lengths[None, :] + cfg.gap_inline_m) | cut_hi[None, :])
+    hit = crosses & ~own & (s > 0.0) & on_extent
+    s = np.where(hit, s, np.inf)
+    first = np.argmin(s, axis=1)
+    s_first = s[np.arange(len(rows)), first]
+    lo, hi = cfg.gap_width_min_m - cfg.gap_width_tol_m, cfg.gap_width_max_m + cfg.gap_width_tol_m
+    fits = np.isfinite(s_first) & (s_first >= lo) & (s_first <= hi)
+    if not fits.any():
+        return empty
+    r = np.flatnonzero(fits)
+    qxy = post[r] + s_first[r, None] * e[r]
+    iq = _beam_of(points, qxy)
+    seg_q = first[r]
+    bq = np.arctan2(qxy[:, 1], qxy[:, 0])
+    in_view = (iq >= first_in) & (iq <= last_in) & (bq >= points.angles[first_in]) & (bq <= points.angles[last_in])
+    seen = in_view & (iq >= segments.i0[seg_q] - reach) & (iq <= segments.i1[seg_q] + reach)
+    # beyond the view limit: the wall that continues runs out of view towards Q, the opening up to the edge
+    beyond_hi = ~in_view & (bq > points.angles[last_in]) & cut_hi[seg_q] & (side[r] > 0)
+    beyond_lo = ~in_view & (bq < points.angles[first_in]) & cut_lo[seg_q] & (side[r] < 0)
+    iq = np.where(beyond_hi, last_in + 1, np.where(beyond_lo, first_in - 1, iq))
+    seen = seen | beyond_hi | beyond_lo
+    r, qxy, iq = r[seen], qxy[seen], iq[seen]
+    ip = nodes.beam[k_idx[r]]
+    after = side[r] > 0
+    a = np.where(after[:, None], post[r], qxy)
+    b = np.where(after[:, None], qxy, post[r])
+    pk = kind[k_idx[r]]
+    wk = np.full(len(r), ON_WALL)
+    return (a, b, np.where(after, ip, iq), np.where(after, iq, ip),
+            np.where(after, pk, wk), np.where(after, wk, pk))
+
+
+def find_gaps(segments: Segments, nodes: Nodes, points: ScanPoints, cfg: PerceptionConfig) -> Gaps:
+    """Openings 0.5-1.5 m wide in the walls, behind which the scan sees farther (robot frame).
+
+    Posts are OUTWARD corners and OPEN ends that are not occluded. Two kinds
+    of candidate, each with its own evidence of where the opening's sides are:
+
+    * **Two posts in line** (:func:`_post_pairs`): the lower post ``a`` an
+      OUTWARD corner or the ``p1`` end of its segment (the opening follows it
+      in beam order), the upper post ``b`` an OUTWARD corner or a ``p0`` end,
+      with ``gap_width_min_m - tol <= |b - a| <= gap_width_max_m + tol`` and
+      each post ending a wall that runs along the post-to-post line: for the
+      post's segment (either of the two at a corner),
+      ``|unit(p1 - p0) . unit(b - a)| >= cos(gap_align_rad)`` and the other
+      post lies within ``gap_inline_m`` of its line, ``|n . q - c|``: a door
+      sits in a wall, and two wall ends seen across a narrow corridor are no
+      door. A corridor mouth seen obliquely has one post as an OPEN room-wall
+      end; it pairs with the corner across.
+    * **One post and a wall that continues** (:func:`_wall_end_openings`):
+      the post's wall carried on past the post meets another wall, crossing
+      it, within the width window. This is the exit flush with a room corner
+      (the corridor's wall carries the room wall on, so there is no second
+      post), and the exit seen at a grazing angle, whose far post hides behind
+      its own corridor wall; the other side is then the crossing point
+      (kind :data:`ON_WALL`), not a node.
+
+    Either must be seen through (:func:`_sees_through`; measured along the
+    beams, which a grazing view needs). The inward normal is
+    ``n = unit(perp(b - a))`` with ``perp(x, y) = (-y, x)``, signed so that
+    ``n . (a + b)/2 > 0``: away from the robot, into the opening. Openings
+    that overlap in beam range are one opening seen twice, or one seen
+    through another (a corridor's mouth and its open far end): pairs are
+    taken before one-post openings (two seen posts are the stronger
+    evidence), and within each kind the one nearest the robot is kept.
+    """
+    if len(nodes) < 1 or len(segments) == 0:
         return Gaps.empty()
-    n_in = _unit((b - a) @ np.array([[0.0, 1.0], [-1.0, 0.0]]))   # perp(x, y) = (-y, x)
-    n_in *= np.where(((a + b) * n_in).sum(axis=1) < 0.0, -1.0, 1.0)[:, None]
-    ok = np.array([_sees_through(points, int(nodes.beam[p]), int(nodes.beam[q]), a[i], n_in[i], cfg)
-                   for i, (p, q) in enumerate(zip(ka, kb))])
-    if not ok.any():
+    cands = [_post_pairs(segments, nodes, cfg) if len(nodes) >= 2 else None,
+             _wall_end_openings(segments, nodes, points, cfg)]
+    chosen: list[tuple[np.ndarray, ...]] = []
+    spans: list[tuple[int, int]] = []
+    for cand in cands:
+        if cand is None or len(cand[0]) == 0:
+            continue
+        a, b, ia, ib = cand[0], cand[1], cand[2], cand[3]
+        n_in = _inward_normals(a, b)
+        order = np.argsort(np.linalg.norm(0.5 * (a + b), axis=1), kind="stable")   # nearest first; few
+        for i in order:
+            lo, hi = int(ia[i]), int(ib[i])
+            if lo >= hi or any(not (hi <= s0 or lo >= s1) for s0, s1 in spans):
+                continue
+            if _sees_through(points, lo, hi, a[i], n_in[i], cfg):
+                spans.append((lo, hi))
+                chosen.append(tuple(np.asarray(c[i]) for c in cand) + (n_in[i],))
+    if not chosen:
         return Gaps.empty()
-    idx = np.flatnonzero(ok)
-    idx = idx[np.argsort(np.linalg.norm(0.5 * (a[idx] + b[idx]), axis=1), kind="stable")]
-    chosen: list[int] = []
-    for i in idx:                       # nearest first; few candidates
-        lo, hi = nodes.beam[ka[i]], nodes.beam[kb[i]]
-        if all(hi <= nodes.beam[ka[c]] or lo >= nodes.beam[kb[c]] for c in chosen):
-            chosen.append(int(i))
-    sel = np.array(sorted(chosen, key=lambda i: nodes.beam[ka[i]]), dtype=int)
-    return Gaps(a=a[sel], b=b[sel], width=width[sel], inward=n_in[sel],
-                kind_a=kind[ka[sel]].astype(int), kind_b=kind[kb[sel]].astype(int),
-                ia=nodes.beam[ka[sel]].astype(int), ib=nodes.beam[kb[sel]].astype(int))
+    chosen.sort(key=lambda row: int(row[2]))
+    a, b, ia, ib, ka, kb, n_in = (np.array(col) for col in zip(*chosen))
+    return Gaps(a=a.reshape(-1, 2), b=b.reshape(-1, 2), width=np.linalg.norm(b - a, axis=1).reshape(-1),
+                inward=n_in.reshape(-1, 2), kind_a=ka.astype(int), kind_b=kb.astype(int),
+                ia=ia.astype(int), ib=ib.astype(int))

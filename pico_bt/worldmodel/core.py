@@ -18,14 +18,15 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
 from pico_bt.config import WatchdogConfig, WorldModelConfig
-from pico_bt.estimation import CornerLocaliser, odometry_increment
+from pico_bt.estimation import CornerLocaliser, motion_model, odometry_increment
 from pico_bt.frames import odom_to_robot, robot_to_odom, wrap_angle
 from pico_bt.io import Command
-from pico_bt.perception.types import Features
+from pico_bt.perception.types import Features, Gaps
 from pico_bt.worldmodel.drive import DriveRequest
 from pico_bt.worldmodel.openings import ExitCandidate, gap_arrays_to_odom, track_gaps
 
@@ -82,10 +83,13 @@ class WorldModel:
     sensor_fault: str = ""          # why the last scan that arrived was not used ("" if it was)
     faulty_scans: int = 0           # scans that arrived but were unusable (too few informative beams)
     candidates: list[ExitCandidate] = field(default_factory=list)
+    gap_filter: Callable[[Gaps], np.ndarray] | None = None   # the task's own test of which gaps are openings
+    origin: np.ndarray | None = None   # pose of the odometry's origin in the working frame (None: they are one)
     next_candidate_id: int = 0
     drive: DriveRequest = field(default_factory=DriveRequest)
     planning_state: str = ""
     command: Command | None = None
+    say: list[str] = field(default_factory=list)   # what to say this tick (the controller sends it, then clears it)
     previous_command: Command = field(default_factory=Command)
     speed_scale: float = 1.0        # sensor watchdog's slow-down factor (0..1)
     safety_verdict: object = None   # the safety guard's last verdict (pico_bt.safety.Verdict)
@@ -108,6 +112,8 @@ class WorldModel:
 
         With a localiser, the increment since the last odometry predicts the
         estimate (the first odometry starts it) and ``pose`` is the estimate.
+        With an ``origin`` (a second program working in a saved map's frame)
+        odometry is first placed in that frame, ``origin (+) odom``.
         Non-finite odometry is a sensor fault: it is recorded and ignored, so it
         can never poison the pose (and with it every point the guard checks).
         The history and the unwrapped heading follow odometry, not the estimate:
@@ -118,6 +124,8 @@ class WorldModel:
             self.sensor_fault = f"odometry not finite ({x}, {y}, {a})"
             self.faulty_odometry += 1
             return
+        if self.origin is not None:          # the working frame is not where odometry starts
+            odom = motion_model(self.origin, odom)
         if self.have_odometry:
             self._a_unwrapped += float(wrap_angle(odom[2] - self.odom_pose[2]))
         else:
@@ -143,7 +151,8 @@ class WorldModel:
         With a localiser, the scan's corner nodes first correct the estimate.
         """
         if self.localiser is not None and self.have_odometry:
-            self.localiser.observe(features.nodes.xy, features.nodes.kind)
+            seg = features.segments
+            self.localiser.observe(features.nodes.xy, features.nodes.kind, seg.p0, seg.p1)
             self._set_pose(self.localiser.pose)
         self.features = features
         self.scan_pose = self.pose.copy()
@@ -155,6 +164,8 @@ class WorldModel:
         self.points_odom = robot_to_odom(pts, self.scan_pose)
         g = features.gaps
         width_ok = (g.width >= self.cfg.min_gap_width_m) & (g.width <= self.cfg.max_gap_width_m)
+        if self.gap_filter is not None:
+            width_ok &= self.gap_filter(g)
         ga, gb, gn = gap_arrays_to_odom(g.a[width_ok], g.b[width_ok], g.inward[width_ok], self.scan_pose)
         self.candidates, self.next_candidate_id = track_gaps(
             self.candidates, ga, gb, gn, self.scan_pose, self.cfg, self.next_candidate_id)

@@ -25,3 +25,4 @@ class DriveRequest:
     rotate_rad_s: float = 0.0
     centre: bool = False            # centre sideways between the side walls (corridor)
     max_speed_m_s: float | None = None
+    blind_allowance_m: float | None = None   # parking: net travel into the unseen zone allowed [m] (None: the guard's)

@@ -18,22 +18,37 @@ from sim.generate.checks import CheckConfig, Grid, line_distance
 from sim.geometry import clearance, points_in_polygon
 from sim.world import Pose, Room, World
 
+#: a wall piece beside the exit shorter than this is no wall: the exit is flush with the corner [m]
+_FLUSH_M = 1e-6
 
 @dataclass(frozen=True)
 class EscapeRoomRules:
-    """The 2018 Escape Room rules as generator ranges (lo, hi)."""
+    """The 2018 Escape Room rules as generator ranges (lo, hi) and the shares of the special cases.
 
-    room_side_m: tuple[float, float] = (3.0, 7.0)
+    The rules (emc.md): a rectangular room of unknown size, walls slightly
+    crooked; one exit corridor perpendicular to its wall, 0.5 to 1.5 m wide,
+    walls not exactly parallel, open at the far end; the finish more than 3 m
+    in; a random start pose. The ranges below cover all of it: the exit
+    anywhere along any wall (``flush_share`` of the rooms have it flush with
+    one of that wall's corners, so the corridor's wall continues a room wall),
+    and starts anywhere legal: ``wall_start_share`` of them
+    ``start_clearance_m`` from a wall, facing it, ``corner_start_share`` as
+    close into a corner.
+    """
+
+    room_side_m: tuple[float, float] = (2.0, 10.0)
     wall_crooked_max_deg: float = 2.0          # a wall's deviation from the rectangle
     corridor_width_m: tuple[float, float] = (0.5, 1.5)
     corridor_skew_max_deg: float = 1.0         # each corridor wall's deviation from the wall normal
-    finish_depth_m: tuple[float, float] = (3.2, 4.0)
+    finish_depth_m: tuple[float, float] = (3.0, 10.0)
     corridor_past_finish_m: tuple[float, float] = (1.0, 2.0)
-    exit_corner_margin_m: float = 0.3          # wall left between the exit and a room corner
-    start_clearance_m: float = 0.5
+    exit_corner_margin_m: float = 0.0          # wall left at least between the exit and a room corner
+    flush_share: float = 0.2                   # exits flush with a corner (either end of the wall)
+    start_clearance_m: float = 0.3             # centre to the nearest wall: 0.1 m between footprint and wall
+    wall_start_share: float = 0.2              # starts that clearance from a wall, facing it
+    corner_start_share: float = 0.1            # starts that clearance from both walls of a corner
     min_finish_depth_m: float = 3.0            # the rule the finish depth range must respect
     min_past_finish_m: float = 1.0
-
 
 
 def build_escape_room(corners: np.ndarray, exit_wall: int, exit_centre_m: float, width_m: float,
@@ -66,8 +81,8 @@ def build_escape_room(corners: np.ndarray, exit_wall: int, exit_centre_m: float,
     rows = []
     for k in range(4):
         p, q = c[k], c[(k + 1) % 4]
-        if k == exit_wall:
-            rows += [[*p, *a], [*b, *q]]
+        if k == exit_wall:             # an exit flush with a corner leaves no wall on that side
+            rows += [[*e0, *e1] for e0, e1 in ((p, a), (b, q)) if np.linalg.norm(e1 - e0) > _FLUSH_M]
         else:
             rows.append([*p, *q])
     rows += [[*a, *a2], [*b, *b2]]
@@ -88,12 +103,18 @@ def generate_escape_room(seed: int, rules: EscapeRoomRules = EscapeRoomRules()) 
     wall_len = float(np.linalg.norm(corners[(exit_wall + 1) % 4] - corners[exit_wall]))
     width = _corridor_width(rng, rules, wall_len)
     half = width / 2.0 + rules.exit_corner_margin_m
-    centre = rng.uniform(half, wall_len - half)
+    placement = rng.random()
+    if placement < rules.flush_share / 2.0:
+        centre = width / 2.0                                   # flush with the wall's first corner
+    elif placement < rules.flush_share:
+        centre = wall_len - width / 2.0                        # flush with its second corner
+    else:
+        centre = rng.uniform(half, wall_len - half)
     finish = rng.uniform(*rules.finish_depth_m)
     length = finish + rng.uniform(*rules.corridor_past_finish_m)
     skew = _corridor_skew(rng, rules, width, length)
     room = World("tmp", np.hstack([corners, np.roll(corners, -1, axis=0)]), 4)
-    start = _random_start(rng, room, corners, rules.start_clearance_m)
+    start = _random_start(rng, room, corners, rules)
     return build_escape_room(corners, exit_wall, centre, width, skew, finish, length, start,
                              name=f"escape-room-seed{seed}",
                              description=f"generated escape room (seed {seed})")
@@ -120,12 +141,40 @@ def _corridor_skew(rng: np.random.Generator, rules: EscapeRoomRules, width_m: fl
     return 0.0, 0.0
 
 
-def _random_start(rng: np.random.Generator, room: World, polygon: np.ndarray, clearance_m: float) -> Pose:
-    """A uniform random pose inside ``polygon`` with at least ``clearance_m`` to every wall (rejection sampling)."""
+def _random_start(rng: np.random.Generator, room: World, polygon: np.ndarray, rules: EscapeRoomRules) -> Pose:
+    """A random start pose in the room ``polygon`` (4, 2), counter-clockwise, ``start_clearance_m`` or more
+    from every wall.
+
+    One of three kinds, by the shares of ``rules``: ``start_clearance_m`` in
+    front of a random point of a random wall, facing it (give or take 0.3
+    rad); in a random corner, that clearance from both its walls, any
+    heading; otherwise uniform over the room's points with at least that
+    clearance (rejection sampling), any heading.
+    """
+    c = rules.start_clearance_m * (1.0 + 1e-6)            # "at least": never a hair under by rounding
+    kind = rng.random()
+    if kind < rules.wall_start_share + rules.corner_start_share:
+        k = int(rng.integers(4))
+        p, q = polygon[k], polygon[(k + 1) % 4]
+        u = (q - p) / np.linalg.norm(q - p)
+        inward = np.array([-u[1], u[0]])                  # counter-clockwise polygon: the room is on the left
+        if kind < rules.wall_start_share:
+            along = rng.uniform(0.0, 1.0) * np.linalg.norm(q - p)
+            xy = p + along * u + c * inward
+            a = math.atan2(-inward[1], -inward[0]) + rng.uniform(-0.3, 0.3)
+        else:
+            # the corner at p, between wall k-1 (ending at p) and wall k (leaving it): c from both lines
+            prev = polygon[(k - 1) % 4]
+            v = (p - prev) / np.linalg.norm(p - prev)
+            inward_prev = np.array([-v[1], v[0]])
+            xy = p + np.linalg.solve(np.stack([inward, inward_prev]), np.array([c, c]))
+            a = rng.uniform(-math.pi, math.pi)
+        if points_in_polygon(xy, polygon)[0] and room.clearance(xy) >= rules.start_clearance_m:
+            return Pose(float(xy[0]), float(xy[1]), float(math.remainder(a, 2.0 * math.pi)))
     lo, hi = polygon.min(axis=0), polygon.max(axis=0)
     while True:
         p = rng.uniform(lo, hi, size=(64, 2))
-        ok = points_in_polygon(p, polygon) & (room.clearance(p) >= clearance_m)
+        ok = points_in_polygon(p, polygon) & (room.clearance(p) >= rules.start_clearance_m)
         if ok.any():
             x, y = p[np.flatnonzero(ok)[0]]
             return Pose(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))

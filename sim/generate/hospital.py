@@ -4,8 +4,24 @@ Every random draw comes from the ``numpy.random.Generator`` made from the seed
 and passed down (no global state), so ``generate_hospital(seed)`` is a pure
 function of the seed. The rule ranges live in :class:`HospitalRules`.
 
-Frame: world metres and radians; the hallway is ``[0, L] x [0, W]`` with the
-parking wall at ``x = 0`` and its rooms below ``y = 0`` and above ``y = W``.
+Two frames, both in metres and radians:
+
+* the **plan**, where everything is axis-parallel. The hallway's first leg is
+  ``[0, L1] x [0, W]`` with the parking wall on ``x = 0``; an L hallway's second
+  leg turns left, ``[L1 - W, L1] x [W, W + L2]``. Rooms are rectangles off the
+  hallway's long walls, side by side, or behind another room. Half the plans
+  are mirrored in the hallway's centre line ``y = W / 2`` (an L then turns right).
+* the **world**: the plan under a small projective warp (:class:`Warp`, a
+  homography that fixes the origin). A homography maps lines to lines, so every
+  wall stays straight, a wall two rooms share stays shared and a door stays a
+  straight opening in its wall, while the corners go a degree or two off 90
+  degrees, by amounts that vary across the building. Door widths and jambs,
+  the start and the object are drawn in the world frame, where they are measured.
+
+:func:`check_hospital` knows nothing of the plan: it proves a world legal from
+its walls and ground truth alone (exact line and segment geometry, plus a grid
+whose claims hold at any resolution; see its docstring), so it also checks the
+built-in and hand-written hospitals.
 """
 from __future__ import annotations
 
@@ -14,40 +30,60 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.generate.checks import CheckConfig, Grid
-from sim.geometry import clearance, points_in_polygon
+from sim.generate.checks import CheckConfig, Grid, linked, uncovered_lengths
+from sim.geometry import clearance, point_segment_distance, points_in_polygon, polygon_edges, segment_segment_distance
 from sim.laser import cast_rays
 from sim.world import Door, Pose, Room, World
+
+HALLWAY = "hallway"
+HINT_RULE = "most-doors-from-hallway"
+PLAN_EPS_M = 1e-9               # plan coordinates this close are the same (they are copied, not recomputed)
+OBJECT_BATCH = 64               # object centres drawn at a time
 
 
 @dataclass(frozen=True)
 class HospitalRules:
-    """The 2018 Hospital rules as generator ranges (lo, hi).
+    """The 2018 Hospital rules as generator ranges (lo, hi), and the bounds :func:`check_hospital` holds.
 
-    The 2018 doors were 0.5-1.5 m; the generator keeps to 0.7-1.2 m so a
-    0.4 m wide robot always fits with margin.
+    Lengths in metres, angles in degrees or radians as named, probabilities
+    as shares of the seeds. Doors span the rules' whole 0.5-1.5 m: a 0.5 m
+    door leaves the robot's 0.2 m radius disc 5 cm each side.
     """
 
     n_rooms: tuple[int, int] = (3, 6)
     hallway_width_m: tuple[float, float] = (1.2, 2.0)
-    hallway_length_m: tuple[float, float] = (8.0, 11.0)
-    room_width_m: tuple[float, float] = (2.5, 4.0)       # along the hallway
-    room_depth_m: tuple[float, float] = (2.5, 4.0)       # away from the hallway
-    door_width_m: tuple[float, float] = (0.7, 1.2)
-    door_jamb_m: float = 0.3                             # wall kept between a door and a corner
-    inner_room_probability: float = 0.4                  # a room reached only through its neighbour
-    start_from_parking_m: tuple[float, float] = (0.4, 0.9)
-    start_offset_max_m: float = 0.15                     # start off the hallway's centre line
-    start_heading_max_rad: float = 0.1
-    object_side_m: float = 0.3
-    object_wall_margin_m: float = 0.6
-    max_draws: int = 50                                  # redraws of the door tree for a unique target
+    hallway_length_m: tuple[float, float] = (8.0, 11.0)      # along its centre line, both legs of an L
+    l_hallway_probability: float = 0.5
+    leg_length_min_m: float = 3.5                            # each leg of an L, along its centre line
+    mirror_probability: float = 0.5                          # the plan mirrored: sides swap, an L turns right
+    room_side_m: tuple[float, float] = (2.5, 4.5)            # each side of a room, in the plan
+    back_rooms_max: int = 3                                  # rooms placed behind another room
+    door_width_m: tuple[float, float] = (0.5, 1.5)
+    door_jamb_m: float = 0.3                                 # wall between a door post and any corner
+    deepest_doors: tuple[int, int] = (2, 3)                  # doors from the hallway to the object's room
+    axis_turn_max_deg: float = 0.75                          # the warp turns each plan axis by up to this
+    perspective_max_per_m: float = 3e-4                      # the warp's projective terms [1/m]
+    corner_crooked_max_deg: float = 2.5                      # |corner angle - 90 deg| the check allows
+    start_from_parking_m: tuple[float, float] = (0.3, 1.0)   # start centre to the parking wall
+    start_clearance_m: float = 0.3                           # start centre to every wall
+    start_offset_max_m: float = 0.15                         # start off the parking wall's middle, along it
+    start_heading_max_rad: float = 0.2                       # start heading off the parking wall's normal
+    laser_half_fov_rad: float = 2.0                          # the laser sees +-this from the heading
+    blind_margin_rad: float = 0.05                           # the parking wall stays this far outside the laser's view
+    object_side_m: tuple[float, float] = (0.2, 0.5)          # each side of the object box
+    object_wall_margin_m: float = 0.6                        # object to its room's walls: the robot passes by
+    object_door_keepout_m: float = 1.0                       # object to its room's door: not in front of it
+    object_reach_m: float = 0.8                              # the robot gets this close (object_found_distance_m)
+    tree_draws: int = 25                                     # door trees tried per layout and target depth
+    max_draws: int = 200                                     # layouts (and object spots) tried before giving up: a bug
 
+
+# --------------------------------------------------------------------------- the plan
 
 
 @dataclass(frozen=True)
 class RectRoom:
-    """An axis-aligned room [x0, x1] x [y0, y1] [m]."""
+    """An axis-aligned room [x0, x1] x [y0, y1] [m], in the plan."""
 
     name: str
     x0: float
@@ -60,8 +96,19 @@ class RectRoom:
 
 
 @dataclass(frozen=True)
+class PlanPolygon:
+    """A room whose edges are parallel to the plan axes (an L hallway): vertices counter-clockwise [m]."""
+
+    name: str
+    vertices: tuple[tuple[float, float], ...]
+
+    def polygon(self) -> np.ndarray:
+        return np.array(self.vertices, dtype=np.float64)
+
+
+@dataclass(frozen=True)
 class DoorSpec:
-    """An opening in an axis-aligned wall: on ``x = at`` (vertical) or ``y = at``, from ``lo`` to ``hi``."""
+    """An opening in an axis-aligned plan wall: on ``x = at`` (vertical) or ``y = at``, from ``lo`` to ``hi``."""
 
     rooms: tuple[str, str]
     vertical: bool
@@ -75,19 +122,71 @@ class DoorSpec:
         return np.array([[self.lo, self.at], [self.hi, self.at]])
 
 
-def build_hospital(rooms: list[RectRoom], doors: list[DoorSpec], start: Pose, parking_wall: np.ndarray,
-                   object_polygon: np.ndarray, name: str = "hospital", description: str = "") -> World:
-    """A hospital from axis-aligned rooms (the first is the hallway) and the doors between them.
+@dataclass(frozen=True)
+class Warp:
+    """A homography from the plan to the world that fixes the origin::
+
+        H = [[cos tx, -sin ty, 0],
+             [sin tx,  cos ty, 0],
+             [gx,      gy,     1]],     (u, v, w) = H (x, y, 1),     p' = (u, v) / w
+
+    Near the origin the plan's x axis turns by ``tx = turn_x_rad`` and its y
+    axis by ``ty = turn_y_rad``, so a corner goes ``ty - tx`` off 90 degrees;
+    the perspective terms ``gx, gy`` [1/m] make that vary by about
+    ``|g| |p|`` across the building. Lines map to lines.
+    """
+
+    turn_x_rad: float = 0.0
+    turn_y_rad: float = 0.0
+    gx_per_m: float = 0.0
+    gy_per_m: float = 0.0
+
+    def matrix(self) -> np.ndarray:
+        tx, ty = self.turn_x_rad, self.turn_y_rad
+        return np.array([[math.cos(tx), -math.sin(ty), 0.0],
+                         [math.sin(tx), math.cos(ty), 0.0],
+                         [self.gx_per_m, self.gy_per_m, 1.0]])
+
+    def apply(self, points: np.ndarray) -> np.ndarray:
+        """Plan points (..., 2) to the world."""
+        return _homography(self.matrix(), points)
+
+    def invert(self, points: np.ndarray) -> np.ndarray:
+        """World points (..., 2) back to the plan."""
+        return _homography(np.linalg.inv(self.matrix()), points)
+
+
+def _homography(h: np.ndarray, points: np.ndarray) -> np.ndarray:
+    p = np.asarray(points, dtype=np.float64)
+    uvw = p @ h[:, :2].T + h[:, 2]
+    return uvw[..., :2] / uvw[..., 2:]
+
+
+def _plan_lines(polygon: np.ndarray) -> list[tuple[bool, float, float, float]]:
+    """The edges of an axis-parallel polygon as ``(vertical, at, lo, hi)``: on ``x = at`` or ``y = at``."""
+    out = []
+    for (x1, y1), (x2, y2) in zip(polygon, np.roll(polygon, -1, axis=0)):
+        if x1 == x2:
+            out.append((True, float(x1), float(min(y1, y2)), float(max(y1, y2))))
+        else:
+            out.append((False, float(y1), float(min(x1, x2)), float(max(x1, x2))))
+    return out
+
+
+def build_hospital(rooms: list[RectRoom | PlanPolygon], doors: list[DoorSpec], start: Pose, parking_wall: np.ndarray,
+                   object_polygon: np.ndarray, name: str = "hospital", description: str = "",
+                   warp: Warp = Warp()) -> World:
+    """A hospital from its plan: axis-parallel rooms (the first is the hallway) and the doors between them.
 
     Walls are the union of the rooms' edges, line by line (collinear edges on
-    the same line merge), minus the door openings.
+    the same line merge), minus the door openings, in the plan; every point of
+    the walls, rooms, doors and ``parking_wall`` (plan) then goes through
+    ``warp``. ``start`` and ``object_polygon`` are in the world frame.
     """
     lines: dict[tuple[bool, float], list[tuple[float, float]]] = {}
     for r in rooms:
-        lines.setdefault((False, r.y0), []).append((r.x0, r.x1))
-        lines.setdefault((False, r.y1), []).append((r.x0, r.x1))
-        lines.setdefault((True, r.x0), []).append((r.y0, r.y1))
-        lines.setdefault((True, r.x1), []).append((r.y0, r.y1))
+        for vertical, at, lo, hi in _plan_lines(r.polygon()):
+            lines.setdefault((vertical, at), []).append((lo, hi))
     gaps: dict[tuple[bool, float], list[tuple[float, float]]] = {}
     for d in doors:
         gaps.setdefault((d.vertical, d.at), []).append((d.lo, d.hi))
@@ -95,12 +194,13 @@ def build_hospital(rooms: list[RectRoom], doors: list[DoorSpec], start: Pose, pa
     for (vertical, at), spans in sorted(lines.items()):
         for lo, hi in _subtract(_union(spans), sorted(gaps.get((vertical, at), []))):
             rows.append([at, lo, at, hi] if vertical else [lo, at, hi, at])
-    return World(name=name, segments=np.array(rows, dtype=np.float64), n_walls=len(rows), task="hospital",
-                 start=start, rooms=[Room(r.name, r.polygon()) for r in rooms],
-                 doors=[Door(d.rooms, d.segment()) for d in doors],
-                 parking_wall=np.asarray(parking_wall, dtype=np.float64),
+    segments = warp.apply(np.array(rows, dtype=np.float64).reshape(-1, 2, 2)).reshape(-1, 4)
+    return World(name=name, segments=segments, n_walls=len(rows), task="hospital",
+                 start=start, rooms=[Room(r.name, warp.apply(r.polygon())) for r in rooms],
+                 doors=[Door(d.rooms, warp.apply(d.segment())) for d in doors],
+                 parking_wall=warp.apply(np.asarray(parking_wall, dtype=np.float64)),
                  object_polygon=np.asarray(object_polygon, dtype=np.float64),
-                 hint={"rule": "most-doors-from-hallway"}, description=description)
+                 hint={"rule": HINT_RULE}, description=description)
 
 
 def _union(spans: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -128,197 +228,626 @@ def _subtract(spans: list[tuple[float, float]], gaps: list[tuple[float, float]])
     return out
 
 
+# --------------------------------------------------------------------------- generating
+
+
+@dataclass(frozen=True)
+class _Side:
+    """A long wall of the hallway, in the plan: ``origin`` + t e_axis for t in [0, length]; rooms on the
+    ``outward`` side (+1 / -1 along the other axis)."""
+
+    origin: tuple[float, float]
+    axis: int                   # 0: the wall runs along x, 1: along y
+    outward: int
+    length: float
+    hand: str                   # "left" / "right", walking away from the parking wall
+    leg: int
+
+
+@dataclass(frozen=True)
+class _Hallway:
+    """The hallway's plan polygon, the walls rooms open off, its width and its shape ("straight" / "L")."""
+
+    polygon: tuple[tuple[float, float], ...]
+    legs: tuple[tuple[float, float, float, float], ...]    # (x0, y0, x1, y1) of each leg; leg k runs along axis k
+    sides: tuple[_Side, ...]
+    width: float
+    shape: str
+
+
+@dataclass(frozen=True)
+class _Placed:
+    """A room's rectangle (x0, y0, x1, y1) in the plan and the way it faces: along ``axis``, away on ``outward``."""
+
+    rect: tuple[float, float, float, float]
+    axis: int
+    outward: int
+
+
 def generate_hospital(seed: int, rules: HospitalRules = HospitalRules()) -> World:
     """A random 2018 hospital (see :class:`HospitalRules`), a pure function of ``seed``.
 
-    Rooms sit side by side along both walls of the hallway; each room has one
-    door to its parent (the hallway, or the neighbour on the way to the nearest
-    room with a hallway door), so the doors form a tree: no loops. The object
-    goes in the unique room that takes the most doors to reach.
+    The hallway is straight or an L; rooms sit side by side along its long
+    walls on both sides (and off both legs of an L), some behind another room.
+    The doors form a tree: a chain of ``deepest_doors`` doors from the hallway
+    to the deepest room, every other room fewer doors deep, so one room alone
+    takes the most doors to reach; the object goes there. Layouts that admit
+    no such tree are drawn again.
     """
     rng = np.random.default_rng(seed)
     n = int(rng.integers(rules.n_rooms[0], rules.n_rooms[1] + 1))
-    n_below = int(rng.integers(max(1, n - 3), min(3, n - 1) + 1))
-    length = float(rng.uniform(*rules.hallway_length_m))
-    width = float(rng.uniform(*rules.hallway_width_m))
-    hallway = RectRoom("hallway", 0.0, 0.0, length, width)
-    sides = []
-    for k, below in ((n_below, True), (n - n_below, False)):
-        widths = _room_widths(rng, rules, k, length)
-        x = float(rng.uniform(0.0, max(0.0, length - widths.sum())))
-        side = []
-        for wd in widths:
-            depth = float(rng.uniform(*rules.room_depth_m))
-            y0, y1 = (-depth, 0.0) if below else (width, width + depth)
-            side.append((x, x + float(wd), y0, y1))
-            x += float(wd)
-        sides.append(side)
-    names = iter(f"room {i + 1}" for i in range(n))
-    rects = [[RectRoom(next(names), x0, y0, x1, y1) for x0, x1, y0, y1 in side] for side in sides]
-    parents = _door_tree(rng, rules, [len(s) for s in rects])
-    doors = []
-    for s, side in enumerate(rects):
-        for i, r in enumerate(side):
-            p = parents[s][i]
-            if p is None:
-                at = 0.0 if s == 0 else width
-                lo, hi = _door_span(rng, rules, r.x0, r.x1)
-                doors.append(DoorSpec(("hallway", r.name), False, at, lo, hi))
-            else:
-                q = side[p]
-                at = r.x0 if p < i else r.x1
-                ylo, yhi = max(r.y0, q.y0), min(r.y1, q.y1)
-                lo, hi = _door_span(rng, rules, ylo, yhi)
-                doors.append(DoorSpec((q.name, r.name), True, at, lo, hi))
-    depth = _door_depths(parents)
-    flat = [r for side in rects for r in side]
-    target = flat[int(np.argmax([d for side in depth for d in side]))]
-    h = rules.object_side_m / 2.0
-    m = rules.object_wall_margin_m + h
-    cx, cy = rng.uniform([target.x0 + m, target.y0 + m], [target.x1 - m, target.y1 - m])
-    obj = np.array([[cx - h, cy - h], [cx + h, cy - h], [cx + h, cy + h], [cx - h, cy + h]])
-    start = Pose(float(rng.uniform(*rules.start_from_parking_m)),
-                 float(width / 2.0 + rng.uniform(-rules.start_offset_max_m, rules.start_offset_max_m)),
-                 float(rng.uniform(-rules.start_heading_max_rad, rules.start_heading_max_rad)))
-    return build_hospital([hallway] + flat, doors, start, np.array([[0.0, 0.0], [0.0, width]]), obj,
-                          name=f"hospital-seed{seed}", description=f"generated hospital (seed {seed})")
+    for _ in range(rules.max_draws):
+        hallway = _draw_hallway(rng, rules)
+        placed = _draw_layout(rng, rules, hallway, n)
+        if placed is None:
+            continue
+        mirrored = bool(rng.random() < rules.mirror_probability)
+        plan, legs = _plan(hallway, placed, mirrored)
+        warp = _draw_warp(rng, rules)
+        walls = _door_walls(plan, warp, rules)
+        tree = _draw_door_tree(rng, rules, walls, n)
+        if tree is None:
+            continue
+        doors = [_draw_door(rng, rules, (plan[p].name, plan[c].name), walls[min(p, c), max(p, c)], warp)
+                 for c, p in sorted(tree.items())]
+        if _doors_off_every_leg(doors, legs):
+            break
+    else:
+        raise RuntimeError(f"hospital seed {seed}: no layout with a valid door tree in {rules.max_draws} draws")
+    depth = _tree_depths(tree)
+    target = max(depth, key=depth.get)
+    room = warp.apply(plan[target].polygon())
+    room_doors = [warp.apply(d.segment()) for d in doors if plan[target].name in d.rooms]
+    obj = _draw_object(rng, rules, room, room_doors)
+    parking = np.array([[0.0, 0.0], [0.0, hallway.width]])
+    start = _draw_start(rng, rules, warp.apply(parking))
+    text = (f"generated hospital (seed {seed}): {hallway.shape} hallway, {n} rooms, "
+            f"object in {plan[target].name}, {depth[target]} doors deep")
+    return build_hospital(plan, doors, start, parking, obj, name=f"hospital-seed{seed}", description=text,
+                          warp=warp)
+
+
+def _draw_hallway(rng: np.random.Generator, rules: HospitalRules) -> _Hallway:
+    """A straight hallway ``[0, L] x [0, W]``, or an L turning left after its first leg (see the module)."""
+    w = float(rng.uniform(*rules.hallway_width_m))
+    total = float(rng.uniform(*rules.hallway_length_m))
+    if rng.random() >= rules.l_hallway_probability:
+        return _Hallway(((0.0, 0.0), (total, 0.0), (total, w), (0.0, w)), ((0.0, 0.0, total, w),),
+                        (_Side((0.0, 0.0), 0, -1, total, "right", 0), _Side((0.0, w), 0, +1, total, "left", 0)),
+                        w, "straight")
+    # Centre line: leg 1 is L1 - W/2 long, leg 2 is L2 + W/2, together L1 + L2 = total.
+    l1 = float(rng.uniform(rules.leg_length_min_m + w / 2.0, total - rules.leg_length_min_m + w / 2.0))
+    l2 = total - l1
+    inner = [_Side((0.0, w), 0, +1, l1 - w, "left", 0), _Side((l1 - w, w), 1, -1, l2, "left", 1)]
+    inner = [s for s in inner if _capacity(s, rules) > 0]
+    sides = (_Side((0.0, 0.0), 0, -1, l1, "right", 0), _Side((l1, 0.0), 1, +1, w + l2, "right", 1),
+             inner[int(rng.integers(len(inner)))])
+    polygon = ((0.0, 0.0), (l1, 0.0), (l1, w + l2), (l1 - w, w + l2), (l1 - w, w), (0.0, w))
+    return _Hallway(polygon, ((0.0, 0.0, l1, w), (l1 - w, w, l1, w + l2)), sides, w, "L")
+
+
+def _capacity(side: _Side, rules: HospitalRules) -> int:
+    """How many rooms of the smallest size fit along ``side``."""
+    return int(math.floor(side.length / rules.room_side_m[0] + PLAN_EPS_M))
+
+
+def _draw_layout(rng: np.random.Generator, rules: HospitalRules, hallway: _Hallway, n: int) -> list[_Placed] | None:
+    """``n`` rooms that do not overlap: rows along the hallway's sides, then rooms behind rooms.
+
+    None when the draw misses a side that must have a room (both hands, both
+    legs of an L) or a room behind finds no place.
+    """
+    room_for = sum(_capacity(s, rules) for s in hallway.sides)
+    n_back = int(rng.integers(max(0, n - room_for), min(rules.back_rooms_max, n - 2) + 1))
+    counts = [0] * len(hallway.sides)
+    for _ in range(n - n_back):
+        open_sides = [i for i, s in enumerate(hallway.sides) if counts[i] < _capacity(s, rules)]
+        if not open_sides:
+            return None
+        counts[open_sides[int(rng.integers(len(open_sides)))]] += 1
+    used = [s for s, k in zip(hallway.sides, counts) if k]
+    if {s.hand for s in used} != {"left", "right"} or {s.leg for s in used} != {s.leg for s in hallway.sides}:
+        return None
+    placed: list[_Placed] = []
+    for side, k in zip(hallway.sides, counts):
+        if k:
+            placed += _row(rng, rules, side, k)
+    for _ in range(n_back):
+        back = _back_room(rng, rules, placed, hallway)
+        if back is None:
+            return None
+        placed.append(back)
+    return placed
+
+
+def _rect(axis: int, outward: int, along: tuple[float, float], base: float, depth: float
+          ) -> tuple[float, float, float, float]:
+    """The rectangle spanning ``along`` on ``axis`` and ``depth`` away from the line ``base`` on the other axis."""
+    across = (base, base + depth) if outward > 0 else (base - depth, base)
+    if axis == 0:
+        return along[0], across[0], along[1], across[1]
+    return across[0], along[0], across[1], along[1]
+
+
+def _row(rng: np.random.Generator, rules: HospitalRules, side: _Side, k: int) -> list[_Placed]:
+    """``k`` rooms side by side along ``side``, of random widths and depths, at a random offset."""
+    widths = _room_widths(rng, rules, k, side.length)
+    t = side.origin[side.axis] + float(rng.uniform(0.0, max(0.0, side.length - widths.sum())))
+    base = side.origin[1 - side.axis]
+    out = []
+    for w in widths:
+        depth = float(rng.uniform(*rules.room_side_m))
+        out.append(_Placed(_rect(side.axis, side.outward, (t, t + float(w)), base, depth), side.axis, side.outward))
+        t += float(w)
+    return out
 
 
 def _room_widths(rng: np.random.Generator, rules: HospitalRules, k: int, length_m: float) -> np.ndarray:
     """k widths in range summing to at most ``length_m``: scaled towards the minimum when too long."""
-    lo, _ = rules.room_width_m
-    w = rng.uniform(*rules.room_width_m, size=k)
+    lo, _ = rules.room_side_m
+    w = rng.uniform(*rules.room_side_m, size=k)
     if w.sum() > length_m:
         w = lo + (w - lo) * (length_m - k * lo) / (w.sum() - k * lo)
     return w
 
 
-def _door_span(rng: np.random.Generator, rules: HospitalRules, lo_m: float, hi_m: float) -> tuple[float, float]:
-    """A door opening inside [lo_m, hi_m], keeping ``door_jamb_m`` of wall at both ends."""
-    room = hi_m - lo_m - 2.0 * rules.door_jamb_m
-    w = float(rng.uniform(rules.door_width_m[0], min(rules.door_width_m[1], room)))
-    a = float(rng.uniform(lo_m + rules.door_jamb_m, hi_m - rules.door_jamb_m - w))
-    return a, a + w
-
-
-def _door_tree(rng: np.random.Generator, rules: HospitalRules, counts: list[int]) -> list[list[int | None]]:
-    """Per side, each room's parent: None for a hallway door, else the index of the neighbour.
-
-    Drawn until some room is reached only through another and one room alone
-    needs the most doors; after ``max_draws`` the first room of the longest
-    side becomes the only inner room.
-    """
+def _back_room(rng: np.random.Generator, rules: HospitalRules, placed: list[_Placed],
+               hallway: _Hallway) -> _Placed | None:
+    """A room behind a placed room, sharing enough of its back wall for the widest door; None if none fits."""
+    need = rules.door_width_m[1] + 2.0 * rules.door_jamb_m
     for _ in range(rules.max_draws):
-        flags = [list(rng.random(k) < rules.inner_room_probability) for k in counts]
-        for f in flags:
-            if all(f):
-                f[int(rng.integers(len(f)))] = False
-        parents = [_parents(f, rng) for f in flags]
-        depth = [d for side in _door_depths(parents) for d in side]
-        if max(depth) > 1 and depth.count(max(depth)) == 1:
-            return parents
-    longest = int(np.argmax(counts))
-    flags = [[False] * k for k in counts]
-    flags[longest][0] = True
-    return [_parents(f, rng) for f in flags]
+        front = placed[int(rng.integers(len(placed)))]
+        a0, a1 = front.rect[front.axis], front.rect[front.axis + 2]
+        w, depth = rng.uniform(*rules.room_side_m, size=2)
+        t = float(rng.uniform(a0 - w + need, a1 - need))
+        across = 1 - front.axis
+        base = front.rect[across + 2] if front.outward > 0 else front.rect[across]
+        room = _Placed(_rect(front.axis, front.outward, (t, t + float(w)), base, float(depth)),
+                       front.axis, front.outward)
+        if not _overlaps(room.rect, [p.rect for p in placed] + list(hallway.legs)):
+            return room
+    return None
 
 
-def _parents(inner: list[bool], rng: np.random.Generator) -> list[int | None]:
-    """Inner rooms point to the neighbour towards the nearest room with a hallway door (ties drawn)."""
-    doors = [i for i, f in enumerate(inner) if not f]
-    out: list[int | None] = []
-    for i, f in enumerate(inner):
-        if not f:
-            out.append(None)
+def _overlaps(r: tuple[float, float, float, float], others: list[tuple[float, float, float, float]]) -> bool:
+    """True when the rectangle's inside meets another's (touching along an edge is fine)."""
+    eps = PLAN_EPS_M
+    return any(r[0] < o[2] - eps and o[0] < r[2] - eps and r[1] < o[3] - eps and o[1] < r[3] - eps for o in others)
+
+
+def _plan(hallway: _Hallway, placed: list[_Placed], mirrored: bool
+          ) -> tuple[list[RectRoom | PlanPolygon], list[tuple[float, float, float, float]]]:
+    """The hallway, then "room 1", "room 2", ... by the distance of their centres from the parking wall's
+    middle; and the hallway's legs. Mirrored in ``y = W / 2`` if asked."""
+    w = hallway.width
+    rects, legs, corners = [p.rect for p in placed], list(hallway.legs), hallway.polygon
+    if mirrored:
+        rects, legs = [_mirror(r, w) for r in rects], [_mirror(r, w) for r in legs]
+        corners = tuple((x, w - y) for x, y in reversed(corners))      # reversed: still counter-clockwise
+    rects.sort(key=lambda r: math.hypot((r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0 - w / 2.0))
+    rooms = [RectRoom(f"room {i + 1}", *r) for i, r in enumerate(rects)]
+    return [PlanPolygon(HALLWAY, corners)] + rooms, legs
+
+
+def _mirror(r: tuple[float, float, float, float], w: float) -> tuple[float, float, float, float]:
+    """The rectangle (x0, y0, x1, y1) mirrored in ``y = w / 2``."""
+    return r[0], w - r[3], r[2], w - r[1]
+
+
+def _doors_off_every_leg(doors: list[DoorSpec], legs: list[tuple[float, float, float, float]]) -> bool:
+    """True when a door opens off a side wall of every leg of the hallway (plan frame; leg k runs along
+    axis k, so its side walls are its rectangle's edges across the other axis)."""
+    eps = PLAN_EPS_M
+    touched = set()
+    for d in doors:
+        if HALLWAY not in d.rooms:
             continue
-        best = min(abs(i - j) for j in doors)
-        towards = [j for j in doors if abs(i - j) == best]
-        j = towards[int(rng.integers(len(towards)))]
-        out.append(i + 1 if j > i else i - 1)
+        mid = d.segment().mean(axis=0)
+        for k, rect in enumerate(legs):
+            along, across = mid[k], mid[1 - k]
+            within = rect[k] - eps <= along <= rect[k + 2] + eps
+            if within and min(abs(across - rect[1 - k]), abs(across - rect[3 - k])) <= eps:
+                touched.add(k)
+    return len(touched) == len(legs)
+
+
+def _draw_warp(rng: np.random.Generator, rules: HospitalRules) -> Warp:
+    """Axis turns up to ``axis_turn_max_deg`` and perspective terms up to ``perspective_max_per_m``, uniform.
+
+    Over a building within 20 m of the origin a corner then stays within
+    ``2 axis_turn_max + 2 atan(sqrt 2 perspective_max 20 m)``, about 2.5 deg,
+    of square (``corner_crooked_max_deg``); 1.6 deg is the most seen over 2000 seeds.
+    """
+    tx, ty = np.radians(rng.uniform(-rules.axis_turn_max_deg, rules.axis_turn_max_deg, size=2))
+    gx, gy = rng.uniform(-rules.perspective_max_per_m, rules.perspective_max_per_m, size=2)
+    return Warp(float(tx), float(ty), float(gx), float(gy))
+
+
+def _door_walls(plan: list[RectRoom | PlanPolygon], warp: Warp, rules: HospitalRules
+                ) -> dict[tuple[int, int], list[tuple[bool, float, float, float]]]:
+    """For each pair of rooms (i < j, 0 the hallway), the plan walls they share that a door fits in.
+
+    A shared wall ``(vertical, at, lo, hi)`` fits a door when, in the world,
+    it is at least the narrowest door plus a jamb at both ends long. Rooms that
+    share a line hold the same float for it, so ``==`` finds them.
+    """
+    need = rules.door_width_m[0] + 2.0 * rules.door_jamb_m
+    lines = [_plan_lines(r.polygon()) for r in plan]
+    out: dict[tuple[int, int], list[tuple[bool, float, float, float]]] = {}
+    for i in range(len(plan)):
+        for j in range(i + 1, len(plan)):
+            shared = [(v, a, max(lo, lo2), min(hi, hi2)) for v, a, lo, hi in lines[i] for v2, a2, lo2, hi2 in lines[j]
+                      if v == v2 and a == a2 and min(hi, hi2) > max(lo, lo2)]
+            shared = [s for s in shared if _world_length(s, warp) >= need]
+            if shared:
+                out[i, j] = shared
     return out
 
 
-def _door_depths(parents: list[list[int | None]]) -> list[list[int]]:
-    """Doors from the hallway to each room: 1 for a hallway door, else 1 + its parent's."""
-    out = []
-    for side in parents:
-        depth = [0] * len(side)
-        for i in range(len(side)):
-            j, d = i, 1
-            while side[j] is not None:
-                j, d = side[j], d + 1
-            depth[i] = d
-        out.append(depth)
-    return out
+def _line_points(wall: tuple[bool, float, float, float]) -> np.ndarray:
+    """The plan end points (2, 2) of ``(vertical, at, lo, hi)``."""
+    vertical, at, lo, hi = wall
+    return np.array([[at, lo], [at, hi]]) if vertical else np.array([[lo, at], [hi, at]])
+
+
+def _world_length(wall: tuple[bool, float, float, float], warp: Warp) -> float:
+    a, b = warp.apply(_line_points(wall))
+    return float(np.linalg.norm(b - a))
+
+
+def _draw_door_tree(rng: np.random.Generator, rules: HospitalRules,
+                    walls: dict[tuple[int, int], list], n: int) -> dict[int, int] | None:
+    """Each room's parent (0 = the hallway), or None when the layout admits no tree tried.
+
+    For a target depth D (from ``deepest_doors``, the others tried next): a
+    chain hallway -> r1 -> ... -> rD through shared walls, then every other
+    room hung off a room at most D - 2 doors deep, so rD alone is D deep.
+    """
+    nbrs: dict[int, list[int]] = {i: [] for i in range(n + 1)}
+    for i, j in walls:
+        nbrs[i].append(j)
+        nbrs[j].append(i)
+    depths = list(range(rules.deepest_doors[0], rules.deepest_doors[1] + 1))
+    first = int(rng.integers(len(depths)))
+    for d in depths[first:] + depths[:first]:
+        for _ in range(rules.tree_draws):
+            tree = _chain_and_rest(rng, nbrs, d, n)
+            if tree is not None:
+                return tree
+    return None
+
+
+def _chain_and_rest(rng: np.random.Generator, nbrs: dict[int, list[int]], d: int, n: int) -> dict[int, int] | None:
+    """One try: a random chain of ``d`` doors from the hallway, then the other rooms hung off rooms at most
+    ``d - 2`` deep, one at a time; None when the chain or a room finds no neighbour to go on from."""
+    parent: dict[int, int] = {}
+    depth = {0: 0}
+    at = 0
+    for k in range(1, d + 1):
+        nxt = [r for r in sorted(nbrs[at]) if r not in depth]
+        if not nxt:
+            return None
+        r = nxt[int(rng.integers(len(nxt)))]
+        parent[r], depth[r], at = at, k, r
+    while len(depth) < n + 1:
+        hooks = [(r, p) for r in range(1, n + 1) if r not in depth for p in sorted(nbrs[r])
+                 if p in depth and depth[p] <= d - 2]
+        if not hooks:
+            return None
+        r, p = hooks[int(rng.integers(len(hooks)))]
+        parent[r], depth[r] = p, depth[p] + 1
+    return parent
+
+
+def _tree_depths(parent: dict[int, int]) -> dict[int, int]:
+    """Doors from the hallway (0) to each room: 1 + its parent's."""
+    depth = {0: 0}
+
+    def of(r: int) -> int:
+        if r not in depth:
+            depth[r] = of(parent[r]) + 1
+        return depth[r]
+
+    return {r: of(r) for r in parent}
+
+
+def _draw_door(rng: np.random.Generator, rules: HospitalRules, rooms: tuple[str, str],
+               walls: list[tuple[bool, float, float, float]], warp: Warp) -> DoorSpec:
+    """A door in one of the shared ``walls``, its width and jambs drawn in the world, returned in the plan.
+
+    On the wall's world image ``A + s e`` (``s`` in [0, |B - A|]) the door is
+    ``s`` in [t, t + w]; its posts go back through the inverse warp, which keeps
+    them on the plan line.
+    """
+    wall = walls[int(rng.integers(len(walls)))]
+    a, b = warp.apply(_line_points(wall))
+    length = float(np.linalg.norm(b - a))
+    e = (b - a) / length
+    w = float(rng.uniform(rules.door_width_m[0], min(rules.door_width_m[1], length - 2.0 * rules.door_jamb_m)))
+    t = float(rng.uniform(rules.door_jamb_m, length - rules.door_jamb_m - w))
+    posts = warp.invert(np.vstack([a + t * e, a + (t + w) * e]))
+    vertical, at = wall[0], wall[1]
+    along = posts[:, 1] if vertical else posts[:, 0]
+    return DoorSpec(rooms, vertical, at, float(along.min()), float(along.max()))
+
+
+def _draw_start(rng: np.random.Generator, rules: HospitalRules, parking_wall: np.ndarray) -> Pose:
+    """The start in front of the parking wall (world frame), which the laser does not see.
+
+    With ``u`` along the wall, ``n`` its normal into the hallway, the start is
+    ``mid + o u + d n`` facing ``n`` turned by ``theta``. Each wall end is
+    ``atan((L/2 + |o|) / d) + |theta|`` at most from straight behind; it stays
+    ``blind_margin_rad`` outside the laser's view when that is at most
+    ``pi - fov - margin``, i.e. ``d >= (L/2 + |o|) / tan(pi - fov - margin - |theta|)``.
+    """
+    p0, p1 = parking_wall
+    length = float(np.linalg.norm(p1 - p0))
+    u = (p1 - p0) / length
+    n = np.array([u[1], -u[0]])
+    theta = float(rng.uniform(-rules.start_heading_max_rad, rules.start_heading_max_rad))
+    o = float(rng.uniform(-rules.start_offset_max_m, rules.start_offset_max_m))
+    blind = math.pi - rules.laser_half_fov_rad - rules.blind_margin_rad - abs(theta)
+    d_lo = max(rules.start_from_parking_m[0], rules.start_clearance_m, (length / 2.0 + abs(o)) / math.tan(blind))
+    if d_lo > rules.start_from_parking_m[1]:
+        raise ValueError(f"no start: the parking wall stays in view closer than {d_lo:.2f} m")
+    d = float(rng.uniform(d_lo, rules.start_from_parking_m[1]))
+    s = (p0 + p1) / 2.0 + o * u + d * n
+    return Pose(float(s[0]), float(s[1]), float(math.atan2(n[1], n[0]) + theta))
+
+
+def _draw_object(rng: np.random.Generator, rules: HospitalRules, room: np.ndarray,
+                 doors: list[np.ndarray]) -> np.ndarray:
+    """A box (world frame) in ``room``, ``object_wall_margin_m`` from its walls, ``object_door_keepout_m`` from
+    its doors; centres are drawn in batches until one fits (the half diagonal bounds any turn of the box)."""
+    sides = rng.uniform(*rules.object_side_m, size=2)
+    turn = float(rng.uniform(-math.pi / 2.0, math.pi / 2.0))
+    half_diag = float(np.hypot(*sides)) / 2.0
+    edges = polygon_edges(room)
+    door_segs = np.array([d.reshape(4) for d in doors])
+    lo, hi = room.min(axis=0), room.max(axis=0)
+    for _ in range(rules.max_draws):
+        c = rng.uniform(lo, hi, size=(OBJECT_BATCH, 2))
+        ok = (points_in_polygon(c, room) & (clearance(c, edges) >= rules.object_wall_margin_m + half_diag)
+              & (clearance(c, door_segs) >= rules.object_door_keepout_m + half_diag))
+        if ok.any():
+            centre = c[np.flatnonzero(ok)[0]]
+            corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * sides / 2.0
+            rot = np.array([[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]])
+            return centre + corners @ rot.T
+    raise RuntimeError("no place for the object in its room")
+
+
+# --------------------------------------------------------------------------- checking
 
 
 def check_hospital(world: World, rules: HospitalRules = HospitalRules(),
                    config: CheckConfig = CheckConfig()) -> list[str]:
-    """What breaks the hospital rules in ``world`` (empty when it is valid).
+    """What breaks the hospital rules in ``world`` (empty when it is valid); world frame.
 
-    Checked: a "hallway" and ``n_rooms`` rooms that do not overlap; doors in
-    range, open (no wall across them) and forming a tree over the rooms (no
-    loops, all connected) with some room off the hallway; one room alone
-    needing the most doors, holding the object; the start within 1 m of the
-    parking wall with the wall behind it; the building closed; every room
-    reachable by the robot's disc with margin.
+    * rooms: a "hallway" and ``n_rooms`` rooms of four corners (the hallway
+      any number), every corner within ``corner_crooked_max_deg`` of 90 degrees
+      (270 at the inside corner of an L);
+    * walls: every wall lies on room edges and every room edge is wall or
+      door, so the building is closed (and the grid finds no way out);
+    * doors: ``door_width_m`` wide, on an edge of both their rooms, open (no
+      wall within half the width of the middle), ``door_jamb_m`` from every
+      corner; the robot's disc (radius + ``door_margin_m``) swept straight
+      through from ``door_approach_m`` before to after keeps off the walls and
+      the object and ends inside the two rooms;
+    * the doors form a tree over the rooms (no loops, all connected), some room
+      reached only through another, at most ``deepest_doors[1]`` doors deep, and
+      the hint picks one room, holding the object;
+    * the start: in the hallway, ``start_clearance_m`` from every wall, at most
+      ``start_from_parking_m[1]`` from the parking wall (a wall of the hallway),
+      which is behind it (the ray backwards meets it) and outside the laser's
+      ``laser_half_fov_rad``;
+    * on a grid of ``cell_m`` with the object in place: no two rooms overlap,
+      the disc reaches every room from the start (through grid cells it
+      provably moves between and the doors' swept paths) and gets within
+      ``object_reach_m`` of the object.
     """
-    problems: list[str] = []
     if world.task != "hospital" or world.start is None or world.parking_wall is None:
         return ["task, start and parking_wall are required"]
-    rooms = {r.name: np.asarray(r.polygon, dtype=float) for r in world.rooms}
-    if "hallway" not in rooms:
-        return ["no ground-truth 'hallway'"]
+    rooms = {r.name: np.asarray(r.polygon, dtype=np.float64) for r in world.rooms}
+    if HALLWAY not in rooms:
+        return [f"no ground-truth '{HALLWAY}'"]
+    obj = None if world.object_polygon is None else polygon_edges(world.object_polygon)
+    solid = world.segments if obj is None else np.vstack([world.segments, obj])     # all the robot can hit
+    problems = _check_rooms(rooms, rules)
+    problems += _check_walls(world, rooms, config)
+    door_problems, passable = _check_doors(world, rooms, solid, rules, config)
+    problems += door_problems
+    problems += _check_tree(world, rooms, rules)
+    problems += _check_start(world, rooms, rules, config)
+    problems += _check_reach(world, rooms, obj, passable, rules, config)
+    return problems
+
+
+def corner_turns_deg(polygon: np.ndarray) -> np.ndarray:
+    """The turn [deg] at each vertex k of a polygon: the angle from edge k-1 to edge k, in (-180, 180]."""
+    e = np.roll(polygon, -1, axis=0) - polygon
+    f = np.roll(e, 1, axis=0)
+    return np.degrees(np.arctan2(f[:, 0] * e[:, 1] - f[:, 1] * e[:, 0], (f * e).sum(axis=1)))
+
+
+def _check_rooms(rooms: dict[str, np.ndarray], rules: HospitalRules) -> list[str]:
+    """The number of rooms, four corners each, and every corner (the hallway's too) near square."""
+    problems = []
     n = len(rooms) - 1
     if not rules.n_rooms[0] <= n <= rules.n_rooms[1]:
-        problems.append(f"{n} rooms, not {rules.n_rooms}")
-    grid = Grid(world, config)
-    inside = np.column_stack([points_in_polygon(grid.points, p) for p in rooms.values()])
-    if np.any(inside.sum(axis=1) > 1):
-        problems.append("rooms overlap")
+        problems.append(f"{n} rooms, not {rules.n_rooms[0]} to {rules.n_rooms[1]}")
+    for name, poly in rooms.items():
+        if name != HALLWAY and len(poly) != 4:
+            problems.append(f"{name} has {len(poly)} corners, not 4")
+        off = np.abs(np.abs(corner_turns_deg(poly)) - 90.0)
+        if np.any(off > rules.corner_crooked_max_deg):
+            problems.append(f"{name}: a corner {off.max():.2f} deg off square (at most {rules.corner_crooked_max_deg})")
+    return problems
+
+
+def _check_walls(world: World, rooms: dict[str, np.ndarray], config: CheckConfig) -> list[str]:
+    """Walls on room edges, and room edges all wall or door (the building closed)."""
+    problems = []
+    tol = config.tolerance_m
+    walls = world.segments[:world.n_walls]
+    edges = np.vstack([polygon_edges(p) for p in rooms.values()])
+    for k in np.flatnonzero(uncovered_lengths(walls, edges, tol) > tol):
+        problems.append(f"wall {k} is not on the edge of a room")
+    openings = np.array([d.segment.reshape(4) for d in world.doors]).reshape(-1, 4)
+    left = uncovered_lengths(edges, np.vstack([walls, openings]), tol)
+    owner = [name for name, p in rooms.items() for _ in p]
+    for k in np.flatnonzero(left > tol):
+        problems.append(f"the building is not closed: {left[k]:.2f} m of {owner[k]}'s edge is neither wall nor door")
+    return problems
+
+
+def _check_doors(world: World, rooms: dict[str, np.ndarray], solid: np.ndarray, rules: HospitalRules,
+                 config: CheckConfig) -> tuple[list[str], list[tuple[np.ndarray, np.ndarray]]]:
+    """What is wrong with the doors, and the swept paths ``(a, b)`` of the doors the disc passes (one end in
+    each of the door's rooms), through which :func:`_check_reach` joins the rooms.
+
+    A door from ``p`` to ``q`` (width ``w``, unit ``u = (q - p) / w``, normal
+    ``n = (-u_y, u_x)``, middle ``m``) is swept from ``a = m - D n`` to
+    ``b = m + D n`` with ``D = door_approach_m``.
+    """
+    if not world.doors:
+        return [], []
+    problems: list[str] = []
+    tol = config.tolerance_m
+    disc = config.robot_radius_m + config.door_margin_m
+    edges = {name: polygon_edges(p) for name, p in rooms.items()}
+    corners = np.vstack(list(rooms.values()))
+    seg = np.array([np.asarray(d.segment, dtype=np.float64) for d in world.doors])           # (D, 2, 2)
+    width = np.hypot(*(seg[:, 1] - seg[:, 0]).T)
+    mid = seg.mean(axis=1)
+    u = (seg[:, 1] - seg[:, 0]) / width[:, None]
+    n = np.column_stack([-u[:, 1], u[:, 0]])
+    a, b = mid - config.door_approach_m * n, mid + config.door_approach_m * n
+    opening = world.clearance(mid)
+    swept = segment_segment_distance(a[:, None], b[:, None], solid[None, :, :2], solid[None, :, 2:]).min(axis=1)
+    jamb = np.hypot(*(seg[:, :, None] - corners[None, None]).reshape(-1, 2).T).reshape(len(seg), -1).min(axis=1)
+    paths = []
+    for k, d in enumerate(world.doors):
+        label = f"door {d.rooms[0]}-{d.rooms[1]}"
+        if not rules.door_width_m[0] - tol <= width[k] <= rules.door_width_m[1] + tol:
+            problems.append(f"{label} {width[k]:.3f} m wide, not {rules.door_width_m[0]} to {rules.door_width_m[1]}")
+        if opening[k] < width[k] / 2.0 - tol:
+            problems.append(f"{label} is blocked by a wall")
+        if jamb[k] < rules.door_jamb_m - tol:
+            problems.append(f"{label}: a post {jamb[k]:.2f} m from a corner (at least {rules.door_jamb_m})")
+        if any(r not in rooms for r in d.rooms):
+            problems.append(f"{label} names an unknown room")
+            continue
+        for r in d.rooms:
+            e = edges[r]
+            on = point_segment_distance(seg[k, :, :1], seg[k, :, 1:], e[:, 0], e[:, 1], e[:, 2], e[:, 3]) <= tol
+            if not np.any(np.all(on, axis=0)):
+                problems.append(f"{label} is not in a wall of {r}")
+        in_0, in_1 = (points_in_polygon(np.vstack([a[k], b[k]]), rooms[r]) for r in d.rooms)
+        if not ((in_0[0] and in_1[1]) or (in_0[1] and in_1[0])) or swept[k] < disc:
+            problems.append(f"{label}: the robot cannot pass straight through it")
+        else:
+            paths.append((a[k], b[k]))
+    return problems, paths
+
+
+def _check_tree(world: World, rooms: dict[str, np.ndarray], rules: HospitalRules) -> list[str]:
+    """The doors a tree over the rooms, some room behind another, not too deep, the hinted room holding the object."""
     adj: dict[str, list[str]] = {name: [] for name in rooms}
     for d in world.doors:
-        w = float(np.linalg.norm(d.segment[1] - d.segment[0]))
-        if not rules.door_width_m[0] - 1e-9 <= w <= rules.door_width_m[1] + 1e-9:
-            problems.append(f"door {d.rooms} {w:.2f} m wide")
-        if world.clearance(d.segment.mean(axis=0)) < w / 2.0 - 1e-6:
-            problems.append(f"door {d.rooms} is blocked by a wall")
-        if any(r not in rooms for r in d.rooms):
-            problems.append(f"door {d.rooms} names an unknown room")
-            continue
-        adj[d.rooms[0]].append(d.rooms[1])
-        adj[d.rooms[1]].append(d.rooms[0])
-    depth = {"hallway": 0}
-    queue = ["hallway"]
+        if all(r in rooms for r in d.rooms):
+            adj[d.rooms[0]].append(d.rooms[1])
+            adj[d.rooms[1]].append(d.rooms[0])
+    depth = {HALLWAY: 0}
+    queue = [HALLWAY]
     while queue:
         r = queue.pop(0)
         for q in adj[r]:
             if q not in depth:
                 depth[q] = depth[r] + 1
                 queue.append(q)
-    if len(world.doors) != n or len(depth) != len(rooms):
-        problems.append("the doors do not form a tree over the rooms (a loop or an unreachable room)")
-    elif max(depth.values()) < 2:
+    n = len(rooms) - 1
+    if len(depth) != len(rooms):
+        return [f"the doors do not connect {sorted(set(rooms) - set(depth))}"]
+    if sum(len(v) for v in adj.values()) // 2 != n:
+        return ["the doors make a loop (more doors than a tree over the rooms)"]
+    most = max(depth.values())
+    problems = []
+    if most < 2:
         problems.append("no room is reached only through another room")
-    else:
-        deepest = [r for r, d in depth.items() if d == max(depth.values())]
+    if most > rules.deepest_doors[1]:
+        problems.append(f"a room is {most} doors deep (at most {rules.deepest_doors[1]})")
+    hint = world.hint or {}
+    if hint.get("rule") == HINT_RULE:
+        deepest = [r for r, k in depth.items() if k == most]
         if len(deepest) != 1:
-            problems.append(f"several rooms need the most doors: {deepest}")
-        elif world.object_polygon is None or not np.all(points_in_polygon(world.object_polygon, rooms[deepest[0]])):
-            problems.append(f"the object is not in {deepest[0]}, the room the hint points to")
+            return problems + [f"several rooms need the most doors: {deepest}"]
+        target = deepest[0]
+    elif hint.get("room") in rooms:
+        target = hint["room"]
+    else:
+        return problems + [f"the hint {hint} names no rule or room of this world"]
+    if world.object_polygon is None or not np.all(points_in_polygon(world.object_polygon, rooms[target])):
+        problems.append(f"the object is not in {target}, the room the hint points to")
+    return problems
+
+
+def _check_start(world: World, rooms: dict[str, np.ndarray], rules: HospitalRules, config: CheckConfig) -> list[str]:
+    """In the hallway, clear of the walls, near the parking wall, which is behind it and out of the laser's view."""
+    problems = []
+    tol = config.tolerance_m
     s = np.array([world.start.x, world.start.y])
-    pw = np.asarray(world.parking_wall, dtype=float)
-    if clearance(s, pw.reshape(1, 4))[0] > 1.0:
-        problems.append("start more than 1 m from the parking wall")
-    back = cast_rays(world.segments, (s[0], s[1]), np.array([world.start.a + math.pi]))[0]
-    hit = s + back * np.array([math.cos(world.start.a + math.pi), math.sin(world.start.a + math.pi)])
-    if not np.isfinite(back) or clearance(hit, pw.reshape(1, 4))[0] > 1e-6:
+    pw = np.asarray(world.parking_wall, dtype=np.float64)
+    hallway = rooms[HALLWAY]
+    if not points_in_polygon(s, hallway)[0]:
+        problems.append("the start is not in the hallway")
+    if uncovered_lengths(pw, polygon_edges(hallway), tol)[0] > tol:
+        problems.append("the parking wall is not a wall of the hallway")
+    gap = float(clearance(s, pw.reshape(1, 4))[0])
+    if gap > rules.start_from_parking_m[1]:
+        problems.append(f"start {gap:.2f} m from the parking wall (at most {rules.start_from_parking_m[1]})")
+    if world.clearance(s) < rules.start_clearance_m - tol:
+        problems.append(f"start {world.clearance(s):.2f} m from a wall (at least {rules.start_clearance_m})")
+    back = world.start.a + math.pi
+    r = cast_rays(world.segments, (s[0], s[1]), np.array([back]))[0]
+    hit = s + r * np.array([math.cos(back), math.sin(back)])
+    if not np.isfinite(r) or clearance(hit, pw.reshape(1, 4))[0] > tol:
         problems.append("the parking wall is not behind the start")
+    # the blind cone behind (half-angle pi - fov < pi / 2) is convex: both wall ends in it put the wall in it
+    bearings = np.arctan2(pw[:, 1] - s[1], pw[:, 0] - s[0]) - world.start.a
+    if np.any(np.abs((bearings + math.pi) % (2.0 * math.pi) - math.pi) <= rules.laser_half_fov_rad):
+        problems.append("the laser sees the parking wall from the start")
+    return problems
+
+
+def _check_reach(world: World, rooms: dict[str, np.ndarray], obj: np.ndarray | None,
+                 paths: list[tuple[np.ndarray, np.ndarray]], rules: HospitalRules, config: CheckConfig) -> list[str]:
+    """Rooms apart, the building closed, every room and the object reached by the disc (the object in place)."""
+    problems = []
+    disc = config.robot_radius_m + config.door_margin_m
+    # capped above every threshold used here (the disc's cell threshold, the leak clearance): exact below it
+    grid = Grid(world, config, cap_m=max(disc + config.cell_m, config.leak_clearance_m) + config.cell_m)
+    if obj is not None:
+        grid = grid.with_segments(obj)
+    inside = np.column_stack([grid.inside(p) for p in rooms.values()])
+    if np.any(inside.sum(axis=1) > 1):
+        problems.append("rooms overlap")
+    s = np.array([world.start.x, world.start.y])
     if grid.reaches_frame(s, config.leak_clearance_m):
-        problems.append("the building is not closed")
+        problems.append("the building is not closed: the grid leads from the start outside")
+    joined = grid.join(np.vstack([s[None]] + [np.vstack(p) for p in paths]), disc)
+    if joined[0] == 0:
+        return problems + ["the robot cannot move from the start"]
+    reached = linked(int(joined[0]), [tuple(pair) for pair in joined[1:].reshape(-1, 2).tolist()])
+    cells = grid.disc_labels(disc).ravel()
+    ok = np.isin(cells, list(reached))
     for k, name in enumerate(rooms):
-        cells = inside[:, k]
-        deep = grid.points[cells][np.argmax(grid.clear[cells])]
-        if not grid.connected(s, deep, config.robot_radius_m + config.passage_margin_m):
+        if not np.any(ok & inside[:, k]):
             problems.append(f"{name} cannot be reached by the robot")
+    if obj is not None:
+        lo, hi = world.object_polygon.min(axis=0), world.object_polygon.max(axis=0)
+        reach = rules.object_reach_m
+        near = ok & np.all((grid.points >= lo - reach) & (grid.points <= hi + reach), axis=1)
+        if not np.any(clearance(grid.points[near], obj) <= reach):
+            problems.append(f"the robot cannot get within {rules.object_reach_m} m of the object")
     return problems

@@ -1,0 +1,366 @@
+"""The hospital planning machine: the 2018 design's planning states, declared as data.
+
+States (the seed's, by name):
+
+* ``Initialize``: the start pose is kept as the parking pose (the parking
+  wall is behind it), room 0, the hallway, is created, and the robot looks
+  all round once (so the wall behind it is mapped before anything else);
+  then ``Explore_Hallway``.
+* ``Explore_Hallway``: the room scan of the hallway (look around, then visit
+  what is left unseen, :class:`pico_bt.skills.explore.Explore`). A door of
+  the hallway the robot has not been through (``door_in`` unset) sends it to
+  ``Go_To_Room`` as soon as it is confirmed, as the seed did; a hallway with
+  no frontier left and no such door goes to ``Check_Explored``.
+* ``Go_To_Room``: pass one door (:class:`pico_bt.skills.door.PassDoor`):
+  entry point, face the door, cross on its axis to the exit point. The door
+  is chosen on entry: the nearest unexplored door of this room, or, when the
+  room is done, the door it was entered by, backwards. Through the door, a
+  new room is created on the far side (``door_in``), or the room beyond is
+  known (``door_out`` on the way back); then ``Explore_Room``, or
+  ``Explore_Hallway`` when back in the hallway.
+* ``Explore_Room``: the room scan of a room; a door off it not yet passed
+  (a room that opens only off this room) goes to ``Go_To_Room``, and so does
+  a room with nothing left to see, through its own door back out.
+* ``Check_Explored``: in the hallway, everything explored (every door passed,
+  every room explored, nested rooms included) goes to ``Parking``; a door of
+  the hallway still to pass goes to ``Go_To_Room``; otherwise what is left
+  cannot be reached from here (doors given up, frontiers no viewpoint sees):
+  the log says what, and the robot parks.
+* ``Parking``: back to the hallway through the door tree, to the start, then
+  reverse into the parking wall (:class:`pico_bt.skills.park.Park`); the
+  touch, "I am parked!", the map saved; then ``Object_Detection``.
+* ``Object_Detection``: the object search on the saved map
+  (:class:`pico_bt.skills.search.Search`): the rooms in the order the hint
+  and the driving distance give (:func:`fsm.search.search_order`, each pick
+  logged with its rule), a look all round in each, the object as what the
+  scan sees that the map does not explain; drive to it, stand still, "I
+  found the object!". A second program (started with a saved map as its
+  only memory) comes here straight from ``Initialize``.
+* ``Finished``: stand still (the object found, or every room searched
+  ``rounds`` times without it: the search always ends).
+
+The seed's ``Invert_coordinates`` (flipping a room's nodes when a door is
+passed the other way) is not needed: rooms, nodes and doors all live in one
+frame, the start frame, corrected by the EKF, so a door looks the same from
+either side.
+
+A safety net: when exploring has used ``explore_budget_s``, the machine
+parks with the map it has (a partial map beats none).
+
+Every condition is a named method of :class:`HospitalPlanner` reading the
+world models; each state's ``plan_<State>`` runs a skill that writes the
+drive request. Positions in the start frame [m].
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+from transitions import Machine
+
+from fsm.declare import make_machine
+from fsm.search import parse_hint, search_order
+from pico_bt.config import ControllerConfig
+from pico_bt.monitoring.objects import ObjectTracker
+from pico_bt.navigation.planner import Planner
+from pico_bt.skills import SkillContext, Status
+from pico_bt.skills.basic import LookAround
+from pico_bt.skills.door import PassDoor
+from pico_bt.skills.explore import Explore
+from pico_bt.skills.park import Park
+from pico_bt.skills.search import Search
+from pico_bt.worldmodel.core import WorldModel
+from pico_bt.worldmodel.drive import DriveRequest, DriveState
+from pico_bt.worldmodel.hospital import HALLWAY, Door, HospitalModel
+
+STATES: list[str] = ["Initialize", "Explore_Hallway", "Go_To_Room", "Explore_Room", "Check_Explored", "Parking",
+                     "Object_Detection", "Finished"]
+INITIAL = "Initialize"
+TRIGGER = "step"
+
+# Per source state the first transition whose conditions hold fires (declaration order).
+TRANSITIONS: list[dict] = [
+    {"trigger": TRIGGER, "source": "Initialize", "dest": "Object_Detection", "conditions": ["map_given"]},
+    {"trigger": TRIGGER, "source": "Initialize", "dest": "Explore_Hallway", "conditions": ["initialized"]},
+    {"trigger": TRIGGER, "source": "Explore_Hallway", "dest": "Parking", "conditions": ["exploring_too_long"]},
+    {"trigger": TRIGGER, "source": "Explore_Hallway", "dest": "Go_To_Room", "conditions": ["door_to_explore"]},
+    {"trigger": TRIGGER, "source": "Explore_Hallway", "dest": "Check_Explored", "conditions": ["room_done"]},
+    {"trigger": TRIGGER, "source": "Go_To_Room", "dest": "Explore_Room", "conditions": ["door_passed", "in_a_room"]},
+    {"trigger": TRIGGER, "source": "Go_To_Room", "dest": "Explore_Hallway", "conditions": ["door_passed"]},
+    {"trigger": TRIGGER, "source": "Go_To_Room", "dest": "Explore_Room", "conditions": ["door_failed", "in_a_room"]},
+    {"trigger": TRIGGER, "source": "Go_To_Room", "dest": "Explore_Hallway", "conditions": ["door_failed"]},
+    {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Parking", "conditions": ["exploring_too_long"]},
+    {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Go_To_Room", "conditions": ["door_to_explore"]},
+    {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Go_To_Room", "conditions": ["room_done"]},
+    {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Parking", "conditions": ["hospital_explored"]},
+    {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Go_To_Room", "conditions": ["door_to_explore"]},
+    {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Parking", "after": "note_left_unexplored"},
+    {"trigger": TRIGGER, "source": "Parking", "dest": "Object_Detection", "conditions": ["parked"]},
+    {"trigger": TRIGGER, "source": "Object_Detection", "dest": "Finished", "conditions": ["object_found"]},
+    {"trigger": TRIGGER, "source": "Object_Detection", "dest": "Finished", "conditions": ["search_ended"],
+     "after": "note_not_found"},
+]
+
+#: what the robot says when it has parked (the 2018 rules' phrase)
+PARKED_PHRASE = "I am parked!"
+
+
+class HospitalPlanner:
+    """The machine's model: conditions and per-state plans over the world models.
+
+    ``on_parked`` (optional) is called once, when the robot has parked: the
+    controller saves the map there. ``hint``: what the search is told (the
+    command line's, else the configuration's ``search.hint``).
+    """
+
+    state: str
+
+    def __init__(self, wm: WorldModel, hm: HospitalModel, planner: Planner, cfg: ControllerConfig,
+                 on_parked: Callable[[], None] | None = None, hint: str | dict | None = None) -> None:
+        self.wm, self.hm, self.cfg = wm, hm, cfg
+        self.hint = cfg.search.hint if hint is None else hint
+        self.ctx = SkillContext(wm, hm, planner, cfg)
+        self.on_parked = on_parked
+        self.skill = None                       # the skill the current state runs
+        self.skill_status = Status.RUNNING
+        self.door_id: int | None = None         # Go_To_Room: the door being passed
+        self.door_forward = True
+        self.route: list[tuple[int, int]] = []  # Parking: doors still to pass on the way to the hallway
+        self.explore_since_s: float | None = None
+        self.door_attempts: dict[int, int] = {}
+        self.log: list[tuple[float, str]] = []  # (sim time, what was decided and why)
+
+    # ----------------------------------------------------------------- conditions
+    def initialized(self) -> bool:
+        """The hallway exists, the parking pose is kept and the first look all round is done."""
+        return len(self.hm.rooms) > 0 and self.skill_status is Status.SUCCESS
+
+    def exploring_too_long(self) -> bool:
+        """Exploring has used ``explore_budget_s``: park with the map there is."""
+        return self.explore_since_s is not None and \
+            self.wm.now_s - self.explore_since_s >= self.cfg.hospital.explore_budget_s
+
+    def door_to_explore(self) -> bool:
+        """The current room has a door leading on that the robot has not been through, nor given up on."""
+        return self._next_door() is not None
+
+    def room_done(self) -> bool:
+        """The room scan of the current room has ended: no frontier left (explored), or nothing left to try."""
+        return self.skill_status is not Status.RUNNING
+
+    def door_passed(self) -> bool:
+        """Go_To_Room's door is passed."""
+        return self.skill_status is Status.SUCCESS
+
+    def door_failed(self) -> bool:
+        """Go_To_Room could not pass its door (no path to it, or it took too long)."""
+        return self.skill_status is Status.FAILURE
+
+    def in_a_room(self) -> bool:
+        """The robot is in a room, not the hallway."""
+        return self.hm.current_room != HALLWAY
+
+    def hospital_explored(self) -> bool:
+        """Every door has been through (or given up) and every room is explored."""
+        hm = self.hm
+        doors_done = all(d.door_in or self._given_up(d) for d in hm.doors)
+        return doors_done and all(r.explored for r in hm.rooms)
+
+    def map_given(self) -> bool:
+        """A second program: the saved map of a run that parked is all it knows; the search is what is left."""
+        return self.hm.parking.parked
+
+    def parked(self) -> bool:
+        return self.hm.parking.parked
+
+    def object_found(self) -> bool:
+        return self.hm.object_found
+
+    def search_ended(self) -> bool:
+        """The search has visited every room its rounds allow without finding the object."""
+        return self.skill_status is Status.FAILURE
+
+    # ----------------------------------------------------------------- helpers
+    def _given_up(self, d: Door) -> bool:
+        return self.door_attempts.get(d.ident, 0) >= self.cfg.hospital.door_attempts
+
+    def _next_door(self) -> Door | None:
+        """The nearest door of the current room not yet passed inwards and not given up."""
+        doors = [d for d in self.hm.unexplored_doors(self.hm.current_room) if not self._given_up(d)]
+        if not doors:
+            return None
+        here = self.wm.pose[:2]
+        return min(doors, key=lambda d: float(np.linalg.norm(d.midpoint - here)))
+
+    def note(self, text: str) -> None:
+        """Keep a line of the planning log (sim time, text)."""
+        self.log.append((round(self.wm.now_s, 2), text))
+
+    def _run(self) -> None:
+        """Step the current skill; STOP when there is none."""
+        if self.skill is None:
+            self.wm.drive = DriveRequest(DriveState.STOP)
+            return
+        if self.skill_status is Status.RUNNING:
+            self.skill_status = self.skill.step(self.ctx)
+        else:
+            self.wm.drive = DriveRequest(DriveState.STOP)
+        self.hm.skill = f"{self.skill.name}: {self.skill.why}"
+
+    def _start(self, skill) -> None:
+        self.skill, self.skill_status = skill, Status.RUNNING
+
+    # ----------------------------------------------------------------- state entry
+    def on_enter_Initialize(self) -> None:
+        hm = self.hm
+        if hm.parking.parked:                  # a second program: the map says where to park
+            self.note("started with a saved map: searching for the object")
+            self._start(None)
+            return
+        hm.parking.pose = self.wm.pose.copy()
+        if not hm.rooms:
+            hm.add_room(self.wm.pose[:2], None)
+        self._start(LookAround(self.cfg.hospital.look_turn_rad, self.cfg.hospital.look_rate_rad_s))
+        self.note("start pose kept as the parking pose; room 0 is the hallway; looking all round")
+
+    def on_exit_Initialize(self) -> None:
+        self.hm.room(HALLWAY).looked = True
+
+    def on_enter_Explore_Hallway(self) -> None:
+        if self.explore_since_s is None:
+            self.explore_since_s = self.wm.now_s
+        self.hm.task = "explore"
+        self._start(Explore())
+
+    def on_enter_Explore_Room(self) -> None:
+        self._start(Explore())
+
+    def on_enter_Go_To_Room(self) -> None:
+        d = self._next_door()
+        if d is not None:
+            self.door_id, self.door_forward = d.ident, True
+            self.note(f"to the unexplored door {d.ident} of {self.hm.room(self.hm.current_room).name}")
+        else:
+            room = self.hm.room(self.hm.current_room)
+            self.door_id, self.door_forward = room.parent_door, False
+            self.note(f"{room.name} done: back out through door {room.parent_door}")
+        self._start(PassDoor(self.door_id, self.door_forward))
+
+    def on_enter_Check_Explored(self) -> None:
+        self._start(None)
+
+    def on_enter_Parking(self) -> None:
+        self.hm.task = "park"
+        self.route = self.hm.route(self.hm.current_room, HALLWAY)
+        self.note(f"parking: {len(self.route)} door(s) back to the hallway")
+        self._start_next_hop()
+
+    def on_enter_Object_Detection(self) -> None:
+        hm = self.hm
+        hm.task = "search"
+        if hm.objects is None:
+            sc = self.cfg.search
+            hm.objects = ObjectTracker(sc.associate_m, sc.confirm_hits, sc.drop_misses, sc.view_range_m)
+        try:
+            kind, name = parse_hint(self.hint)
+            order = search_order(hm, self.hint, hm.current_room)
+        except ValueError as exc:
+            self.note(f"{exc}: searching without a hint")
+            kind, name, order = "none", None, search_order(hm, None, hm.current_room)
+        if kind == "room" and not any(hm.room(r).name == name for r, _ in order[:1]):
+            self.note(f"the hint names room {name!r}, which the map does not have")
+        for room, rule in order:
+            self.note(f"search {hm.room(room).name}: {rule}")
+        self._start(Search([r for r, _ in order], self.note))
+
+    def plan_Object_Detection(self) -> None:
+        self._run()
+        if self.skill_status is Status.SUCCESS:
+            self.hm.object_found = True
+
+    def note_not_found(self) -> None:
+        self.note(f"object not found after {self.cfg.search.rounds} round(s) of every room: search ended")
+
+    def on_enter_Finished(self) -> None:
+        self.hm.task = "done"
+        self._start(None)
+
+    def note_left_unexplored(self) -> None:
+        """Check_Explored parks although not everything is explored: say what is left."""
+        hm = self.hm
+        rooms = [r.name for r in hm.rooms if not r.explored]
+        doors = [d.ident for d in hm.doors if not d.door_in]
+        self.note(f"parking with unexplored rooms {rooms} and doors {doors} left (nothing reachable to try)")
+
+    def plan_Go_To_Room(self) -> None:
+        """Pass the door; the moment it is passed (or fails), book it: flags, the new room, the current room."""
+        before = self.skill_status
+        self._run()
+        if before is not Status.RUNNING:
+            return
+        if self.skill_status is Status.SUCCESS:
+            self._passed(self.door_id, self.door_forward)
+        elif self.skill_status is Status.FAILURE:
+            self.door_attempts[self.door_id] = self.door_attempts.get(self.door_id, 0) + 1
+            self.note(f"door {self.door_id} failed: {self.skill.why}")
+
+    def _passed(self, door_id: int, forward: bool) -> None:
+        hm = self.hm
+        d = hm.door(door_id)
+        if forward:
+            d.door_in = True
+            if d.room_to is None:
+                room = hm.add_room(d.exit(self.cfg.hospital.exit_offset_m), d.ident)
+                d.room_to = room.ident
+                self.note(f"through door {d.ident}: new room {room.name} ({room.depth} door(s) from the hallway)")
+            hm.current_room = d.room_to
+        else:
+            d.door_out = True
+            hm.current_room = d.room_from
+            self.note(f"back through door {d.ident} into {hm.room(d.room_from).name}")
+
+    # ----------------------------------------------------------------- per-tick plans
+    def plan(self) -> None:
+        """Fire the first transition whose conditions hold, then run this state's skill."""
+        self.step()
+        getattr(self, f"plan_{self.state}", self._run)()
+        self.wm.planning_state = self.state
+
+    def plan_Parking(self) -> None:
+        hm = self.hm
+        if hm.parking.parked:
+            self.wm.drive = DriveRequest(DriveState.STOP)
+            return
+        status = self.skill.step(self.ctx) if self.skill is not None else Status.FAILURE
+        self.hm.skill = f"{self.skill.name}: {self.skill.why}" if self.skill is not None else ""
+        if status is Status.RUNNING:
+            return
+        if isinstance(self.skill, PassDoor):
+            if status is Status.SUCCESS:
+                door, room = self.route.pop(0)
+                self._passed(door, forward=hm.door(door).room_to == room)
+            self._start_next_hop()
+            return
+        if status is Status.SUCCESS:
+            hm.parking.parked = True
+            hm.parking.parked_pose = self.wm.pose.copy()
+            self.wm.say.append(PARKED_PHRASE)
+            self.note("parked against the wall behind the start")
+            if self.on_parked is not None:
+                self.on_parked()
+        else:
+            self.note(f"parking failed ({self.skill.why}): trying again")
+            self._start_next_hop()
+
+    def _start_next_hop(self) -> None:
+        """Parking: the next door on the way to the hallway, or the parking manoeuvre itself."""
+        if self.route:
+            door, room = self.route[0]
+            self._start(PassDoor(door, forward=self.hm.door(door).room_to == room))
+        else:
+            self._start(Park())
+
+
+def build_machine(model: HospitalPlanner, graph: bool = False) -> Machine:
+    """The hospital planning machine on ``model``; ``graph=True``: a GraphMachine from the same data."""
+    return make_machine(model, STATES, TRANSITIONS, INITIAL, "hospital planning", graph)

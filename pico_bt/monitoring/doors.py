@@ -1,0 +1,89 @@
+"""Door monitoring: confirmed openings become doors of the room the robot is in.
+
+The world model tracks every gap in the walls as an opening with hysteresis
+(:func:`pico_bt.worldmodel.openings.track_gaps`: confirmed after several
+consistent sightings). Each tick, every confirmed opening of door width
+(``door_min_width_m`` .. ``door_max_width_m``) is
+
+* the same door as one already known when its midpoint lies within
+  ``door_associate_m`` of that door's and the two lines are parallel (seen
+  again, perhaps from the other side): the door's posts move towards the
+  opening's, ``x <- (1 - w) x + w x_new`` (``w = door_smoothing``, posts
+  paired by distance), and it counts a sighting;
+* otherwise a new door of the current room, if the point ``door_side_probe_m``
+  before it on the robot's side lies in the current room's region (an opening
+  seen through another door belongs to that other room, and waits until the
+  robot is there). Its normal points away from the robot, into the opening.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pico_bt.hospital_config import HospitalConfig
+from pico_bt.mapping.grid import OccupancyGrid
+from pico_bt.monitoring.rooms import Region
+from pico_bt.worldmodel.hospital import Door, HospitalModel
+from pico_bt.worldmodel.openings import ExitCandidate
+
+#: two door lines are the same door when their directions are within this angle [rad]
+_PARALLEL_RAD = math.radians(30.0)
+
+
+def find_door(doors: list[Door], c: ExitCandidate, cfg: HospitalConfig) -> Door | None:
+    """The known door that opening ``c`` is (its tracked opening, or the nearest parallel one close by)."""
+    for d in doors:
+        if d.opening == c.ident:
+            return d
+    best, best_d = None, cfg.door_associate_m
+    u = (c.b - c.a) / max(c.width, 1e-9)
+    for d in doors:
+        du = (d.b - d.a) / max(d.width, 1e-9)
+        dist = float(np.linalg.norm(d.midpoint - c.midpoint))
+        if dist <= best_d and abs(float(np.dot(u, du))) >= math.cos(_PARALLEL_RAD):
+            best, best_d = d, dist
+    return best
+
+
+def blend_posts(d: Door, c: ExitCandidate, w: float) -> None:
+    """Move door ``d``'s posts towards opening ``c``'s (paired by distance) with weight ``w``."""
+    ca, cb = c.a, c.b
+    if np.linalg.norm(d.a - cb) + np.linalg.norm(d.b - ca) < np.linalg.norm(d.a - ca) + np.linalg.norm(d.b - cb):
+        ca, cb = cb, ca
+    d.a = (1 - w) * d.a + w * ca
+    d.b = (1 - w) * d.b + w * cb
+    # the normal keeps its side (from room_from), re-squared to the new door line
+    t = (d.b - d.a) / max(d.width, 1e-9)
+    n = np.array([-t[1], t[0]])
+    d.normal = n if float(np.dot(n, d.normal)) >= 0.0 else -n
+
+
+def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Region | None, grid: OccupancyGrid,
+                 cfg: HospitalConfig, seen: dict[int, int]) -> list[Door]:
+    """Doors after this tick's openings (see the module docstring); the doors created this tick.
+
+    ``seen`` maps an opening's ident to its sightings when last looked at, so
+    that a sighting counts once (the caller keeps it between ticks).
+    """
+    created = []
+    for c in openings:
+        if not c.confirmed or c.rejected or not cfg.door_min_width_m <= c.width <= cfg.door_max_width_m:
+            continue
+        new_sightings = c.hits - seen.get(c.ident, 0)
+        seen[c.ident] = c.hits
+        d = find_door(hm.doors, c, cfg)
+        if d is not None:
+            if new_sightings > 0:
+                d.opening = c.ident
+                blend_posts(d, c, cfg.door_smoothing)
+                d.sightings += new_sightings
+            continue
+        if region is None:
+            continue
+        probe = c.midpoint - cfg.door_side_probe_m * c.inward
+        if not region.contains(grid, probe[None])[0]:
+            continue
+        created.append(hm.add_door(c.a, c.b, c.inward, hm.current_room, c.ident))
+        created[-1].sightings = c.hits
+    return created

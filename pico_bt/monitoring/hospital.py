@@ -1,0 +1,85 @@
+"""The hospital's monitoring step, once per tick after perception: map, nodes, doors, rooms.
+
+On every good scan (placed with the pose it was taken from, the EKF's):
+
+1. mapping: the occupancy grid and (until the map is saved) the wall map take the scan
+   (:class:`pico_bt.mapping.grid.OccupancyGrid`, :class:`pico_bt.mapping.walls.WallMap`);
+2. the current room's region and frontiers (:mod:`pico_bt.monitoring.rooms`),
+   and in the hallway its end point (the seed's: its free point farthest
+   from the start);
+3. the scan's corner nodes inside that region join the room's nodes;
+4. confirmed openings become doors (:mod:`pico_bt.monitoring.doors`);
+5. the room's explored flag;
+6. once the map is saved and the search is on: object sightings against it
+   (:mod:`pico_bt.monitoring.objects`).
+
+The planning machine reads the result from the :class:`~pico_bt.worldmodel.hospital.HospitalModel`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from pico_bt.frames import robot_to_odom
+from pico_bt.hospital_config import HospitalConfig, SearchConfig
+from pico_bt.mapping.config import MappingConfig
+from pico_bt.monitoring.doors import update_doors
+from pico_bt.monitoring.objects import ObjectConfigView, object_sightings
+from pico_bt.monitoring.rooms import (Region, drop_given_up, farthest_cell, frontiers, room_explored, room_region,
+                                     update_nodes)
+from pico_bt.worldmodel.core import WorldModel
+from pico_bt.worldmodel.hospital import HALLWAY, HospitalModel
+
+
+class HospitalMonitor:
+    """Turns the world model's scans and openings into the hospital model's map, rooms and doors."""
+
+    def __init__(self, hm: HospitalModel, cfg: HospitalConfig, mapping: MappingConfig, search: SearchConfig,
+                 fov_half_rad: float) -> None:
+        self.hm = hm
+        self.cfg = cfg
+        self.mapping = mapping
+        self.object_view = ObjectConfigView(search.tolerance_m, search.gap_m, search.min_points, search.min_size_m,
+                                            search.max_size_m, search.door_clearance_m)
+        self.fov_half_rad = fov_half_rad
+        self.region: Region | None = None      # the current room's, at the last good scan
+        self.frozen = False                     # once the map is saved: walls, nodes and doors stay as saved
+                                                # (the object must not join them); the grid goes on, for driving
+        self._last_scan = 0
+        self._opening_hits: dict[int, int] = {}
+
+    def update(self, wm: WorldModel) -> None:
+        """One tick: does nothing until a new good scan arrived."""
+        if wm.features is None or wm.scans == self._last_scan:
+            return
+        self._last_scan = wm.scans
+        hm, f, pose = self.hm, wm.features, wm.scan_pose
+        seg = f.segments
+        good = seg.rms <= self.mapping.wall_max_rms_m
+        hm.grid.update(pose, f.points, seg.as_rows()[good])
+        if not self.frozen:
+            hm.walls.add_scan(robot_to_odom(seg.p0[good], pose), robot_to_odom(seg.p1[good], pose))
+        if not hm.rooms:                       # before Initialize: a map, no rooms yet
+            return
+        room = hm.room(hm.current_room)
+        # the room the planning is in, from its own seed: while the robot crosses a door it may already
+        # stand in the next room, whose doors must not become this room's
+        self.region = room_region(hm.grid, room.seed, hm.barriers(self.cfg.door_barrier_extend_m))
+        if self.region is not None:
+            xy, sizes = frontiers(hm.grid, self.region, self.cfg.frontier_min_cells)
+            xy, sizes = drop_given_up(xy, sizes, room.given_up, self.cfg.frontier_blacklist_m)
+            room.frontiers, room.frontier_sizes = list(xy), list(sizes)
+            room.region_cells = int(self.region.mask.sum())
+            if room.ident == HALLWAY:
+                hm.hallway_end = farthest_cell(hm.grid, self.region, hm.parking.pose[:2])
+            nodes = f.nodes
+            if not self.frozen and len(nodes):
+                nxy = robot_to_odom(nodes.xy, pose)
+                inside = self.region.contains(hm.grid, nxy, grow_cells=3)
+                room.nodes = update_nodes(room.nodes, nxy[inside], np.asarray(nodes.kind)[inside], self.mapping)
+        if not self.frozen:
+            update_doors(hm, wm.candidates, self.region, hm.grid, self.cfg, self._opening_hits)
+        if self.region is not None:
+            room.explored = room.explored or room_explored(room)
+        if hm.reference is not None and hm.objects is not None:
+            pts = robot_to_odom(f.points.xy[f.points.valid], pose)
+            hm.objects.update(object_sightings(pts, hm.reference, self.object_view), pose, self.fov_half_rad)

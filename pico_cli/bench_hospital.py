@@ -1,0 +1,190 @@
+"""``pico bench hospital``: the whole hospital mission on generated hospitals (and the built-in one).
+
+Per world, two runs:
+
+1. the mission in one go: explore, map, park ("I am parked!", the map
+   saved), then find the object;
+2. a second program: the map the first run saved as its only memory,
+   starting at its parked pose (``pico run hospital --map ... --start-parked``),
+   finding the object alone.
+
+Printed: explored every room and parked, bumps, stalls, timeouts, the time
+to parked (median, worst), the map's precision and recall (medians), object
+found and the time to it, the whole mission, the second program, and the
+controller's tick time (pooled over the first runs). Sensor noise and
+odometry drift are on, as by default.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pico_cli.bench import _progress
+
+#: the seed number standing for the built-in hospital in job lists and tables
+BUILTIN = -1
+
+
+@dataclass
+class HospitalJob:
+    seed: int                 # generated world's seed, or BUILTIN
+    config: str | None
+    out: str | None
+    second: bool = True
+
+
+def _spoken_at(report: dict, phrase: str) -> float | None:
+    for t, text in report.get("spoken_at", []):
+        if text == phrase:
+            return float(t)
+    return None
+
+
+def run_hospital_job(job: HospitalJob) -> dict:
+    """Both runs of one world; a compact record of what they achieved."""
+    from pico_cli.configs import load_configs
+    from pico_cli.run import RunRequest, run_task
+    from sim.generate import generate_hospital
+
+    configs = load_configs(job.config)
+    world = None if job.seed == BUILTIN else generate_hospital(job.seed)
+    root = Path(job.out) if job.out else Path(tempfile.mkdtemp(prefix="pico-bench-"))
+    name = "builtin" if job.seed == BUILTIN else f"seed{job.seed:04d}"
+    try:
+        first = run_task(RunRequest(task="hospital", configs=configs, world=world, seed=max(job.seed, 0),
+                                    out_dir=root / name / "mission", pictures=job.out is not None), keep_ticks=True)
+        rec = {"seed": job.seed, "world": first["world"], "outcome": first["outcome"], "bumps": first["bumps"],
+               "explored": first["explored"], "parked": first["parked"], "object_found": first["object_found"],
+               "mission": first["outcome"] == "finished", "sim_time_s": first["sim_time_s"],
+               "parked_s": _spoken_at(first, "I am parked!"), "found_s": _spoken_at(first, "I found the object!"),
+               "map_precision": first.get("map_precision"), "map_recall": first.get("map_recall"),
+               "rooms": len(first.get("rooms_visited", [])), "_tick_ms": first.pop("_tick_ms", [])}
+        map_file = root / name / "mission" / "HospitalRoom.json"
+        rec["second"] = None
+        if job.second and map_file.exists():
+            second = run_task(RunRequest(task="hospital", configs=configs, world=world, seed=max(job.seed, 0),
+                                         out_dir=root / name / "second", pictures=job.out is not None,
+                                         map_file=map_file, start_parked=True))
+            rec["second"] = {"outcome": second["outcome"], "bumps": second["bumps"],
+                             "found": second["object_found"], "found_s": _spoken_at(second, "I found the object!")}
+        return rec
+    finally:
+        if not job.out:
+            shutil.rmtree(root, ignore_errors=True)
+
+
+def _median(values: list) -> float | None:
+    v = [x for x in values if x is not None]
+    return round(float(np.median(v)), 3) if v else None
+
+
+def summarise(records: list[dict]) -> dict:
+    """Counts, medians and pooled tick percentiles over the records of :func:`run_hospital_job`."""
+    ticks = np.concatenate([np.asarray(r.pop("_tick_ms", []), float) for r in records]) if records else np.zeros(0)
+    seconds = [r["second"] for r in records if r["second"] is not None]
+    explored_parked = [r for r in records if r["explored"] and r["parked"]]
+    parked = [r["parked_s"] for r in records if r["parked_s"] is not None]
+    return {
+        "worlds": len(records),
+        "explored_and_parked": len(explored_parked),
+        "explored": sum(r["explored"] for r in records),
+        "parked": sum(r["parked"] for r in records),
+        "bumped_runs": sum(r["bumps"] > 0 for r in records),
+        "stalled": sum(r["outcome"] == "stalled" for r in records),
+        "timeout": sum(r["outcome"] == "timeout" for r in records),
+        "error": sum(r["outcome"] == "error" for r in records),
+        "median_parked_s": _median(parked),
+        "worst_parked_s": round(max(parked), 1) if parked else None,
+        "median_map_precision": _median([r["map_precision"] for r in records]),
+        "median_map_recall": _median([r["map_recall"] for r in records]),
+        "object_found": sum(r["object_found"] for r in records),
+        "median_found_s": _median([r["found_s"] for r in records]),
+        "mission_no_bumps": sum(r["mission"] and r["bumps"] == 0 for r in records),
+        "median_mission_s": _median([r["sim_time_s"] for r in records if r["mission"]]),
+        "second_runs": len(seconds),
+        "second_found": sum(s["found"] for s in seconds),
+        "second_bumped": sum(s["bumps"] > 0 for s in seconds),
+        "median_second_found_s": _median([s["found_s"] for s in seconds]),
+        "tick_p50_ms": round(float(np.percentile(ticks, 50)), 2) if len(ticks) else None,
+        "tick_p99_ms": round(float(np.percentile(ticks, 99)), 2) if len(ticks) else None,
+        "not_explored_parked": [r["seed"] for r in records if not (r["explored"] and r["parked"])],
+        "mission_failed": [r["seed"] for r in records if not (r["mission"] and r["bumps"] == 0)],
+        "second_failed": [r["seed"] for r in records if r["second"] is not None and not r["second"]["found"]],
+    }
+
+
+def _seeds_text(seeds: list[int]) -> str:
+    shown = ["built-in" if s == BUILTIN else str(s) for s in seeds[:15]]
+    return ", ".join(shown) + (f", ... ({len(seeds)} in all)" if len(seeds) > 15 else "")
+
+
+def print_summary(s: dict, label: str, stream=None) -> None:
+    stream = stream if stream is not None else sys.stdout
+    n = s["worlds"]
+    print(f"hospital, {label}: {n} worlds", file=stream)
+    rows = [
+        ("explored every room and parked", f"{s['explored_and_parked']}/{n}"),
+        ("runs with a bump", s["bumped_runs"]), ("stalled", s["stalled"]), ("timeout", s["timeout"]),
+        ("controller errors", s["error"]),
+        ("time to parked, median / worst [s]", f"{s['median_parked_s']} / {s['worst_parked_s']}"),
+        ("map precision / recall, median", f"{s['median_map_precision']} / {s['median_map_recall']}"),
+        ("object found (same run)", f"{s['object_found']}/{n}"),
+        ("time to found, median [s]", s["median_found_s"]),
+        ("whole mission, no bump", f"{s['mission_no_bumps']}/{n}"),
+        ("whole mission time, median [s]", s["median_mission_s"]),
+        ("second program (--map, parked start): found", f"{s['second_found']}/{s['second_runs']}"),
+        ("second program: time to found, median [s]", s["median_second_found_s"]),
+        ("tick p50 / p99 [ms]", f"{s['tick_p50_ms']} / {s['tick_p99_ms']}"),
+    ]
+    width = max(len(k) for k, _ in rows)
+    for k, v in rows:
+        print(f"  {k:{width}s}  {v}", file=stream)
+    for key, what in (("not_explored_parked", "not explored and parked"), ("mission_failed", "mission not done"),
+                      ("second_failed", "second program did not find it")):
+        if s[key]:
+            print(f"  {what}: {_seeds_text(s[key])}", file=stream)
+
+
+def bench_hospital(seeds: range, jobs: int, config: str | None, out: Path | None, builtin: bool = True,
+                   second: bool = True) -> dict:
+    """Run every world in ``jobs`` processes; the summary."""
+    if config is not None:
+        from pico_cli.configs import load_configs
+        load_configs(config)
+    ids = ([BUILTIN] if builtin else []) + list(seeds)
+    work = [HospitalJob(s, config, str(out) if out else None, second) for s in ids]
+    jobs = jobs or os.cpu_count() or 1
+    records = []
+    t0 = time.perf_counter()
+    _progress(0, len(work), t0)
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures = [pool.submit(run_hospital_job, j) for j in work]
+        for i, fut in enumerate(as_completed(futures), 1):
+            records.append(fut.result())
+            _progress(i, len(work), t0)
+    records.sort(key=lambda r: r["seed"])
+    summary = summarise(records)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "summary.json").write_text(json.dumps(
+            {"seeds": [seeds.start, seeds.stop], "builtin": builtin, "jobs": jobs,
+             "wall_time_s": round(time.perf_counter() - t0, 1), "summary": summary, "worlds": records},
+            indent=2) + "\n")
+    return summary
+
+
+def main(args) -> int:
+    t0 = time.perf_counter()
+    s = bench_hospital(args.seeds, args.jobs, args.config, args.out)
+    print_summary(s, f"generated seeds {args.seeds.start}:{args.seeds.stop} and the built-in world")
+    print(f"{s['worlds']} worlds in {time.perf_counter() - t0:.0f} s wall time")
+    return 0

@@ -1,0 +1,93 @@
+"""Small hospitals for tests, and a harness that feeds a controller's world models with real scans of them.
+
+Worlds are built with the simulator's own builder (``sim.generate.build_hospital``,
+axis-parallel, unwarped) so they are legal hospitals in the world frame;
+the harness drives the controller's parts (world model, monitoring) with
+the PICO laser's scans of them (``scenes.laser_from``), in the start frame.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pico_bt.config import ControllerConfig
+from pico_bt.estimation import CornerLocaliser
+from pico_bt.monitoring.hospital import HospitalMonitor
+from pico_bt.perception.pipeline import extract_features
+from pico_bt.worldmodel.core import WorldModel
+from scenes import laser_from
+from sim.generate import DoorSpec, RectRoom, build_hospital
+from sim.world import Pose, World
+from trees.hospital import new_hospital_model, two_post_gaps
+
+
+def tiny_hospital(object_xy: tuple[float, float] = (3.0, -2.0)) -> World:
+    """A 5 x 1.4 m hallway (parking wall at x = 0), one 3 x 3 m room below it through a 0.8 m door."""
+    hallway = RectRoom("hallway", 0.0, 0.0, 5.0, 1.4)
+    room = RectRoom("room 1", 1.5, -3.0, 4.5, 0.0)
+    door = DoorSpec(("hallway", "room 1"), False, 0.0, 2.6, 3.4)
+    x, y = object_xy
+    obj = np.array([[x - 0.15, y - 0.15], [x + 0.15, y - 0.15], [x + 0.15, y + 0.15], [x - 0.15, y + 0.15]])
+    return build_hospital([hallway, room], [door], Pose(0.5, 0.7, 0.0), np.array([[0.0, 0.0], [0.0, 1.4]]), obj,
+                          name="tiny-hospital")
+
+
+def nested_hospital() -> World:
+    """A hallway, room 1 below it, room 2 only through room 1 (2 doors deep), room 3 above the hallway."""
+    hallway = RectRoom("hallway", 0.0, 0.0, 8.0, 1.4)
+    r1 = RectRoom("room 1", 1.0, -3.0, 4.0, 0.0)
+    r2 = RectRoom("room 2", 4.0, -3.0, 7.0, 0.0)
+    r3 = RectRoom("room 3", 2.0, 1.4, 5.0, 4.4)
+    doors = [DoorSpec(("hallway", "room 1"), False, 0.0, 2.0, 2.9),
+             DoorSpec(("room 1", "room 2"), True, 4.0, -2.0, -1.1),
+             DoorSpec(("hallway", "room 3"), False, 1.4, 3.0, 3.9)]
+    obj = np.array([[5.4, -2.4], [5.7, -2.4], [5.7, -2.1], [5.4, -2.1]])
+    return build_hospital([hallway, r1, r2, r3], doors, Pose(0.5, 0.7, 0.0), np.array([[0.0, 0.0], [0.0, 1.4]]),
+                          obj, name="nested-hospital")
+
+
+class Harness:
+    """A world model, a hospital model and its monitoring, fed with scans of ``world`` taken at world poses.
+
+    Odometry is exact (the truth in the start frame); ``localise`` turns the EKF on.
+    """
+
+    def __init__(self, world: World, config: ControllerConfig | None = None, localise: bool = False,
+                 rng: np.random.Generator | None = None) -> None:
+        self.world = world
+        self.cfg = config or ControllerConfig()
+        loc = CornerLocaliser(self.cfg.estimation) if localise else None
+        self.wm = WorldModel(cfg=self.cfg.worldmodel, watchdog=self.cfg.watchdog, localiser=loc)
+        self.wm.gap_filter = two_post_gaps
+        self.hm = new_hospital_model(self.cfg)
+        self.hm.add_room(np.zeros(2), None)
+        self.monitor = HospitalMonitor(self.hm, self.cfg.hospital, self.cfg.mapping, self.cfg.search,
+                                       self.cfg.safety.fov_half_rad)
+        self.rng = rng
+        self.t = 0.0
+        s = world.start
+        self.start = (s.x, s.y, s.a)
+
+    def to_start(self, pose: tuple[float, float, float]) -> tuple[float, float, float]:
+        """A world pose in the start frame."""
+        x0, y0, a0 = self.start
+        c, s = math.cos(a0), math.sin(a0)
+        dx, dy = pose[0] - x0, pose[1] - y0
+        return c * dx + s * dy, -s * dx + c * dy, pose[2] - a0
+
+    def see(self, pose: tuple[float, float, float], segments: np.ndarray | None = None) -> None:
+        """One tick at world ``pose``: odometry, the scan of the walls (or ``segments``), the monitoring."""
+        self.t += 0.05
+        wm = self.wm
+        wm.begin_tick(self.t)
+        wm.update_odometry(*self.to_start(pose))
+        walls = self.world.segments if segments is None else segments
+        wm.update_scan(extract_features(laser_from(walls, pose, self.rng), self.cfg.perception), 1000)
+        self.monitor.update(wm)
+
+    def turn(self, xy: tuple[float, float], a0: float = 0.0, turn_rad: float = 2 * math.pi, steps: int = 60,
+             segments: np.ndarray | None = None) -> None:
+        """Look all round from world point ``xy``, in ``steps`` scans."""
+        for a in np.linspace(a0, a0 + turn_rad, steps):
+            self.see((xy[0], xy[1], float(a)), segments)

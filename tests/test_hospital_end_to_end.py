@@ -1,0 +1,53 @@
+"""The whole hospital mission in the simulator, on the smallest hospital: explore, map, park, find the object;
+then a second program that has only the saved map."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from hospital_scenes import tiny_hospital
+from pico_cli.configs import load_configs
+from pico_cli.run import RunRequest, run_task
+from sim.mapscore import score_map
+from sim.world import load_world
+
+
+@pytest.fixture(scope="module")
+def mission(tmp_path_factory):
+    out = tmp_path_factory.mktemp("mission")
+    report = run_task(RunRequest(task="hospital", configs=load_configs(None), world=tiny_hospital(), seed=4,
+                                 out_dir=out))
+    return out, report
+
+
+def test_the_mission_explores_parks_and_finds_the_object_without_touching_a_wall(mission):
+    _out, r = mission
+    assert r["outcome"] == "finished" and r["success"]
+    assert r["bumps"] == 0
+    assert r["explored"] and r["rooms_visited"] == ["hallway", "room 1"]
+    assert r["parked"] and r["object_found"]
+    said = [text for _t, text in r["spoken_at"]]
+    assert said == ["I am parked!", "I found the object!"]
+    assert r["map_file"] == "HospitalRoom.json"
+    assert r["map_precision"] >= 0.9 and r["map_recall"] >= 0.8
+
+
+def test_the_saved_map_loads_as_a_world_and_scores_as_the_report_says(mission):
+    out, r = mission
+    saved = load_world(out / "HospitalRoom.json")
+    world = tiny_hospital()
+    precision, recall = score_map(saved.segments[:saved.n_walls], world, world.start)
+    assert precision == pytest.approx(r["map_precision"], abs=1e-3)
+    assert recall == pytest.approx(r["map_recall"], abs=1e-3)
+    assert (out / "map.png").stat().st_size > 0
+    assert json.loads((out / "report.json").read_text())["parked"] is True
+
+
+def test_a_second_program_with_only_the_saved_map_finds_the_object_from_the_parked_pose(mission, tmp_path):
+    out, _r = mission
+    r = run_task(RunRequest(task="hospital", configs=load_configs(None), world=tiny_hospital(), seed=5,
+                            out_dir=tmp_path, map_file=out / "HospitalRoom.json", start_parked=True))
+    assert r["second_program"] and r["outcome"] == "finished"
+    assert r["object_found"] and r["bumps"] == 0
+    assert [text for _t, text in r["spoken_at"]] == ["I found the object!"]

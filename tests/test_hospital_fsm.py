@@ -1,0 +1,183 @@
+"""The hospital planning machine, state by state: real scans of small hospitals in, transitions and drive
+requests out.
+
+A kinematic stand-in for the base follows each drive request (rotate, or step
+towards the target at 0.4 m/s), so a scenario plays out in a few hundred
+ticks without the simulator; the tree, the guard and the contact check are
+not in the loop here (tests/test_hospital_end_to_end.py has them).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fsm.hospital import PARKED_PHRASE, HospitalPlanner, build_machine
+from hospital_scenes import Harness, nested_hospital, tiny_hospital
+from pico_bt.config import ControllerConfig
+from pico_bt.io import Command
+from pico_bt.navigation.planner import Planner
+from pico_bt.worldmodel.drive import DriveState
+from pico_bt.worldmodel.hospital import HALLWAY
+
+DT = 0.05
+
+
+class Scenario:
+    """A planner over a harness, and a kinematic robot that does what the drive requests say."""
+
+    def __init__(self, world, config: ControllerConfig | None = None, pose=None) -> None:
+        self.h = Harness(world, config)
+        self.h.hm.rooms.clear()                             # the machine's Initialize creates the hallway
+        s = world.start
+        self.pose = np.array(pose if pose is not None else (s.x, s.y, s.a), float)
+        self.parked_calls = 0
+        self.p = HospitalPlanner(self.h.wm, self.h.hm, Planner(self.h.hm.grid, self.h.cfg.navigation), self.h.cfg,
+                                 on_parked=self._on_parked)
+        build_machine(self.p)
+        self.h.see(tuple(self.pose))
+        self.p.on_enter_Initialize()
+        self.said: list[str] = []
+        self.blocked_behind: float | None = None          # a wall behind the start: the touch (x in the world)
+
+    def _on_parked(self) -> None:
+        self.parked_calls += 1
+
+    def move(self) -> None:
+        req = self.h.wm.drive
+        v = min(req.max_speed_m_s or 0.4, 0.4)
+        # what the base was told (the controller keeps it as the previous command)
+        self.h.wm.previous_command = Command(
+            vx=-v if req.state is DriveState.PARK else (v if req.state is DriveState.DRIVE else 0.0),
+            va=req.rotate_rad_s if req.state is DriveState.ROTATE else 0.0)
+        x, y, a = self.pose
+        if req.state is DriveState.ROTATE:
+            a += float(np.clip(req.rotate_rad_s, -1.2, 1.2)) * DT
+        elif req.state in (DriveState.DRIVE, DriveState.PARK) and req.target is not None:
+            d = np.asarray(req.target, float) - self.h.to_start((x, y, a))[:2]
+            # the target is in the start frame: move in it, then back to the world
+            sx, sy, sa = self.h.to_start((x, y, a))
+            dist = float(np.linalg.norm(d))
+            v = min(req.max_speed_m_s or 0.4, 0.4)
+            step = min(v * DT, dist)
+            if dist > 1e-9:
+                sx, sy = sx + d[0] / dist * step, sy + d[1] / dist * step
+                if req.state is DriveState.DRIVE:
+                    sa = sa + float(np.clip(math.atan2(d[1], d[0]) - sa, -0.06, 0.06))
+            x0, y0, a0 = self.h.start
+            c, s = math.cos(a0), math.sin(a0)
+            x, y, a = x0 + c * sx - s * sy, y0 + s * sx + c * sy, sa + a0
+            if self.blocked_behind is not None and x < self.blocked_behind:
+                x = self.blocked_behind                  # touching the parking wall: no further
+        self.pose = np.array([x, y, a])
+
+    def run(self, until, ticks: int = 2000) -> int:
+        """Plan and move until ``until()`` holds; the ticks it took (fails the test after ``ticks``)."""
+        for k in range(ticks):
+            self.p.plan()
+            self.said += self.h.wm.say
+            self.h.wm.say = []
+            if until():
+                return k
+            self.move()
+            self.h.see(tuple(self.pose))
+        raise AssertionError(f"not reached in {ticks} ticks: state {self.p.state}, {self.h.hm.skill}")
+
+    @property
+    def state(self) -> str:
+        return self.p.state
+
+
+def test_initialize_keeps_the_start_as_the_parking_pose_and_looks_all_round_before_exploring():
+    sc = Scenario(tiny_hospital())
+    sc.p.plan()
+    assert sc.state == "Initialize" and sc.h.wm.drive.state is DriveState.ROTATE
+    assert len(sc.h.hm.rooms) == 1 and sc.h.hm.rooms[0].name == "hallway"
+    assert np.allclose(sc.h.hm.parking.pose, [0.0, 0.0, 0.0], atol=1e-6)
+    sc.run(lambda: sc.state != "Initialize", ticks=200)
+    turned = sc.h.wm.heading_unwrapped
+    assert turned >= sc.h.cfg.hospital.look_turn_rad - 0.1
+    assert sc.state in ("Explore_Hallway", "Go_To_Room")   # a door found while looking goes straight to it
+
+
+def test_a_door_of_the_hallway_sends_the_robot_through_it_into_a_new_room_one_door_deep():
+    sc = Scenario(tiny_hospital())
+    sc.run(lambda: sc.state == "Go_To_Room", ticks=400)
+    door = sc.h.hm.door(sc.p.door_id)
+    assert sc.p.door_forward and door.room_from == HALLWAY
+    # the drive goes to the door's entry point first
+    sc.run(lambda: sc.state != "Go_To_Room")
+    assert sc.state == "Explore_Room"
+    room = sc.h.hm.room(sc.h.hm.current_room)
+    assert room.name == "room 1" and room.depth == 1 and room.parent_door == door.ident
+    assert door.door_in and door.room_to == room.ident
+    # the robot stands past the door, on the room's side
+    assert door.side(sc.h.wm.pose[:2]) > 0.3
+
+
+def test_a_room_with_nothing_left_to_see_is_left_through_its_own_door_back_into_the_hallway():
+    sc = Scenario(tiny_hospital())
+    sc.run(lambda: sc.state == "Explore_Room", ticks=800)
+    sc.run(lambda: sc.state == "Go_To_Room", ticks=600)
+    assert not sc.p.door_forward and sc.h.hm.room(sc.h.hm.current_room).explored
+    sc.run(lambda: sc.state != "Go_To_Room")
+    assert sc.state == "Explore_Hallway" and sc.h.hm.current_room == HALLWAY
+    assert sc.h.hm.doors[0].door_out
+
+
+def test_a_room_that_opens_only_off_another_room_is_explored_from_it_two_doors_deep():
+    sc = Scenario(nested_hospital())
+    seen = []
+    for _ in range(12):
+        sc.run(lambda: sc.state == "Explore_Room", ticks=1500)
+        seen.append((sc.h.hm.room(sc.h.hm.current_room).name, sc.h.hm.room(sc.h.hm.current_room).depth))
+        if any(depth == 2 for _name, depth in seen):
+            break
+        sc.run(lambda: sc.state != "Explore_Room", ticks=1500)
+    assert (max(d for _n, d in seen)) == 2
+    deep = sc.h.hm.room(sc.h.hm.current_room)
+    parent = sc.h.hm.door(deep.parent_door)
+    assert parent.room_from != HALLWAY and sc.h.hm.room(parent.room_from).depth == 1
+
+
+@pytest.fixture(scope="module")
+def explored_tiny():
+    sc = Scenario(tiny_hospital())
+    sc.run(lambda: sc.state == "Check_Explored", ticks=2500)
+    return sc
+
+
+def test_check_explored_parks_once_every_door_is_passed_and_every_room_explored(explored_tiny):
+    sc = explored_tiny
+    assert sc.p.hospital_explored()
+    sc.p.plan()
+    assert sc.state == "Parking"
+
+
+def test_parking_reverses_blind_only_as_far_as_the_map_says_the_wall_is_then_says_parked_on_the_touch(explored_tiny):
+    sc = explored_tiny
+    sc.blocked_behind = 0.2                                # the parking wall at x = 0, footprint 0.2 m
+    sc.run(lambda: sc.h.wm.drive.state is DriveState.PARK, ticks=1500)
+    req = sc.h.wm.drive
+    wall = sc.h.hm.parking.wall_distance_m
+    assert wall == pytest.approx(0.5, abs=0.06)             # the start is 0.5 m from the parking wall
+    assert req.max_speed_m_s <= 0.25                         # a slow touch
+    # blind travel allowed from here: to the mapped wall and parking_extra_m past it, no more
+    to_wall = float(sc.h.wm.pose[0]) + wall
+    allowed = req.blind_allowance_m - sc.h.wm.blind_travel_m
+    assert to_wall < allowed <= to_wall + sc.h.cfg.hospital.parking_extra_m + 0.06
+    sc.run(lambda: PARKED_PHRASE in sc.said, ticks=600)
+    assert sc.h.hm.parking.parked and sc.parked_calls == 1
+    assert sc.pose[0] == pytest.approx(0.2, abs=1e-6)        # against the wall
+    sc.p.plan()
+    assert sc.state == "Object_Detection"
+
+
+def test_exploring_longer_than_the_budget_parks_with_the_map_there_is():
+    cfg = ControllerConfig()
+    cfg.hospital.explore_budget_s = 3.0
+    sc = Scenario(nested_hospital(), config=cfg)
+    sc.run(lambda: sc.state == "Parking", ticks=1500)
+    assert not sc.h.hm.all_explored()
+    assert any("parking" in text for _t, text in sc.p.log)
