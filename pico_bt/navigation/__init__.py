@@ -1,0 +1,1 @@
+"""Path planning on the robot's own map (:mod:`pico_bt.navigation.planner`)."""
