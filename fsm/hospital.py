@@ -23,12 +23,16 @@ States (the seed's, by name):
   a room with nothing left to see, through its own door back out.
 * ``Check_Explored``: in the hallway, everything explored (every door passed,
   every room explored, nested rooms included) goes to ``Parking``; a door of
-  the hallway still to pass goes to ``Go_To_Room``; otherwise what is left
+  the hallway still to pass goes to ``Go_To_Room``; a door no way to was
+  found a moment ago is waited for (the map grows); otherwise what is left
   cannot be reached from here (doors given up, frontiers no viewpoint sees):
   the log says what, and the robot parks.
-* ``Parking``: back to the hallway through the door tree, to the start, then
-  reverse into the parking wall (:class:`pico_bt.skills.park.Park`); the
-  touch, "I am parked!", the map saved; then ``Object_Detection``.
+* ``Parking``: back to the hallway through the door tree
+  (:class:`pico_bt.skills.route.Route`), to the start, then reverse into the
+  parking wall (:class:`pico_bt.skills.park.Park`); the touch, "I am
+  parked!", the map saved; then ``Object_Detection``. A try that fails
+  starts again from where the robot is; ``parking_attempts`` failures end in
+  ``Finished`` (the log says why).
 * ``Object_Detection``: the object search on the saved map
   (:class:`pico_bt.skills.search.Search`): the rooms in the order the hint
   and the driving distance give (:func:`fsm.search.search_order`, each pick
@@ -68,6 +72,7 @@ from pico_bt.skills.basic import LookAround
 from pico_bt.skills.door import PassDoor
 from pico_bt.skills.explore import Explore
 from pico_bt.skills.park import Park
+from pico_bt.skills.route import Route, mark_passed
 from pico_bt.skills.search import Search
 from pico_bt.worldmodel.core import WorldModel
 from pico_bt.worldmodel.drive import DriveRequest, DriveState
@@ -91,11 +96,14 @@ TRANSITIONS: list[dict] = [
     {"trigger": TRIGGER, "source": "Go_To_Room", "dest": "Explore_Hallway", "conditions": ["door_failed"]},
     {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Parking", "conditions": ["exploring_too_long"]},
     {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Go_To_Room", "conditions": ["door_to_explore"]},
-    {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Go_To_Room", "conditions": ["room_done"]},
+    {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Go_To_Room", "conditions": ["room_done"],
+     "unless": ["door_pending"]},
     {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Parking", "conditions": ["hospital_explored"]},
     {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Go_To_Room", "conditions": ["door_to_explore"]},
-    {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Parking", "after": "note_left_unexplored"},
+    {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Parking", "unless": ["door_pending"],
+     "after": "note_left_unexplored"},
     {"trigger": TRIGGER, "source": "Parking", "dest": "Object_Detection", "conditions": ["parked"]},
+    {"trigger": TRIGGER, "source": "Parking", "dest": "Finished", "conditions": ["parking_failed"]},
     {"trigger": TRIGGER, "source": "Object_Detection", "dest": "Finished", "conditions": ["object_found"]},
     {"trigger": TRIGGER, "source": "Object_Detection", "dest": "Finished", "conditions": ["search_ended"],
      "after": "note_not_found"},
@@ -125,10 +133,12 @@ class HospitalPlanner:
         self.skill_status = Status.RUNNING
         self.door_id: int | None = None         # Go_To_Room: the door being passed
         self.door_forward = True
-        self.route: list[tuple[int, int]] = []  # Parking: doors still to pass on the way to the hallway
+        self.parking_failures = 0
         self.explore_since_s: float | None = None
-        self.door_attempts: dict[int, int] = {}
-        self.log: list[tuple[float, str]] = []  # (sim time, what was decided and why)
+        self.door_attempts: dict[int, int] = {}     # failures at the door itself (facing or crossing it)
+        self.no_path: dict[int, int] = {}           # failures to find a way to it
+        self.retry_after: dict[int, float] = {}     # not before this time again [s]
+        self.log = hm.log                       # (time, what was decided and why), shared with the monitoring
 
     # ----------------------------------------------------------------- conditions
     def initialized(self) -> bool:
@@ -143,6 +153,15 @@ class HospitalPlanner:
     def door_to_explore(self) -> bool:
         """The current room has a door leading on that the robot has not been through, nor given up on."""
         return self._next_door() is not None
+
+    def door_pending(self) -> bool:
+        """A door of this room to go through, or its own door out, waits to be tried again (no way to it was
+        found a moment ago)."""
+        room = self.hm.room(self.hm.current_room)
+        if room.parent_door is not None and self._waiting(self.hm.door(room.parent_door)):
+            return True
+        return any(not self._given_up(d) and self._waiting(d) and d.entry_here
+                   for d in self.hm.unexplored_doors(self.hm.current_room))
 
     def room_done(self) -> bool:
         """The room scan of the current room has ended: no frontier left (explored), or nothing left to try."""
@@ -173,6 +192,10 @@ class HospitalPlanner:
     def parked(self) -> bool:
         return self.hm.parking.parked
 
+    def parking_failed(self) -> bool:
+        """Parking failed ``parking_attempts`` times (no way back to the hallway, or no touch)."""
+        return self.state == "Parking" and self.skill_status is Status.FAILURE
+
     def object_found(self) -> bool:
         return self.hm.object_found
 
@@ -182,11 +205,21 @@ class HospitalPlanner:
 
     # ----------------------------------------------------------------- helpers
     def _given_up(self, d: Door) -> bool:
-        return self.door_attempts.get(d.ident, 0) >= self.cfg.hospital.door_attempts
+        """Failed ``door_attempts`` times at the door itself, or ``door_no_path_attempts`` times to find a way to
+        it."""
+        hc = self.cfg.hospital
+        return self.door_attempts.get(d.ident, 0) >= hc.door_attempts or \
+            self.no_path.get(d.ident, 0) >= hc.door_no_path_attempts
+
+    def _waiting(self, d: Door) -> bool:
+        """No way to the door was found a moment ago: wait ``door_retry_s`` (the map grows) before trying again."""
+        return self.wm.now_s < self.retry_after.get(d.ident, -np.inf)
 
     def _next_door(self) -> Door | None:
-        """The nearest door of the current room not yet passed inwards and not given up."""
-        doors = [d for d in self.hm.unexplored_doors(self.hm.current_room) if not self._given_up(d)]
+        """The nearest door of the current room not yet passed inwards and not given up, whose entry point the
+        monitoring finds in this room (a door seen through another opening waits for the robot to be there)."""
+        doors = [d for d in self.hm.unexplored_doors(self.hm.current_room)
+                 if not self._given_up(d) and not self._waiting(d) and d.entry_here]
         if not doors:
             return None
         here = self.wm.pose[:2]
@@ -251,9 +284,8 @@ class HospitalPlanner:
 
     def on_enter_Parking(self) -> None:
         self.hm.task = "park"
-        self.route = self.hm.route(self.hm.current_room, HALLWAY)
-        self.note(f"parking: {len(self.route)} door(s) back to the hallway")
-        self._start_next_hop()
+        self.note(f"parking: {len(self.hm.route(self.hm.current_room, HALLWAY))} door(s) back to the hallway")
+        self._start(Route(HALLWAY))
 
     def on_enter_Object_Detection(self) -> None:
         hm = self.hm
@@ -301,23 +333,26 @@ class HospitalPlanner:
         if self.skill_status is Status.SUCCESS:
             self._passed(self.door_id, self.door_forward)
         elif self.skill_status is Status.FAILURE:
-            self.door_attempts[self.door_id] = self.door_attempts.get(self.door_id, 0) + 1
-            self.note(f"door {self.door_id} failed: {self.skill.why}")
+            d = self.door_id
+            if self.skill.phase == "approach":       # no way to it from here, yet: try again later
+                self.no_path[d] = self.no_path.get(d, 0) + 1
+                self.retry_after[d] = self.wm.now_s + self.cfg.hospital.door_retry_s
+            else:
+                self.door_attempts[d] = self.door_attempts.get(d, 0) + 1
+            self.note(f"door {d} failed: {self.skill.why}")
 
     def _passed(self, door_id: int, forward: bool) -> None:
+        """Go_To_Room passed its door: the room beyond is created the first time (the seed's Go_To_Room does
+        this), then the door's flag and the current room (:func:`pico_bt.skills.route.mark_passed`)."""
         hm = self.hm
         d = hm.door(door_id)
-        if forward:
-            d.door_in = True
-            if d.room_to is None:
-                room = hm.add_room(d.exit(self.cfg.hospital.exit_offset_m), d.ident)
-                d.room_to = room.ident
-                self.note(f"through door {d.ident}: new room {room.name} ({room.depth} door(s) from the hallway)")
-            hm.current_room = d.room_to
-        else:
-            d.door_out = True
-            hm.current_room = d.room_from
-            self.note(f"back through door {d.ident} into {hm.room(d.room_from).name}")
+        if forward and d.room_to is None:
+            room = hm.add_room(d.exit(self.cfg.hospital.exit_offset_m), d.ident)
+            d.room_to = room.ident
+            self.note(f"through door {d.ident}: new room {room.name} ({room.depth} door(s) from the hallway)")
+        here = mark_passed(self.ctx, door_id, forward)
+        if not forward:
+            self.note(f"back through door {d.ident} into {hm.room(here).name}")
 
     # ----------------------------------------------------------------- per-tick plans
     def plan(self) -> None:
@@ -327,19 +362,18 @@ class HospitalPlanner:
         self.wm.planning_state = self.state
 
     def plan_Parking(self) -> None:
+        """Back to the hallway through the door tree, then the parking manoeuvre; a failed try starts again from
+        where the robot is, up to ``parking_attempts`` times."""
         hm = self.hm
-        if hm.parking.parked:
+        if hm.parking.parked or self.skill_status is not Status.RUNNING:
             self.wm.drive = DriveRequest(DriveState.STOP)
             return
-        status = self.skill.step(self.ctx) if self.skill is not None else Status.FAILURE
-        self.hm.skill = f"{self.skill.name}: {self.skill.why}" if self.skill is not None else ""
+        status = self.skill.step(self.ctx)
+        hm.skill = f"{self.skill.name}: {self.skill.why}"
         if status is Status.RUNNING:
             return
-        if isinstance(self.skill, PassDoor):
-            if status is Status.SUCCESS:
-                door, room = self.route.pop(0)
-                self._passed(door, forward=hm.door(door).room_to == room)
-            self._start_next_hop()
+        if isinstance(self.skill, Route) and status is Status.SUCCESS:
+            self._start(Park())
             return
         if status is Status.SUCCESS:
             hm.parking.parked = True
@@ -348,17 +382,14 @@ class HospitalPlanner:
             self.note("parked against the wall behind the start")
             if self.on_parked is not None:
                 self.on_parked()
-        else:
-            self.note(f"parking failed ({self.skill.why}): trying again")
-            self._start_next_hop()
-
-    def _start_next_hop(self) -> None:
-        """Parking: the next door on the way to the hallway, or the parking manoeuvre itself."""
-        if self.route:
-            door, room = self.route[0]
-            self._start(PassDoor(door, forward=self.hm.door(door).room_to == room))
-        else:
-            self._start(Park())
+            return
+        self.parking_failures += 1
+        if self.parking_failures >= self.cfg.hospital.parking_attempts:
+            self.note(f"parking failed {self.parking_failures} times ({self.skill.why}): giving up")
+            self.skill_status = Status.FAILURE
+            return
+        self.note(f"parking failed ({self.skill.why}): trying again")
+        self._start(Route(HALLWAY))
 
 
 def build_machine(model: HospitalPlanner, graph: bool = False) -> Machine:

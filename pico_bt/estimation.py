@@ -36,7 +36,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 from pico_bt.config import EstimationConfig
 from pico_bt.frames import rotation, wrap_angle
 from pico_bt.landmarks import LandmarkMap, associate, landmark_nodes, update_map
-from pico_bt.linemarks import LineMap, associate_lines, line_measurement, segment_lines, update_lines
+from pico_bt.linemarks import LineMap, associate_lines, line_measurements, segment_lines, update_lines
 
 
 # --------------------------------------------------------------------------- motion
@@ -192,9 +192,9 @@ def pose_residual(z: np.ndarray, hx: np.ndarray) -> np.ndarray:
 
 
 def line_residual(z: np.ndarray, hx: np.ndarray) -> np.ndarray:
-    """``z - h(x)`` for lines ``(phi, e)`` (2, 1), the angle wrapped into [-pi, pi)."""
+    """``z - h(x)`` for stacked lines ``(phi_1, e_1, phi_2, e_2, ...)`` (2K, 1), the angles wrapped into [-pi, pi)."""
     y = np.asarray(z, float) - np.asarray(hx, float)
-    y[0] = wrap_angle(y[0])
+    y[0::2] = wrap_angle(y[0::2])
     return y
 
 
@@ -257,21 +257,29 @@ class Ekf:
         s = self.f.P + r
         return float(y[:, 0] @ np.linalg.solve(s, y[:, 0]))
 
-    def update_line(self, z: np.ndarray, h: np.ndarray, jac: np.ndarray, r: np.ndarray) -> bool:
-        """Fuse a wall-line measurement ``z = (phi, e)`` (2,) whose prediction at the current estimate is ``h`` with
-        Jacobian ``jac`` (2, 3) (:func:`pico_bt.linemarks.line_measurement`), covariance ``r`` (2, 2), unless its
-        Mahalanobis ``d^2 = y^T (H P H^T + R)^-1 y`` exceeds ``line_gate_chi2`` (``y = z - h``, angle wrapped).
-        Returns whether it was fused; ``last_line_d2`` keeps ``d^2``."""
-        y = line_residual(np.asarray(z, float).reshape(2, 1), np.asarray(h, float).reshape(2, 1))
-        s = jac @ self.f.P @ jac.T + r
-        self.last_line_d2 = float(y[:, 0] @ np.linalg.solve(s, y[:, 0]))
-        if self.last_line_d2 > self.cfg.line_gate_chi2:
-            return False
-        hz = np.asarray(h, float).reshape(2, 1)
-        self.f.update(np.asarray(z, float).reshape(2, 1), HJacobian=lambda _x: jac, Hx=lambda _x: hz, R=r,
+    def update_lines(self, z: np.ndarray, h: np.ndarray, jac: np.ndarray, r: np.ndarray) -> np.ndarray:
+        """Fuse wall-line measurements ``z`` (K, 2) = ``(phi, e)`` predicted as ``h`` (K, 2) at the current
+        estimate with Jacobians ``jac`` (K, 2, 3) (:func:`pico_bt.linemarks.line_measurements`) and covariance
+        ``r`` (2, 2) each, as one stacked measurement; a line whose own Mahalanobis
+        ``d^2 = y^T (H P H^T + R)^-1 y`` exceeds ``line_gate_chi2`` is left out (``y = z - h``, angle wrapped).
+        Returns the mask of the lines fused; ``last_line_d2`` keeps their ``d^2``."""
+        z, h = np.asarray(z, float).reshape(-1, 2), np.asarray(h, float).reshape(-1, 2)
+        y = z - h
+        y[:, 0] = wrap_angle(y[:, 0])
+        s = np.einsum("kij,jl,kml->kim", jac, self.f.P, jac) + r                # (K, 2, 2)
+        d2 = np.einsum("ki,kij,kj->k", y, np.linalg.inv(s), y)
+        self.last_line_d2 = d2
+        ok = d2 <= self.cfg.line_gate_chi2
+        k = int(ok.sum())
+        if k == 0:
+            return ok
+        big_h = jac[ok].reshape(2 * k, 3)
+        hz = h[ok].reshape(2 * k, 1)
+        big_r = np.kron(np.eye(k), r)
+        self.f.update(z[ok].reshape(2 * k, 1), HJacobian=lambda _x: big_h, Hx=lambda _x: hz, R=big_r,
                       residual=line_residual)
         self.f.x[2, 0] = wrap_angle(self.f.x[2, 0])
-        return True
+        return ok
 
     def update(self, z: np.ndarray, r: np.ndarray) -> bool:
         """Fuse the pose measurement ``z`` (3,) with covariance ``r`` unless ``d^2 > gate_chi2``.
@@ -425,8 +433,8 @@ class CornerLocaliser:
         5. keep segments at least ``line_min_length_m`` long whose midpoint is within ``line_max_range_m``;
         6. carry them into the map with the estimate and associate them (:func:`pico_bt.linemarks.associate_lines`);
         7. each match on a confirmed line is a measurement ``z = (phi, e)``, the segment's own line in the
-           robot frame (normal angle, distance), fused one after the other (:meth:`Ekf.update_line`), with
-           ``R = diag(line_sigma_rad^2, line_sigma_m^2)``;
+           robot frame (normal angle, distance), with ``R = diag(line_sigma_rad^2, line_sigma_m^2)``; they are
+           fused together, each gated on its own (:meth:`Ekf.update_lines`);
         8. the segments, carried again with the new estimate, update the line map where it is sure enough of
            them (the corners' mappability test, at the segment's midpoint).
 
@@ -447,15 +455,13 @@ class CornerLocaliser:
         pairs = associate_lines(to_map(p0, x), to_map(p1, x), self.lines, cfg.line_angle_gate_rad,
                                 cfg.line_offset_gate_m, cfg.line_extent_gap_m)
         fused = 0
-        if len(pairs):
-            n_r, e_r = segment_lines(p0, p1)
+        conf = pairs[self.lines.confirmed[pairs[:, 1]]] if len(pairs) else pairs
+        if len(conf):
+            n_r, e_r = segment_lines(p0[conf[:, 0]], p1[conf[:, 0]])
             r = np.diag([cfg.line_sigma_rad ** 2, cfg.line_sigma_m ** 2])
-            for i, j in pairs:
-                if not self.lines.confirmed[j]:
-                    continue
-                h, jac = line_measurement(self.lines.normal[j], self.lines.offset[j], self.ekf.x)
-                z = np.array([np.arctan2(n_r[i, 1], n_r[i, 0]), e_r[i]])
-                fused += self.ekf.update_line(z, h, jac, r)
+            h, jac = line_measurements(self.lines.normal[conf[:, 1]], self.lines.offset[conf[:, 1]], x)
+            z = np.column_stack([np.arctan2(n_r[:, 1], n_r[:, 0]), e_r])
+            fused = int(self.ekf.update_lines(z, h, jac, r).sum())
         self.lines_fused += fused
         x, p = self.ekf.x, self.ekf.P
         var = p[0, 0] + p[1, 1] + np.sum(mid * mid, axis=1) * p[2, 2]

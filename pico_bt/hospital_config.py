@@ -48,7 +48,11 @@ class HospitalConfig:
     room_min_corners: int = param(3, "-", "a room hypothesis needs this many inward corners (the seed: three, "
                                   "as a door can take a corner's place)", lo=0)
     max_room_looks: int = param(4, "-", "frontier looks in one room before what is left is given up", lo=0)
-    door_attempts: int = param(2, "-", "a door the robot failed to pass this many times is given up", lo=1)
+    door_attempts: int = param(2, "-", "a door the robot failed to pass this many times (facing or crossing it) "
+                               "is given up", lo=1)
+    door_no_path_attempts: int = param(6, "-", "a door no way to was found this many times is given up", lo=1)
+    door_retry_s: float = param(8.0, "s", "after no way to a door was found, it is tried again this much later "
+                                "(the map grows meanwhile)", lo=0.0)
     explore_budget_s: float = param(380.0, "s", "exploring longer than this parks with the map there is (the "
                                     "hospital's limit is 600 s, and the object search needs time too)", lo=1.0)
     # --- parking ------------------------------------------------------------------------------
@@ -63,6 +67,7 @@ class HospitalConfig:
     touch_window_s: float = param(0.4, "s", "reversing with (almost) no odometry progress for this long is the "
                                   "touch", lo=0.05)
     touch_progress_m: float = param(0.01, "m", "... less than this progress over the window", lo=0.0)
+    parking_attempts: int = param(3, "-", "tries at parking before the robot gives up on it", lo=1)
     parking_unmapped_m: float = param(1.2, "m", "with no parking wall mapped behind the start, reverse at most "
                                       "this far from it", lo=0.1)
 
@@ -91,6 +96,4 @@ class SearchConfig:
     stand_off_m: float = param(0.45, "m", "the robot stops about this far (centre to the object's surface) from "
                                "the object; the rules count 'close' within 0.8 m", lo=0.25)
     still_s: float = param(1.0, "s", "standing still this long before saying it found the object", lo=0.0)
-    look_points: int = param(2, "-", "places in a room the robot looks all round from (its middle first, then "
-                             "the room's far half) before the next room", lo=1)
     rounds: int = param(2, "-", "times every room is searched before the search gives up", lo=1)

@@ -81,17 +81,12 @@ def associate_lines(p0: np.ndarray, p1: np.ndarray, lines: LineMap, angle_gate: 
     if not ok.any():
         return np.zeros((0, 2), int)
     length = np.linalg.norm(p1 - p0, axis=1)
-    cand = np.argwhere(ok)
-    # nearest line per segment; then each line keeps its longest segment
-    best = {}
-    for i, j in cand[np.argsort(off[ok], kind="stable")]:
-        if i not in best:
-            best[i] = j
-    taken: dict[int, int] = {}
-    for i, j in best.items():
-        if j not in taken or length[i] > length[taken[j]]:
-            taken[j] = i
-    return np.array([[i, j] for j, i in taken.items()], int).reshape(-1, 2)
+    seg = np.flatnonzero(ok.any(axis=1))
+    line = np.argmin(np.where(ok, off, np.inf), axis=1)[seg]               # the nearest line per segment
+    order = np.lexsort((-length[seg], line))                                # by line, longest segment first
+    seg, line = seg[order], line[order]
+    first = np.concatenate([[True], line[1:] != line[:-1]])                 # each line keeps its longest
+    return np.column_stack([seg[first], line[first]]).astype(int)
 
 
 def update_lines(lines: LineMap, p0: np.ndarray, p1: np.ndarray, pairs: np.ndarray, scan: int, confirm: int,
@@ -103,32 +98,34 @@ def update_lines(lines: LineMap, p0: np.ndarray, p1: np.ndarray, pairs: np.ndarr
                   lines.confirmed.copy(), lines.last_seen.copy(), lines.weight.copy())
     sn, sd = segment_lines(p0, p1)
     length = np.linalg.norm(p1 - p0, axis=1)
-    for i, j in pairs:
+    mappable = np.asarray(mappable, bool)
+    if len(pairs):
+        i, j = pairs[:, 0], pairs[:, 1]                  # each line at most once (associate_lines)
         out.last_seen[j] = scan
-        if not mappable[i]:
-            continue
-        n, d = sn[i], sd[i]
-        if float(n @ out.normal[j]) < 0:                  # the same line with the other normal
-            n, d = -n, -d
-        if not out.confirmed[j]:
-            w, l = out.weight[j], length[i]
-            nn = w * out.normal[j] + l * n
-            out.normal[j] = nn / np.linalg.norm(nn)
-            out.offset[j] = (w * out.offset[j] + l * d) / (w + l)
-            out.weight[j] = w + l
-            out.sightings[j] += 1
-            out.confirmed[j] = out.sightings[j] >= confirm
-        tdir = np.array([-out.normal[j, 1], out.normal[j, 0]])
-        pts = np.vstack([out.ends[j], p0[i], p1[i]])
-        tt = pts @ tdir
-        foot = out.offset[j] * out.normal[j]
-        out.ends[j] = np.stack([foot + tt.min() * tdir, foot + tt.max() * tdir])
+        good = mappable[i]
+        i, j = i[good], j[good]
+        sign = np.where(np.einsum("ij,ij->i", sn[i], out.normal[j]) < 0, -1.0, 1.0)
+        n, d = sn[i] * sign[:, None], sd[i] * sign      # the same line with the other normal
+        tent = ~out.confirmed[j]
+        it, jt = np.flatnonzero(tent), j[tent]
+        w, l = out.weight[jt], length[i[tent]]
+        nn = w[:, None] * out.normal[jt] + l[:, None] * n[it]
+        out.normal[jt] = nn / np.linalg.norm(nn, axis=1, keepdims=True)
+        out.offset[jt] = (w * out.offset[jt] + l * d[it]) / (w + l)
+        out.weight[jt] = w + l
+        out.sightings[jt] += 1
+        out.confirmed[jt] = out.sightings[jt] >= confirm
+        tdir = np.column_stack([-out.normal[j, 1], out.normal[j, 0]])
+        pts = np.stack([out.ends[j, 0], out.ends[j, 1], p0[i], p1[i]], axis=1)      # (K, 4, 2)
+        tt = np.einsum("kpj,kj->kp", pts, tdir)
+        foot = out.offset[j, None] * out.normal[j]
+        out.ends[j] = np.stack([foot + tt.min(axis=1)[:, None] * tdir, foot + tt.max(axis=1)[:, None] * tdir], axis=1)
     keep = out.confirmed | (scan - out.last_seen <= forget_scans)
     out = out.select(keep)
     new = np.ones(len(p0), bool)
     if len(pairs):
         new[pairs[:, 0]] = False
-    new &= np.asarray(mappable, bool)
+    new &= mappable
     new_idx = np.flatnonzero(new)[: max(max_lines - len(out), 0)]
     if len(new_idx) == 0:
         return out
@@ -141,8 +138,10 @@ def update_lines(lines: LineMap, p0: np.ndarray, p1: np.ndarray, pairs: np.ndarr
                    np.concatenate([out.weight, length[new_idx]]))
 
 
-def line_measurement(normal_map: np.ndarray, offset_map: float, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(h, H): the predicted robot-frame line ``(phi, e)`` of a map line at ``pose``, and its Jacobian (2, 3).
+def line_measurements(normal_map: np.ndarray, offset_map: np.ndarray,
+                      pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(h (K, 2), H (K, 2, 3)): the predicted robot-frame lines ``(phi, e)`` of map lines at ``pose``, and their
+    Jacobians.
 
     A map point ``p = R(a) q + t`` lies on ``n . p = d`` iff ``(R(a)^T n) . q = d - n . t``, so the line in
     the robot frame has the normal angle ``phi = atan2(n) - a`` and the offset ``e = d - n . t``; with the sign
@@ -151,10 +150,13 @@ def line_measurement(normal_map: np.ndarray, offset_map: float, pose: np.ndarray
         h = (atan2(n_y, n_x) - a,  d - n_x x - n_y y)
         H = [[0, 0, -1], [-n_x, -n_y, 0]]
     """
-    n = np.asarray(normal_map, float)
-    d = float(offset_map)
-    e = d - float(n @ pose[:2])
-    if e < 0:
-        n, d, e = -n, -d, -e
-    phi = float(np.arctan2(n[1], n[0]) - pose[2])
-    return np.array([phi, e]), np.array([[0.0, 0.0, -1.0], [-n[0], -n[1], 0.0]])
+    n = np.asarray(normal_map, float).reshape(-1, 2).copy()
+    d = np.asarray(offset_map, float).reshape(-1).copy()
+    e = d - n @ np.asarray(pose[:2], float)
+    flip = e < 0
+    n[flip], e[flip] = -n[flip], -e[flip]
+    phi = np.arctan2(n[:, 1], n[:, 0]) - pose[2]
+    jac = np.zeros((len(d), 2, 3))
+    jac[:, 0, 2] = -1.0
+    jac[:, 1, 0], jac[:, 1, 1] = -n[:, 0], -n[:, 1]
+    return np.column_stack([phi, e]), jac

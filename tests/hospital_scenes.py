@@ -91,3 +91,49 @@ class Harness:
         """Look all round from world point ``xy``, in ``steps`` scans."""
         for a in np.linspace(a0, a0 + turn_rad, steps):
             self.see((xy[0], xy[1], float(a)), segments)
+
+
+def two_room_hospital(object_room: int = 2, closed_door: int | None = None) -> World:
+    """A 7 x 1.4 m hallway with two 3 x 3 m rooms below it, doors 0.8 m; the object in room ``object_room``.
+
+    ``closed_door`` (1 or 2): a wall across that room's door, as if someone shut it after the map was made.
+    """
+    hallway = RectRoom("hallway", 0.0, 0.0, 7.0, 1.4)
+    r1 = RectRoom("room 1", 0.5, -3.0, 3.5, 0.0)
+    r2 = RectRoom("room 2", 3.5, -3.0, 6.5, 0.0)
+    doors = [DoorSpec(("hallway", "room 1"), False, 0.0, 1.6, 2.4), DoorSpec(("hallway", "room 2"), False, 0.0, 4.6, 5.4)]
+    cx = 2.0 if object_room == 1 else 5.0
+    obj = np.array([[cx - 0.15, -2.15], [cx + 0.15, -2.15], [cx + 0.15, -1.85], [cx - 0.15, -1.85]])
+    w = build_hospital([hallway, r1, r2], doors, Pose(0.5, 0.7, 0.0), np.array([[0.0, 0.0], [0.0, 1.4]]), obj,
+                       name="two-room-hospital")
+    if closed_door is not None:
+        d = doors[closed_door - 1]
+        w.segments = np.vstack([w.segments, [[d.lo, 0.0, d.hi, 0.0]]])
+        w.n_walls = len(w.segments)
+    return w
+
+
+def saved_map_by_looking(world: World, cfg: ControllerConfig | None = None) -> dict:
+    """The saved map (as :func:`pico_bt.mapping.savemap.map_dict` gives it) of a hospital whose rooms all open
+    off the hallway, made by looking: round at the start, along the hallway, round inside each room."""
+    from pico_bt.mapping.savemap import map_dict
+
+    h = Harness(world, cfg)
+    h.turn((world.start.x, world.start.y))
+    xs = np.linspace(world.start.x, world.segments[:, [0, 2]].max() - 0.8, 25)
+    for x in xs:
+        h.see((float(x), world.start.y, 0.0))
+    h.turn((float(xs[-1]), world.start.y))
+    for d in list(h.hm.doors):
+        room = h.hm.add_room(d.exit(0.6), d.ident)
+        d.room_to, d.door_in, d.door_out = room.ident, True, True
+        h.hm.current_room = room.ident
+        x0, y0, a0 = h.start
+        inside = d.exit(1.2)
+        c, s = math.cos(a0), math.sin(a0)
+        h.turn((x0 + c * inside[0] - s * inside[1], y0 + s * inside[0] + c * inside[1]), steps=80)
+        h.hm.current_room = 0
+    for r in h.hm.rooms:
+        r.looked = r.explored = True
+    h.hm.parking.parked_pose = np.array([-0.3, 0.0, 0.0])
+    return map_dict(h.hm, h.wm, h.cfg)

@@ -179,5 +179,5 @@ def test_exploring_longer_than_the_budget_parks_with_the_map_there_is():
     cfg.hospital.explore_budget_s = 3.0
     sc = Scenario(nested_hospital(), config=cfg)
     sc.run(lambda: sc.state == "Parking", ticks=1500)
-    assert not sc.h.hm.all_explored()
+    assert not sc.p.hospital_explored()
     assert any("parking" in text for _t, text in sc.p.log)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from fsm.search import parse_hint, search_order
-from hospital_scenes import Harness, nested_hospital, tiny_hospital
+from hospital_scenes import Harness, tiny_hospital
 from pico_bt.config import ControllerConfig
 from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.mapping.savemap import map_dict, reference_of, saved_map_from_dict

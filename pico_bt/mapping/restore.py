@@ -55,18 +55,13 @@ def model_from_saved(saved: SavedMap, cfg: ControllerConfig) -> HospitalModel:
         hm.doors.append(door)
         if door.room_to is not None:
             hm.rooms[door.room_to].parent_door = door.ident
-            if room_seed_missing(hm.rooms[door.room_to]):
+            if hm.rooms[door.room_to].outline is None:        # no outline saved: the door's exit point is inside
                 hm.rooms[door.room_to].seed = door.exit(cfg.hospital.exit_offset_m)
     hm.next_door_id = 1 + max((d.ident for d in hm.doors), default=-1)
     hm.parking.parked = True
     hm.parking.parked_pose = saved.parked_pose
     hm.task = "search"
     return hm
-
-
-def room_seed_missing(room: Room) -> bool:
-    """A room saved without an outline has no seed yet."""
-    return room.outline is None
 
 
 def seed_landmarks(localiser: CornerLocaliser, saved: SavedMap, cfg: ControllerConfig) -> None:

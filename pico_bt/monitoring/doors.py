@@ -11,9 +11,14 @@ consistent sightings). Each tick, every confirmed opening of door width
   opening's, ``x <- (1 - w) x + w x_new`` (``w = door_smoothing``, posts
   paired by distance), and it counts a sighting;
 * otherwise a new door of the current room, if the point ``door_side_probe_m``
-  before it on the robot's side lies in the current room's region (an opening
-  seen through another door belongs to that other room, and waits until the
+  before it on the robot's side lies in the current room's region, bounded
+  by every door *and* every opening not yet confirmed (an opening seen
+  through another door belongs to that other room, and waits until the
   robot is there). Its normal points away from the robot, into the opening.
+
+Should a door still be taken for the wrong room's (seen through an opening
+no scan had shown yet), :func:`reattribute_doors` moves it to the room its
+entry point turns out to lie in.
 """
 from __future__ import annotations
 
@@ -23,7 +28,7 @@ import numpy as np
 
 from pico_bt.hospital_config import HospitalConfig
 from pico_bt.mapping.grid import OccupancyGrid
-from pico_bt.monitoring.rooms import Region
+from pico_bt.monitoring.rooms import Region, room_region
 from pico_bt.worldmodel.hospital import Door, HospitalModel
 from pico_bt.worldmodel.openings import ExitCandidate
 
@@ -57,6 +62,47 @@ def blend_posts(d: Door, c: ExitCandidate, w: float) -> None:
     t = (d.b - d.a) / max(d.width, 1e-9)
     n = np.array([-t[1], t[0]])
     d.normal = n if float(np.dot(n, d.normal)) >= 0.0 else -n
+
+
+def opening_barriers(hm: HospitalModel, openings: list[ExitCandidate], cfg: HospitalConfig) -> np.ndarray:
+    """Every tracked opening of door width that is not a door (yet), as a barrier line (B, 4) [m], stretched
+    ``door_barrier_extend_m`` past its posts: space behind one may be another room."""
+    known = {d.opening for d in hm.doors}
+    rows = []
+    for c in openings:
+        if c.ident in known or c.rejected or not cfg.door_min_width_m <= c.width <= cfg.door_max_width_m:
+            continue
+        u = (c.b - c.a) / max(c.width, 1e-9)
+        rows.append(np.concatenate([c.a - cfg.door_barrier_extend_m * u, c.b + cfg.door_barrier_extend_m * u]))
+    return np.array(rows).reshape(-1, 4)
+
+
+def reattribute_doors(hm: HospitalModel, region: Region, grid: OccupancyGrid, cfg: HospitalConfig,
+                      barriers: np.ndarray) -> list[Door]:
+    """Doors not passed yet whose entry point lies in the current room's region, and not in the region of the
+    room they are booked to, belong to the current room: a door first seen through another opening, before
+    that one was known, was taken for a door of the wrong room. A door whose entry point lies in both regions
+    stays where it is (the two regions are one through an opening no scan has shown: nothing tells which
+    room it is). Regions are bounded by ``barriers``. Returns the doors moved."""
+    moved = []
+    here = hm.current_room
+    owners: dict[int, Region | None] = {}
+    for d in hm.doors:
+        if d.door_in or d.room_to is not None or d.room_from == here:
+            continue
+        entry = d.entry(cfg.entry_offset_m)[None]
+        if not region.contains(grid, entry)[0]:
+            continue
+        if d.room_from not in owners:
+            owners[d.room_from] = room_region(grid, hm.room(d.room_from).seed, barriers)
+        own = owners[d.room_from]
+        if own is not None and own.contains(grid, entry)[0]:
+            continue
+        hm.rooms[d.room_from].doors.remove(d.ident)
+        hm.rooms[here].doors.append(d.ident)
+        d.room_from = here
+        moved.append(d)
+    return moved
 
 
 def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Region | None, grid: OccupancyGrid,

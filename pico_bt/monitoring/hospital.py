@@ -8,7 +8,8 @@ On every good scan (placed with the pose it was taken from, the EKF's):
    and in the hallway its end point (the seed's: its free point farthest
    from the start);
 3. the scan's corner nodes inside that region join the room's nodes;
-4. confirmed openings become doors (:mod:`pico_bt.monitoring.doors`);
+4. confirmed openings become doors of the room their near side lies in
+   (:mod:`pico_bt.monitoring.doors`);
 5. the room's explored flag;
 6. once the map is saved and the search is on: object sightings against it
    (:mod:`pico_bt.monitoring.objects`).
@@ -22,7 +23,7 @@ import numpy as np
 from pico_bt.frames import robot_to_odom
 from pico_bt.hospital_config import HospitalConfig, SearchConfig
 from pico_bt.mapping.config import MappingConfig
-from pico_bt.monitoring.doors import update_doors
+from pico_bt.monitoring.doors import opening_barriers, reattribute_doors, update_doors
 from pico_bt.monitoring.objects import ObjectConfigView, object_sightings
 from pico_bt.monitoring.rooms import (Region, drop_given_up, farthest_cell, frontiers, room_explored, room_region,
                                      update_nodes)
@@ -41,7 +42,8 @@ class HospitalMonitor:
         self.object_view = ObjectConfigView(search.tolerance_m, search.gap_m, search.min_points, search.min_size_m,
                                             search.max_size_m, search.door_clearance_m)
         self.fov_half_rad = fov_half_rad
-        self.region: Region | None = None      # the current room's, at the last good scan
+        self.region: Region | None = None      # the current room's, bounded by the doors, at the last good scan
+        self.strict_region: Region | None = None   # ... bounded by the openings not yet doors too
         self.frozen = False                     # once the map is saved: walls, nodes and doors stay as saved
                                                 # (the object must not join them); the grid goes on, for driving
         self._last_scan = 0
@@ -76,8 +78,17 @@ class HospitalMonitor:
                 nxy = robot_to_odom(nodes.xy, pose)
                 inside = self.region.contains(hm.grid, nxy, grow_cells=3)
                 room.nodes = update_nodes(room.nodes, nxy[inside], np.asarray(nodes.kind)[inside], self.mapping)
-        if not self.frozen:
-            update_doors(hm, wm.candidates, self.region, hm.grid, self.cfg, self._opening_hits)
+        # doors belong to the room their near side lies in: bounded by the openings not yet doors too
+        barriers = np.vstack([hm.barriers(self.cfg.door_barrier_extend_m),
+                              opening_barriers(hm, wm.candidates, self.cfg)])
+        self.strict_region = room_region(hm.grid, room.seed, barriers)
+        if not self.frozen and self.strict_region is not None:
+            for d in reattribute_doors(hm, self.strict_region, hm.grid, self.cfg, barriers):
+                hm.note(wm.now_s, f"door {d.ident} belongs to {room.name}: its entry point lies there")
+            update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits)
+            for d in hm.doors_of(hm.current_room):
+                if d.room_from == hm.current_room:
+                    d.entry_here = bool(self.strict_region.contains(hm.grid, d.entry(self.cfg.entry_offset_m)[None])[0])
         if self.region is not None:
             room.explored = room.explored or room_explored(room)
         if hm.reference is not None and hm.objects is not None:

@@ -54,10 +54,14 @@ class PassDoor:
     def step(self, ctx: SkillContext) -> Status:
         wm, hc = ctx.wm, ctx.cfg.hospital
         before, after, u = self.points(ctx)
-        m = ctx.hm.door(self.door_id).midpoint
-        s = float(np.dot(wm.pose[:2] - m, u))
+        door = ctx.hm.door(self.door_id)
+        m = door.midpoint
+        s = float(np.dot(wm.pose[:2] - m, u))                        # along the way through
+        r = wm.pose[:2] - m
+        lateral = abs(float(u[0] * r[1] - u[1] * r[0]))             # off the door's axis
+        in_doorway = lateral < 0.5 * door.width and -hc.entry_offset_m < s < hc.exit_offset_m
         if self.phase == "approach":
-            if s > -0.5 * hc.entry_offset_m:             # already at the door (or in it): cross from here
+            if in_doorway and s > -0.5 * hc.entry_offset_m:   # already at the door (or in it): cross from here
                 self.phase = "align"
             else:
                 if self.sub is None:
@@ -79,7 +83,7 @@ class PassDoor:
             self.phase, self.sub = "cross", None
             self.cross_since = wm.now_s
         # cross
-        if s >= hc.exit_offset_m - ctx.cfg.navigation.goal_reached_m:
+        if s >= hc.exit_offset_m - ctx.cfg.navigation.goal_reached_m and lateral < door.width:
             wm.drive = DriveRequest(DriveState.STOP)
             self.why = "through the door"
             return Status.SUCCESS

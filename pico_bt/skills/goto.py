@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pico_bt.monitoring.doors import opening_barriers
 from pico_bt.navigation.planner import PlanGrid
 from pico_bt.skills import SkillContext, Status
 from pico_bt.worldmodel.drive import DriveRequest, DriveState
@@ -21,16 +22,10 @@ def planning_barriers(ctx: SkillContext, skip_door: int | None = None, openings:
     """Barrier lines (B, 4) [m]: every door but ``skip_door``, and (``openings``) every tracked opening of door
     width that is not (yet) a door."""
     hc = ctx.cfg.hospital
-    rows = [ctx.hm.barriers(hc.door_barrier_extend_m, skip=skip_door)]
+    doors = ctx.hm.barriers(hc.door_barrier_extend_m, skip=skip_door)
     if not openings:
-        return rows[0]
-    known = {d.opening for d in ctx.hm.doors}
-    for c in ctx.wm.candidates:
-        if c.ident in known or c.rejected or not hc.door_min_width_m <= c.width <= hc.door_max_width_m:
-            continue
-        u = (c.b - c.a) / max(c.width, 1e-9)
-        rows.append(np.concatenate([c.a - hc.door_barrier_extend_m * u, c.b + hc.door_barrier_extend_m * u])[None])
-    return np.vstack(rows) if rows else np.zeros((0, 4))
+        return doors
+    return np.vstack([doors, opening_barriers(ctx.hm, ctx.wm.candidates, hc)])
 
 
 class GoTo:

@@ -9,8 +9,8 @@ object, the robot takes the route to the object's room (the saved outline
 that holds it), then drives to the stand-off point ``p + stand_off u`` (``p`` the object's surface point nearest to the
 robot, ``u`` the unit vector from it towards the robot), stops, stands still
 for ``still_s`` and says "I found the object!". A room whose route fails is
-skipped; after ``rounds`` rounds without the object the search ends (FAILURE):
-it never loops for ever.
+skipped (after one look round and a second try); after ``rounds`` rounds
+without the object the search ends (FAILURE): it never loops for ever.
 """
 from __future__ import annotations
 
@@ -46,6 +46,7 @@ class Search:
         self.phase = "route"
         self.sub = None
         self.target: ObjectTrack | None = None
+        self.route_failures = 0                 # for the room the search is on
         self.note = note if note is not None else (lambda text: None)
         self.why = ""
 
@@ -59,6 +60,7 @@ class Search:
                 return False
             self.note(f"search round {self.round + 1}: the object was not seen, every room again")
         self.phase, self.sub = "route", None
+        self.route_failures = 0
         return True
 
     def step(self, ctx: SkillContext) -> Status:
@@ -118,9 +120,22 @@ class Search:
             if status is Status.RUNNING:
                 return status
             if status is Status.FAILURE:
+                self.route_failures += 1
+                if self.route_failures == 1:             # look round once (the view, the map, the pose) and retry
+                    self.note(f"cannot get into {hm.room(room).name} ({self.sub.why}): looking round, then again")
+                    self.phase = "recover"
+                    self.sub = LookAround(ctx.cfg.hospital.look_turn_rad, ctx.cfg.hospital.look_rate_rad_s)
+                    return Status.RUNNING
                 self.note(f"cannot get into {hm.room(room).name} ({self.sub.why}): skipping it")
                 return Status.RUNNING if self._next_room(ctx) else Status.FAILURE
             self.phase, self.sub = "middle", GoTo(hm.room(room).centre, tolerance_m=0.3, nearest_within_m=1.5)
+        if self.phase == "recover":
+            status = self.sub.step(ctx)
+            self.why = f"looking round before trying {hm.room(room).name} again: {self.sub.why}"
+            if status is Status.RUNNING:
+                return status
+            self.phase, self.sub = "route", None
+            return Status.RUNNING
         if self.phase == "middle":
             status = self.sub.step(ctx)
             self.why = f"searching {hm.room(room).name}: to its middle: {self.sub.why}"

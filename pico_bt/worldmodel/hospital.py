@@ -56,7 +56,8 @@ class Door:
     from ``room_from`` into ``room_to``; ``door_out``: passed back.
     ``sightings``: scans that saw the opening; ``opening``: ident of the
     tracked opening (:class:`pico_bt.worldmodel.openings.ExitCandidate`) it
-    came from, while that is tracked.
+    came from, while that is tracked. ``entry_here``: the monitoring found its
+    entry point in the region of the room the robot is in (doors of that room only).
     """
 
     ident: int
@@ -69,6 +70,7 @@ class Door:
     door_out: bool = False
     sightings: int = 1
     opening: int | None = None
+    entry_here: bool = True          # its entry point lies in the region of the room the robot is in
 
     @property
     def midpoint(self) -> np.ndarray:
@@ -170,6 +172,10 @@ class HospitalModel:
     reference: object = None         # the saved map as the object search's reference (monitoring.objects)
     objects: object = None           # the object tracks of the search (monitoring.objects.ObjectTracker)
     object_found: bool = False
+    log: list[tuple[float, str]] = field(default_factory=list)   # (time [s], what was decided and why)
+
+    def note(self, now_s: float, text: str) -> None:
+        self.log.append((round(float(now_s), 2), text))
 
     def room(self, ident: int) -> Room:
         return self.rooms[ident]
@@ -216,10 +222,6 @@ class HospitalModel:
         """Every door (but ``skip``) as a barrier line (D, 4) [m]."""
         rows = [d.barrier(extend_m) for d in self.doors if d.ident != skip]
         return np.array(rows).reshape(-1, 4)
-
-    def all_explored(self) -> bool:
-        """Every door has been through and every room is explored (rooms off rooms included)."""
-        return all(d.door_in for d in self.doors) and all(r.explored for r in self.rooms)
 
     def route(self, src: int, dst: int) -> list[tuple[int, int]]:
         """The doors from room ``src`` to room ``dst`` in the door tree: [(door, room it leads to), ...]."""
