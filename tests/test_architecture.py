@@ -42,3 +42,39 @@ def test_simulator_uses_only_the_robot_interface():
             if top in {"trees", "fsm", "pico_cli"} or (top == "pico_bt" and m not in SIM_MAY_IMPORT):
                 offenders.append(f"{p.relative_to(ROOT)} imports {m}")
     assert not offenders, "\n".join(offenders)
+
+
+#: the controller's layers, lowest first: a module may import its own layer and the ones below, never above
+LAYERS = [
+    ("perception", ["pico_bt.perception"]),
+    ("world model", ["pico_bt.worldmodel", "pico_bt.mapping.grid", "pico_bt.mapping.walls", "pico_bt.mapping.config",
+                     "pico_bt.estimation", "pico_bt.landmarks", "pico_bt.linemarks"]),
+    ("monitoring", ["pico_bt.monitoring", "pico_bt.mapping"]),
+    ("skills", ["pico_bt.skills", "pico_bt.navigation"]),
+    ("decision", ["fsm", "trees"]),
+]
+
+
+def layer_of(module: str) -> int | None:
+    best = None
+    for k, (_name, prefixes) in enumerate(LAYERS):
+        for p in prefixes:
+            if module == p or module.startswith(p + "."):
+                if best is None or len(p) > best[1]:
+                    best = (k, len(p))
+    return None if best is None else best[0]
+
+
+def test_data_flows_one_way_perception_world_model_monitoring_skills_decision():
+    offenders = []
+    for package in ("pico_bt", "fsm", "trees"):
+        for p in sources(package):
+            mod = ".".join(p.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__")
+            own = layer_of(mod)
+            if own is None:
+                continue
+            for m in imported_modules(p):
+                other = layer_of(m)
+                if other is not None and other > own:
+                    offenders.append(f"{mod} ({LAYERS[own][0]}) imports {m} ({LAYERS[other][0]})")
+    assert not offenders, "\n".join(offenders)
