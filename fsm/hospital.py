@@ -116,19 +116,19 @@ PARKED_PHRASE = "I am parked!"
 class HospitalPlanner:
     """The machine's model: conditions and per-state plans over the world models.
 
-    ``on_parked`` (optional) is called once, when the robot has parked: the
-    controller saves the map there. ``hint``: what the search is told (the
+    ``on_map_done`` (optional) is called once the map is final: when the robot
+    has parked, or has given up parking; the controller saves the map there. ``hint``: what the search is told (the
     command line's, else the configuration's ``search.hint``).
     """
 
     state: str
 
     def __init__(self, wm: WorldModel, hm: HospitalModel, planner: Planner, cfg: ControllerConfig,
-                 on_parked: Callable[[], None] | None = None, hint: str | dict | None = None) -> None:
+                 on_map_done: Callable[[], None] | None = None, hint: str | dict | None = None) -> None:
         self.wm, self.hm, self.cfg = wm, hm, cfg
         self.hint = cfg.search.hint if hint is None else hint
         self.ctx = SkillContext(wm, hm, planner, cfg)
-        self.on_parked = on_parked
+        self.on_map_done = on_map_done
         self.skill = None                       # the skill the current state runs
         self.skill_status = Status.RUNNING
         self.door_id: int | None = None         # Go_To_Room: the door being passed
@@ -380,13 +380,15 @@ class HospitalPlanner:
             hm.parking.parked_pose = self.wm.pose.copy()
             self.wm.say.append(PARKED_PHRASE)
             self.note("parked against the wall behind the start")
-            if self.on_parked is not None:
-                self.on_parked()
+            if self.on_map_done is not None:
+                self.on_map_done()
             return
         self.parking_failures += 1
         if self.parking_failures >= self.cfg.hospital.parking_attempts:
-            self.note(f"parking failed {self.parking_failures} times ({self.skill.why}): giving up")
+            self.note(f"parking failed {self.parking_failures} times ({self.skill.why}): giving up; the map is saved")
             self.skill_status = Status.FAILURE
+            if self.on_map_done is not None:
+                self.on_map_done()
             return
         self.note(f"parking failed ({self.skill.why}): trying again")
         self._start(Route(HALLWAY))

@@ -14,9 +14,10 @@ class HospitalConfig:
     # --- doors --------------------------------------------------------------------------------
     door_min_width_m: float = param(0.42, "m", "narrowest confirmed opening that becomes a door", lo=0.0)
     door_max_width_m: float = param(1.65, "m", "widest confirmed opening that becomes a door", lo=0.0)
-    door_needs_two_posts: bool = param(True, "-", "a door is an opening with a wall end on both sides; an "
-                                       "opening where one side is a wall that goes on (an exit flush with a "
-                                       "corner) is not one: that is how the bend of an L hallway looks")
+    hallway_door_two_posts: bool = param(True, "-", "in the hallway a door is an opening with a wall end on both "
+                                         "sides: an opening where one side is a wall that goes on looks exactly "
+                                         "like the bend of an L hallway (in a room, a rectangle, it is a door flush "
+                                         "with a corner)")
     door_associate_m: float = param(0.45, "m", "an opening whose midpoint is this close to a door's is that door "
                                     "(seen again, maybe from its other side)", lo=0.01)
     door_smoothing: float = param(0.2, "-", "weight of a new sighting in a door's posts (0..1)", lo=0.0, hi=1.0)
@@ -68,8 +69,8 @@ class HospitalConfig:
                                   "touch", lo=0.05)
     touch_progress_m: float = param(0.01, "m", "... less than this progress over the window", lo=0.0)
     parking_attempts: int = param(3, "-", "tries at parking before the robot gives up on it", lo=1)
-    parking_unmapped_m: float = param(1.2, "m", "with no parking wall mapped behind the start, reverse at most "
-                                      "this far from it", lo=0.1)
+    parking_search_m: float = param(1.5, "m", "the parking wall is looked for in the map this far behind the "
+                                    "start (the rules put it within 1 m)", lo=0.3)
 
 
 @dataclass

@@ -32,17 +32,17 @@ class Scenario:
         self.h.hm.rooms.clear()                             # the machine's Initialize creates the hallway
         s = world.start
         self.pose = np.array(pose if pose is not None else (s.x, s.y, s.a), float)
-        self.parked_calls = 0
+        self.map_done_calls = 0
         self.p = HospitalPlanner(self.h.wm, self.h.hm, Planner(self.h.hm.grid, self.h.cfg.navigation), self.h.cfg,
-                                 on_parked=self._on_parked)
+                                 on_map_done=self._on_map_done)
         build_machine(self.p)
         self.h.see(tuple(self.pose))
         self.p.on_enter_Initialize()
         self.said: list[str] = []
         self.blocked_behind: float | None = None          # a wall behind the start: the touch (x in the world)
 
-    def _on_parked(self) -> None:
-        self.parked_calls += 1
+    def _on_map_done(self) -> None:
+        self.map_done_calls += 1
 
     def move(self) -> None:
         req = self.h.wm.drive
@@ -168,7 +168,7 @@ def test_parking_reverses_blind_only_as_far_as_the_map_says_the_wall_is_then_say
     allowed = req.blind_allowance_m - sc.h.wm.blind_travel_m
     assert to_wall < allowed <= to_wall + sc.h.cfg.hospital.parking_extra_m + 0.06
     sc.run(lambda: PARKED_PHRASE in sc.said, ticks=600)
-    assert sc.h.hm.parking.parked and sc.parked_calls == 1
+    assert sc.h.hm.parking.parked and sc.map_done_calls == 1
     assert sc.pose[0] == pytest.approx(0.2, abs=1e-6)        # against the wall
     sc.p.plan()
     assert sc.state == "Object_Detection"

@@ -50,7 +50,7 @@ from pico_bt.monitoring.hospital import HospitalMonitor
 from pico_bt.navigation.planner import Planner
 from pico_bt.perception.types import Gaps
 from pico_bt.worldmodel.core import WorldModel
-from pico_bt.worldmodel.hospital import HospitalModel
+from pico_bt.worldmodel.hospital import HALLWAY, HospitalModel
 from trees.behaviours import (HOSPITAL_KEY, WORLD_MODEL_KEY, BackUp, Drive, IsParked, IsStandingStill,
                               PlanHospital, SafetyGuard, SensorWatchdog, Spin)
 
@@ -61,7 +61,8 @@ DONE_STATES = ("Finished",)
 
 
 def two_post_gaps(gaps: Gaps) -> np.ndarray:
-    """Which gaps have a post (a node: a corner or a wall end) on both sides, not a wall that goes on."""
+    """Which gaps have a post (a node: a corner or a wall end) on both sides, not a wall that goes on (in the
+    hallway only these are doors: see ``hallway_door_two_posts``)."""
     return (np.asarray(gaps.kind_a) >= 0) & (np.asarray(gaps.kind_b) >= 0)
 
 
@@ -71,7 +72,7 @@ def new_hospital_model(config: ControllerConfig) -> HospitalModel:
 
 
 def build_tree(config: ControllerConfig, world_model: WorldModel, hospital: HospitalModel | None = None,
-               on_parked: Callable[[], None] | None = None, planners: list | None = None,
+               on_map_done: Callable[[], None] | None = None, planners: list | None = None,
                hint: str | dict | None = None) -> py_trees.behaviour.Behaviour:
     """The hospital tree over ``world_model`` and ``hospital`` (a fresh one if None), on the blackboard in a
     namespace of its own. ``planners`` (optional) receives the planning machine's model once it is set up."""
@@ -89,7 +90,7 @@ def build_tree(config: ControllerConfig, world_model: WorldModel, hospital: Hosp
     def make_planner(wm: WorldModel, hm: HospitalModel) -> HospitalPlanner:
         """The one planning machine of this tree (made at the first call, shared by both branches)."""
         if not made:
-            made.append(HospitalPlanner(wm, hm, path_planner, config, on_parked, hint))
+            made.append(HospitalPlanner(wm, hm, path_planner, config, on_map_done, hint))
             if planners is not None:
                 planners.append(made[0])
         return made[0]
@@ -138,8 +139,6 @@ class HospitalController(TreeController):
                  prior_map: SavedMap | None = None, start_pose: np.ndarray | None = None) -> None:
         localiser = CornerLocaliser(config.estimation) if config.estimation.enabled else None
         wm = WorldModel(cfg=config.worldmodel, watchdog=config.watchdog, localiser=localiser)
-        if config.hospital.door_needs_two_posts:
-            wm.gap_filter = two_post_gaps
         if prior_map is not None:
             self.hospital = model_from_saved(prior_map, config)
             self.hospital.reference = reference_of(prior_map, config.mapping.cell_m)
@@ -149,21 +148,24 @@ class HospitalController(TreeController):
                 seed_landmarks(localiser, prior_map, config)
         else:
             self.hospital = new_hospital_model(config)
+        if config.hospital.hallway_door_two_posts:
+            hm = self.hospital
+            wm.gap_filter = lambda gaps: two_post_gaps(gaps) | (hm.current_room != HALLWAY)
         self.hospital_monitor = HospitalMonitor(self.hospital, config.hospital, config.mapping, config.search,
                                                 config.safety.fov_half_rad)
         self.hospital_monitor.frozen = prior_map is not None
         self.map_dir = Path(map_dir) if map_dir is not None else None
         self.planners: list[HospitalPlanner] = []
         self.saved_map: dict | None = None       # the map as saved on parking (HospitalRoom.json's content)
-        super().__init__(config, lambda cfg, w: build_tree(cfg, w, self.hospital, self._parked, self.planners, hint),
+        super().__init__(config, lambda cfg, w: build_tree(cfg, w, self.hospital, self._map_done, self.planners, hint),
                          monitor=self.hospital_monitor.update, world_model=wm)
 
     @property
     def planner(self) -> HospitalPlanner | None:
         return self.planners[0] if self.planners else None
 
-    def _parked(self) -> None:
-        """Parked: the map is final; keep it as saved (and write it, if there is a place for it)."""
+    def _map_done(self) -> None:
+        """Parked (or parking given up): the map is final; keep it as saved (and write it, if there is a place)."""
         from pico_bt.mapping.savemap import map_dict, save_map, saved_map_from_dict
 
         self.hospital_monitor.frozen = True

@@ -3,7 +3,8 @@
 The laser does not see behind the robot, so the wall comes from the map: the
 distance ``D`` from the start back to the first occupied cell along the
 start heading's reverse (:func:`wall_behind`), seen when the robot looked
-around at the start. The robot drives to the stand-off point
+around at the start. With no wall mapped within ``parking_search_m`` the
+skill fails at once: it never reverses into what it has not seen. The robot drives to the stand-off point
 ``start - (D - parking_stand_off_m) h`` (``h`` the start heading's unit
 vector), turns to the start heading, and reverses at ``parking_speed_m_s``
 towards ``start - (D + parking_extra_m) h``: past the wall, so it is the
@@ -56,11 +57,16 @@ class Park:
         start = ctx.hm.parking.pose
         h = np.array([math.cos(start[2]), math.sin(start[2])])
         if self.wall_m is None:
-            self.wall_m = wall_behind(ctx.hm.grid, start, ctx.cfg.safety.footprint_radius_m)
+            self.wall_m = wall_behind(ctx.hm.grid, start, ctx.cfg.safety.footprint_radius_m,
+                                      hc.parking_search_m)
             ctx.hm.parking.wall_distance_m = self.wall_m
         wall = self.wall_m
+        if wall is None:                 # nothing behind the start in the map: reversing there would be blind
+            wm.drive = DriveRequest(DriveState.STOP)
+            self.why = f"no wall mapped within {hc.parking_search_m:.1f} m behind the start"
+            return Status.FAILURE
         if self.phase == "approach":
-            stand_off = start[:2] - ((wall - hc.parking_stand_off_m) * h if wall is not None else 0.0 * h)
+            stand_off = start[:2] - (wall - hc.parking_stand_off_m) * h
             if self.sub is None:
                 self.sub = GoTo(stand_off, nearest_within_m=hc.parking_stand_off_m)
             status = self.sub.step(ctx)
@@ -79,7 +85,7 @@ class Park:
             self.reverse_since = wm.now_s
             wm.reset_progress()
         # reverse until the touch
-        reach = (wall + hc.parking_extra_m) if wall is not None else hc.parking_unmapped_m
+        reach = wall + hc.parking_extra_m
         target = start[:2] - reach * h
         moved, _turn, span = wm.progress(hc.touch_window_s)
         reversing = wm.now_s - self.reverse_since
