@@ -1,8 +1,9 @@
 """The hospital's monitoring step, once per tick after perception: map, nodes, doors, rooms.
 
-On every good scan (placed with the pose it was taken from, the EKF's):
+On good scans (placed with the pose they were taken from, the EKF's):
 
-1. mapping: the occupancy grid and (until the map is saved) the wall map take the scan
+1. mapping: the occupancy grid takes every scan, the wall map (until the map
+   is saved) every other one
    (:class:`pico_bt.mapping.grid.OccupancyGrid`, :class:`pico_bt.mapping.walls.WallMap`);
 2. the current room's region and frontiers (:mod:`pico_bt.monitoring.rooms`),
    and in the hallway its end point (the seed's: its free point farthest
@@ -48,20 +49,49 @@ class HospitalMonitor:
                                                 # (the object must not join them); the grid goes on, for driving
         self._last_scan = 0
         self._opening_hits: dict[int, int] = {}
+        self._turn = 0
 
     def update(self, wm: WorldModel) -> None:
-        """One tick: does nothing until a new good scan arrived."""
+        """One tick: does nothing until a new good scan arrived.
+
+        The grid takes every scan (the planner drives on it); the rest takes turns, scan by scan, so that no
+        tick does all of it: the rooms and doors on one scan, the walls and nodes on the next (at 20 Hz, each
+        ten times a second).
+        """
         if wm.features is None or wm.scans == self._last_scan:
             return
         self._last_scan = wm.scans
+        self._turn ^= 1
         hm, f, pose = self.hm, wm.features, wm.scan_pose
         seg = f.segments
         good = seg.rms <= self.mapping.wall_max_rms_m
         hm.grid.update(pose, f.points, seg.as_rows()[good])
-        if not self.frozen:
-            hm.walls.add_scan(robot_to_odom(seg.p0[good], pose), robot_to_odom(seg.p1[good], pose))
-        if not hm.rooms:                       # before Initialize: a map, no rooms yet
+        if self._turn == 0 or not hm.rooms:
+            if not self.frozen:
+                hm.walls.add_scan(robot_to_odom(seg.p0[good], pose), robot_to_odom(seg.p1[good], pose))
+                self._nodes(f, pose)
+        else:
+            self._rooms_and_doors(wm)
+        if hm.rooms and self.region is not None:
+            room = hm.room(hm.current_room)
+            room.explored = room.explored or room_explored(room)
+        if hm.reference is not None and hm.objects is not None:
+            pts = robot_to_odom(f.points.xy[f.points.valid], pose)
+            hm.objects.update(object_sightings(pts, hm.reference, self.object_view), pose, self.fov_half_rad)
+
+    def _nodes(self, f, pose: np.ndarray) -> None:
+        """The scan's corner nodes inside the current room's region join its nodes."""
+        hm = self.hm
+        if not hm.rooms or self.region is None or not len(f.nodes):
             return
+        room = hm.room(hm.current_room)
+        nxy = robot_to_odom(f.nodes.xy, pose)
+        inside = self.region.contains(hm.grid, nxy, grow_cells=3)
+        room.nodes = update_nodes(room.nodes, nxy[inside], np.asarray(f.nodes.kind)[inside], self.mapping)
+
+    def _rooms_and_doors(self, wm: WorldModel) -> None:
+        """The current room's regions and frontiers, its explored flag, the hallway's end; doors from openings."""
+        hm = self.hm
         room = hm.room(hm.current_room)
         # the room the planning is in, from its own seed: while the robot crosses a door it may already
         # stand in the next room, whose doors must not become this room's
@@ -73,24 +103,17 @@ class HospitalMonitor:
             room.region_cells = int(self.region.mask.sum())
             if room.ident == HALLWAY:
                 hm.hallway_end = farthest_cell(hm.grid, self.region, hm.parking.pose[:2])
-            nodes = f.nodes
-            if not self.frozen and len(nodes):
-                nxy = robot_to_odom(nodes.xy, pose)
-                inside = self.region.contains(hm.grid, nxy, grow_cells=3)
-                room.nodes = update_nodes(room.nodes, nxy[inside], np.asarray(nodes.kind)[inside], self.mapping)
+        if self.frozen:
+            return
         # doors belong to the room their near side lies in: bounded by the openings not yet doors too
         barriers = np.vstack([hm.barriers(self.cfg.door_barrier_extend_m),
                               opening_barriers(hm, wm.candidates, self.cfg)])
         self.strict_region = room_region(hm.grid, room.seed, barriers)
-        if not self.frozen and self.strict_region is not None:
-            for d in reattribute_doors(hm, self.strict_region, hm.grid, self.cfg, barriers):
-                hm.note(wm.now_s, f"door {d.ident} belongs to {room.name}: its entry point lies there")
-            update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits)
-            for d in hm.doors_of(hm.current_room):
-                if d.room_from == hm.current_room:
-                    d.entry_here = bool(self.strict_region.contains(hm.grid, d.entry(self.cfg.entry_offset_m)[None])[0])
-        if self.region is not None:
-            room.explored = room.explored or room_explored(room)
-        if hm.reference is not None and hm.objects is not None:
-            pts = robot_to_odom(f.points.xy[f.points.valid], pose)
-            hm.objects.update(object_sightings(pts, hm.reference, self.object_view), pose, self.fov_half_rad)
+        if self.strict_region is None:
+            return
+        for d in reattribute_doors(hm, self.strict_region, hm.grid, self.cfg, barriers):
+            hm.note(wm.now_s, f"door {d.ident} belongs to {room.name}: its entry point lies there")
+        update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits)
+        for d in hm.doors_of(hm.current_room):
+            if d.room_from == hm.current_room:
+                d.entry_here = bool(self.strict_region.contains(hm.grid, d.entry(self.cfg.entry_offset_m)[None])[0])
