@@ -226,7 +226,7 @@ class EscapePlanner:
                     or along_corridor(c, here) > -self.cfg.entry_reached_m)
 
     def out_of_corridor(self) -> bool:
-        """Out of the corridor by evidence: after side walls were seen on both sides, no scan point
+        """Out of the corridor by evidence: after side walls were seen on both sides beside it, no scan point
         beside the robot or ahead of it (:func:`clear_around`, along the corridor's last direction)
         in scans with at least half their beams known, for ``out_hold_s``. The robot cannot see the
         finish line; it can see that the corridor is behind it."""
@@ -244,12 +244,13 @@ class EscapePlanner:
         return self.wm.now_s - self.out_since_s >= self.cfg.out_hold_s
 
     def in_corridor(self) -> bool:
-        """Following the wall, side walls on both sides (:func:`follow_corridor_setpoint` along the
-        follower's direction) no farther apart than ``corridor_max_width_m``: a corridor, not a room."""
+        """Following the wall, side walls on both sides and beside the robot (:func:`follow_corridor_setpoint`
+        along the follower's direction) no farther apart than ``corridor_max_width_m``: in a corridor, not
+        in a room (nor in a room looking down a corridor)."""
         if self.follow is None or self.follow.direction is None:
             return False
         plan = follow_corridor_setpoint(*self.walls_robot(), self.follow.direction, 0.0, self.cfg)
-        return plan.left >= 0 and plan.right >= 0 and plan.width_m <= self.cfg.corridor_max_width_m
+        return plan.beside and plan.width_m <= self.cfg.corridor_max_width_m
 
     def dead_end(self) -> bool:
         """Inside the corridor, a fitted wall across it ahead (:func:`wall_across`, along the corridor's
@@ -393,7 +394,7 @@ class EscapePlanner:
         self.corridor_axis = rot @ plan.axis
         if plan.left >= 0 and plan.right >= 0:
             self.corridor_width_m = plan.width_m
-            self.corridor_seen = True
+        self.corridor_seen = self.corridor_seen or plan.beside
         self.wm.drive = DriveRequest(DriveState.DRIVE, target=robot_to_odom(plan.target, self.wm.pose), centre=True)
 
     def plan_Go_To_Vantage_Point(self) -> None:

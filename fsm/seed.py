@@ -43,6 +43,50 @@ Obstacle), and when none holds the state, and so the drive, stays.
 Driving: each state maps to one of the seed's three drive states
 (:data:`DRIVE`), ``drive_forward``, ``rotate_clockwise`` or
 ``rotate_counterclockwise``.
+
+Readings of what the text leaves open
+-------------------------------------
+The group reported (2018): the follower worked smoothly in their simulator
+and their test hallway, slowly; in the competition it went round the room
+(one "nice pirouette" on a badly aligned wall), was one of three robots to
+reach the hallway, and just before the finish "detected the other wall of
+the corner while aligning to the wall and monitored it as a corner so
+started to follow the other wall back into the room"; their test hallway
+was "a little bit bigger". The text fixes ROBOT_SIZE 0.2 m,
+MIN_DISTANCE_WALL 0.25 m ("PICO must be able to go between two walls in a
+distance of 0.5 m"), FREQ 20 Hz and the planning above. Read as equal
+thirds of the 4 rad view, at 0.3 m/s, the follower bumps into the first
+wall it aligns to: the alignment ends while the robot still heads 35 deg
+into the wall and nothing turns it away before the footprint touches. The
+readings below are the ones that reproduce the report, each tied to the
+text (the values are :class:`pico_bt.config.SeedConfig`'s defaults):
+
+* **Sector widths.** The front range is +-1.0 rad: "the front sensor sees
+  the wall that PICO is following" when it is badly aligned, which at 0.2 to
+  0.25 m from the wall takes a front range reaching some 60 deg to the side.
+  The right and left ranges run from there to 0.1 rad past the
+  perpendicular (+-(pi/2 + 0.1)): a robot heading away from its wall then
+  loses it by angle before it drifts out of MIN_DISTANCE_WALL, and
+  "rotates clockwise so that it initially sees a wall" again, as the text
+  expects; with side ranges out to +-2 rad the wall is lost by distance
+  instead, and turning in place never brings it back (an endless
+  pirouette). The 0.43 rad at each rear end belong to no range.
+* **Where alignment stops.** As written: ``Align_To_Wall`` stops when only
+  the right sensor is TRUE (``is_only_wall``), ``Turn_At_Corner`` when a Wall
+  is seen (``is_wall``), ``Find_Lost_Wall`` at a Wall or a Corner. In a
+  hallway of about 0.5 m the far wall lies within MIN_DISTANCE_WALL: when
+  the robot loses its own wall there, the far wall makes an Obstacle, the
+  alignment turns it counter-clockwise until that far wall is the only one
+  on its right, and it follows it back into the room: the reported failure.
+  In a wider hallway (like the group's test hallway) it follows its wall to
+  the finish.
+* **Speeds** ("determined experimentally"): FORWARD_SPEED 0.1 m/s and
+  ROTATE_SPEED 0.6 rad/s: "PICO moved slowly"; at FREQ 20 Hz the robot
+  crosses the 5 cm band between the two circles in ten steps, not three.
+* **Touching** (the 2018 rules tolerated slight touching; this simulator ends
+  the run on any contact): not needed: read this way the follower keeps off
+  the walls, so the runs are scored under the same rules as the default
+  strategy.
 """
 from __future__ import annotations
 

@@ -182,10 +182,10 @@ class EscapeConfig:
                                    "corner: follow it next", lo=0.1)
     follow_min_wall_m: float = param(0.3, "m", "Follow_Wall: shortest fitted segment that counts as a wall",
                                      lo=0.0)
-    follow_passage_min_m: float = param(0.45, "m", "Follow_Wall: a wall this close to the followed one leaves "
+    follow_passage_min_m: float = param(0.4, "m", "Follow_Wall: a wall this close to the followed one leaves "
                                         "no way between (it meets it); farther, the free space between is a "
                                         "passage whose middle is kept when narrower than twice the set "
-                                        "distance (the narrowest legal exit is 0.5 m)", lo=0.0)
+                                        "distance (the narrowest legal exit is 0.5 m; its posts are seen a few cm off)", lo=0.0)
     follow_wall_tol_m: float = param(0.08, "m", "Follow_Wall: within this of the followed wall's line is on "
                                      "it (its continuation, its own corner wall)", lo=0.0)
     follow_passage_behind_m: float = param(0.3, "m", "Follow_Wall: walls are placed against the followed one "
@@ -193,6 +193,9 @@ class EscapeConfig:
                                            "follow_lookahead_m ahead", lo=0.0)
     follow_max_turn_rad: float = param(2.0, "rad", "Follow_Wall: a wall whose direction turns more than this "
                                        "from the current one is not taken (no turning back)", lo=0.0, hi=math.pi)
+    follow_keep_rad: float = param(0.35, "rad", "Follow_Wall: a wall within this of the current direction that "
+                                   "still runs on ahead is kept, even with another wall nearer", lo=0.0,
+                                   hi=math.pi / 2)
     follow_pivot_rad: float = param(0.8, "rad", "Follow_Wall, outward corner: the set-point leads the robot by "
                                     "this angle on the circle of set distance about the wall's end", lo=0.05,
                                     hi=math.pi / 2)
@@ -213,12 +216,13 @@ class SeedConfig:
     min_distance_wall_m: float = param(0.25, "m", "MIN_DISTANCE_WALL: a sector is TRUE inside this circle",
                                        lo=0.01)
     rate_hz: float = param(20.0, "Hz", "FREQ: scan and planning rate", lo=1.0, hi=100.0)
-    forward_speed_m_s: float = param(0.3, "m/s", "FORWARD_SPEED", lo=0.01, hi=PICO_MAX_TRANSLATION_M_S)
+    # FORWARD_SPEED and ROTATE_SPEED were set by experiment, the sectors are not given: the readings that
+    # reproduce what the group reported (fsm/seed.py says why each).
+    forward_speed_m_s: float = param(0.1, "m/s", "FORWARD_SPEED", lo=0.01, hi=PICO_MAX_TRANSLATION_M_S)
     rotate_speed_rad_s: float = param(0.6, "rad/s", "ROTATE_SPEED", lo=0.01, hi=PICO_MAX_ROTATION_RAD_S)
-    # The seed splits the scan into three beam ranges; equal thirds of the 4 rad view is the plain reading.
-    right_sector_rad: list = param([-2.0, -2.0 / 3.0], "rad", "right beam range [from, to)")
-    front_sector_rad: list = param([-2.0 / 3.0, 2.0 / 3.0], "rad", "front beam range [from, to]")
-    left_sector_rad: list = param([2.0 / 3.0, 2.0], "rad", "left beam range (from, to]")
+    right_sector_rad: list = param([-(math.pi / 2 + 0.1), -1.0], "rad", "right beam range [from, to)")
+    front_sector_rad: list = param([-1.0, 1.0], "rad", "front beam range [from, to]")
+    left_sector_rad: list = param([1.0, math.pi / 2 + 0.1], "rad", "left beam range (from, to]")
 
     def validate(self) -> str | None:
         if self.min_distance_wall_m <= self.robot_size_m:

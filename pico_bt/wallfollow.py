@@ -127,7 +127,11 @@ def follow_wall_setpoint(p0: np.ndarray, p1: np.ndarray, cfg: EscapeConfig,
     * The followed wall ``i`` is the nearest segment (:func:`segment_distances`)
       at least ``follow_min_wall_m`` long, among those whose ``t`` turns at
       most ``follow_max_turn_rad`` from ``previous_direction`` (if any does:
-      the follower never turns back on itself, e.g. between two corridor walls).
+      the follower never turns back on itself, e.g. between two corridor
+      walls), and among those within ``follow_keep_rad`` of it that still run
+      on ahead (``max(p0 . t, p1 . t) > 0``) if there is one: the wall being
+      followed is kept until the follower turns off it at a corner, however
+      near another wall comes (the wall across an exit flush with a corner).
     * Every other wall is placed against it by its distance from wall ``i``'s
       line towards the robot, ``h = c_i - n_i . p`` (``h = 0`` on the wall),
       over its part whose along-coordinate ``p . t_i`` lies within
@@ -136,6 +140,9 @@ def follow_wall_setpoint(p0: np.ndarray, p1: np.ndarray, cfg: EscapeConfig,
 
       - ``h_hi <= follow_wall_tol_m``: on or behind the followed wall's line
         (its continuation, or walls seen through an opening in it): ignored;
+      - it crosses that line more than ``follow_passage_min_m`` past the
+        followed wall's far end: the far side of an opening there, not a wall
+        that meets it (the outward corner below): ignored;
       - ``h_lo < follow_passage_min_m``: it reaches the followed wall, or so
         near it that the robot cannot pass between: a wall that meets it;
       - otherwise it bounds the free space beside the wall: the narrowest
@@ -171,9 +178,15 @@ def follow_wall_setpoint(p0: np.ndarray, p1: np.ndarray, cfg: EscapeConfig,
     t = sigma * np.column_stack([-n[:, 1], n[:, 0]])
     dist = np.where(long_enough, segment_distances(p0, p1), np.inf)
     if previous_direction is not None:
-        keeps_on = t @ np.asarray(previous_direction, float) >= math.cos(cfg.follow_max_turn_rad)
+        prev = np.asarray(previous_direction, float)
+        keeps_on = t @ prev >= math.cos(cfg.follow_max_turn_rad)
         if (keeps_on & long_enough).any():
             dist = np.where(keeps_on, dist, np.inf)
+        # the wall being followed, still running on ahead, is kept: a nearer wall across is no reason to turn
+        runs_on = long_enough & (t @ prev >= math.cos(cfg.follow_keep_rad)) & \
+            (np.maximum(np.einsum("ij,ij->i", p0, t), np.einsum("ij,ij->i", p1, t)) > 0.0)
+        if runs_on.any():
+            dist = np.where(runs_on, dist, np.inf)
     i = int(np.argmin(dist))
     ti, ni, ci = t[i], n[i], float(c[i])
 
@@ -183,7 +196,12 @@ def follow_wall_setpoint(p0: np.ndarray, p1: np.ndarray, cfg: EscapeConfig,
     q0, q1, inside = clip_to_window(p0, p1, ti, -cfg.follow_passage_behind_m, cfg.follow_corner_m + look)
     h0, h1 = ci - q0 @ ni, ci - q1 @ ni
     h_lo, h_hi = np.minimum(h0, h1), np.maximum(h0, h1)
-    near = others & inside & (h_hi > cfg.follow_wall_tol_m)
+    s_end = float(max(p0[i] @ ti, p1[i] @ ti))                  # the followed wall's far end, along t
+    crossing = h0 * h1 < 0.0
+    w_x = np.where(crossing, h0 / np.where(crossing, h0 - h1, 1.0), 0.0)
+    s_x = (q0 + w_x[:, None] * (q1 - q0)) @ ti                   # where it crosses the followed wall's line
+    past_end = crossing & (s_x > s_end + cfg.follow_passage_min_m)
+    near = others & inside & (h_hi > cfg.follow_wall_tol_m) & ~past_end
     meets = near & (h_lo < cfg.follow_passage_min_m)
     bounds = near & ~meets
     width = float(h_lo[bounds].min()) if bounds.any() else math.inf
@@ -219,7 +237,9 @@ class CorridorPlan:
     corridor's direction as its side walls show it now (unit); ``width_m``:
     the distance between the side walls when both are seen (else the width
     it was given); ``left`` / ``right``: indices of the side walls used (-1:
-    none on that side).
+    none on that side); ``beside``: both are seen and both run beside the
+    robot (their along-extents cover its position): it is in the corridor,
+    not looking into it from outside.
     """
 
     target: np.ndarray
@@ -227,6 +247,7 @@ class CorridorPlan:
     width_m: float
     left: int = -1
     right: int = -1
+    beside: bool = False
 
 
 def follow_corridor_setpoint(p0: np.ndarray, p1: np.ndarray, axis: np.ndarray, width_m: float,
@@ -247,7 +268,8 @@ def follow_corridor_setpoint(p0: np.ndarray, p1: np.ndarray, axis: np.ndarray, w
     With the foot of the robot on a side wall's line, ``f = c n``, its point
     ``L`` ahead is ``w = f + L u``. Both sides seen: ``target = (w_l + w_r) / 2``,
     the new axis the mean of their directions, and the width the sum of
-    their offsets ``c_l + c_r``; one side: ``target = w - (width/2) n`` (half
+    their offsets ``c_l + c_r`` (``beside`` when both reach back to the
+    robot, ``min(p0 . axis, p1 . axis) <= 0``); one side: ``target = w - (width/2) n`` (half
     the width off that wall); none: ``target = L axis``, straight on.
     """
     axis = np.asarray(axis, float) / max(float(np.linalg.norm(axis)), 1e-12)
@@ -279,7 +301,9 @@ def follow_corridor_setpoint(p0: np.ndarray, p1: np.ndarray, axis: np.ndarray, w
     if left >= 0 and right >= 0:
         new_axis = u[left] + u[right]
         new_axis /= max(float(np.linalg.norm(new_axis)), 1e-12)
-        return CorridorPlan(0.5 * (ahead[left] + ahead[right]), new_axis, float(c[left] + c[right]), left, right)
+        beside = bool(s_lo[left] <= 0.0 and s_lo[right] <= 0.0)
+        return CorridorPlan(0.5 * (ahead[left] + ahead[right]), new_axis, float(c[left] + c[right]), left, right,
+                            beside)
     if left >= 0 or right >= 0:
         k = max(left, right)
         return CorridorPlan(ahead[k] - 0.5 * width_m * n[k], u[k].copy(), width_m, left, right)

@@ -244,6 +244,9 @@ def pose_errors(sim: Simulator, beliefs, origin: Pose) -> dict:
     for key, pose in (("pose_error", beliefs.pose), ("odometry_error", beliefs.odometry_pose)):
         if pose is None:
             continue
+        if not all(math.isfinite(float(v)) for v in pose):     # no value: null in the report, never NaN
+            out[f"{key}_m"] = out[f"{key}_rad"] = None
+            continue
         x, y, a = compose_pose((origin.x, origin.y, origin.a), tuple(pose))
         out[f"{key}_m"] = round(math.hypot(truth.x - x, truth.y - y), 4)
         out[f"{key}_rad"] = round(abs(math.remainder(truth.a - a, 2 * math.pi)), 4)

@@ -68,3 +68,41 @@ def test_a_dead_end_niche_is_rejected_and_the_real_exit_taken():
                   start=Pose(3.5, 2.0, 0.0), finish=np.array([[1.0, 7.5], [2.0, 7.5]]))
     report = run(world, seed=0)
     assert report["outcome"] == "finished" and report["bumps"] == 0, report
+
+
+def rect(w: float, h: float):
+    import numpy as np
+    return np.array([[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]])
+
+
+@pytest.mark.parametrize("exit_centre_m", [0.45, 4.0 - 0.45], ids=["flush with the first corner", "with the second"])
+def test_an_exit_flush_with_a_room_corner_is_found_and_taken(exit_centre_m):
+    """The corridor's wall carries a room wall on: there is no second post in line (it timed out every time)."""
+    from sim.generate import build_escape_room
+    from sim.world import Pose
+    world = build_escape_room(rect(5.0, 4.0), exit_wall=1, exit_centre_m=exit_centre_m, width_m=0.9,
+                              skew_rad=(0.0, 0.0), finish_depth_m=3.5, corridor_length_m=5.0,
+                              start=Pose(1.5, 2.0, 0.5), name="corner-exit")
+    report = run(world, seed=1)
+    assert report["outcome"] == "finished" and report["bumps"] == 0, report
+    assert report["sim_time_s"] < 2.0 * escape_lower_bound(world), report
+
+
+def test_a_finish_line_10_m_down_the_corridor_is_reached_without_a_distance_to_stop_at():
+    """The rules say only 'more than 3 m': the robot drove 7 m and stopped (stalled at 52 s every time)."""
+    from sim.generate import build_escape_room
+    from sim.world import Pose
+    world = build_escape_room(rect(5.0, 4.0), exit_wall=1, exit_centre_m=2.0, width_m=1.0, skew_rad=(0.0, 0.0),
+                              finish_depth_m=10.0, corridor_length_m=11.5, start=Pose(1.5, 2.0, 0.5),
+                              name="far-finish")
+    report = run(world, seed=0)
+    assert report["outcome"] == "finished" and report["bumps"] == 0, report
+
+
+def test_a_start_0_3_m_from_a_wall_facing_it_in_a_2_m_room_escapes():
+    from sim.generate import build_escape_room
+    from sim.world import Pose
+    world = build_escape_room(rect(2.0, 2.0), exit_wall=1, exit_centre_m=1.0, width_m=0.6, skew_rad=(0.0, 0.0),
+                              finish_depth_m=3.5, corridor_length_m=5.0, start=Pose(0.3, 1.0, 3.1), name="tiny")
+    report = run(world, seed=0)
+    assert report["outcome"] == "finished" and report["bumps"] == 0, report

@@ -6,6 +6,7 @@ origin, so every scenario also checks the frames.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from fsm.escape import EscapePlanner, build_machine, entry_point
 from pico_bt.config import ControllerConfig
@@ -107,6 +108,47 @@ def test_between_two_walls_it_keeps_to_the_followed_wall_and_never_turns_back():
     assert np.allclose(fresh.direction, [-1.0, 0.0])                    # the nearest wall, unguided
 
 
+def test_a_wall_ahead_that_stops_short_of_the_followed_one_leaves_a_passage_kept_to_its_middle():
+    """An exit flush with the corner ahead: the wall across stops 0.6 m short of the followed one, so
+    there is no corner: the follower runs on along its wall, halfway across the passage (0.3 m off)."""
+    walls = np.array([[(-3.0, -0.5), (6.0, -0.5)], [(1.0, 0.1), (1.0, 3.0)]])   # the gap: y in (-0.5, 0.1)
+    plan = follow_wall_setpoint(walls[:, 0], walls[:, 1], ESC, previous_direction=np.array([1.0, 0.0]))
+    assert plan.case == "along" and np.allclose(plan.direction, [1.0, 0.0])
+    assert plan.distance_m == pytest.approx(0.3) and np.allclose(plan.target, [L, -0.5 + 0.3])
+
+
+def test_a_wall_ahead_that_meets_the_followed_one_is_a_corner_even_if_its_fit_stops_short():
+    walls = np.array([[(-3.0, -0.5), (0.9, -0.5)], [(1.0, -0.3), (1.0, 3.0)]])   # 0.2 m short: no way through
+    plan = follow_wall_setpoint(walls[:, 0], walls[:, 1], ESC, previous_direction=np.array([1.0, 0.0]))
+    assert plan.case == "inward corner" and np.allclose(plan.direction, [0.0, 1.0])
+
+
+def test_between_corridor_walls_closer_than_twice_the_set_distance_it_keeps_to_the_middle():
+    walls = np.array([[(-3.0, -0.3), (5.0, -0.3)], [(5.0, 0.4), (-3.0, 0.4)]])   # 0.7 m apart
+    plan = follow_wall_setpoint(walls[:, 0], walls[:, 1], ESC, previous_direction=np.array([1.0, 0.0]))
+    assert plan.case == "along" and plan.distance_m == pytest.approx(0.35)
+    assert np.allclose(plan.target, [L, 0.05])
+
+
+def test_past_the_end_of_the_wall_a_narrow_exit_beyond_it_is_entered_through_its_middle():
+    """The followed wall ends at the exit's post (0, -0.3); the wall across the exit, 0.6 m further on
+    along the followed wall's line, is the exit's far side, not a corner: round the post 0.3 m off it."""
+    end = np.array([0.0, -0.3])
+    walls = np.array([[(-4.0, -0.3), tuple(end)], [(0.0, -0.3), (0.0, -4.0)],      # the wall, the corridor's
+                      [(-3.0, 0.3), (0.6, 0.3)], [(0.6, 0.3), (0.6, -4.0)]])      # ... and the far side
+    plan = follow_wall_setpoint(walls[:, 0], walls[:, 1], ESC, previous_direction=np.array([1.0, 0.0]))
+    assert plan.case == "outward corner" and plan.distance_m == pytest.approx(0.3, abs=1e-6)
+    assert np.isclose(np.linalg.norm(plan.target - end), 0.3)
+
+
+def test_a_wall_across_the_line_beyond_the_end_of_the_followed_one_is_no_corner():
+    """An exit flush with the corner behind the followed wall's end: the room's far wall crosses the
+    followed wall's line 1 m past its end; the follower goes round the end into the exit."""
+    walls = np.array([[(-3.0, -0.5), (0.3, -0.5)], [(1.3, -3.0), (1.3, 3.0)]])
+    plan = follow_wall_setpoint(walls[:, 0], walls[:, 1], ESC, previous_direction=np.array([1.0, 0.0]))
+    assert plan.case == "outward corner" and plan.distance_m == pytest.approx(D)
+
+
 def test_left_side_follows_with_the_wall_on_the_left():
     cfg = ControllerConfig()
     cfg.escape.follow_side = "left"
@@ -188,3 +230,43 @@ def test_in_a_large_room_the_exit_out_of_range_is_found_by_following_the_wall(mo
     assert report["outcome"] == "finished" and report["bumps"] == 0, report
     assert states[:4] == ["Scan", "Go_To_Vantage_Point", "Scan", "Follow_Wall"], states
     assert states[-2:] == ["Go_To_Exit", "Traverse_Corridor"], states     # the run ends at the finish line
+
+
+@pytest.mark.parametrize("exit_centre_m, width", [(2.0, 0.8), (0.25, 0.5), (4.0 - 0.75, 1.5)],
+                         ids=["mid-wall", "flush with the first corner", "flush with the second corner"])
+def test_with_the_exit_never_confirmed_following_the_perimeter_turns_into_the_exit_and_escapes(exit_centre_m, width):
+    """The claim of fsm/escape.py's docstring, proven: gaps can never be confirmed here (confirm_hits is out
+    of reach), so only Follow_Wall can find the way out. It follows the room's walls round inward corners,
+    round the exit's post or past the wall that stops short of it, into the corridor and out."""
+    from pico_cli import run as run_module
+    from pico_cli.configs import load_configs
+    from sim.generate import build_escape_room
+    from sim.world import Pose
+
+    corners = np.array([[0.0, 0.0], [5.0, 0.0], [5.0, 4.0], [0.0, 4.0]])
+    world = build_escape_room(corners, exit_wall=1, exit_centre_m=exit_centre_m, width_m=width,
+                              skew_rad=(0.0, 0.0), finish_depth_m=3.5, corridor_length_m=5.0,
+                              start=Pose(2.0, 2.0, 2.5), name="never-confirmed")
+    configs = load_configs(None)
+    configs.controller.worldmodel.confirm_hits = 10 ** 6
+    states: list[str] = []
+    build = run_module.trees.build_controller
+
+    def recording(*args, **kwargs):
+        ctl = build(*args, **kwargs)
+        tick = ctl.tick
+
+        def tick_and_record(*a, **k):
+            cmd = tick(*a, **k)
+            if not states or states[-1] != ctl.world_model.planning_state:
+                states.append(ctl.world_model.planning_state)
+            return cmd
+        ctl.tick = tick_and_record
+        return ctl
+
+    import unittest.mock
+    with unittest.mock.patch.object(run_module.trees, "build_controller", recording):
+        report = run_module.run_task(run_module.RunRequest(task="escape-room", configs=configs, world=world,
+                                                           seed=2, out_dir=None))
+    assert report["outcome"] == "finished" and report["bumps"] == 0, (report, states)
+    assert "Follow_Wall" in states and "Go_To_Exit" not in states, states

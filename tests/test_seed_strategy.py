@@ -98,12 +98,12 @@ def test_ranges_outside_the_sensor_limits_are_no_reading():
 
 
 def test_beam_angles_come_from_the_message():
-    # three beams at -1, 0, +1 rad: a near reading on the first is on the right
-    msg = LaserData(range_min=0.01, range_max=10.0, angle_min=-1.0, angle_max=1.0, angle_increment=1.0,
+    # three beams at -1.5, 0, +1.5 rad: a near reading on the first is on the right
+    msg = LaserData(range_min=0.01, range_max=10.0, angle_min=-1.5, angle_max=1.5, angle_increment=1.5,
                     timestamp=0.0, ranges=np.array([0.22, 3.0, 3.0], np.float32))
     cfg = ControllerConfig().seed
     assert seed_tree.sector_flags(msg.ranges, msg.angles(), msg.range_min, msg.range_max, cfg) == (False, False, True)
-    msg.angle_min, msg.angle_increment = 1.0, 0.1   # same ranges, now all on the left
+    msg.angle_min, msg.angle_increment = 1.1, 0.1   # same ranges, now all on the left
     assert seed_tree.sector_flags(msg.ranges, msg.angles(), msg.range_min, msg.range_max, cfg) == (True, False, False)
 
 
@@ -148,7 +148,7 @@ def test_following_a_wall_into_a_corner_turns_onto_the_next_wall():
     dt = 1.0 / cfg.seed.rate_hz
     x, y, a = 0.0, 0.0, 0.0
     visited = []
-    for _ in range(250):
+    for _ in range(800):                         # 40 s at FREQ: FORWARD_SPEED is slow
         cmd = ctrl.tick(scan(walls, (x, y, a)), None, 0.0)
         x += cmd.vx * math.cos(a) * dt
         y += cmd.vx * math.sin(a) * dt
@@ -189,3 +189,45 @@ def test_the_registry_builds_the_seed_and_its_config_applies():
     ctrl = trees.build_controller("escape-room", "seed", cfg)
     assert ctrl.tick(scan([RIGHT_WALL]), None, 0.0).vx == pytest.approx(0.1)
     assert ctrl.beliefs().state == "Follow_Wall"
+
+
+def hallway_room(width_m: float):
+    """The built-in 2018-like room (a crooked 4 x 5 m room) with its hallway ``width_m`` wide."""
+    from sim.generate import build_escape_room
+    from sim.world import Pose
+    corners = np.array([[0.0, 0.0], [4.02, 0.07], [3.95, 5.06], [-0.06, 4.98]])
+    return build_escape_room(corners, 2, 1.2, width_m, (0.0, 0.0), 3.5, 5.8, Pose(1.3, 1.5, -2.5),
+                             name=f"2018 room, {width_m} m hallway")
+
+
+def run_seed(world, seed: int):
+    """The seed strategy in the simulator; the report and how deep the robot got into the hallway, and where it
+    ended (metres past the hallway's mouth along its axis, ground truth)."""
+    from pico_bt.loop import LoopStats, run_loop
+    from pico_cli.configs import load_configs
+    from sim.simulator import Simulator
+    configs = load_configs(None)
+    ctl = trees.build_controller("escape-room", "seed", configs.controller)
+    sim = Simulator(world, configs.sim, seed=seed, task="escape-room", start=world.start)
+    run_loop(sim, ctl, ctl.rate_hz, None, LoopStats())
+    a, a2, b2, b = {r.name: np.asarray(r.polygon) for r in world.rooms}["corridor"]
+    axis = (a2 + b2 - a - b) / np.linalg.norm(a2 + b2 - a - b)
+    depth = (sim.path[:, :2] - (a + b) / 2) @ axis
+    return sim.report_fields(), float(depth.max()), float(depth[-1])
+
+
+def test_the_seed_reaches_a_wide_hallway_without_touching_a_wall_and_follows_it_to_the_finish():
+    """As in the group's simulator and test hallway: slowly, but there."""
+    report, deepest, _ = run_seed(hallway_room(1.0), seed=0)
+    assert report["outcome"] == "finished" and report["bumps"] == 0, report
+    assert report["sim_time_s"] > 100.0                               # slowly: FORWARD_SPEED is 0.1 m/s
+
+
+def test_in_a_half_metre_hallway_the_seed_takes_the_far_wall_for_a_corner_and_follows_it_back_into_the_room():
+    """The 2018 failure: in a hallway as narrow as the rules allow (the width MIN_DISTANCE_WALL was chosen
+    for) the far wall lies within MIN_DISTANCE_WALL; losing its own wall there, the robot aligns to the far
+    one and follows it back out of the hallway. (This is the run of docs/seed-escape-run.png; with most other
+    noise seeds this robot does not get into so narrow a hallway at all, but pirouettes at its mouth.)"""
+    report, deepest, last = run_seed(hallway_room(0.5), seed=1)
+    assert report["bumps"] == 0 and report["outcome"] != "finished", report
+    assert deepest > 0.5 and last < -0.5, (deepest, last)             # into the hallway, then back in the room

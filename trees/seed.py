@@ -1,7 +1,9 @@
 """The 2018 seed's escape-room controller: a right-wall follower on three booleans.
 
-Built exactly as the seed group describes it, as the baseline to beat
-(``--strategy seed``):
+Built as the seed group describes it, as the baseline to beat
+(``--strategy seed``), with the open details (sector widths, speeds) read
+so that it behaves as they reported (:mod:`fsm.seed` gives the readings and
+why):
 
 * perception (:func:`sector_flags`): the scan is split into a right, a front
   and a left beam range; in each, the lowest range larger than ROBOT_SIZE is

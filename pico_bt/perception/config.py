@@ -109,6 +109,10 @@ class PerceptionConfig:
     gap_wall_min_m: float = param(
         0.3, "m", "an opening bounded by one post and a wall that continues: the post's wall must be at "
         "least this long for its line to be carried across the opening", lo=0.0)
+    gap_hidden_max_m: float = param(
+        0.4, "m", "... the opening may run on beyond the edge of the field of view by at most this (shorter "
+        "than the narrowest door with its tolerance, so no far post with a door beside it hides there)",
+        lo=0.0)
     gap_cross_min_rad: float = param(
         math.radians(45.0), "rad", "... and the wall that continues must cross that line at least at this "
         "angle (a wall along the line is the same wall, not the other side of an opening)",

@@ -279,7 +279,10 @@ def _wall_end_openings(segments: Segments, nodes: Nodes, points: ScanPoints,
     the view when that segment runs out of view towards it: the opening is
     then partly hidden behind the robot's own view limit, its far side the
     seen wall's line carried on (its beam index is then one past the edge,
-    and only the beams in view are tested for seeing through). Returns
+    and only the beams in view are tested for seeing through), provided the
+    hidden stretch ``|Q - E|`` (``E`` where the edge beam crosses ``PQ``) is
+    at most ``gap_hidden_max_m``: a longer one could hide the opening's real
+    far post, and the wall seen beyond would be a room behind it. Returns
     ``(a, b, ia, ib, kind_a, kind_b)`` rows, ``Q`` with kind :data:`ON_WALL`.
     """
     m = len(segments)
@@ -341,6 +344,17 @@ def _wall_end_openings(segments: Segments, nodes: Nodes, points: ScanPoints,
     # beyond the view limit: the wall that continues runs out of view towards Q, the opening up to the edge
     beyond_hi = ~in_view & (bq > points.angles[last_in]) & cut_hi[seg_q] & (side[r] > 0)
     beyond_lo = ~in_view & (bq < points.angles[first_in]) & cut_lo[seg_q] & (side[r] < 0)
+    # ... and only a short stretch of it hidden: no post with a door's width of wall beside it fits there
+    edge = np.where(beyond_hi, points.angles[last_in], points.angles[first_in])
+    u_edge = np.column_stack([np.cos(edge), np.sin(edge)])
+    p_r, e_r = post[r], e[r]
+    den_e = _cross(e_r, u_edge)
+    t_edge = np.where(np.abs(den_e) > _PARALLEL, _cross(u_edge, p_r) / np.where(np.abs(den_e) > _PARALLEL,
+                                                                                    den_e, 1.0), 0.0)
+    hidden = s_first[r] - np.clip(t_edge, 0.0, s_first[r])          # |Q - E|, E where the edge ray crosses PQ
+    short = hidden <= cfg.gap_hidden_max_m
+    beyond_hi &= short
+    beyond_lo &= short
     iq = np.where(beyond_hi, last_in + 1, np.where(beyond_lo, first_in - 1, iq))
     seen = seen | beyond_hi | beyond_lo
     r, qxy, iq = r[seen], qxy[seen], iq[seen]
