@@ -106,3 +106,27 @@ def test_a_start_0_3_m_from_a_wall_facing_it_in_a_2_m_room_escapes():
                               finish_depth_m=3.5, corridor_length_m=5.0, start=Pose(0.3, 1.0, 3.1), name="tiny")
     report = run(world, seed=0)
     assert report["outcome"] == "finished" and report["bumps"] == 0, report
+
+
+@pytest.mark.parametrize("bend_deg", [30.0, 45.0])
+def test_a_corridor_that_turns_after_a_metre_is_followed_as_it_is_seen(bend_deg, tmp_path):
+    """Beyond the 2018 rules (their corridor is straight), but a follower of the walls in view does not care:
+    with a remembered axis a 30 degree turn took 160-220 s or timed out."""
+    import json
+    import math
+
+    from sim.world import load_world
+    u = (math.cos(math.radians(bend_deg)), math.sin(math.radians(bend_deg)))
+    a, b = (5.0, 1.5), (5.0, 2.5)                   # the bend, 1 m into a 1 m corridor off a 4 x 4 m room
+
+    def on(p, s):
+        return [p[0] + s * u[0], p[1] + s * u[1]]
+    pts = [(0, 0), (4, 0), (4, 1.5), a, on(a, 7.0), (4, 2.5), b, on(b, 7.0), (4, 4), (0, 4)]
+    path = tmp_path / "bent.json"
+    path.write_text(json.dumps({
+        "name": f"bent-{bend_deg:.0f}", "task": "escape-room", "points": [{"x": x, "y": y} for x, y in pts],
+        "walls": [[0, 1], [1, 2], [2, 3], [3, 4], [5, 6], [6, 7], [5, 8], [8, 9], [9, 0]],
+        "start": {"x": 1.0, "y": 1.0, "a": 0.5}, "finish": [on(a, 5.0), on(b, 5.0)]}))
+    report = run(load_world(path), seed=2)
+    assert report["outcome"] == "finished" and report["bumps"] == 0, report
+    assert report["sim_time_s"] < 40.0, report
