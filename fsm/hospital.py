@@ -32,7 +32,9 @@ States (the seed's, by name):
   parking wall (:class:`pico_bt.skills.park.Park`); the touch, "I am
   parked!", the map saved; then ``Object_Detection``. A try that fails
   starts again from where the robot is; ``parking_attempts`` failures end in
-  ``Finished`` (the log says why).
+  ``Finished`` (the log says why). A door of the room it is in that turns
+  out, on the way back, to be still to pass (one first seen through another
+  room's door belongs here after all) sends it to ``Go_To_Room`` first.
 * ``Object_Detection``: the object search on the saved map
   (:class:`pico_bt.skills.search.Search`): the rooms in the order the hint
   and the driving distance give (:func:`fsm.search.search_order`, each pick
@@ -104,6 +106,8 @@ TRANSITIONS: list[dict] = [
      "after": "note_left_unexplored"},
     {"trigger": TRIGGER, "source": "Parking", "dest": "Object_Detection", "conditions": ["parked"]},
     {"trigger": TRIGGER, "source": "Parking", "dest": "Finished", "conditions": ["parking_failed"]},
+    {"trigger": TRIGGER, "source": "Parking", "dest": "Go_To_Room", "conditions": ["door_found_on_the_way_back"],
+     "before": "note_door_found"},
     {"trigger": TRIGGER, "source": "Object_Detection", "dest": "Finished", "conditions": ["object_found"]},
     {"trigger": TRIGGER, "source": "Object_Detection", "dest": "Finished", "conditions": ["search_ended"],
      "after": "note_not_found"},
@@ -191,6 +195,13 @@ class HospitalPlanner:
 
     def parked(self) -> bool:
         return self.hm.parking.parked
+
+    def door_found_on_the_way_back(self) -> bool:
+        """Still on the way back (not reversing yet), within the exploring budget, a door of the room the robot
+        is in turns out to be still to pass: one seen through another room's door is moved to its room only
+        once the robot is back where its entry point lies."""
+        return isinstance(self.skill, Route) and self.skill_status is Status.RUNNING and \
+            not self.exploring_too_long() and self.door_to_explore()
 
     def parking_failed(self) -> bool:
         """Parking failed ``parking_attempts`` times (no way back to the hallway, or no touch)."""
@@ -316,6 +327,10 @@ class HospitalPlanner:
     def on_enter_Finished(self) -> None:
         self.hm.task = "done"
         self._start(None)
+
+    def note_door_found(self) -> None:
+        self.hm.task = "explore"
+        self.note("parking put off: a door of this room is still to pass")
 
     def note_left_unexplored(self) -> None:
         """Check_Explored parks although not everything is explored: say what is left."""

@@ -18,6 +18,11 @@ class HospitalConfig:
                                          "sides: an opening where one side is a wall that goes on looks exactly "
                                          "like the bend of an L hallway (in a room, a rectangle, it is a door flush "
                                          "with a corner)")
+    room_door_one_post: bool = param(False, "-", "in a room (not the hallway) an opening bounded by one wall end "
+                                     "and a wall that goes on (a door flush with a room corner) is a door too; off: "
+                                     "seen from a doorway, such openings were taken for doors of the wrong room "
+                                     "(3 of 51 hospitals, `pico bench hospital`), while the generator keeps wall "
+                                     "beside every door")
     door_associate_m: float = param(0.45, "m", "an opening whose midpoint is this close to a door's is that door "
                                     "(seen again, maybe from its other side)", lo=0.01)
     door_smoothing: float = param(0.2, "-", "weight of a new sighting in a door's posts (0..1)", lo=0.0, hi=1.0)

@@ -35,7 +35,7 @@ class Scenario:
         self.map_done_calls = 0
         self.p = HospitalPlanner(self.h.wm, self.h.hm, Planner(self.h.hm.grid, self.h.cfg.navigation), self.h.cfg,
                                  on_map_done=self._on_map_done)
-        build_machine(self.p)
+        self.machine = build_machine(self.p)
         self.h.see(tuple(self.pose))
         self.p.on_enter_Initialize()
         self.said: list[str] = []
@@ -181,3 +181,27 @@ def test_exploring_longer_than_the_budget_parks_with_the_map_there_is():
     sc.run(lambda: sc.state == "Parking", ticks=1500)
     assert not sc.p.hospital_explored()
     assert any("parking" in text for _t, text in sc.p.log)
+
+
+def test_a_door_still_to_pass_found_on_the_way_back_puts_parking_off():
+    """Parking on the way back (Route), a door of the room it is in turns out to be unexplored (one seen through
+    another room's door is moved to its room only once the robot is back): it goes through it first."""
+    sc = Scenario(tiny_hospital())
+    sc.run(lambda: sc.state == "Go_To_Room", ticks=1500)
+    door = sc.p.door_id
+    sc.machine.set_state("Parking", sc.p)                   # as if Check_Explored had found nothing to reach
+    sc.p.on_enter_Parking()
+    sc.p.plan()
+    assert sc.state == "Go_To_Room" and sc.p.door_id == door
+    assert any("parking put off" in text for _t, text in sc.p.log)
+
+
+def test_past_the_exploring_budget_a_door_found_on_the_way_back_does_not_put_parking_off():
+    cfg = ControllerConfig()
+    sc = Scenario(tiny_hospital(), config=cfg)
+    sc.run(lambda: sc.state == "Go_To_Room", ticks=1500)
+    cfg.hospital.explore_budget_s = 0.0
+    sc.machine.set_state("Parking", sc.p)
+    sc.p.on_enter_Parking()
+    sc.p.plan()
+    assert sc.state == "Parking"

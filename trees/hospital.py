@@ -62,7 +62,7 @@ DONE_STATES = ("Finished",)
 
 def two_post_gaps(gaps: Gaps) -> np.ndarray:
     """Which gaps have a post (a node: a corner or a wall end) on both sides, not a wall that goes on (in the
-    hallway only these are doors: see ``hallway_door_two_posts``)."""
+    hallway only these are doors, in rooms too unless ``room_door_one_post``: see ``HospitalConfig``)."""
     return (np.asarray(gaps.kind_a) >= 0) & (np.asarray(gaps.kind_b) >= 0)
 
 
@@ -148,9 +148,12 @@ class HospitalController(TreeController):
                 seed_landmarks(localiser, prior_map, config)
         else:
             self.hospital = new_hospital_model(config)
-        if config.hospital.hallway_door_two_posts:
+        hc = config.hospital
+        if hc.hallway_door_two_posts and hc.room_door_one_post:
             hm = self.hospital
             wm.gap_filter = lambda gaps: two_post_gaps(gaps) | (hm.current_room != HALLWAY)
+        elif hc.hallway_door_two_posts:
+            wm.gap_filter = two_post_gaps
         self.hospital_monitor = HospitalMonitor(self.hospital, config.hospital, config.mapping, config.search,
                                                 config.safety.fov_half_rad)
         self.hospital_monitor.frozen = prior_map is not None
