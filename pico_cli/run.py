@@ -268,6 +268,15 @@ def print_summary(report: dict, out_dir: Path | None, stream=None) -> None:
           f"({report.get('realtime_factor')}x real time)", file=stream)
     for when, text in report.get("spoken_at", []):
         print(f"  said at {when:.1f} s: {text}", file=stream)
+    if report.get("task") == "hospital":
+        yes = {True: "yes", False: "no", None: "-"}
+        line = (f"explored {yes[report.get('explored')]}, parked {yes[report.get('parked')]}, "
+                f"object found {yes[report.get('object_found')]}")
+        if report.get("map_file"):
+            line += f"; map {report['map_file']} and map.png"
+            if report.get("map_precision") is not None:
+                line += f" (precision {report['map_precision']:.2f}, recall {report['map_recall']:.2f})"
+        print(line, file=stream)
     if out_dir is not None:
         print(f"wrote {out_dir / 'report.json'}" + (f", {report['picture']}" if "picture" in report else "")
               + (f", {report['video']}" if "video" in report else ""), file=stream)
