@@ -1,42 +1,46 @@
-"""``pico bench``: sweeps of generated worlds in parallel processes, and speed benchmarks.
+"""``pico bench``: sweeps of generated worlds on Dask (:mod:`pico_cli.sweep`), and speed benchmarks.
 
 ``pico bench escape-room --seeds 0:100`` runs every strategy asked for on the
 same generated rooms (sensor noise and odometry drift on, as by default) and
 prints, per strategy, the outcomes, the times, the median ratio of the time
 taken to the lower bound (the shortest collision-free path for the footprint
 at 0.5 m/s, :mod:`sim.lowerbound`) and the controller's tick time.
+
+Each task of the sweep is one :class:`Job` (a strategy and a seed, a few
+bytes); the validated configurations go to every worker once; the room is
+generated on the worker from its seed.
 """
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from pico_cli.configs import Configs, load_configs
+from pico_cli.sweep import run_sweep, workers_of
+
 OUTCOMES = ("finished", "bumped", "stalled", "timeout", "error")
 
 
-@dataclass
+@dataclass(frozen=True)
 class Job:
+    """One task of a sweep: a strategy in the room generated from ``seed``."""
+
     strategy: str
     seed: int
-    config: str | None
-    out: str | None
+    out: str | None = None      # folder for this run's report and picture, on the worker's disk
 
 
-def _run_one(job: Job) -> dict:
-    """One generated escape room, one strategy; returns the report plus the raw tick times."""
-    from pico_cli.configs import load_configs
+def run_one(job: Job, configs: Configs) -> dict:
+    """One generated escape room, one strategy; returns the report plus the raw tick times (``_tick_ms``)."""
     from pico_cli.run import RunRequest, run_task
     from sim.generate import generate_escape_room
     from sim.lowerbound import escape_lower_bound
 
-    configs = load_configs(job.config)
     world = generate_escape_room(job.seed)
     out = Path(job.out) / f"{job.strategy}-seed{job.seed:04d}" if job.out else None
     req = RunRequest(task="escape-room", configs=configs, world=world, seed=job.seed,
@@ -45,26 +49,6 @@ def _run_one(job: Job) -> dict:
     report["lower_bound_s"] = escape_lower_bound(world, configs.sim.footprint.radius_m,
                                                  configs.sim.base.max_v_m_s)
     return report
-
-
-def _progress(done: int, total: int, t0: float, stream=None) -> None:
-    """A progress bar on a terminal; on a pipe or log, one line per tenth of the runs."""
-    stream = stream if stream is not None else sys.stderr
-    if not stream.isatty():
-        step = max(1, total // 10)
-        if done % step == 0 or done == total:
-            stream.write(f"{done}/{total} runs, {time.perf_counter() - t0:.0f} s elapsed\n")
-            stream.flush()
-        return
-    width = 30
-    filled = int(width * done / total)
-    elapsed = time.perf_counter() - t0
-    eta = elapsed / done * (total - done) if done else 0.0
-    stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} runs, "
-                 f"{elapsed:.0f} s elapsed, ~{eta:.0f} s left ")
-    stream.flush()
-    if done == total:
-        stream.write("\n")
 
 
 def _median(reports: list[dict], key: str) -> float | None:
@@ -121,31 +105,24 @@ def print_table(summaries: dict[str, dict], seeds: range, stream=None) -> None:
 
 
 def bench_escape_room(seeds: range, strategies: list[str], jobs: int, config: str | None,
-                      out: Path | None) -> dict[str, dict]:
-    """Run every (strategy, seed) in ``jobs`` processes; the per-strategy summaries."""
+                      out: Path | None, scheduler: str | None = None) -> dict[str, dict]:
+    """Run every (strategy, seed) on Dask (``jobs`` local workers, or the cluster at ``scheduler``);
+    the per-strategy summaries."""
     import trees
     for s in strategies:
         trees.strategy_module("escape-room", s)  # a bad name is a usage error, before any work
-    if config is not None:
-        from pico_cli.configs import load_configs
-        load_configs(config)
-    work = [Job(s, seed, config, str(out) if out else None) for s in strategies for seed in seeds]
-    jobs = jobs or os.cpu_count() or 1
+    configs = load_configs(config)
+    work = [Job(s, seed, str(out) if out else None) for s in strategies for seed in seeds]
     reports: dict[str, list[dict]] = {s: [] for s in strategies}
     t0 = time.perf_counter()
-    _progress(0, len(work), t0)
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = [pool.submit(_run_one, j) for j in work]
-        for i, fut in enumerate(as_completed(futures), 1):
-            rep = fut.result()
-            reports[rep["strategy"]].append(rep)
-            _progress(i, len(work), t0)
+    for rep in run_sweep(run_one, configs, work, jobs, scheduler):
+        reports[rep["strategy"]].append(rep)
     summaries = {s: summarise(sorted(reports[s], key=lambda r: r["seed"])) for s in strategies}
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "summary.json").write_text(json.dumps(
             {"seeds": [seeds.start, seeds.stop], "wall_time_s": round(time.perf_counter() - t0, 1),
-             "jobs": jobs, "strategies": summaries}, indent=2) + "\n")
+             "workers": workers_of(jobs, scheduler), "strategies": summaries}, indent=2) + "\n")
     return summaries
 
 
@@ -163,7 +140,7 @@ def main(args) -> int:
         return bench_hospital.main(args)
     strategies = args.strategy or ["default", "seed"]
     t0 = time.perf_counter()
-    summaries = bench_escape_room(args.seeds, strategies, args.jobs, args.config, args.out)
+    summaries = bench_escape_room(args.seeds, strategies, args.jobs, args.config, args.out, args.scheduler)
     print_table(summaries, args.seeds)
     print(f"{sum(s['runs'] for s in summaries.values())} runs in {time.perf_counter() - t0:.0f} s wall time")
     return 0

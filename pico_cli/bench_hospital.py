@@ -12,33 +12,34 @@ Printed: explored every room and parked, bumps, stalls, timeouts, the time
 to parked (median, worst), the map's precision and recall (medians), object
 found and the time to it, the whole mission, the second program, and the
 controller's tick time (pooled over the first runs). Sensor noise and
-odometry drift are on, as by default.
+odometry drift are on, as by default. The worlds run on Dask
+(:mod:`pico_cli.sweep`): one task per world, the configurations shipped once.
 """
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import sys
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from pico_cli.bench import _progress
+from pico_cli.configs import Configs, load_configs
+from pico_cli.sweep import run_sweep, workers_of
 
 #: the seed number standing for the built-in hospital in job lists and tables
 BUILTIN = -1
 
 
-@dataclass
+@dataclass(frozen=True)
 class HospitalJob:
+    """One task of the sweep: both runs in one world."""
+
     seed: int                 # generated world's seed, or BUILTIN
-    config: str | None
-    out: str | None
+    out: str | None = None    # folder for the runs' files, on the worker's disk
     second: bool = True
 
 
@@ -49,13 +50,11 @@ def _spoken_at(report: dict, phrase: str) -> float | None:
     return None
 
 
-def run_hospital_job(job: HospitalJob) -> dict:
+def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
     """Both runs of one world; a compact record of what they achieved."""
-    from pico_cli.configs import load_configs
     from pico_cli.run import RunRequest, run_task
     from sim.generate import generate_hospital
 
-    configs = load_configs(job.config)
     world = None if job.seed == BUILTIN else generate_hospital(job.seed)
     root = Path(job.out) if job.out else Path(tempfile.mkdtemp(prefix="pico-bench-"))
     name = "builtin" if job.seed == BUILTIN else f"seed{job.seed:04d}"
@@ -155,28 +154,18 @@ def print_summary(s: dict, label: str, stream=None) -> None:
 
 
 def bench_hospital(seeds: range, jobs: int, config: str | None, out: Path | None, builtin: bool = True,
-                   second: bool = True) -> dict:
-    """Run every world in ``jobs`` processes; the summary."""
-    if config is not None:
-        from pico_cli.configs import load_configs
-        load_configs(config)
+                   second: bool = True, scheduler: str | None = None) -> dict:
+    """Run every world on Dask (``jobs`` local workers, or the cluster at ``scheduler``); the summary."""
+    configs = load_configs(config)
     ids = ([BUILTIN] if builtin else []) + list(seeds)
-    work = [HospitalJob(s, config, str(out) if out else None, second) for s in ids]
-    jobs = jobs or os.cpu_count() or 1
-    records = []
+    work = [HospitalJob(s, str(out) if out else None, second) for s in ids]
     t0 = time.perf_counter()
-    _progress(0, len(work), t0)
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = [pool.submit(run_hospital_job, j) for j in work]
-        for i, fut in enumerate(as_completed(futures), 1):
-            records.append(fut.result())
-            _progress(i, len(work), t0)
-    records.sort(key=lambda r: r["seed"])
+    records = sorted(run_sweep(run_hospital_job, configs, work, jobs, scheduler), key=lambda r: r["seed"])
     summary = summarise(records)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "summary.json").write_text(json.dumps(
-            {"seeds": [seeds.start, seeds.stop], "builtin": builtin, "jobs": jobs,
+            {"seeds": [seeds.start, seeds.stop], "builtin": builtin, "workers": workers_of(jobs, scheduler),
              "wall_time_s": round(time.perf_counter() - t0, 1), "summary": summary, "worlds": records},
             indent=2) + "\n")
     return summary
@@ -184,7 +173,7 @@ def bench_hospital(seeds: range, jobs: int, config: str | None, out: Path | None
 
 def main(args) -> int:
     t0 = time.perf_counter()
-    s = bench_hospital(args.seeds, args.jobs, args.config, args.out)
+    s = bench_hospital(args.seeds, args.jobs, args.config, args.out, scheduler=args.scheduler)
     print_summary(s, f"generated seeds {args.seeds.start}:{args.seeds.stop} and the built-in world")
     print(f"{s['worlds']} worlds in {time.perf_counter() - t0:.0f} s wall time")
     return 0

@@ -58,62 +58,94 @@ def _nonneg_int(text: str) -> int:
     return v
 
 
+def _version() -> str:
+    """The installed package's version (``pico --version``)."""
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("pico-bt")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="pico", description=__doc__.splitlines()[0].replace("``", ""))
+    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    r = sub.add_parser("run", help="run a task in a world and score it")
+    r = sub.add_parser("run", help="run a task in a world and score it", description="Run a task in a world and "
+                       "score it; writes report.json and run.png (run.mp4 with --video).")
     r.add_argument("task", nargs="?", choices=TASK_NAMES,
                    help="escape-room or hospital; may be left out when the --world file names its task")
-    r.add_argument("--world", help="world file (JSON world, EMC map or heightmap); default: the task's built-in world")
+    r.add_argument("--world", metavar="FILE",
+                   help="world file (JSON world, EMC map or heightmap); default: the task's built-in world")
     r.add_argument("--seed", type=_nonneg_int, default=0, help="fixes every random draw (default 0)")
     r.add_argument("--strategy", default="default", help="controller strategy: default or seed (the 2018 wall follower)")
-    r.add_argument("--out", type=Path, help="output folder (default: a fresh folder under runs/)")
-    r.add_argument("--config", help="TOML file overriding [sim] and [controller] settings")
-    r.add_argument("--start", type=_pose, help="start pose X,Y,A overriding the world's")
-    r.add_argument("--video", action="store_true", help="also write run.mp4")
-    r.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
+    r.add_argument("--out", type=Path, metavar="DIR", help="output folder (default: a fresh folder under runs/)")
+    r.add_argument("--config", metavar="TOML", help="TOML file overriding [sim] and [controller] settings")
+    r.add_argument("--start", type=_pose, metavar="X,Y,A",
+                   help="start pose overriding the world's: x [m], y [m], heading [rad] in the world frame")
+    r.add_argument("--video", action="store_true", help="also write run.mp4 (frames at sim.render.video_fps [Hz])")
+    r.add_argument("--realtime", action="store_true",
+                   help="pace the simulation to the wall clock (1 s simulated per 1 s of wall time)")
     r.add_argument("--json", action="store_true", help="print the report as JSON instead of a summary")
     r.add_argument("--hint", help="hospital: what the object search is told: most-doors-from-hallway or a room name "
                    "of the saved map (default: the world's hint, handed over as this option)")
-    r.add_argument("--map", type=Path, help="hospital, a second program: start from this saved map "
+    r.add_argument("--map", type=Path, metavar="FILE", help="hospital, a second program: start from this saved map "
                    "(HospitalRoom.json) as the only memory and search for the object")
     r.add_argument("--start-parked", action="store_true", help="with --map: start at the map's parked pose "
                    "(else at its origin, the start of the run that saved it)")
 
-    w = sub.add_parser("worlds", help="list, generate and draw worlds")
+    w = sub.add_parser("worlds", help="list, generate and draw worlds", description="List, generate and draw worlds.")
     wsub = w.add_subparsers(dest="worlds_command", required=True, parser_class=_Parser)
-    wsub.add_parser("list", help="the built-in worlds")
-    g = wsub.add_parser("generate", help="a seeded world following the 2018 rules")
-    g.add_argument("task", choices=TASK_NAMES)
-    g.add_argument("--seed", type=_nonneg_int, default=0)
-    g.add_argument("--out", type=Path, help="JSON file to write (default: print it)")
-    d = wsub.add_parser("render", help="draw a world file to PNG")
-    d.add_argument("file")
-    d.add_argument("--out", type=Path, help="PNG to write (default: FILE with .png)")
+    wsub.add_parser("list", help="the built-in worlds", description="The built-in worlds: name, task, what it is.")
+    g = wsub.add_parser("generate", help="a seeded world following the 2018 rules",
+                        description="A seeded world following the 2018 rules (lengths in metres).")
+    g.add_argument("task", choices=TASK_NAMES, help="the task the world is for")
+    g.add_argument("--seed", type=_nonneg_int, default=0, help="the generator's seed (default 0)")
+    g.add_argument("--out", type=Path, metavar="FILE", help="JSON file to write (default: print it)")
+    d = wsub.add_parser("render", help="draw a world file to PNG", description="Draw a world file to PNG "
+                        "(scale chosen from the world's extent, at most 120 px per metre).")
+    d.add_argument("file", help="the world file")
+    d.add_argument("--out", type=Path, metavar="PNG", help="PNG to write (default: FILE with .png)")
 
-    dg = sub.add_parser("diagrams", help="write the task trees and planning machines as SVG/PNG/Mermaid")
-    dg.add_argument("--out", type=Path, default=Path("diagrams"))
+    dg = sub.add_parser("diagrams", help="write the task trees and planning machines as SVG/PNG/Mermaid",
+                        description="Write the task trees and planning machines as SVG, PNG, dot and Mermaid.")
+    dg.add_argument("--out", type=Path, default=Path("diagrams"), metavar="DIR",
+                    help="folder to write them into (default: diagrams)")
 
-    b = sub.add_parser("bench", help="benchmarks: escape-room sweeps, simulator speed, perception speed")
-    b.add_argument("what", choices=("escape-room", "hospital", "sim", "perception"))
-    b.add_argument("--seeds", type=_seed_range, default=range(0, 100), help="generated worlds A:B (default 0:100)")
-    b.add_argument("--strategy", action="append", help="strategy to run (repeatable; default: default and seed)")
-    b.add_argument("--jobs", type=_nonneg_int, default=0, help="parallel processes (default: all cores)")
-    b.add_argument("--config", help="TOML file overriding settings")
-    b.add_argument("--out", type=Path, help="folder for per-run reports and the summary JSON")
+    b = sub.add_parser("bench", help="benchmarks: escape-room and hospital sweeps (on Dask), simulator and "
+                       "perception speed", description="Benchmarks. escape-room and hospital sweep generated "
+                       "worlds on Dask: a local cluster of --jobs single-threaded worker processes, or an existing "
+                       "cluster at --scheduler (its workers need pico-bt installed). Times are in seconds of "
+                       "simulated time, tick times in milliseconds of wall time.")
+    b.add_argument("what", choices=("escape-room", "hospital", "sim", "perception"), help="what to measure")
+    b.add_argument("--seeds", type=_seed_range, default=range(0, 100), metavar="A:B",
+                   help="generated worlds A:B, B excluded, or one seed N (default 0:100)")
+    b.add_argument("--strategy", action="append", help="escape-room: strategy to run (repeatable; default: "
+                   "default and seed)")
+    where = b.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=_nonneg_int, default=0, metavar="N",
+                       help="worker processes of a local Dask cluster, one thread each (default 0: all cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run on an existing Dask cluster, e.g. tcp://10.0.0.5:8786, instead of a local one")
+    b.add_argument("--config", metavar="TOML", help="TOML file overriding settings")
+    b.add_argument("--out", type=Path, metavar="DIR", help="folder for per-run reports and the summary JSON")
 
-    m = sub.add_parser("map", help="saved maps: score one against the true world")
+    m = sub.add_parser("map", help="saved maps: score one against the true world",
+                       description="Saved maps: score one against the true world.")
     msub = m.add_subparsers(dest="map_command", required=True, parser_class=_Parser)
-    ms = msub.add_parser("score", help="precision and recall of a saved map's walls against a world's")
+    ms = msub.add_parser("score", help="precision and recall of a saved map's walls against a world's",
+                         description="Precision and recall of a saved map's walls against a world's "
+                         "(a wall counts within a tolerance in metres).")
     ms.add_argument("map", help="the saved map (HospitalRoom.json)")
-    ms.add_argument("--world", required=True, help="the true world the map was made in")
-    ms.add_argument("--start", type=_pose, help="the true start pose X,Y,A of the run that made it "
-                    "(default: the world's)")
+    ms.add_argument("--world", required=True, metavar="FILE", help="the true world the map was made in")
+    ms.add_argument("--start", type=_pose, metavar="X,Y,A", help="the true start pose of the run that made it: "
+                    "x [m], y [m], heading [rad] (default: the world's)")
     ms.add_argument("--json", action="store_true", help="print the scores as JSON")
 
-    c = sub.add_parser("config", help="print every setting with its unit and default")
-    c.add_argument("--config", help="TOML file to apply first")
+    c = sub.add_parser("config", help="print every setting with its unit and default",
+                       description="Print every setting, its value, its unit and what it means.")
+    c.add_argument("--config", metavar="TOML", help="TOML file to apply first")
     return p
 
 

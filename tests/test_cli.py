@@ -144,3 +144,32 @@ def test_a_corrupt_heightmap_is_exactly_one_line_on_stderr(tmp_path):
                           capture_output=True, text=True, timeout=60, cwd=tmp_path)
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert proc.returncode == 2 and len(lines) == 1 and "corrupt.pgm" in lines[0], proc.stderr
+
+
+def _all_parsers(parser):
+    """``parser`` and every subcommand's parser below it."""
+    import argparse
+    yield parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                yield from _all_parsers(sub)
+
+
+def test_every_option_of_every_subcommand_says_what_it_is_in_help():
+    from pico_cli.main import build_parser
+    for parser in _all_parsers(build_parser()):
+        for action in parser._actions:
+            if action.dest in ("help", "version") or action.help == "==SUPPRESS==":
+                continue
+            if action.choices is not None and not action.option_strings and isinstance(action.choices, dict):
+                continue                                     # the subcommand list itself
+            assert action.help, f"{parser.prog}: {action.option_strings or action.dest} has no help"
+
+
+def test_start_pose_help_gives_its_units():
+    from pico_cli.main import build_parser
+    for parser in _all_parsers(build_parser()):
+        for action in parser._actions:
+            if "--start" in action.option_strings:
+                assert "[m]" in action.help and "[rad]" in action.help, parser.prog

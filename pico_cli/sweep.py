@@ -1,0 +1,89 @@
+"""Sweeps on Dask: many independent runs, a local cluster or an existing one, a tqdm progress bar.
+
+Every benchmark sweep goes through :func:`run_sweep`, the one code path:
+
+- ``jobs = N``: a :class:`distributed.LocalCluster` of N worker processes
+  with one thread each (the simulator and the controller are pure Python
+  and numpy on small arrays, so threads would only share one GIL);
+- ``scheduler = ADDRESS``: a :class:`distributed.Client` on a cluster that
+  is already running; its workers must have pico-bt installed (the work
+  function is shipped by reference, as ``module.function``).
+
+What is shipped: the shared argument (the validated :class:`Configs`, a few
+dataclasses) once to every worker with ``Client.scatter(broadcast=True)``,
+then one small job per task (a strategy name and a world's seed); the world
+is generated on the worker from its seed. Each task is one whole run (a
+second or so); each result is a report dict of a few kB (with its tick times).
+
+The progress bar is tqdm's, on stderr, and only on a terminal: on a pipe or
+a log it stays quiet.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import sys
+from dataclasses import dataclass
+from typing import Any, Callable, Iterator, Sequence
+
+from pico_bt.errors import UserError
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """How a sweep reaches its cluster."""
+
+    connect_timeout_s: float = 10.0     # [s] how long to wait for an existing scheduler to answer
+    worker_memory_limit: str = "auto"   # per local worker: "auto" splits the machine's memory evenly
+
+
+def progress_bar(total: int, unit: str = "run", stream=None):
+    """A tqdm bar over ``total`` items on ``stream`` (default stderr), disabled when it is not a terminal."""
+    from tqdm import tqdm
+
+    stream = stream if stream is not None else sys.stderr
+    return tqdm(total=total, unit=unit, file=stream, disable=not stream.isatty(), dynamic_ncols=True)
+
+
+def _client(jobs: int, scheduler: str | None, config: SweepConfig):
+    """A Dask client on a fresh local cluster of ``jobs`` processes, or on the cluster at ``scheduler``."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout=config.connect_timeout_s)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise UserError(f"--scheduler: cannot reach a Dask scheduler at {scheduler!r}: {exc}") from None
+    cluster = LocalCluster(n_workers=jobs or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                           dashboard_address=None, memory_limit=config.worker_memory_limit,
+                           silence_logs=logging.ERROR)
+    return Client(cluster)
+
+
+def run_sweep(fn: Callable[[Any, Any], dict], shared: Any, items: Sequence[Any], jobs: int = 0,
+              scheduler: str | None = None, config: SweepConfig = SweepConfig()) -> Iterator[dict]:
+    """``fn(item, shared)`` for every item on Dask; yields the results as they finish (not in order).
+
+    ``shared`` goes to each worker once; ``items`` one per task. A task that
+    raises ends the sweep with its exception (a bug, with its traceback).
+    """
+    client = _client(jobs, scheduler, config)
+    cluster = None if scheduler is not None else client.cluster
+    try:
+        from distributed import as_completed
+
+        shared_future = client.scatter(shared, broadcast=True)
+        futures = [client.submit(fn, item, shared_future, pure=False) for item in items]
+        with progress_bar(len(futures)) as bar:
+            for fut in as_completed(futures):
+                yield fut.result()
+                bar.update(1)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def workers_of(jobs: int, scheduler: str | None) -> int | str:
+    """What to record as the sweep's workers: the local count, or the scheduler's address."""
+    return scheduler if scheduler is not None else (jobs or os.cpu_count() or 1)
