@@ -73,7 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="run a task in a world and score it", description="Run a task in a world and "
-                       "score it; writes report.json and run.png (run.mp4 with --video).")
+                       "score it; writes report.json and run.png (run.mp4 with --video, run.mcap with --log).")
     r.add_argument("task", nargs="?", choices=TASK_NAMES,
                    help="escape-room or hospital; may be left out when the --world file names its task")
     r.add_argument("--world", metavar="FILE",
@@ -85,6 +85,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--start", type=_pose, metavar="X,Y,A",
                    help="start pose overriding the world's: x [m], y [m], heading [rad] in the world frame")
     r.add_argument("--video", action="store_true", help="also write run.mp4 (frames at sim.render.video_fps [Hz])")
+    r.add_argument("--log", action="store_true", help="also write run.mcap: scans, frames, beliefs, states and "
+                   "commands in Foxglove's JSON schemas, stamped in simulated time [ns]")
     r.add_argument("--realtime", action="store_true",
                    help="pace the simulation to the wall clock (1 s simulated per 1 s of wall time)")
     r.add_argument("--json", action="store_true", help="print the report as JSON instead of a summary")
@@ -143,6 +145,14 @@ def build_parser() -> argparse.ArgumentParser:
                     "x [m], y [m], heading [rad] (default: the world's)")
     ms.add_argument("--json", action="store_true", help="print the scores as JSON")
 
+    rp = sub.add_parser("replay", help="redraw a run from its run.mcap log alone",
+                        description="Redraw a run from its run.mcap log alone (the channels pico run --log "
+                        "writes): the walls, the true path and the last beliefs as run.png, and optionally a video.")
+    rp.add_argument("log", type=Path, help="the run.mcap to read")
+    rp.add_argument("--png", type=Path, metavar="PNG", help="picture to write (default: beside LOG, run.mcap -> run-replay.png)")
+    rp.add_argument("--video", type=Path, metavar="MP4", help="also write a video, one frame per scene update "
+                    "(at most sim.render.video_fps [Hz] of simulated time)")
+
     c = sub.add_parser("config", help="print every setting with its unit and default",
                        description="Print every setting, its value, its unit and what it means.")
     c.add_argument("--config", metavar="TOML", help="TOML file to apply first")
@@ -182,6 +192,9 @@ def _dispatch(args: argparse.Namespace) -> int:
         return bench.main(args)
     if args.command == "config":
         return _cmd_config(args)
+    if args.command == "replay":
+        from pico_cli import replay
+        return replay.main(args)
     if args.command == "map":
         return _cmd_map(args)
     raise AssertionError(args.command)
@@ -205,7 +218,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise UserError("pico run: --start-parked needs --map")
     out = args.out if args.out is not None else fresh_run_dir(args.task)
     req = RunRequest(task=args.task, configs=configs, world=args.world, seed=args.seed,
-                     strategy=args.strategy, out_dir=out, video=args.video,
+                     strategy=args.strategy, out_dir=out, video=args.video, log=args.log,
                      realtime=args.realtime, start=args.start, hint=args.hint, map_file=args.map,
                      start_parked=args.start_parked)
     report = run_task(req)

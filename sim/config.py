@@ -130,6 +130,8 @@ class RenderConfig:
     """Pictures and videos of runs."""
 
     video_fps: float = param(10.0, "Hz", "frames per second of simulated time in run.mp4", lo=0.5, hi=60.0)
+    log_scene_hz: float = param(10.0, "Hz", "belief scene updates per second of simulated time in run.mcap "
+                                "(scans, frames and commands are logged every tick)", lo=0.5, hi=100.0)
 
 
 @dataclass
