@@ -167,7 +167,3 @@ def entity(t_s: float, frame: str, ident: str, lines: list | None = None, sphere
 def scene_update(entities: list[dict], deletions: list[dict] | None = None) -> dict[str, Any]:
     return {"deletions": deletions or [], "entities": entities}
 
-
-def delete_all(t_s: float) -> dict:
-    """A deletion of every entity on the topic (before the full set is sent again)."""
-    return {"timestamp": stamp(t_s), "type": 1, "id": ""}
