@@ -42,7 +42,7 @@ def progress_bar(total: int, unit: str = "run", stream=None):
     from tqdm import tqdm
 
     stream = stream if stream is not None else sys.stderr
-    return tqdm(total=total, unit=unit, file=stream, disable=not stream.isatty(), dynamic_ncols=True)
+    return tqdm(total=total, unit=unit, file=stream, disable=not stream.isatty())
 
 
 def _client(jobs: int, scheduler: str | None, config: SweepConfig):

@@ -1,13 +1,15 @@
 """The bench sweep on Dask: the same runs give the same results as the work function run here directly."""
 from __future__ import annotations
 
+import io
+
 import pytest
 
 from pico_bt.errors import UserError
 from pico_cli.bench import Job, run_one, summarise
 from pico_cli.configs import load_configs
 from pico_cli.main import main
-from pico_cli.sweep import SweepConfig, run_sweep
+from pico_cli.sweep import SweepConfig, progress_bar, run_sweep
 
 # What a run decides (the simulated outcome); tick and wall times are measured, so they differ.
 SAME = ("strategy", "seed", "outcome", "sim_time_s", "bumps", "path_length_m", "ticks",
@@ -45,3 +47,15 @@ def test_version_is_printed(capsys):
         main(["--version"])
     assert exc.value.code == 0
     assert capsys.readouterr().out.startswith("pico ")
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_the_progress_bar_shows_on_a_terminal_and_is_quiet_on_a_pipe():
+    for stream, shown in ((_Terminal(), True), (io.StringIO(), False)):
+        with progress_bar(2, stream=stream) as bar:
+            bar.update(2)
+        assert ("2/2" in stream.getvalue()) is shown, stream.getvalue()
