@@ -34,6 +34,7 @@ class SweepConfig:
     """How a sweep reaches its cluster."""
 
     connect_timeout_s: float = 10.0     # [s] how long to wait for an existing scheduler to answer
+    worker_wait_s: float = 60.0         # [s] how long to wait for it to have at least one worker
     worker_memory_limit: str = "auto"   # per local worker: "auto" splits the machine's memory evenly
 
 
@@ -51,9 +52,16 @@ def _client(jobs: int, scheduler: str | None, config: SweepConfig):
 
     if scheduler is not None:
         try:
-            return Client(scheduler, timeout=config.connect_timeout_s)
+            client = Client(scheduler, timeout=config.connect_timeout_s)
         except (OSError, TimeoutError, ValueError) as exc:
             raise UserError(f"--scheduler: cannot reach a Dask scheduler at {scheduler!r}: {exc}") from None
+        try:
+            client.wait_for_workers(1, timeout=config.worker_wait_s)
+        except TimeoutError:
+            client.close()
+            raise UserError(f"--scheduler: the scheduler at {scheduler!r} has had no worker for "
+                            f"{config.worker_wait_s:g} s (start some with: dask worker {scheduler} --nthreads 1)") from None
+        return client
     cluster = LocalCluster(n_workers=jobs or os.cpu_count() or 1, threads_per_worker=1, processes=True,
                            dashboard_address=None, memory_limit=config.worker_memory_limit,
                            silence_logs=logging.ERROR)
@@ -76,12 +84,27 @@ def run_sweep(fn: Callable[[Any, Any], dict], shared: Any, items: Sequence[Any],
         futures = [client.submit(fn, item, shared_future, pure=False) for item in items]
         with progress_bar(len(futures)) as bar:
             for fut in as_completed(futures):
-                yield fut.result()
+                yield _result(fut, scheduler)
                 bar.update(1)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _result(fut, scheduler: str | None) -> dict:
+    """The task's result; a cluster that cannot even load the task (another pico-bt, or none, installed on
+    its scheduler or workers) is the user's to fix, told in one line."""
+    try:
+        return fut.result()
+    except (RuntimeError, ModuleNotFoundError, AttributeError) as exc:
+        text = str(exc)
+        if scheduler is not None and (isinstance(exc, ModuleNotFoundError) or "deserializ" in text
+                                      or "Can't get attribute" in text):
+            raise UserError(f"--scheduler {scheduler}: the cluster cannot load this pico-bt's work "
+                            f"({type(exc).__name__}: {text.splitlines()[0].split('. ')[0]}); install the same pico-bt "
+                            "on its scheduler and workers") from None
+        raise
 
 
 def workers_of(jobs: int, scheduler: str | None) -> int | str:

@@ -35,6 +35,15 @@ def test_a_scheduler_that_does_not_answer_is_a_user_error():
                        config=SweepConfig(connect_timeout_s=1.0)))
 
 
+def test_a_scheduler_without_workers_is_a_user_error():
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=0, processes=False, dashboard_address=None) as empty:
+        with pytest.raises(UserError, match="no worker"):
+            list(run_sweep(run_one, load_configs(None), [Job("seed", 0)], scheduler=empty.scheduler_address,
+                           config=SweepConfig(worker_wait_s=1.0)))
+
+
 def test_jobs_and_scheduler_together_are_one_line_and_status_2(capsys):
     code = main(["bench", "escape-room", "--seeds", "0:1", "--jobs", "2", "--scheduler", "tcp://127.0.0.1:9"])
     err = capsys.readouterr().err
