@@ -245,8 +245,9 @@ class EstimationConfig:
     rot_noise_rad2_per_m: float = param(0.0005, "rad^2/m", "process noise: heading variance per metre driven",
                                         lo=0.0)
     initial_sigma_m: float = param(0.001, "m", "standard deviation of the start position (the frame's origin)",
-                                   lo=1e-6)
-    initial_sigma_rad: float = param(0.001, "rad", "standard deviation of the start heading", lo=1e-6)
+                                   lo=1e-6, hi=10.0)
+    initial_sigma_rad: float = param(0.001, "rad", "standard deviation of the start heading", lo=1e-6,
+                                   hi=math.pi)
     max_node_range_m: float = param(5.0, "m", "corner nodes farther than this are not used as landmarks", lo=0.1)
     associate_gate_m: float = param(0.3, "m", "a corner matches a landmark of its kind this close to where "
                                     "the estimate predicts it", lo=0.01)

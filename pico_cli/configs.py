@@ -62,7 +62,7 @@ def load_configs(path: str | Path | None) -> Configs:
         raise ConfigError(f"{path}: unknown table(s) {', '.join(sorted(unknown))} (expected [sim] and [controller])")
     for name in TABLES:
         if name in data and not isinstance(data[name], dict):
-            raise ConfigError(f"{path}: {name}: expected a table [{name}], got {data[name]!r}")
+            raise ConfigError(f"{path}: {name}: expected a table [{name}], got {type(data[name]).__name__}")
     try:
         if "sim" in data:
             sim = apply_overrides(sim, data["sim"], "sim")

@@ -32,19 +32,25 @@ def _seed_range(text: str) -> range:
             r = range(int(text), int(text) + 1)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected A:B or N, got {text!r}") from None
+    if r.start < 0:
+        raise argparse.ArgumentTypeError(f"seeds are non-negative, got {text!r}")
     if len(r) == 0:
         raise argparse.ArgumentTypeError(f"empty seed range {text!r}")
     return r
 
 
 def _pose(text: str):
-    from sim.world import Pose
+    """``X,Y,A`` [m, m, rad]: finite, within the world format's bounds (|x|, |y| <= 10 km, |a| <= 100 rad)."""
+    from sim.world import MAX_COORD_M, MAX_HEADING_RAD, Pose
     try:
         x, y, a = (float(v) for v in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected X,Y,A in metres and radians, got {text!r}") from None
     if not all(math.isfinite(v) for v in (x, y, a)):
         raise argparse.ArgumentTypeError(f"expected finite X,Y,A in metres and radians, got {text!r}")
+    if max(abs(x), abs(y)) > MAX_COORD_M or abs(a) > MAX_HEADING_RAD:
+        raise argparse.ArgumentTypeError(f"{text!r} is out of range (|X|, |Y| at most {MAX_COORD_M:g} m, "
+                                         f"|A| at most {MAX_HEADING_RAD:g} rad)")
     return Pose(x, y, a)
 
 
@@ -118,6 +124,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    for stream in (sys.stdout, sys.stderr):    # a name that is not UTF-8 (a file name's stray byte) prints escaped
+        reconfigure = getattr(stream, "reconfigure", None)
+        if callable(reconfigure):
+            reconfigure(errors="backslashreplace")
     try:
         args = build_parser().parse_args(argv)
         return _dispatch(args)
@@ -166,7 +176,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from sim.world import load_world
         if args.world is None:
             raise UserError("pico run: name a task (escape-room or hospital) or a --world file that names one")
-        args.task = load_world(args.world).task
+        args.task = load_world(args.world, limits=configs.sim.limits).task
         if args.task is None:
             raise UserError(f"pico run: {args.world} names no task: name one (escape-room or hospital)")
     if args.start_parked and args.map is None:

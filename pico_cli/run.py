@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import shutil
 import sys
 import time
 import traceback
@@ -17,6 +19,7 @@ from pico_bt.errors import UserError
 from pico_bt.loop import Command, LoopStats, run_loop
 from pico_cli.configs import Configs
 from sim.builtin import builtin_world_path
+from sim.config import WorldLimits
 from sim.render import VideoRecorder, caption, render_run
 from sim.simulator import Simulator
 from sim.world import Pose, World, default_start, load_world, start_problem
@@ -42,12 +45,12 @@ class RunRequest:
     notes: list[str] = field(default_factory=list)
 
 
-def resolve_world(task: str, world: str | Path | World | None) -> World:
+def resolve_world(task: str, world: str | Path | World | None, limits: WorldLimits | None = None) -> World:
     """The world given (a World or a file), or the task's built-in world."""
     if isinstance(world, World):
         return world
     path = Path(world) if world is not None else builtin_world_path(task)
-    return load_world(path)
+    return load_world(path, limits=limits)
 
 
 def fresh_run_dir(task: str, root: Path = Path("runs")) -> Path:
@@ -69,7 +72,7 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
 
     ``keep_ticks`` adds the raw tick times under ``_tick_ms`` (for pooled benchmark percentiles).
     """
-    world = resolve_world(req.task, req.world)
+    world = resolve_world(req.task, req.world, req.configs.sim.limits)
     notes = list(req.notes)
     start = req.start or world.start
     if req.start is not None:
@@ -77,7 +80,7 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
         if problem:
             raise UserError(f"--start: {problem}")
     if start is None:
-        start = default_start(world, req.configs.sim.footprint.radius_m)
+        start = default_start(world, req.configs.sim.footprint.radius_m, limits=req.configs.sim.limits)
         notes.append(f"world has no start pose: starting at the most open enclosed point "
                          f"({start.x:.2f}, {start.y:.2f}, heading {start.a:.2f})")
     if world.unknown_keys:
@@ -101,8 +104,53 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
     sim = Simulator(world, req.configs.sim, seed=req.seed, task=req.task, start=start,
                     realtime=req.realtime, parked=prior is not None)
     out = req.out_dir
+    created = False
     if out is not None:
+        check_out_dir(out, output_names(req))
+        created = not out.exists()
         out.mkdir(parents=True, exist_ok=True)
+    try:
+        return _run_and_write(req, world, controller, sim, origin, notes, prior, out, keep_ticks)
+    except (OSError, UserError):
+        if created:                      # refused or failed to write: leave no half-written run folder
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+
+
+def output_names(req: RunRequest) -> list[str]:
+    """The files a run writes into its folder."""
+    names = ["report.json"]
+    if req.pictures:
+        names.append("run.png")
+    if req.video:
+        names.append("run.mp4")
+    if req.task == "hospital":
+        from pico_bt.mapping.savemap import MAP_FILE, MAP_PICTURE
+        names += [MAP_FILE, MAP_PICTURE]
+    return names
+
+
+def check_out_dir(out: Path, names: list[str]) -> None:
+    """Refuse, before anything is written, an output folder that cannot take the run's files.
+
+    ``out`` must be a folder or not exist yet (its nearest existing parent a
+    writable folder); none of ``names`` in it may be a folder.
+    """
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out: {out} exists and is not a folder")
+    for name in names:
+        if (out / name).is_dir():
+            raise UserError(f"--out: {out / name} is a folder: the run cannot write its {name} there")
+    parent = out
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise UserError(f"--out: cannot write into {parent}")
+
+
+def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, origin: Pose, notes: list[str],
+                   prior, out: Path | None, keep_ticks: bool) -> dict:
+    """Run the loop to the outcome, then write report.json (and the pictures) into ``out``."""
     recorder = None
     if req.video and out is not None:
         recorder = VideoRecorder(out / "run.mp4", world, req.configs.sim.render.video_fps,

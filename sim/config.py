@@ -19,7 +19,7 @@ from pico_bt.params import param, section
 class LaserConfig:
     """The laser range finder at the robot centre, looking forward (robot frame)."""
 
-    n_beams: int = param(1000, "-", "number of beams in one scan", lo=1, hi=100000)
+    n_beams: int = param(1000, "-", "number of beams in one scan", lo=10, hi=2000)
     angle_min_rad: float = param(-2.0, "rad", "direction of beam 0 in the robot frame", lo=-math.pi, hi=math.pi)
     beam_step_rad: float = param(0.004, "rad", "true angle between neighbouring beams", lo=1e-6, hi=1.0)
     reported_increment_rad: float = param(4.0 / 999.0, "rad",
@@ -31,6 +31,16 @@ class LaserConfig:
     rate_hz: float = param(30.0, "Hz", "scan publishing rate on the sim clock", lo=0.1, hi=1000.0)
     no_return_value_m: float = param(0.0, "m", "range a beam reports when it hits nothing (2018 sim: 0.0)",
                                      lo=0.0, hi=1000.0)
+
+    def angle_max_rad(self) -> float:
+        """Direction of the last beam [rad]: ``angle_min + (n_beams - 1) beam_step``."""
+        return self.angle_min_rad + (self.n_beams - 1) * self.beam_step_rad
+
+    def validate(self) -> str | None:
+        if self.angle_max_rad() > math.pi + 1e-9:
+            return (f"the beams span {self.angle_min_rad:g} to {self.angle_max_rad():.4g} rad "
+                    "(angle_min_rad + (n_beams - 1) beam_step_rad must not pass pi)")
+        return None
 
 
 @dataclass
@@ -133,6 +143,26 @@ class RenderConfig:
 
 
 @dataclass
+class WorldLimits:
+    """Bounds on what a world file may ask of memory and time; past a bound the world is refused in one line.
+
+    The coordinate bound (|x|, |y| <= 10 km, |heading| <= 100 rad) is part of the
+    world format (sim.world.MAX_COORD_M), not a setting.
+    """
+
+    max_file_bytes: int = param(16_000_000, "B", "largest world file (JSON) or heightmap image read",
+                                lo=1_000, hi=256_000_000)
+    max_segments: int = param(5_000, "-", "most solid segments (walls, cabinet edges, heightmap outlines)",
+                              lo=10, hi=50_000)
+    max_image_pixels: int = param(4_000_000, "px", "largest heightmap (width x height; 2000 x 2000 px = 50 x 50 m "
+                                  "at 0.025 m/px)", lo=10_000, hi=25_000_000)
+    start_search_cells: int = param(250_000, "-", "most candidate points of the default-start grid (the grid "
+                                    "coarsens from 0.05 m until it fits)", lo=1_000, hi=4_000_000)
+    start_search_tries: int = param(2_000, "-", "most candidates the default-start search tests for enclosure",
+                                    lo=10, hi=100_000)
+
+
+@dataclass
 class SimConfig:
     """The whole simulated robot and rule book."""
 
@@ -143,3 +173,4 @@ class SimConfig:
     footprint: FootprintConfig = section(FootprintConfig)
     rules: RulesConfig = section(RulesConfig)
     render: RenderConfig = section(RenderConfig)
+    limits: WorldLimits = section(WorldLimits)

@@ -137,6 +137,37 @@ def polygon_centroid(polygon: np.ndarray) -> np.ndarray:
     return np.array([((x + xn) * c).sum(), ((y + yn) * c).sum()]) / (6.0 * area)
 
 
+def polygon_area(polygon: np.ndarray) -> float:
+    """Unsigned area [m^2] of a polygon (K, 2) by the shoelace formula ``|sum(x_k y_k+1 - x_k+1 y_k)| / 2``."""
+    v = np.asarray(polygon, dtype=np.float64)
+    x, y = v[:, 0], v[:, 1]
+    return float(abs((x * np.roll(y, -1) - np.roll(x, -1) * y).sum()) / 2.0)
+
+
+def polygon_is_simple(polygon: np.ndarray) -> bool:
+    """True when no two edges of the closed polygon (K, 2) meet except neighbours at their shared vertex.
+
+    Edge pairs (i, j) that are not neighbours must be apart:
+    :func:`segment_segment_distance` > 0 (a bow-tie's crossing edges, a
+    vertex touching another edge, a doubled-back edge all fail). O(K^2).
+    """
+    v = np.asarray(polygon, dtype=np.float64)
+    k = len(v)
+    if k < 3:
+        return False
+    a0, a1 = v, np.roll(v, -1, axis=0)
+    i, j = np.triu_indices(k, 1)
+    apart = (j - i != 1) & ~((i == 0) & (j == k - 1))          # neighbours share a vertex by design
+    i, j = i[apart], j[apart]
+    if len(i) and np.any(segment_segment_distance(a0[i], a1[i], a0[j], a1[j]) <= 0.0):
+        return False
+    # neighbours may only meet at their shared vertex: not fold back over each other
+    e = a1 - a0
+    en = np.roll(e, -1, axis=0)
+    folded = (cross(e[:, 0], e[:, 1], en[:, 0], en[:, 1]) == 0.0) & ((e * en).sum(axis=1) < 0.0)
+    return not bool(np.any(folded)) if k > 3 else True
+
+
 def distance_to_polygon(polygon: np.ndarray, x: float, y: float) -> float:
     """Distance [m] from ``(x, y)`` to the polygon: 0 inside, else to the nearest edge."""
     if points_in_polygon(np.array([x, y]), polygon)[0]:

@@ -22,6 +22,12 @@ collinear steps of a staircase.
 """
 from __future__ import annotations
 
+import os
+import struct
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+
 import cv2
 import numpy as np
 
@@ -35,12 +41,18 @@ def obstacle_mask(image: np.ndarray, threshold: int = THRESHOLD) -> np.ndarray:
     return np.asarray(image) < threshold
 
 
+class TooManySegments(ValueError):
+    """The outlines of a mask need more segments than allowed; ``str()`` is the count found so far."""
+
+
 def mask_segments(mask: np.ndarray, resolution_m: float = RESOLUTION_M,
-                  epsilon_px: float = EPSILON_PX) -> np.ndarray:
+                  epsilon_px: float = EPSILON_PX, max_segments: int | None = None) -> np.ndarray:
     """Boundary segments (S, 4) rows (x1, y1, x2, y2) [m] of an obstacle mask, world frame.
 
     Each connected obstacle region gives its closed outline and one closed
     outline per hole, on the pixel boundaries (see the module docstring).
+    With ``max_segments``, :class:`TooManySegments` is raised as soon as the
+    outlines need more (every outline has at least four), before the per-outline work.
     """
     mask = np.asarray(mask, dtype=bool)
     h, w = mask.shape
@@ -49,7 +61,10 @@ def mask_segments(mask: np.ndarray, resolution_m: float = RESOLUTION_M,
     lattice = cv2.dilate(lattice, np.ones((3, 3), np.uint8))
     border = lattice.astype(bool) & ~cv2.erode(lattice, np.ones((3, 3), np.uint8)).astype(bool)
     contours, _ = cv2.findContours(lattice, cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
+    if max_segments is not None and 4 * len(contours) > max_segments:
+        raise TooManySegments(str(4 * len(contours)))
     rows = []
+    n_rows = 0
     for contour in contours:
         ring = _rectilinear_ring(contour.reshape(-1, 2), border)
         if len(ring) < 3:
@@ -63,6 +78,9 @@ def mask_segments(mask: np.ndarray, resolution_m: float = RESOLUTION_M,
         v = (poly[:, 1] - 1.0) / 2.0
         pts = np.column_stack([(h / 2.0 - v) * resolution_m, (w / 2.0 - u) * resolution_m])
         rows.append(np.hstack([pts, np.roll(pts, -1, axis=0)]))
+        n_rows += len(pts)
+        if max_segments is not None and n_rows > max_segments:
+            raise TooManySegments(str(n_rows))
     if not rows:
         return np.zeros((0, 4))
     seg = np.vstack(rows)
@@ -105,15 +123,72 @@ def world_to_pixel(xy: np.ndarray, shape: tuple[int, int],
     return np.column_stack([np.floor(v), np.floor(u)]).astype(np.int64)
 
 
-def read_image(path: str) -> np.ndarray | None:
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def image_size(path: str | Path) -> tuple[int, int] | None:
+    """(width, height) [px] from the header of a PNG or binary/ASCII PGM, without decoding; None for other files.
+
+    PNG: the IHDR chunk right after the 8-byte signature holds width and
+    height as big-endian 32-bit numbers. PGM: ``P5``/``P2``, then width and
+    height as text, ``#`` comments allowed between tokens.
+    """
+    with open(path, "rb") as fh:
+        head = fh.read(4096)
+    if head.startswith(PNG_SIGNATURE):
+        if len(head) < 24 or head[12:16] != b"IHDR":
+            return None
+        return struct.unpack(">II", head[16:24])
+    if head[:2] in (b"P5", b"P2"):
+        tokens: list[bytes] = []
+        for line in head[2:].splitlines():
+            tokens.extend(line.split(b"#", 1)[0].split())
+            if len(tokens) >= 2:
+                break
+        try:
+            return int(tokens[0]), int(tokens[1])
+        except (IndexError, ValueError):
+            return None
+    return None
+
+
+@contextmanager
+def _quiet_stderr():
+    """Silence what C libraries write to file descriptor 2 (libpng's warnings) for the duration."""
+    try:
+        fd = sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):     # no real stderr (captured): nothing to silence
+        yield
+        return
+    sys.stderr.flush()
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), fd)
+        yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+
+
+def read_image(path: str | Path) -> np.ndarray | None:
     """The image at ``path`` as 8-bit grayscale, or None when OpenCV cannot read it.
 
-    OpenCV's own log is silenced meanwhile: the caller reports the failure in one line.
+    The file is read by Python (any path works) and decoded in memory;
+    OpenCV's log and libpng's warnings are silenced meanwhile: the caller
+    reports the failure in one line.
     """
+    try:
+        data = np.fromfile(path, dtype=np.uint8)
+    except OSError:
+        return None
     level = cv2.utils.logging.getLogLevel()
     cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
     try:
-        img = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+        with _quiet_stderr():
+            img = cv2.imdecode(data, cv2.IMREAD_GRAYSCALE)
+    except cv2.error:
+        img = None
     finally:
         cv2.utils.logging.setLogLevel(level)
     if img is None or img.size == 0:

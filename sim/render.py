@@ -9,6 +9,9 @@ in the odometry frame and are placed in the world through the start pose
 from __future__ import annotations
 
 import math
+import os
+import shutil
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -111,8 +114,24 @@ def _arrow(img: np.ndarray, view: View, pose: Pose, length_m: float, colour, thi
                     tipLength=0.35)
 
 
+def drawable_text(text: str) -> str:
+    """``text`` as OpenCV's Hershey fonts can draw it: printable ASCII, anything else as '?'.
+
+    cv2.putText takes UTF-8 and crashes the process on a string it cannot
+    encode (a lone surrogate, from a JSON escape or a file name that is not UTF-8).
+    """
+    return "".join(c if " " <= c <= "~" else "?" for c in str(text))
+
+
+#: text is drawn only with its origin within this many pixels of the image (off-image text is not seen)
+TEXT_REACH_PX = 10_000
+
+
 def _text(img: np.ndarray, text: str, org: tuple[int, int], colour=TEXT, scale: float = 0.5) -> None:
-    cv2.putText(img, text, org, cv2.FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv2.LINE_AA)
+    u, v = org
+    if not (abs(u) <= TEXT_REACH_PX and abs(v) <= TEXT_REACH_PX):
+        return
+    cv2.putText(img, drawable_text(text), (int(u), int(v)), cv2.FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv2.LINE_AA)
 
 
 def draw_world(world: World, view: View | None = None, img: np.ndarray | None = None,
@@ -232,11 +251,26 @@ def caption(report: dict) -> str:
 
 
 def _write_png(img: np.ndarray, out_png: str | Path) -> Path:
+    """Encode ``img`` as PNG in memory and write it with Python (any path name works, no cv2 traceback)."""
     out = Path(out_png)
+    if out.is_dir():
+        raise OSError(0, "is a folder, not a PNG file", str(out))
+    if out.suffix.lower() != ".png":
+        raise OSError(0, "a picture is written as PNG: the file name must end in .png", str(out))
+    ok, data = cv2.imencode(".png", img)
+    if not ok:
+        raise OSError(0, "could not encode the picture as PNG", str(out))
     out.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(out), img):
-        raise OSError(f"could not write {out}")
+    out.write_bytes(data.tobytes())
     return out
+
+
+def _utf8(path: Path) -> bool:
+    try:
+        str(path).encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
 
 
 class VideoRecorder:
@@ -250,6 +284,13 @@ class VideoRecorder:
                  footprint: FootprintConfig | None = None, start: Pose | None = None) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        # OpenCV takes paths as UTF-8: a path that is not (a non-UTF-8 byte) is written in the temporary
+        # folder and moved into place on close
+        self._tmp = None
+        if not _utf8(self.path):
+            fd, tmp = tempfile.mkstemp(suffix=".mp4", prefix="pico-run-")
+            os.close(fd)
+            self._tmp = Path(tmp)
         self.world = world
         self.fps = float(fps)
         self.footprint = footprint or FootprintConfig()
@@ -257,7 +298,7 @@ class VideoRecorder:
         self._background, self.view = draw_world(world, show_object=False)
         if world.start is None:
             _arrow(self._background, self.view, self.start, 0.4, START, 2)
-        self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps,
+        self._writer = cv2.VideoWriter(str(self._tmp or self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps,
                                        (self.view.width, self.view.height))
         if not self._writer.isOpened():
             raise OSError(f"could not open a video writer for {self.path}")
@@ -303,6 +344,9 @@ class VideoRecorder:
 
     def close(self) -> None:
         self._writer.release()
+        if self._tmp is not None and self._tmp.exists():
+            shutil.move(str(self._tmp), self.path)
+            self._tmp = None
 
     def __enter__(self) -> "VideoRecorder":
         return self

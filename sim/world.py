@@ -27,14 +27,21 @@ import numpy as np
 
 from pico_bt.errors import WorldError
 from sim import heightmap as hm
-from sim.geometry import clearance, points_in_polygon, polygon_centroid, polygon_edges
+from sim.config import WorldLimits
+from sim.geometry import (clearance, points_in_polygon, polygon_area, polygon_centroid, polygon_edges,
+                          polygon_is_simple)
 from sim.laser import cast_rays
 
 TASKS = ("escape-room", "hospital")
 IMAGE_SUFFIXES = (".pgm", ".png")
+MIN_POLYGON_AREA_M2 = 1e-6        # a cabinet or object polygon must enclose more than this
 START_ON_WALL_TOL_M = 0.01        # a start closer than this to a segment lies on the wall
 DEFAULT_START_GRID_M = 0.05       # default_start: spacing of the candidate grid
 ENCLOSED_RAYS = 64                # default_start: a point is enclosed when rays this many ways all hit
+#: the world format's bounds (README, Worlds): every coordinate within +-10 km of the origin, headings
+#: within +-100 rad; beyond them float arithmetic on the map (squares, pixels, angles) stops being exact
+MAX_COORD_M = 10_000.0
+MAX_HEADING_RAD = 100.0
 
 
 #: the keys of the JSON world format (contracts.md) and the EMC vector map
@@ -130,30 +137,42 @@ class World:
 
 
 
-def default_start(world: World, radius_m: float, grid_m: float = DEFAULT_START_GRID_M) -> Pose:
+def default_start(world: World, radius_m: float, grid_m: float = DEFAULT_START_GRID_M,
+                  limits: WorldLimits | None = None) -> Pose:
     """A start for a world that has none (the EMC maps): the most open enclosed free point, heading 0.
 
     Candidates are the points of a ``grid_m`` grid over the world's bounds
-    (aligned to the bounds' lower corner, so the choice is deterministic).
-    Of those not inside a solid and with clearance >= ``radius_m`` they are
-    tried in order of decreasing clearance (ties: lower x, then lower y), and
-    the first one that is enclosed (rays in ``ENCLOSED_RAYS`` directions all
-    hit a segment: not outside the building) is returned.
+    (aligned to the bounds' lower corner, so the choice is deterministic); the
+    grid coarsens (``g = grid_m sqrt(cells / start_search_cells)``) until it
+    holds at most ``limits.start_search_cells`` points, so memory and time stay
+    bounded for any world. Of those not inside a solid and with clearance >=
+    ``radius_m`` they are tried in order of decreasing clearance (ties: lower
+    x, then lower y), and the first one that is enclosed (rays in
+    ``ENCLOSED_RAYS`` directions all hit a segment: not outside the building)
+    is returned; at most ``limits.start_search_tries`` are tried.
     """
+    limits = limits or WorldLimits()
     xmin, ymin, xmax, ymax = world.bounds()
-    xs = xmin + grid_m * np.arange(int(math.floor((xmax - xmin) / grid_m)) + 1)
-    ys = ymin + grid_m * np.arange(int(math.floor((ymax - ymin) / grid_m)) + 1)
+    span_x, span_y = xmax - xmin, ymax - ymin
+    cells = (span_x / grid_m + 1.0) * (span_y / grid_m + 1.0)
+    if cells > limits.start_search_cells:
+        grid_m *= math.sqrt(cells / limits.start_search_cells) * 1.01
+    nx = min(int(math.floor(span_x / grid_m)) + 1, limits.start_search_cells)
+    ny = min(int(math.floor(span_y / grid_m)) + 1, max(1, limits.start_search_cells // nx))
+    xs = xmin + grid_m * np.arange(nx)
+    ys = ymin + grid_m * np.arange(ny)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     pts = np.round(np.column_stack([gx.ravel(), gy.ravel()]), 9)   # no float dust in the chosen pose
     clear = world.clearance(pts)
     ok = (clear >= radius_m) & ~world.inside_solid(pts)
     pts, clear = pts[ok], clear[ok]
     order = np.lexsort((pts[:, 1], pts[:, 0], -clear))
-    for i in order:
+    for i in order[:limits.start_search_tries]:
         if world.enclosed(pts[i]):
             return Pose(float(pts[i, 0]), float(pts[i, 1]), 0.0)
+    tried = "" if len(order) <= limits.start_search_tries else f" among the {limits.start_search_tries} most open"
     raise WorldError(f"{world.source}: start: the world has none and no enclosed free point "
-                     f"with {radius_m} m clearance was found")
+                     f"with {radius_m} m clearance was found{tried} (grid {grid_m:.3g} m): give a start pose")
 
 
 # --------------------------------------------------------------------------- loading
@@ -168,12 +187,28 @@ class _Checker:
     def fail(self, key: str, what: str) -> None:
         raise WorldError(f"{self.source}: {key}: {what}")
 
-    def number(self, value: Any, key: str) -> float:
+    def number(self, value: Any, key: str, limit: float = MAX_COORD_M) -> float:
+        """A finite number within +-``limit`` (a coordinate: 10 km), as a float."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(key, f"must be a number, not {_show(value)}")
-        if not math.isfinite(value):
+        if isinstance(value, float) and not math.isfinite(value):
             self.fail(key, f"must be a finite number, not {value}")
+        if abs(value) > limit:       # compared before float(): an int of 400 digits does not fit one
+            self.fail(key, f"{_show(value)} is out of range (at most {limit:g} either way)")
         return float(value)
+
+    def text(self, value: Any, key: str) -> str:
+        if not isinstance(value, str):
+            self.fail(key, f"must be a string, not {_show(value)}")
+        return value
+
+    def simple_polygon(self, poly: np.ndarray, key: str) -> np.ndarray:
+        """``poly`` if it encloses an area and no two of its edges cross (not a bow-tie)."""
+        if not polygon_is_simple(poly):
+            self.fail(key, "the polygon crosses itself (edges that are not neighbours intersect)")
+        if polygon_area(poly) <= MIN_POLYGON_AREA_M2:
+            self.fail(key, "the polygon encloses no area (its points are collinear or coincide)")
+        return poly
 
     def xy(self, value: Any, key: str) -> np.ndarray:
         """[x, y] pair of numbers."""
@@ -236,41 +271,124 @@ class _Checker:
 
 
 def _show(value: Any) -> str:
-    text = json.dumps(value) if not isinstance(value, float) else repr(value)
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10 ** 30:
+        return f"an integer of {len(str(abs(value))) if abs(value) < 10 ** 4000 else 'over 4000'} digits"
+    try:
+        text = json.dumps(value) if not isinstance(value, float) else repr(value)
+    except (ValueError, RecursionError):
+        text = type(value).__name__
     return text if len(text) <= 40 else text[:37] + "..."
 
 
+def _bad_text(value: Any, key: str) -> tuple[str, str] | None:
+    """(key, string shown escaped) of the first string in ``value`` that is not valid Unicode, or None.
+
+    JSON's ``\\ud800`` escapes decode to lone surrogates; they cannot be
+    printed, written as UTF-8 or drawn, so the world is refused rather than
+    crash later. Walks the nesting with a stack (no recursion limit).
+    """
+    stack = [(key, value)]
+    while stack:
+        where, v = stack.pop()
+        if isinstance(v, dict):
+            for k, item in reversed(list(v.items())):
+                if not _is_text(k):
+                    return f"{where} (a key)" if where else "a key", _escaped(k)
+                stack.append((f"{where}.{k}" if where else k, item))
+        elif isinstance(v, list):
+            stack.extend((f"{where}[{i}]", item) for i, item in reversed(list(enumerate(v))))
+        elif isinstance(v, str) and not _is_text(v):
+            return where, _escaped(v)
+    return None
+
+
+def _is_text(s: str) -> bool:
+    try:
+        s.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
+def _escaped(s: str) -> str:
+    return s.encode("utf-8", "backslashreplace").decode("ascii", "replace")
+
+
+def _display_stem(path: Path) -> str:
+    """The file's stem as text: bytes that are not UTF-8 (os.fsdecode's surrogates) become U+FFFD."""
+    return path.stem.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+
+
 def load_world(path: str | Path, *, resolution_m: float = hm.RESOLUTION_M,
-               threshold: int = hm.THRESHOLD, epsilon_px: float = hm.EPSILON_PX) -> World:
+               threshold: int = hm.THRESHOLD, epsilon_px: float = hm.EPSILON_PX,
+               limits: WorldLimits | None = None) -> World:
     """Load and validate a world file: a JSON world / EMC vector map, or an EMC heightmap image.
 
     ``resolution_m`` [m/px], ``threshold`` (pixel values below it are obstacles)
-    and ``epsilon_px`` apply to heightmap images. Anything that does not fit
-    raises :class:`WorldError` with ``FILE: KEY: what is wrong``.
+    and ``epsilon_px`` apply to heightmap images; ``limits`` bound the file
+    size, the number of segments and the image size. Anything that does not
+    fit raises :class:`WorldError` with ``FILE: KEY: what is wrong``.
     """
     path = Path(path)
     source = str(path)
     check = _Checker(source)
-    hm_args = dict(resolution_m=resolution_m, threshold=threshold, epsilon_px=epsilon_px)
+    limits = limits or WorldLimits()
+    hm_args = dict(resolution_m=resolution_m, threshold=threshold, epsilon_px=epsilon_px, limits=limits)
     if not path.is_file():
         check.fail("file", "no such file" if not path.exists() else "not a regular file")
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        check.fail("file", f"cannot read: {exc.strerror}")
+    if size > limits.max_file_bytes:
+        check.fail("file", f"{size} bytes is more than the {limits.max_file_bytes} a world may have "
+                           "([sim.limits] max_file_bytes)")
     if path.suffix.lower() in IMAGE_SUFFIXES:
         segs, solid = _heightmap(path, check, "heightmap", **hm_args)
-        world = World(name=path.stem, segments=segs, n_walls=len(segs), source=source,
+        world = World(name=_display_stem(path), segments=segs, n_walls=len(segs), source=source,
                       start=Pose(0.0, 0.0, 0.0), solid_mask=solid)
         _check_start(world, check)
         return world
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        check.fail("file", f"cannot read: {exc}")
+        with path.open("rb") as fh:
+            raw = fh.read(limits.max_file_bytes + 1)
+        text = raw.decode("utf-8")
+    except OSError as exc:
+        check.fail("file", f"cannot read: {exc.strerror}")
+    except UnicodeDecodeError as exc:
+        check.fail("file", f"not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r})")
+    if len(raw) > limits.max_file_bytes:
+        check.fail("file", f"more than the {limits.max_file_bytes} bytes a world may have")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         check.fail(f"line {exc.lineno}", f"invalid JSON: {exc.msg} (column {exc.colno})")
+    except RecursionError:
+        check.fail("file", "JSON nested too deeply")
+    except ValueError as exc:            # Python's digit limit on integers (over 4300 digits)
+        check.fail("file", f"invalid JSON number: {str(exc).split(';')[0]}")
     if not isinstance(data, dict):
         check.fail("top level", f"must be a JSON object, not {type(data).__name__}")
+    _check_sizes(data, check, limits)
+    bad = _bad_text(data, "")
+    if bad is not None:
+        check.fail(bad[0] or "text", f"'{bad[1][:40]}' is not valid Unicode text (a lone surrogate)")
     return _from_dict(data, path, check, hm_args)
+
+
+def _check_sizes(data: dict, check: _Checker, limits: WorldLimits) -> None:
+    """Refuse, before any per-item work, more walls, cabinet edges or points than ``limits`` allow."""
+    limit = limits.max_segments
+    n_edges = len(data["walls"]) if isinstance(data.get("walls"), list) else 0
+    if isinstance(data.get("cabinets"), list):
+        n_edges += sum(len(c) for c in data["cabinets"] if isinstance(c, list))
+    if n_edges > limit:
+        check.fail("walls", f"{n_edges} segments (walls and cabinet edges) are more than the {limit} a world "
+                            "may have ([sim.limits] max_segments)")
+    n_points = len(data["points"]) if isinstance(data.get("points"), list) else 0
+    if n_points > 2 * limit:
+        check.fail("points", f"{n_points} points are more than the {2 * limit} a world may have "
+                             "(twice [sim.limits] max_segments)")
 
 
 def _from_dict(data: dict, path: Path, check: _Checker, hm_args: dict) -> World:
@@ -300,11 +418,16 @@ def _from_dict(data: dict, path: Path, check: _Checker, hm_args: dict) -> World:
     if "cabinets" in data:
         if not isinstance(data["cabinets"], list):
             check.fail("cabinets", f"must be a list of polygons, not {_show(data['cabinets'])}")
-        cabinets = [check.edge_ring(c, f"cabinets[{k}]", points) for k, c in enumerate(data["cabinets"])]
+        cabinets = [check.simple_polygon(check.edge_ring(c, f"cabinets[{k}]", points), f"cabinets[{k}]")
+                    for k, c in enumerate(data["cabinets"])]
     rows = wall_rows + [r for c in cabinets for r in polygon_edges(c)]
     if not rows:
         check.fail("walls", "the world has no walls, cabinets or heightmap obstacles")
-    world = World(name=str(data.get("name", path.stem)), segments=np.array(rows, dtype=np.float64).reshape(-1, 4),
+    if len(rows) > hm_args["limits"].max_segments:
+        check.fail("walls", f"{len(rows)} segments (walls, cabinet edges, outlines) are more than the "
+                            f"{hm_args['limits'].max_segments} a world may have ([sim.limits] max_segments)")
+    world = World(name=str(data.get("name", _display_stem(path))),
+                  segments=np.array(rows, dtype=np.float64).reshape(-1, 4),
                   n_walls=len(wall_rows), source=str(path), cabinets=cabinets, solid_mask=solid)
     if "name" in data and not isinstance(data["name"], str):
         check.fail("name", f"must be a string, not {_show(data['name'])}")
@@ -329,7 +452,8 @@ def _from_dict(data: dict, path: Path, check: _Checker, hm_args: dict) -> World:
         obj = data["object"]
         if not isinstance(obj, dict) or "polygon" not in obj:
             check.fail("object", f"must be an object {{\"polygon\": [[x, y], ...]}}, not {_show(obj)}")
-        world.object_polygon = check.polygon(obj["polygon"], "object.polygon")
+        world.object_polygon = check.simple_polygon(check.polygon(obj["polygon"], "object.polygon"),
+                                                    "object.polygon")
     if "hint" in data:
         if not isinstance(data["hint"], dict):
             check.fail("hint", f"must be an object such as {{\"room\": NAME}}, not {_show(data['hint'])}")
@@ -363,7 +487,7 @@ def _start(raw: Any, check: _Checker, points: np.ndarray) -> Pose:
             if name not in raw:
                 check.fail("start", f"missing '{name}' (a pose is {{\"x\": .., \"y\": .., \"a\": ..}})")
         return Pose(check.number(raw["x"], "start.x"), check.number(raw["y"], "start.y"),
-                    check.number(raw.get("a", 0.0), "start.a"))
+                    check.number(raw.get("a", 0.0), "start.a", limit=MAX_HEADING_RAD))
     if isinstance(raw, list) and raw:
         edges = raw[0] if isinstance(raw[0], list) and raw[0] and isinstance(raw[0][0], list) else raw
         key = "start[0]" if edges is not raw else "start"
@@ -408,14 +532,34 @@ def _doors(raw: Any, check: _Checker) -> list[Door]:
 
 
 def _heightmap(path: Path, check: _Checker, key: str, resolution_m: float, threshold: int,
-               epsilon_px: float) -> tuple[np.ndarray, tuple[np.ndarray, float]]:
+               epsilon_px: float, limits: WorldLimits) -> tuple[np.ndarray, tuple[np.ndarray, float]]:
+    """Wall segments and the solid mask of a heightmap image, within ``limits`` (size read from the header first)."""
+    name = _display_stem(path) + path.suffix
+    try:
+        size = path.stat().st_size
+        shape = hm.image_size(path)
+    except OSError as exc:
+        check.fail(key, f"cannot read image {name}: {exc.strerror}")
+    if size > limits.max_file_bytes:
+        check.fail(key, f"image {name}: {size} bytes is more than the {limits.max_file_bytes} allowed "
+                        "([sim.limits] max_file_bytes)")
+    if shape is None:
+        check.fail(key, f"cannot read image {name} (expected a grayscale PGM or PNG)")
+    width, height = shape
+    if width <= 0 or height <= 0 or width * height > limits.max_image_pixels:
+        check.fail(key, f"image {name} is {width} x {height} px: at most {limits.max_image_pixels} pixels "
+                        "are allowed ([sim.limits] max_image_pixels)")
     img = hm.read_image(str(path))
     if img is None:
-        check.fail(key, f"cannot read image {path.name} (expected a grayscale PGM or PNG)")
+        check.fail(key, f"cannot read image {name} (expected a grayscale PGM or PNG)")
     mask = hm.obstacle_mask(img, threshold)
-    segs = hm.mask_segments(mask, resolution_m, epsilon_px)
+    try:
+        segs = hm.mask_segments(mask, resolution_m, epsilon_px, max_segments=limits.max_segments)
+    except hm.TooManySegments as exc:
+        check.fail(key, f"image {name} has {exc} outline segments or more: at most {limits.max_segments} "
+                        "are allowed ([sim.limits] max_segments)")
     if len(segs) == 0:
-        check.fail(key, f"image {path.name} has no obstacles (no pixel below {threshold})")
+        check.fail(key, f"image {name} has no obstacles (no pixel below {threshold})")
     return segs, (mask, resolution_m)
 
 

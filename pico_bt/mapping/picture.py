@@ -27,6 +27,12 @@ _FILLS = [(245, 230, 235), (225, 245, 230), (245, 235, 220), (220, 235, 250), (2
           (235, 225, 245)]
 
 
+def drawable_text(text: str) -> str:
+    """``text`` as OpenCV's Hershey fonts can draw it: printable ASCII, anything else as '?'
+    (cv2.putText crashes the process on a string it cannot encode as UTF-8)."""
+    return "".join(c if " " <= c <= "~" else "?" for c in str(text))
+
+
 def draw_map(data: dict) -> np.ndarray:
     """The picture (BGR) of a saved map dict (:func:`pico_bt.mapping.savemap.map_dict`)."""
     pts = np.array([[p["x"], p["y"]] for p in data.get("points", [])] or [[0.0, 0.0]], float)
@@ -63,8 +69,8 @@ def draw_map(data: dict) -> np.ndarray:
         if "polygon" in r:
             c = px(np.asarray(r["polygon"], float).mean(axis=0))
             label = f"{r['name']} ({r.get('depth', 0)})"
-            cv2.putText(img, label, (int(c[0]) - 4 * len(label), int(c[1])), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
-                        _TEXT, 1, cv2.LINE_AA)
+            cv2.putText(img, drawable_text(label), (int(c[0]) - 4 * len(label), int(c[1])),
+                        cv2.FONT_HERSHEY_SIMPLEX, 0.45, _TEXT, 1, cv2.LINE_AA)
 
     def arrow(pose, colour) -> None:
         x, y, a = pose
@@ -78,6 +84,7 @@ def draw_map(data: dict) -> np.ndarray:
     if "parking_wall" in data:
         a, b = px(np.asarray(data["parking_wall"], float))
         cv2.line(img, tup(a), tup(b), _PARKED, 4, cv2.LINE_AA)
-    cv2.putText(img, f"{data.get('name', 'map')}: start frame, {len(data.get('rooms', []))} rooms, "
-                f"{len(data.get('doors', []))} doors", (8, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, _TEXT, 1, cv2.LINE_AA)
+    title = f"{data.get('name', 'map')}: start frame, {len(data.get('rooms', []))} rooms, " \
+            f"{len(data.get('doors', []))} doors"
+    cv2.putText(img, drawable_text(title), (8, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, _TEXT, 1, cv2.LINE_AA)
     return img

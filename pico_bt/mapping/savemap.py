@@ -131,8 +131,10 @@ def save_map(hm: HospitalModel, wm: WorldModel, cfg: ControllerConfig, out_dir: 
     data = map_dict(hm, wm, cfg)
     path = out_dir / MAP_FILE
     path.write_text(json.dumps(data, indent=1) + "\n")
-    if not cv2.imwrite(str(out_dir / MAP_PICTURE), draw_map(data)):
-        raise OSError(f"could not write {out_dir / MAP_PICTURE}")
+    ok, png = cv2.imencode(".png", draw_map(data))       # written by Python: any path name works
+    if not ok:
+        raise OSError(f"could not encode {out_dir / MAP_PICTURE}")
+    (out_dir / MAP_PICTURE).write_bytes(png.tobytes())
     return path
 
 
