@@ -72,7 +72,9 @@ class SafetyConfig:
     backoff_margin_m: float = param(0.015, "m", "a point closer than footprint + this makes the robot back off",
                                     lo=0.0)
     backoff_speed_m_s: float = param(0.1, "m/s", "speed of the back-off move, away from the nearest point", lo=0.01)
-    fov_half_rad: float = param(2.0, "rad", "half the laser's field of view; beyond it the robot is blind", lo=0.1,
+    fov_half_rad: float = param(2.0, "rad", "half the laser's field of view until a scan arrives; then each "
+                                "scan's own beams decide (the smaller of |first|, |last| beam direction); "
+                                "beyond it the robot is blind", lo=0.1,
                                 hi=math.pi)
     blind_margin_rad: float = param(0.3, "rad", "motion closer than this to the blind zone counts as blind", lo=0.0)
     blind_speed_m_s: float = param(0.1, "m/s", "speed cap when moving into the unseen zone behind", lo=0.0)
@@ -94,7 +96,11 @@ class WorldModelConfig:
     min_gap_width_m: float = param(0.42, "m", "narrowest opening that counts as an exit", lo=0.0)
     max_gap_width_m: float = param(1.8, "m", "widest opening that counts as an exit", lo=0.0)
     visible_range_m: float = param(6.0, "m", "a candidate nearer than this and in view should be seen", lo=0.1)
-    visible_fov_rad: float = param(1.7, "rad", "a candidate within this bearing should be seen", lo=0.1, hi=math.pi)
+    visible_fov_rad: float = param(1.7, "rad", "a candidate within this bearing should be seen (and within the "
+                                   "scan's own half field of view less visible_edge_margin_rad)", lo=0.1, hi=math.pi)
+    visible_edge_margin_rad: float = param(0.3, "rad", "a candidate this close to the edge of the scan's field of "
+                                           "view (its first or last beam) is not expected to be seen", lo=0.0,
+                                           hi=1.0)
     min_post_separation_rad: float = param(0.06, "rad", "both posts must be this far apart in bearing to be "
                                            "visible (a gap seen edge-on is not a miss)", lo=0.0)
     front_sector_rad: float = param(0.5, "rad", "half-width of the front clearance sector", lo=0.01)

@@ -37,7 +37,7 @@ from pico_bt import motion
 from pico_bt.config import ControllerConfig
 from pico_bt.estimation import CornerLocaliser
 from pico_bt.io import Beliefs, Command, LaserData, OdometryData
-from pico_bt.perception.scan import classify_ranges
+from pico_bt.perception.scan import classify_ranges, geometry_problem
 from pico_bt.perception.types import Features
 from pico_bt.worldmodel import WorldModel, robot_to_odom
 
@@ -89,7 +89,10 @@ class TreeController:
             wm.update_odometry(odom.x, odom.y, odom.a)
         if laser is not None:
             n_read, n_info = count_beams(laser)
-            if n_info >= self.config.watchdog.min_informative_beams:
+            bad_geometry = geometry_problem(laser, self.config.perception)
+            if bad_geometry is not None:       # a message whose beams cannot be placed: a sensor fault
+                wm.note_sensor_fault(bad_geometry, n_read)
+            elif n_info >= self.config.watchdog.min_informative_beams:
                 wm.update_scan(self._perceive(laser, self.config.perception), n_read)
             else:
                 wm.note_sensor_fault(f"scan has {n_info} informative beams "

@@ -191,8 +191,9 @@ def measured_ranges(true_ranges: np.ndarray, draws: ScanDraws, laser: LaserConfi
 
 
 def scan_message(ranges: np.ndarray, timestamp: float, laser: LaserConfig) -> LaserData:
-    """A :class:`LaserData` as PICO sends it (angle_increment as reported, not the true step)."""
+    """A :class:`LaserData` as PICO sends it: the true first and last beam directions, and
+    ``angle_increment`` as reported (PICO 2018: 4/999 for a true 0.004 rad step; a laser that
+    reports correctly has ``reported_increment_rad == beam_step_rad``)."""
     return LaserData(range_min=laser.range_min_m, range_max=laser.range_max_m,
-                     angle_min=laser.angle_min_rad,
-                     angle_max=laser.angle_min_rad + laser.reported_increment_rad * (laser.n_beams - 1),
+                     angle_min=laser.angle_min_rad, angle_max=laser.angle_max_rad(),
                      angle_increment=laser.reported_increment_rad, timestamp=timestamp, ranges=ranges)

@@ -2,7 +2,8 @@
 
 World frame: metres, radians, heading counter-clockwise from +x. Walls are
 (W, 4) rows ``(x1, y1, x2, y2)``. :func:`laser_from` casts the PICO laser
-(1000 beams from -2 rad, 0.004 rad apart; the message reports 4/999) with
+(1000 beams from -2 to 1.996 rad, 0.004 rad apart; the message's increment says 4/999), or
+another laser, with
 ``sim.laser.cast_rays``; a beam that hits nothing within 10 m reads 0.0, as
 in the 2018 simulator.
 
@@ -46,23 +47,31 @@ def _pose(pose: Any) -> tuple[float, float, float]:
 
 
 def laser_from(segments: np.ndarray, pose: Any, rng: np.random.Generator | None = None,
-               noise_m: float = 0.01, timestamp: float = 0.0) -> LaserData:
-    """The scan a PICO at ``pose`` ((x, y, a) or a ``Pose``) sees of ``segments``.
+               noise_m: float = 0.01, timestamp: float = 0.0, n_beams: int = N_BEAMS,
+               angle_min_rad: float = ANGLE_MIN_RAD, step_rad: float = TRUE_STEP_RAD,
+               reported_increment_rad: float | None = None) -> LaserData:
+    """The scan a laser at ``pose`` ((x, y, a) or a ``Pose``) sees of ``segments``.
 
-    Beam ``i`` points at world angle ``a - 2 + 0.004 i``; hits get uniform
-    noise in ``[-noise_m, noise_m]`` when ``rng`` is given (none otherwise);
-    misses read 0.0.
+    By default PICO's: beam ``i`` points at world angle ``a - 2 + 0.004 i``;
+    the message gives the true first and last beam (-2 and 1.996) and the
+    increment PICO reports (4/999). Another laser: ``n_beams``,
+    ``angle_min_rad``, ``step_rad`` (the true step) and the increment it
+    reports (default: the true step). Hits get uniform noise in
+    ``[-noise_m, noise_m]`` when ``rng`` is given (none otherwise); misses read 0.0.
     """
     x, y, a = _pose(pose)
-    beams = ANGLE_MIN_RAD + TRUE_STEP_RAD * np.arange(N_BEAMS)
+    beams = angle_min_rad + step_rad * np.arange(n_beams)
     r = cast_rays(np.asarray(segments, dtype=np.float64), (x, y), a + beams, max_range=RANGE_MAX_M)
     hit = np.isfinite(r)
     if rng is not None and noise_m > 0.0:
         r = r + rng.uniform(-noise_m, noise_m, size=r.shape)
     r = np.where(hit, r, 0.0).astype(np.float32)
-    return LaserData(range_min=RANGE_MIN_M, range_max=RANGE_MAX_M, angle_min=ANGLE_MIN_RAD,
-                     angle_max=ANGLE_MIN_RAD + REPORTED_STEP_RAD * (N_BEAMS - 1),
-                     angle_increment=REPORTED_STEP_RAD, timestamp=timestamp, ranges=r)
+    if reported_increment_rad is None:
+        pico = n_beams == N_BEAMS and angle_min_rad == ANGLE_MIN_RAD and step_rad == TRUE_STEP_RAD
+        reported_increment_rad = REPORTED_STEP_RAD if pico else step_rad
+    return LaserData(range_min=RANGE_MIN_M, range_max=RANGE_MAX_M, angle_min=angle_min_rad,
+                     angle_max=float(beams[-1]), angle_increment=reported_increment_rad,
+                     timestamp=timestamp, ranges=r)
 
 
 def _rotate(p: np.ndarray, angle: float) -> np.ndarray:

@@ -255,7 +255,7 @@ SETTING_PATHS = ["sim.laser.n_beams", "sim.laser.noise_m", "sim.laser.angle_min_
                  "sim.rules.time_limit_escape_s", "sim.limits.max_segments", "controller.loop.rate_hz",
                  "controller.estimation.initial_sigma_rad", "controller.perception.edge_beams",
                  "controller.safety.horizon_s", "controller.motion.max_vx_m_s", "sim.footprint.shape",
-                 "controller.perception.use_reported_increment"]
+                 "controller.perception.beam_step_rule"]
 TOML_VALUES = st.one_of(
     st.integers().map(str), st.integers(20, 5000).map(lambda k: "9" * k),
     st.floats(allow_nan=True, allow_infinity=True).map(lambda f: "nan" if math.isnan(f) else

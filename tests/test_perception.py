@@ -81,7 +81,7 @@ def test_corners_carry_no_bearing_bias_from_the_reported_increment():
         nodes = extract_features(scan, cfg).nodes.xy
         return float(np.min(np.linalg.norm(nodes - want, axis=1)))
     assert error(CFG) < 0.005
-    assert error(replace(CFG, use_reported_increment=True)) > 0.01
+    assert error(replace(CFG, beam_step_rule="increment")) > 0.01
 
 
 def test_invalid_ranges_are_masked_and_no_returns_told_apart_from_self_hits():

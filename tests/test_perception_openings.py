@@ -105,7 +105,7 @@ def test_an_exit_whose_far_side_lies_beyond_the_edge_of_the_view_is_found(width,
     a, b = scene.posts
     here = np.array([2.0, -1.2])
     edge = b - hidden_m * (b - a) / np.linalg.norm(b - a)
-    view_edge = -2.0 + CFG.beam_step_rad * (999 - CFG.edge_beams)      # the last beam used
+    view_edge = -2.0 + 0.004 * (999 - CFG.edge_beams)      # the last beam used
     pose = facing(here, edge, -view_edge)
     bearing_b = math.atan2(b[1] - here[1], b[0] - here[0]) - pose[2]
     assert bearing_b > view_edge + 0.01                                # the far post is out of view

@@ -64,6 +64,7 @@ def test_pico_beam_layout_true_step_and_reported_increment():
     scan = Simulator(world, SimConfig(), 0, "escape-room").read_laser_data()
     assert scan.angle_increment == pytest.approx(4 / 999)
     assert scan.angle_min == -2.0 and scan.range_min == 0.01 and scan.range_max == 10.0
+    assert scan.angle_max == pytest.approx(-2.0 + 0.004 * 999)        # the true last beam: count and range decide
     assert scan.ranges.dtype == np.float32 and scan.ranges.shape == (1000,)
 
 

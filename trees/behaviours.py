@@ -211,7 +211,8 @@ class SafetyGuard(WorldModelBehaviour):
     First cuts translation towards a direction the last good scan knows
     nothing about (:func:`pico_bt.safety.stop_if_unknown_ahead`): never drive
     blind. Reads ``world_model.command`` (None: stop), ``points_robot()``,
-    ``known_fraction()``, ``blind_travel_m`` and the drive request's ``blind_allowance_m`` (parking
+    ``known_fraction()``, ``scan_fov_half_rad()`` (the blind zone lies beyond the last scan's own
+    field of view), ``blind_travel_m`` and the drive request's ``blind_allowance_m`` (parking
     reverses further into the unseen zone than ``blind_distance_m``, as far as the map says the wall
     is); writes the safe ``world_model.command`` and updates
     ``blind_travel_m`` (net distance driven into the unseen zone). Always RUNNING:
@@ -223,6 +224,9 @@ class SafetyGuard(WorldModelBehaviour):
         allowance = getattr(wm.drive, "blind_allowance_m", None)
         if allowance is not None:        # parking: the request knows how far the wall behind is
             sc = replace(sc, blind_distance_m=max(sc.blind_distance_m, allowance))
+        fov = wm.scan_fov_half_rad()
+        if fov is not None:              # the laser's own field of view decides where the robot is blind
+            sc = replace(sc, fov_half_rad=fov)
         cmd = wm.command if wm.command is not None else Command()
         cmd = safety.stop_if_unknown_ahead(cmd, wm.known_fraction, sc)
         safe, verdict = safety.guard(cmd, wm.points_robot(), sc, self.config.motion.decel_m_s2, wm.blind_travel_m)

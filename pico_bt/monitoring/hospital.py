@@ -77,7 +77,9 @@ class HospitalMonitor:
             room.explored = room.explored or room_explored(room)
         if hm.reference is not None and hm.objects is not None:
             pts = robot_to_odom(f.points.xy[f.points.valid], pose)
-            hm.objects.update(object_sightings(pts, hm.reference, self.object_view), pose, self.fov_half_rad)
+            fov = wm.scan_fov_half_rad()
+            hm.objects.update(object_sightings(pts, hm.reference, self.object_view), pose,
+                              self.fov_half_rad if fov is None else min(fov, self.fov_half_rad))
 
     def _nodes(self, f, pose: np.ndarray) -> None:
         """The scan's corner nodes inside the current room's region join its nodes."""

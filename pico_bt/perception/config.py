@@ -31,11 +31,13 @@ class PerceptionConfig:
     edge_angle_margin_rad: float = param(
         0.0, "rad", "beams within this angle of either end of the scan are dropped too", lo=0.0, hi=1.0)
 
+    beam_step_rule: str = param(
+        "range", "-", "where the angle between beams comes from: 'range' (each message's count and range: "
+        "(angle_max - angle_min) / (count - 1); PICO 2018 reports -2 to 1.996 over 1000 beams, the true "
+        "0.004 rad, while its angle_increment says 4/999), 'increment' (the message's angle_increment) or "
+        "'fixed' (beam_step_rad, whatever the message says)", choices=("range", "increment", "fixed"))
     beam_step_rad: float = param(
-        0.004, "rad", "the true angle between beams: PICO's beams are 0.004 rad apart although its "
-        "messages report angle_increment = 4/999 (2 to 4 mrad of bearing error if trusted)", lo=1e-5, hi=0.1)
-    use_reported_increment: bool = param(
-        False, "-", "trust the message's angle_increment instead of beam_step_rad (another laser)")
+        0.004, "rad", "the angle between beams under beam_step_rule = 'fixed'", lo=1e-5, hi=0.1)
 
     # --- drop_outliers and bridging (unknown beams are not breaks) ------------------------
     drop_outliers: bool = param(

@@ -15,6 +15,8 @@ them (:func:`pico_bt.perception.segments.beam_links`).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from pico_bt.io import LaserData
@@ -40,13 +42,56 @@ def classify_ranges(ranges: np.ndarray, range_min: float, range_max: float) -> t
     return reading, no_return
 
 
+def beam_step(laser: LaserData, cfg: PerceptionConfig) -> float:
+    """The angle [rad] between neighbouring beams of this message, by ``cfg.beam_step_rule``.
+
+    'range' (the default): the message's count and range decide,
+    ``step = (angle_max - angle_min) / (count - 1)``, and ``angle_increment``
+    is not used. This is the rule for PICO's 2018 quirk: its 1000 beams run
+    from -2 to 1.996 rad (0.004 apart) while the message's angle_increment says
+    4/999 (0.004004); reading by the increment would put the last beam 4 mrad
+    off. 'increment' takes ``angle_increment``; 'fixed' takes ``beam_step_rad``.
+    NaN when the rule gives no usable step (see :func:`geometry_problem`).
+    """
+    n = len(laser.ranges)
+    if cfg.beam_step_rule == "increment":
+        return float(laser.angle_increment)
+    if cfg.beam_step_rule == "fixed":
+        return float(cfg.beam_step_rad)
+    if n < 2:
+        return math.nan
+    return (float(laser.angle_max) - float(laser.angle_min)) / (n - 1)
+
+
+def geometry_problem(laser: LaserData, cfg: PerceptionConfig) -> str | None:
+    """Why this message's beam geometry cannot be read (a sensor fault), or None.
+
+    Refused: fewer than two beams, a non-finite angle_min, a step that is not
+    finite and positive, or beams spanning more than a full turn.
+    """
+    n = len(laser.ranges)
+    if n < 2:
+        return f"scan has {n} beams"
+    step = beam_step(laser, cfg)
+    if not (math.isfinite(float(laser.angle_min)) and math.isfinite(step) and step > 0.0):
+        return (f"scan geometry unusable (angle_min {laser.angle_min}, angle_max {laser.angle_max}, "
+                f"{n} beams: step {step})")
+    if step * (n - 1) > 2.0 * math.pi + 1e-9:
+        return f"scan spans {step * (n - 1):.3f} rad, more than a full turn"
+    return None
+
+
+def beam_angles(laser: LaserData, cfg: PerceptionConfig) -> np.ndarray:
+    """Beam directions (N,) [rad] in the robot frame: ``phi_i = angle_min + i * step`` (:func:`beam_step`)."""
+    return float(laser.angle_min) + beam_step(laser, cfg) * np.arange(len(laser.ranges), dtype=np.float64)
+
+
 def filter_ranges(laser: LaserData, cfg: PerceptionConfig) -> ScanPoints:
     """Polar scan -> Cartesian points in the robot frame (x forward, y left) [m], no outlier removal.
 
-    Beam ``i`` points at ``phi_i = angle_min + i * beam_step_rad`` (PICO's true
-    step; ``use_reported_increment`` takes the message's ``angle_increment``
-    instead); a valid beam of range ``r_i`` gives
-    ``p_i = r_i (cos phi_i, sin phi_i)``.
+    Beam ``i`` points at ``phi_i = angle_min + i * step`` with the step of
+    :func:`beam_step` (by default the message's count and range decide); a
+    valid beam of range ``r_i`` gives ``p_i = r_i (cos phi_i, sin phi_i)``.
 
     A beam is valid when its range is finite and
     ``max(range_min + range_min_margin_m, self_hit_m) <= r <= range_max - range_max_margin_m``
@@ -58,8 +103,7 @@ def filter_ranges(laser: LaserData, cfg: PerceptionConfig) -> ScanPoints:
     """
     r = np.asarray(laser.ranges, dtype=np.float64)
     n = len(r)
-    step = laser.angle_increment if cfg.use_reported_increment else cfg.beam_step_rad
-    phi = laser.angle_min + step * np.arange(n, dtype=np.float64)
+    phi = beam_angles(laser, cfg)
     reading, no_return = classify_ranges(r, laser.range_min + cfg.range_min_margin_m,
                                          laser.range_max - cfg.range_max_margin_m)
     with np.errstate(invalid="ignore"):

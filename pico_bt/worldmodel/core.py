@@ -168,7 +168,7 @@ class WorldModel:
             width_ok &= self.gap_filter(g)
         ga, gb, gn = gap_arrays_to_odom(g.a[width_ok], g.b[width_ok], g.inward[width_ok], self.scan_pose)
         self.candidates, self.next_candidate_id = track_gaps(
-            self.candidates, ga, gb, gn, self.scan_pose, self.cfg, self.next_candidate_id)
+            self.candidates, ga, gb, gn, self.scan_pose, self.cfg, self.next_candidate_id, self.scan_fov_half_rad())
 
     def _set_pose(self, new: np.ndarray) -> None:
         """``pose <- new`` (the estimate, or odometry without a localiser)."""
@@ -219,6 +219,14 @@ class WorldModel:
         if n < 0.5 * 2.0 * half_width_rad / step:   # less than half the sector lies in the scan's view
             return None
         return float(np.count_nonzero((pts.valid | pts.no_return)[sel])) / n
+
+    def scan_fov_half_rad(self) -> float | None:
+        """Half the last good scan's field of view [rad]: ``min(|phi_first|, |phi_last|)`` of its beams
+        (the bearing seen on both sides; the message's count and range decide), None before any scan."""
+        if self.features is None or len(self.features.points.angles) < 2:
+            return None
+        ang = self.features.points.angles
+        return float(min(abs(ang[0]), abs(ang[-1])))
 
     def points_robot(self) -> np.ndarray:
         """The last good scan's valid points in the robot frame at the current pose (N, 2)."""

@@ -49,11 +49,14 @@ def gap_arrays_to_odom(a: np.ndarray, b: np.ndarray, inward: np.ndarray,
     return robot_to_odom(a, pose), robot_to_odom(b, pose), np.asarray(inward, float) @ rotation(pose[2]).T
 
 
-def candidate_visible(cand: ExitCandidate, pose: np.ndarray, cfg: WorldModelConfig) -> bool:
+def candidate_visible(cand: ExitCandidate, pose: np.ndarray, cfg: WorldModelConfig,
+                      fov_half_rad: float | None = None) -> bool:
     """Should a scan from ``pose`` have seen ``cand``?
 
     Yes when its midpoint is within ``visible_range_m``, both posts lie within
-    ``visible_fov_rad`` of the heading, and the posts are at least
+    ``visible_fov_rad`` of the heading (and, given the scan's half field of
+    view ``fov_half_rad``, within ``fov_half_rad - visible_edge_margin_rad``:
+    a narrower laser sees less), and the posts are at least
     ``min_post_separation_rad`` apart in bearing (an opening seen edge-on
     shows no gap, and that is not evidence against it).
     """
@@ -61,13 +64,17 @@ def candidate_visible(cand: ExitCandidate, pose: np.ndarray, cfg: WorldModelConf
     if np.linalg.norm(posts.mean(axis=0)) > cfg.visible_range_m:
         return False
     bearings = np.arctan2(posts[:, 1], posts[:, 0])
-    if np.any(np.abs(bearings) > cfg.visible_fov_rad):
+    limit = cfg.visible_fov_rad
+    if fov_half_rad is not None:
+        limit = min(limit, fov_half_rad - cfg.visible_edge_margin_rad)
+    if np.any(np.abs(bearings) > limit):
         return False
     return abs(float(wrap_angle(bearings[1] - bearings[0]))) >= cfg.min_post_separation_rad
 
 
 def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward: np.ndarray,
-               pose: np.ndarray, cfg: WorldModelConfig, next_id: int) -> tuple[list[ExitCandidate], int]:
+               pose: np.ndarray, cfg: WorldModelConfig, next_id: int,
+               fov_half_rad: float | None = None) -> tuple[list[ExitCandidate], int]:
     """One scan's gaps (odometry frame, rows) against the tracked candidates.
 
     Association: a gap joins the nearest candidate whose midpoint is within
@@ -108,7 +115,7 @@ def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward:
             taken[gi] = True
     kept = []
     for i, c in enumerate(cands):
-        if i not in matched and candidate_visible(c, pose, cfg):
+        if i not in matched and candidate_visible(c, pose, cfg, fov_half_rad):
             c.misses += 1
         if c.misses < cfg.drop_misses or c.rejected:   # a known dead end is remembered, never re-proposed
             kept.append(c)
