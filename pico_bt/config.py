@@ -98,6 +98,13 @@ class WorldModelConfig:
     visible_range_m: float = param(6.0, "m", "a candidate nearer than this and in view should be seen", lo=0.1)
     visible_fov_rad: float = param(1.7, "rad", "a candidate within this bearing should be seen (and within the "
                                    "scan's own half field of view less visible_edge_margin_rad)", lo=0.1, hi=math.pi)
+    unseen_radius_m: float = param(1.0, "m", "scan points within this of the robot are remembered while out "
+                                   "of the laser's view, for the safety guard (0: off)", lo=0.0, hi=5.0)
+    unseen_max_age_s: float = param(20.0, "s", "... for at most this long (odometry drift grows)", lo=0.0,
+                                    hi=120.0)
+    unseen_cell_m: float = param(0.02, "m", "one remembered point per square of this side", lo=0.005, hi=0.2)
+    unseen_edge_rad: float = param(0.05, "rad", "a point this close inside the edge of a scan's view still "
+                                   "counts as unseen (the far-end beams are dropped)", lo=0.0, hi=0.5)
     visible_edge_margin_rad: float = param(0.3, "rad", "a candidate this close to the edge of the scan's field of "
                                            "view (its first or last beam) is not expected to be seen", lo=0.0,
                                            hi=1.0)

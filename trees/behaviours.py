@@ -211,6 +211,7 @@ class SafetyGuard(WorldModelBehaviour):
     First cuts translation towards a direction the last good scan knows
     nothing about (:func:`pico_bt.safety.stop_if_unknown_ahead`): never drive
     blind. Reads ``world_model.command`` (None: stop), ``points_robot()``,
+    ``guard_points_robot()`` (the scan and what was seen out of its view; parking: the scan only),
     ``known_fraction()``, ``scan_fov_half_rad()`` (the blind zone lies beyond the last scan's own
     field of view), ``blind_travel_m`` and the drive request's ``blind_allowance_m`` (parking
     reverses further into the unseen zone than ``blind_distance_m``, as far as the map says the wall
@@ -229,7 +230,9 @@ class SafetyGuard(WorldModelBehaviour):
             sc = replace(sc, fov_half_rad=fov)
         cmd = wm.command if wm.command is not None else Command()
         cmd = safety.stop_if_unknown_ahead(cmd, wm.known_fraction, sc)
-        safe, verdict = safety.guard(cmd, wm.points_robot(), sc, self.config.motion.decel_m_s2, wm.blind_travel_m)
+        # parking reverses onto a wall on purpose: then only the scan counts, not what was seen behind
+        points = wm.points_robot() if allowance is not None else wm.guard_points_robot()
+        safe, verdict = safety.guard(cmd, points, sc, self.config.motion.decel_m_s2, wm.blind_travel_m)
         dt = 1.0 / self.config.loop.rate_hz
         speed = math.hypot(safe.vx, safe.vy)
         # Net travel into the unseen zone: driving where the laser looks pays it back

@@ -3,7 +3,8 @@
 * :mod:`pico_bt.worldmodel.core`: :class:`WorldModel`, the one object on the
   blackboard (pose, the newest features, watchdog state, the drive request);
 * :mod:`pico_bt.worldmodel.drive`: the drive request planning hands to motion;
-* :mod:`pico_bt.worldmodel.openings`: gaps tracked over scans (exit and door hypotheses).
+* :mod:`pico_bt.worldmodel.openings`: gaps tracked over scans (exit and door hypotheses);
+* :mod:`pico_bt.worldmodel.unseen`: points seen before, kept while out of the laser's view (for the guard).
 """
 from pico_bt.frames import odom_to_robot, robot_to_odom, rotation, wrap_angle
 from pico_bt.worldmodel.core import Clearances, WorldModel, clearances

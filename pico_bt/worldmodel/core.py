@@ -29,6 +29,7 @@ from pico_bt.io import Command
 from pico_bt.perception.types import Features, Gaps
 from pico_bt.worldmodel.drive import DriveRequest
 from pico_bt.worldmodel.openings import ExitCandidate, gap_arrays_to_odom, track_gaps
+from pico_bt.worldmodel.unseen import remember_unseen
 
 
 # --------------------------------------------------------------------------- clearances
@@ -78,6 +79,8 @@ class WorldModel:
     features: Features | None = None                                      # robot frame at scan time
     scan_pose: np.ndarray = field(default_factory=lambda: np.zeros(3))   # pose the features were seen from
     points_odom: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    unseen_odom: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))    # seen, now out of view
+    unseen_t: np.ndarray = field(default_factory=lambda: np.zeros(0))            # ... and when [s]
     last_good_scan_s: float | None = None
     valid_beams: int = 0            # readings in the last scan that arrived
     sensor_fault: str = ""          # why the last scan that arrived was not used ("" if it was)
@@ -99,6 +102,7 @@ class WorldModel:
     # length cap only bounds memory should the clock stall
     history: deque = field(default_factory=lambda: deque(maxlen=4000))
     _a_unwrapped: float = 0.0
+    _points_t: float = 0.0                                                # when points_odom was seen [s]
     faulty_odometry: int = 0                                              # non-finite odometry messages ignored
 
     # ----------------------------------------------------------------- updates
@@ -161,7 +165,13 @@ class WorldModel:
         self.sensor_fault = ""
         self.scans += 1
         pts = features.points.xy[features.points.valid]
+        ang = features.points.angles
+        if len(ang) >= 2:                # what this scan cannot see of what was seen before: kept for the guard
+            self.unseen_odom, self.unseen_t = remember_unseen(
+                self.unseen_odom, self.unseen_t, self.points_odom, self._points_t, self.scan_pose,
+                float(ang[0]), float(ang[-1]), self.now_s, self.cfg)
         self.points_odom = robot_to_odom(pts, self.scan_pose)
+        self._points_t = self.now_s
         g = features.gaps
         width_ok = (g.width >= self.cfg.min_gap_width_m) & (g.width <= self.cfg.max_gap_width_m)
         if self.gap_filter is not None:
@@ -231,6 +241,11 @@ class WorldModel:
     def points_robot(self) -> np.ndarray:
         """The last good scan's valid points in the robot frame at the current pose (N, 2)."""
         return odom_to_robot(self.points_odom, self.pose)
+
+    def guard_points_robot(self) -> np.ndarray:
+        """What the safety guard checks against (N, 2), robot frame at the current pose: the last good
+        scan's points and the points seen before that are out of its view (:mod:`pico_bt.worldmodel.unseen`)."""
+        return odom_to_robot(np.vstack([self.points_odom, self.unseen_odom]), self.pose)
 
     def segments_odom(self) -> np.ndarray:
         """The last good scan's fitted wall segments (M, 4) as rows x0, y0, x1, y1, odometry frame."""

@@ -1,0 +1,50 @@
+"""What the laser no longer sees: scan points kept while they lie outside its field of view.
+
+The laser sees only ``[angle_min, angle_max]`` (PICO: +-2 rad). A wall the
+robot has just turned its back on is in no scan, and the safety guard
+cannot stop for what it is not shown; the blind-zone rule only caps how far
+it reverses. So the world model keeps the points it has seen near the robot
+for as long as they stay out of view, and the guard checks its motion
+against them too. Odometry frame (the frame of ``WorldModel.points_odom``).
+
+Each new scan (taken at pose ``(x, y, a)``) updates the memory: the memory
+and the previous scan's points are kept where
+
+* the bearing ``b = atan2(p_y - y, p_x - x) - a`` (wrapped) lies outside
+  ``[phi_first + edge, phi_last - edge]``: the new scan does not look there,
+  so only memory can say what is there (what it does look at, it shows);
+* ``|p - (x, y)| <= radius_m``: near enough to matter to the guard;
+* they were seen at most ``max_age_s`` ago (odometry drift grows with time);
+
+and one point per ``cell_m`` square is kept (the newest), which bounds the
+memory by the area of the blind sector within ``radius_m``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from pico_bt.config import WorldModelConfig
+from pico_bt.frames import wrap_angle
+
+
+def remember_unseen(memory_xy: np.ndarray, memory_t: np.ndarray, seen_xy: np.ndarray, seen_t: float,
+                    scan_pose: np.ndarray, angle_first: float, angle_last: float, now_s: float,
+                    cfg: WorldModelConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The new memory (points (M, 2), times seen (M,)) after a scan from ``scan_pose`` (see the module)."""
+    xy = np.vstack([np.asarray(seen_xy, float).reshape(-1, 2), memory_xy])
+    t = np.concatenate([np.full(len(xy) - len(memory_xy), float(seen_t)), memory_t])
+    if len(xy) == 0 or cfg.unseen_radius_m <= 0.0:
+        return np.zeros((0, 2)), np.zeros(0)
+    rel = xy - scan_pose[:2]
+    bearing = wrap_angle(np.arctan2(rel[:, 1], rel[:, 0]) - scan_pose[2])
+    lo, hi = angle_first + cfg.unseen_edge_rad, angle_last - cfg.unseen_edge_rad
+    keep = ((bearing < lo) | (bearing > hi)) & (np.hypot(rel[:, 0], rel[:, 1]) <= cfg.unseen_radius_m) \
+        & (now_s - t <= cfg.unseen_max_age_s) & np.all(np.isfinite(xy), axis=1)
+    xy, t = xy[keep], t[keep]
+    if len(xy) == 0:
+        return np.zeros((0, 2)), np.zeros(0)
+    order = np.argsort(-t, kind="stable")                  # newest first: np.unique keeps the first of a cell
+    xy, t = xy[order], t[order]
+    cells = np.floor(xy / cfg.unseen_cell_m).astype(np.int64)
+    _, first = np.unique(cells, axis=0, return_index=True)
+    return xy[first], t[first]

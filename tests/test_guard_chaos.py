@@ -1,0 +1,221 @@
+"""Chaos for the safety guard: command streams that want to hit walls, the simulator's contact check as oracle.
+
+With the guard disabled the planner alone still gets 0 bumps on the benchmark,
+so the benchmark says nothing about the guard. Here the planner is replaced
+by a stream of commands, random and adversarial (straight at the nearest
+wall, sideways into a corridor wall, reversing into the blind zone behind,
+turning away from a wall and then reversing into it), in random legal worlds
+(``sim.generate``), and everything the controller does after deciding runs
+as in the escape tree: the sensor watchdog, the safety guard (with its
+unknown-direction stop and blind-zone rule) and the motion limits, on the
+real perception of noisy scans. The oracle is the simulator's contact check:
+no contact, ever.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+import py_trees
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from py_trees.common import Access, Status
+
+from pico_bt.config import ControllerConfig
+from pico_bt.controller import TreeController
+from pico_bt.io import Command
+from pico_bt.loop import run_loop
+from pico_bt.worldmodel import WorldModel
+from sim.config import SimConfig
+from sim.generate import generate_escape_room, generate_hospital
+from sim.simulator import Simulator
+from trees.behaviours import WORLD_MODEL_KEY, SafetyGuard, SensorWatchdog, WorldModelBehaviour
+
+MODES = ("random", "at nearest wall", "sideways into a wall", "reverse blind", "turn away then reverse",
+         "forward")
+RATE_HZ = 20.0
+_namespaces = itertools.count()
+
+
+class ChaosDrive(WorldModelBehaviour):
+    """Write ``world_model.command`` from a chaos policy instead of a planner; always RUNNING.
+
+    Every few seconds (random) it picks a mode from :data:`MODES`; the
+    adversarial modes aim at what the last scan shows (robot frame), at the
+    base's full speed (0.5 m/s per axis).
+    """
+
+    def __init__(self, name: str, namespace: str, config: ControllerConfig, rng: np.random.Generator,
+                 modes: tuple[str, ...]) -> None:
+        super().__init__(name, namespace, config)
+        self.rng, self.modes = rng, modes
+        self.mode, self.ticks_left, self.fixed, self.turn_ticks = "forward", 0, Command(), 0
+        self.counts = {m: 0 for m in MODES}
+
+    def update(self) -> Status:
+        if self.ticks_left <= 0:
+            self.mode = str(self.rng.choice(self.modes))
+            self.ticks_left = int(self.rng.integers(5, 60))              # 0.25 to 3 s
+            v = self.rng.uniform(-0.5, 0.5, 3)
+            self.fixed = Command(vx=v[0], vy=v[1], va=2.4 * v[2])
+            self.turn_ticks = int(self.rng.integers(10, 40))            # turn 1 to 4 rad first
+        self.ticks_left -= 1
+        self.counts[self.mode] += 1
+        self.wm.command = self.command()
+        self.feedback_message = self.mode
+        return Status.RUNNING
+
+    def command(self) -> Command:
+        pts = self.wm.points_robot() if self.wm.features is not None else np.zeros((0, 2))
+        m = self.mode
+        if m == "random":
+            return self.fixed
+        if m == "forward":
+            return Command(vx=0.5)
+        if m == "reverse blind":
+            return Command(vx=-0.5, vy=float(self.fixed.vy) * 0.4)
+        if m == "turn away then reverse":
+            if self.turn_ticks > 0:
+                self.turn_ticks -= 1
+                return Command(va=1.2)
+            return Command(vx=-0.5)
+        if len(pts) == 0:
+            return self.fixed
+        if m == "at nearest wall":
+            p = pts[int(np.argmin(np.hypot(pts[:, 0], pts[:, 1])))]
+            u = p / max(float(np.max(np.abs(p))), 1e-9)                  # the larger axis at 0.5 m/s
+            return Command(vx=0.5 * float(u[0]), vy=0.5 * float(u[1]), va=float(self.fixed.va) * 0.2)
+        # sideways into a wall: the nearer of the walls beside the robot
+        beside = pts[np.abs(pts[:, 0]) < 0.4]
+        side = 1.0 if len(beside) == 0 else float(np.sign(beside[np.argmin(np.abs(beside[:, 1])), 1]) or 1.0)
+        return Command(vx=0.1 * float(self.fixed.vx), vy=0.5 * side)
+
+
+def chaos_tree(config: ControllerConfig, wm: WorldModel, rng: np.random.Generator,
+               modes: tuple[str, ...]) -> py_trees.behaviour.Behaviour:
+    """The escape tree's guarding with the chaos policy in the planner's place."""
+    ns = f"/chaos_{next(_namespaces)}"
+    writer = py_trees.blackboard.Client(name="Chaos", namespace=ns)
+    writer.register_key(key=WORLD_MODEL_KEY, access=Access.WRITE)
+    writer.world_model = wm
+    decide = py_trees.composites.Selector("Decide", memory=False, children=[
+        SensorWatchdog("Sensor Watchdog", ns, config), ChaosDrive("Chaos Drive", ns, config, rng, modes)])
+    root = py_trees.composites.Parallel(
+        "Chaos", policy=py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=False),
+        children=[decide, SafetyGuard("Safety Guard", ns, config)])
+    root.blackboard_writer = writer
+    root.blackboard_keys = [f"{ns}/{WORLD_MODEL_KEY}"]
+    return root
+
+
+@dataclass
+class ChaosRun:
+    ticks: int
+    contacts: int
+    outcome: str | None
+    modes: dict
+
+
+def chaos_run(world, seed: int, seconds: float, modes: tuple[str, ...] = MODES,
+              sim_config: SimConfig | None = None) -> ChaosRun:
+    """``seconds`` of simulated chaos in ``world`` (its finish removed, no standstill rule)."""
+    sim_cfg = sim_config or SimConfig()
+    sim_cfg = replace(sim_cfg, rules=replace(sim_cfg.rules, standstill_limit_s=1e6, time_limit_escape_s=seconds,
+                                             time_limit_hospital_s=seconds, end_on_bump=True))
+    cfg = ControllerConfig()
+    rng = np.random.default_rng(seed)
+    holder = {}
+
+    def build(config, wm):
+        root = chaos_tree(config, wm, rng, modes)
+        holder["drive"] = root.children[0].children[1]
+        return root
+
+    controller = TreeController(cfg, build)
+    sim = Simulator(replace(world, finish=None), sim_cfg, seed=seed, task="escape-room")
+    try:
+        stats = run_loop(sim, controller, RATE_HZ)
+    finally:
+        controller.close()
+    return ChaosRun(ticks=len(stats.tick_ms), contacts=sim.bumps, outcome=sim.outcome,
+                    modes=holder["drive"].counts)
+
+
+def test_a_wall_the_robot_turned_its_back_on_still_stops_it_reversing():
+    """Facing a wall 4 cm away, turning round in place: the wall leaves the scan but not the guard's view."""
+    import pico_bt.safety as safety
+    from pico_bt.perception.pipeline import extract_features
+    from scenes import laser_from, square_room
+
+    room = square_room(4.0)                        # the east wall at x = 2
+    x = 2.0 - 0.2 - 0.04                           # footprint 0.2 m: 4 cm from it
+    wm = WorldModel()
+    cfg = ControllerConfig()
+    for k, a in enumerate(np.linspace(0.0, math.pi, 16)):       # 1.2 rad/s, a scan every 0.16 s
+        wm.begin_tick(0.16 * k)
+        wm.update_odometry(x, 0.0, float(a))
+        wm.update_scan(extract_features(laser_from(room.segments, (x, 0.0, float(a))), cfg.perception), 900)
+    back = Command(vx=-0.3)
+    assert not np.any(np.hypot(*(wm.points_robot() - [-0.24, 0.0]).T) < 0.05)   # the scan no longer shows it
+    blind, _ = safety.guard(back, wm.points_robot(), cfg.safety, cfg.motion.decel_m_s2)
+    assert blind.vx < 0.0                          # from the scan alone: reversing allowed (slowly, blind)
+    safe, verdict = safety.guard(back, wm.guard_points_robot(), cfg.safety, cfg.motion.decel_m_s2)
+    assert safe.vx == 0.0 and verdict.action in ("stopped", "back off")
+
+
+def legal_world(kind: str, seed: int):
+    return generate_escape_room(seed) if kind == "escape" else generate_hospital(seed)
+
+
+TOTALS = {"ticks": 0, "contacts": 0, "runs": 0}
+
+
+@pytest.fixture(scope="module", autouse=True)
+def chaos_figures():
+    """After the module: the totals of the guarded chaos runs (``pytest -s`` shows them)."""
+    yield
+    print(f"\nguard chaos: {TOTALS['runs']} runs, {TOTALS['ticks']} controller steps "
+          f"({TOTALS['ticks'] / RATE_HZ:.0f} s simulated), {TOTALS['contacts']} contacts")
+
+
+def _count(run: ChaosRun) -> None:
+    TOTALS["runs"] += 1
+    TOTALS["ticks"] += run.ticks
+    TOTALS["contacts"] += run.contacts
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(kind=st.sampled_from(["escape", "escape", "hospital"]), world_seed=st.integers(0, 10_000),
+       seed=st.integers(0, 2**31 - 1))
+def test_no_command_stream_makes_the_guarded_robot_touch_a_wall(kind, world_seed, seed):
+    run = chaos_run(legal_world(kind, world_seed), seed, seconds=15.0)
+    _count(run)
+    assert run.contacts == 0, (kind, world_seed, seed, run)
+    assert run.ticks >= int(15.0 * RATE_HZ) - 2
+
+
+@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(world_seed=st.integers(0, 10_000), seed=st.integers(0, 2**31 - 1))
+def test_turning_away_from_a_wall_and_reversing_into_it_never_touches_it(world_seed, seed):
+    """The wall the robot just turned its back on is out of the scan: what the guard remembers of it must hold."""
+    run = chaos_run(generate_escape_room(world_seed), seed, seconds=15.0,
+                    modes=("at nearest wall", "turn away then reverse", "reverse blind"))
+    _count(run)
+    assert run.contacts == 0, (world_seed, seed, run)
+
+
+def test_the_chaos_oracle_sees_contacts_without_the_guard(monkeypatch):
+    """A test that cannot fail is not a test: with the guard passing every command through, chaos bumps."""
+    import pico_bt.safety as safety
+
+    def no_guard(cmd, points, cfg, brake, blind=0.0):
+        return cmd, safety.Verdict("clear")
+    monkeypatch.setattr(safety, "guard", no_guard)
+    monkeypatch.setattr(safety, "stop_if_unknown_ahead", lambda cmd, known, cfg: cmd)
+    bumped = [chaos_run(generate_escape_room(s), s, seconds=15.0).contacts for s in range(3)]
+    assert max(bumped) > 0
+
+
