@@ -72,7 +72,9 @@ class SafetyConfig:
     backoff_margin_m: float = param(0.015, "m", "a point closer than footprint + this makes the robot back off",
                                     lo=0.0)
     backoff_speed_m_s: float = param(0.1, "m/s", "speed of the back-off move, away from the nearest point", lo=0.01)
-    fov_half_rad: float = param(2.0, "rad", "half the laser's field of view; beyond it the robot is blind", lo=0.1,
+    fov_half_rad: float = param(2.0, "rad", "half the laser's field of view until a scan arrives; then each "
+                                "scan's own beams decide (the smaller of |first|, |last| beam direction); "
+                                "beyond it the robot is blind", lo=0.1,
                                 hi=math.pi)
     blind_margin_rad: float = param(0.3, "rad", "motion closer than this to the blind zone counts as blind", lo=0.0)
     blind_speed_m_s: float = param(0.1, "m/s", "speed cap when moving into the unseen zone behind", lo=0.0)
@@ -94,7 +96,18 @@ class WorldModelConfig:
     min_gap_width_m: float = param(0.42, "m", "narrowest opening that counts as an exit", lo=0.0)
     max_gap_width_m: float = param(1.8, "m", "widest opening that counts as an exit", lo=0.0)
     visible_range_m: float = param(6.0, "m", "a candidate nearer than this and in view should be seen", lo=0.1)
-    visible_fov_rad: float = param(1.7, "rad", "a candidate within this bearing should be seen", lo=0.1, hi=math.pi)
+    visible_fov_rad: float = param(1.7, "rad", "a candidate within this bearing should be seen (and within the "
+                                   "scan's own half field of view less visible_edge_margin_rad)", lo=0.1, hi=math.pi)
+    unseen_radius_m: float = param(1.0, "m", "scan points within this of the robot are remembered while out "
+                                   "of the laser's view, for the safety guard (0: off)", lo=0.0, hi=5.0)
+    unseen_max_age_s: float = param(20.0, "s", "... for at most this long (odometry drift grows)", lo=0.0,
+                                    hi=120.0)
+    unseen_cell_m: float = param(0.02, "m", "one remembered point per square of this side", lo=0.005, hi=0.2)
+    unseen_edge_rad: float = param(0.05, "rad", "a point this close inside the edge of a scan's view still "
+                                   "counts as unseen (the far-end beams are dropped)", lo=0.0, hi=0.5)
+    visible_edge_margin_rad: float = param(0.3, "rad", "a candidate this close to the edge of the scan's field of "
+                                           "view (its first or last beam) is not expected to be seen", lo=0.0,
+                                           hi=1.0)
     min_post_separation_rad: float = param(0.06, "rad", "both posts must be this far apart in bearing to be "
                                            "visible (a gap seen edge-on is not a miss)", lo=0.0)
     front_sector_rad: float = param(0.5, "rad", "half-width of the front clearance sector", lo=0.01)
@@ -245,8 +258,9 @@ class EstimationConfig:
     rot_noise_rad2_per_m: float = param(0.0005, "rad^2/m", "process noise: heading variance per metre driven",
                                         lo=0.0)
     initial_sigma_m: float = param(0.001, "m", "standard deviation of the start position (the frame's origin)",
-                                   lo=1e-6)
-    initial_sigma_rad: float = param(0.001, "rad", "standard deviation of the start heading", lo=1e-6)
+                                   lo=1e-6, hi=10.0)
+    initial_sigma_rad: float = param(0.001, "rad", "standard deviation of the start heading", lo=1e-6,
+                                   hi=math.pi)
     max_node_range_m: float = param(5.0, "m", "corner nodes farther than this are not used as landmarks", lo=0.1)
     associate_gate_m: float = param(0.3, "m", "a corner matches a landmark of its kind this close to where "
                                     "the estimate predicts it", lo=0.01)
