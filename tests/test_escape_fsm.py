@@ -183,7 +183,7 @@ def test_a_close_point_ahead_that_is_no_wall_is_not_a_dead_end():
 def test_in_the_corridor_the_set_point_follows_the_side_walls_seen_now():
     """Drift turned the frame since the exit was seen: the walls now run 0.25 rad off its remembered axis."""
     wm = WorldModel(cfg=CFG.worldmodel)
-    c = confirmed_exit(wm)                                                # remembered axis: +x
+    confirmed_exit(wm)                                                    # remembered axis: +x
     p = planner(wm)
     p.plan()
     t = np.array([np.cos(0.25), np.sin(0.25)])

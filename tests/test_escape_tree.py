@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from pico_bt.config import ControllerConfig, load_controller_config
 from pico_bt.io import OdometryData
