@@ -197,17 +197,9 @@ def test_driving_the_distance_budget_scans_again():
 
 
 # --------------------------------------------------------------------------- closed loop
-def test_in_a_large_room_the_exit_out_of_range_is_found_by_following_the_wall(monkeypatch):
-    """16 m x 12 m, the exit near a far corner: out of laser range (10 m) from the start and from
-    the first vantage point, so only Follow_Wall finds it. Noise and drift on, as by default."""
-    from pico_cli import run as run_module
-    from pico_cli.configs import load_configs
-    from sim.generate import build_escape_room
-    from sim.world import Pose
-
-    states: list[str] = []
-    build = run_module.trees.build_controller
-
+def recording_states(build, states: list[str]):
+    """``build`` (a controller factory) wrapped so that each controller appends its planning state to
+    ``states`` whenever it changes."""
     def recording(*args, **kwargs):
         ctl = build(*args, **kwargs)
         tick = ctl.tick
@@ -219,7 +211,19 @@ def test_in_a_large_room_the_exit_out_of_range_is_found_by_following_the_wall(mo
             return cmd
         ctl.tick = tick_and_record
         return ctl
+    return recording
 
+
+def test_in_a_large_room_the_exit_out_of_range_is_found_by_following_the_wall(monkeypatch):
+    """16 m x 12 m, the exit near a far corner: out of laser range (10 m) from the start and from
+    the first vantage point, so only Follow_Wall finds it. Noise and drift on, as by default."""
+    from pico_cli import run as run_module
+    from pico_cli.configs import load_configs
+    from sim.generate import build_escape_room
+    from sim.world import Pose
+
+    states: list[str] = []
+    recording = recording_states(run_module.trees.build_controller, states)
     monkeypatch.setattr(run_module.trees, "build_controller", recording)
     corners = np.array([[0.0, 0.0], [16.0, 0.0], [16.0, 12.0], [0.0, 12.0]])
     world = build_escape_room(corners, exit_wall=1, exit_centre_m=10.5, width_m=1.0, skew_rad=(0.0, 0.0),
@@ -250,20 +254,7 @@ def test_with_the_exit_never_confirmed_following_the_perimeter_turns_into_the_ex
     configs = load_configs(None)
     configs.controller.worldmodel.confirm_hits = 10 ** 6
     states: list[str] = []
-    build = run_module.trees.build_controller
-
-    def recording(*args, **kwargs):
-        ctl = build(*args, **kwargs)
-        tick = ctl.tick
-
-        def tick_and_record(*a, **k):
-            cmd = tick(*a, **k)
-            if not states or states[-1] != ctl.world_model.planning_state:
-                states.append(ctl.world_model.planning_state)
-            return cmd
-        ctl.tick = tick_and_record
-        return ctl
-
+    recording = recording_states(run_module.trees.build_controller, states)
     import unittest.mock
     with unittest.mock.patch.object(run_module.trees, "build_controller", recording):
         report = run_module.run_task(run_module.RunRequest(task="escape-room", configs=configs, world=world,
