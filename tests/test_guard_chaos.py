@@ -187,7 +187,7 @@ def _count(run: ChaosRun) -> None:
     TOTALS["contacts"] += run.contacts
 
 
-@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(kind=st.sampled_from(["escape", "escape", "hospital"]), world_seed=st.integers(0, 10_000),
        seed=st.integers(0, 2**31 - 1))
 def test_no_command_stream_makes_the_guarded_robot_touch_a_wall(kind, world_seed, seed):
@@ -197,7 +197,7 @@ def test_no_command_stream_makes_the_guarded_robot_touch_a_wall(kind, world_seed
     assert run.ticks >= int(15.0 * RATE_HZ) - 2
 
 
-@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=4, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(world_seed=st.integers(0, 10_000), seed=st.integers(0, 2**31 - 1))
 def test_turning_away_from_a_wall_and_reversing_into_it_never_touches_it(world_seed, seed):
     """The wall the robot just turned its back on is out of the scan: what the guard remembers of it must hold."""
