@@ -66,6 +66,7 @@ from transitions import Machine
 
 from fsm.declare import make_machine
 from pico_bt.config import EscapeConfig, WorldModelConfig
+from pico_bt.frames import norm, norms
 from pico_bt.wallfollow import SIDE_SIGN, CorridorPlan, WallFollowPlan, follow_corridor_setpoint, follow_wall_setpoint
 from pico_bt.worldmodel import DriveRequest, DriveState, ExitCandidate, WorldModel, odom_to_robot, robot_to_odom
 from pico_bt.worldmodel import rotation as rotation_matrix
@@ -126,7 +127,7 @@ def wall_across(n: np.ndarray, seg_odom: np.ndarray, pose: np.ndarray, cfg: Esca
     t = np.array([-n[1], n[0]])
     p0, p1 = seg_odom[:, :2], seg_odom[:, 2:]
     d = p1 - p0
-    u = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-9)
+    u = d / np.maximum(norms(d)[..., None], 1e-9)
     square = np.abs(u @ n) <= math.sin(cfg.dead_end_angle_rad)
     ahead = (0.5 * (p0 + p1) - pose[:2]) @ n
     near = (ahead > 0.0) & (ahead < cfg.dead_end_m)
@@ -165,9 +166,9 @@ def vantage_point(points_odom: np.ndarray, pose: np.ndarray, cfg: EscapeConfig) 
     if len(points_odom) == 0:
         return here + cfg.vantage_step_m * np.array([math.cos(pose[2]), math.sin(pose[2])])
     centre = 0.5 * (points_odom.min(axis=0) + points_odom.max(axis=0))
-    if np.linalg.norm(centre - here) > cfg.vantage_wall_m:
+    if norm(centre - here) > cfg.vantage_wall_m:
         return centre
-    d = np.linalg.norm(points_odom - here, axis=1)
+    d = norms(points_odom - here)
     far = points_odom[int(np.argmax(d))]
     u = (far - here) / max(float(d.max()), 1e-9)
     return here + u * max(0.0, min(cfg.vantage_step_m, float(d.max()) - cfg.vantage_wall_m))
@@ -222,7 +223,7 @@ class EscapePlanner:
         if c is None:
             return False
         here = self.wm.pose[:2]
-        return bool(np.linalg.norm(entry_point(c, self.cfg) - here) < self.cfg.entry_reached_m
+        return bool(norm(entry_point(c, self.cfg) - here) < self.cfg.entry_reached_m
                     or along_corridor(c, here) > -self.cfg.entry_reached_m)
 
     def out_of_corridor(self) -> bool:
@@ -279,7 +280,7 @@ class EscapePlanner:
         """The vantage point is reached, or it took longer than ``vantage_timeout_s``."""
         if self.vantage is None:
             return True
-        near = np.linalg.norm(self.vantage - self.wm.pose[:2]) < self.cfg.entry_reached_m
+        near = norm(self.vantage - self.wm.pose[:2]) < self.cfg.entry_reached_m
         return bool(near or self.wm.now_s - self.vantage_since_s > self.cfg.vantage_timeout_s)
 
     # ----------------------------------------------------------------- helpers
@@ -405,7 +406,7 @@ class EscapePlanner:
         (the laser does not see behind)."""
         here = self.wm.pose[:2]
         if self.follow_last_xy is not None:
-            self.follow_driven_m += float(np.linalg.norm(here - self.follow_last_xy))
+            self.follow_driven_m += float(norm(here - self.follow_last_xy))
         self.follow_last_xy = here.copy()
         rot = rotation_matrix(self.wm.pose[2])
         previous = None if self.follow_direction is None else rot.T @ self.follow_direction

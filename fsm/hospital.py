@@ -67,6 +67,7 @@ from transitions import Machine
 from fsm.declare import make_machine
 from fsm.search import parse_hint, search_order
 from pico_bt.config import ControllerConfig
+from pico_bt.frames import norm
 from pico_bt.monitoring.objects import ObjectTracker
 from pico_bt.navigation.planner import Planner
 from pico_bt.skills import SkillContext, Status
@@ -234,7 +235,7 @@ class HospitalPlanner:
         if not doors:
             return None
         here = self.wm.pose[:2]
-        return min(doors, key=lambda d: float(np.linalg.norm(d.midpoint - here)))
+        return min(doors, key=lambda d: float(norm(d.midpoint - here)))
 
     def note(self, text: str) -> None:
         """Keep a line of the planning log (sim time, text)."""

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pico_bt.frames import norms
 from pico_bt.worldmodel.hospital import HALLWAY, HospitalModel
 
 MOST_DOORS = "most-doors-from-hallway"
@@ -53,7 +54,7 @@ def room_centre(hm: HospitalModel, room: int) -> np.ndarray:
 def route_length(hm: HospitalModel, src: int, dst: int) -> float:
     """Length [m] of the route from room ``src``'s centre to ``dst``'s, through the midpoints of its doors."""
     pts = [room_centre(hm, src)] + [hm.door(d).midpoint for d, _room in hm.route(src, dst)] + [room_centre(hm, dst)]
-    return float(np.linalg.norm(np.diff(np.asarray(pts), axis=0), axis=1).sum())
+    return float(norms(np.diff(np.asarray(pts), axis=0)).sum())
 
 
 def search_order(hm: HospitalModel, hint: str | dict | None, here: int) -> list[tuple[int, str]]:

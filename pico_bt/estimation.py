@@ -34,9 +34,10 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
 from pico_bt.config import EstimationConfig
-from pico_bt.frames import rotation, wrap_angle
+from pico_bt.frames import norms, rotation, wrap_angle
 from pico_bt.landmarks import LandmarkMap, associate, landmark_nodes, update_map
-from pico_bt.linemarks import LineMap, associate_lines, line_measurements, segment_lines, update_lines
+from pico_bt.linemarks import (LineMap, MapSegments, associate_lines, line_measurements, segment_lines,
+                               update_lines)
 
 
 # --------------------------------------------------------------------------- motion
@@ -275,7 +276,9 @@ class Ekf:
             return ok
         big_h = jac[ok].reshape(2 * k, 3)
         hz = h[ok].reshape(2 * k, 1)
-        big_r = np.kron(np.eye(k), r)
+        big_r = np.zeros((2 * k, 2 * k))                                           # block-diagonal: k copies of r
+        i = np.arange(k)
+        big_r.reshape(k, 2, k, 2)[i, :, i, :] = r
         self.f.update(z[ok].reshape(2 * k, 1), HJacobian=lambda _x: big_h, Hx=lambda _x: hz, R=big_r,
                       residual=line_residual)
         self.f.x[2, 0] = wrap_angle(self.f.x[2, 0])
@@ -333,7 +336,7 @@ def robust_fit(src: np.ndarray, dst: np.ndarray,
             return r, t, rms, keep
         if keep.sum() <= cfg.min_matches:
             return None
-        res = np.linalg.norm(src @ r.T + t - dst, axis=1)
+        res = norms(src @ r.T + t - dst)
         res[~keep] = -np.inf
         keep[int(np.argmax(res))] = False
 
@@ -441,19 +444,21 @@ class CornerLocaliser:
         Returns the number of line measurements fused.
         """
         cfg = self.cfg
-        length = np.linalg.norm(p1 - p0, axis=1)
+        length = norms(p1 - p0)
         mid = 0.5 * (p0 + p1)
-        keep = (length >= cfg.line_min_length_m) & (np.linalg.norm(mid, axis=1) <= cfg.line_max_range_m)
-        p0, p1, mid = p0[keep], p1[keep], mid[keep]
+        keep = (length >= cfg.line_min_length_m) & (norms(mid) <= cfg.line_max_range_m)
+        p0, p1, mid, length = p0[keep], p1[keep], mid[keep], length[keep]
         if len(p0) == 0:
             return 0
 
-        def to_map(q: np.ndarray, x: np.ndarray) -> np.ndarray:
-            return q @ rotation(x[2]).T + x[:2]
+        def to_map(x: np.ndarray) -> MapSegments:
+            ends = np.concatenate([p0, p1]) @ rotation(x[2]).T + x[:2]
+            return MapSegments.of(ends[:len(p0)], ends[len(p0):], length)
 
         x = self.ekf.x
-        pairs = associate_lines(to_map(p0, x), to_map(p1, x), self.lines, cfg.line_angle_gate_rad,
-                                cfg.line_offset_gate_m, cfg.line_extent_gap_m)
+        seg = to_map(x)
+        pairs = associate_lines(seg, self.lines, cfg.line_angle_gate_rad, cfg.line_offset_gate_m,
+                                cfg.line_extent_gap_m)
         fused = 0
         conf = pairs[self.lines.confirmed[pairs[:, 1]]] if len(pairs) else pairs
         if len(conf):
@@ -465,7 +470,9 @@ class CornerLocaliser:
         self.lines_fused += fused
         x, p = self.ekf.x, self.ekf.P
         var = p[0, 0] + p[1, 1] + np.sum(mid * mid, axis=1) * p[2, 2]
-        self.lines = update_lines(self.lines, to_map(p0, x), to_map(p1, x), pairs, self.scans,
+        if fused:                                   # the estimate moved: carry the segments again
+            seg = to_map(x)
+        self.lines = update_lines(self.lines, seg, pairs, self.scans,
                                   cfg.line_confirm_sightings, cfg.forget_scans, cfg.max_lines,
                                   var <= cfg.map_sigma_m ** 2)
         return fused

@@ -5,6 +5,8 @@ vectors of points are mapped with ``R(a)``, written out in each docstring.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -13,9 +15,20 @@ def wrap_angle(a: float | np.ndarray) -> float | np.ndarray:
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
+def norm(v: np.ndarray) -> float:
+    """Length of one 2-D vector ``v`` (2,): ``hypot(x, y)`` (a tenth of ``np.linalg.norm``'s cost)."""
+    return math.hypot(v[0], v[1])
+
+
+def norms(v: np.ndarray) -> np.ndarray:
+    """Lengths (...) of 2-D vectors ``v`` (..., 2), along the last axis: ``hypot(x, y)``."""
+    v = np.asarray(v, float)
+    return np.hypot(v[..., 0], v[..., 1])
+
+
 def rotation(a: float) -> np.ndarray:
     """R(a) = [[cos a, -sin a], [sin a, cos a]]: robot-frame vectors into the odometry frame."""
-    c, s = np.cos(a), np.sin(a)
+    c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s], [s, c]])
 
 

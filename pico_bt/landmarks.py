@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pico_bt.config import EstimationConfig
+from pico_bt.frames import norms
 from pico_bt.perception.types import NodeKind
 
 #: Node kinds that are landmarks (fixed in the world, whatever the view).
@@ -83,7 +84,7 @@ def associate(obs_xy: np.ndarray, obs_kind: np.ndarray, lm: LandmarkMap, gate_m:
     """
     if len(obs_xy) == 0 or len(lm) == 0:
         return np.zeros((0, 2), int)
-    d = np.linalg.norm(obs_xy[:, None, :] - lm.xy[None, :, :], axis=2)      # (K, L)
+    d = norms(obs_xy[:, None, :] - lm.xy[None, :, :])      # (K, L)
     d[obs_kind[:, None] != lm.kind[None, :]] = np.inf
     cand = np.argwhere(d <= gate_m)
     if len(cand) == 0:
@@ -135,7 +136,7 @@ def update_map(lm: LandmarkMap, obs_xy: np.ndarray, obs_kind: np.ndarray, pairs:
     unmatched &= mappable
     new_xy, new_kind = obs_xy[unmatched], obs_kind[unmatched]
     if len(new_xy) and len(out):
-        near = np.linalg.norm(new_xy[:, None, :] - out.xy[None, :, :], axis=2).min(axis=1)
+        near = norms(new_xy[:, None, :] - out.xy[None, :, :]).min(axis=1)
         new_xy, new_kind = new_xy[near > cfg.associate_gate_m], new_kind[near > cfg.associate_gate_m]
     room = max(cfg.max_landmarks - len(out), 0)
     new_xy, new_kind = new_xy[:room], new_kind[:room]

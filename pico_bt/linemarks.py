@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pico_bt.frames import norms
+
 
 @dataclass
 class LineMap:
@@ -54,7 +56,7 @@ def segment_lines(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarra
     """(unit normals (N, 2), offsets (N,)) of the lines through segments ``p0 -> p1``, with ``d >= 0`` for the
     origin's side: ``n = perp(unit(p1 - p0))``, flipped so that ``n . p0 >= 0``."""
     d = np.asarray(p1, float) - np.asarray(p0, float)
-    u = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+    u = d / np.maximum(norms(d)[..., None], 1e-12)
     n = np.column_stack([-u[:, 1], u[:, 0]])
     c = np.einsum("ij,ij->i", n, p0)
     flip = c < 0
@@ -62,13 +64,32 @@ def segment_lines(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return n, np.abs(c)
 
 
-def associate_lines(p0: np.ndarray, p1: np.ndarray, lines: LineMap, angle_gate: float, offset_gate: float,
+@dataclass
+class MapSegments:
+    """One scan's wall segments carried into the map: ends ``p0``, ``p1`` (N, 2), their lines (:func:`segment_lines`:
+    unit normals (N, 2), offsets (N,)) and lengths (N,) [m], computed once for association and the map update."""
+
+    p0: np.ndarray
+    p1: np.ndarray
+    normal: np.ndarray
+    offset: np.ndarray
+    length: np.ndarray
+
+    @classmethod
+    def of(cls, p0: np.ndarray, p1: np.ndarray, length: np.ndarray | None = None) -> MapSegments:
+        n, d = segment_lines(p0, p1)
+        return cls(p0, p1, n, d, norms(p1 - p0) if length is None else length)
+
+    def __len__(self) -> int:
+        return len(self.p0)
+
+
+def associate_lines(seg: MapSegments, lines: LineMap, angle_gate: float, offset_gate: float,
                     extent_gap: float) -> np.ndarray:
-    """Pairs (P, 2) of (segment index, line index) for segments ``p0 -> p1`` (N, 2 each, map frame)."""
-    n_seg = len(p0)
-    if n_seg == 0 or len(lines) == 0:
+    """Pairs (P, 2) of (segment index, line index) for the segments ``seg`` (map frame)."""
+    if len(seg) == 0 or len(lines) == 0:
         return np.zeros((0, 2), int)
-    sn, _sd = segment_lines(p0, p1)
+    p0, p1, sn = seg.p0, seg.p1, seg.normal
     cos = np.abs(sn @ lines.normal.T)                                        # (N, L)
     mid = 0.5 * (p0 + p1)
     off = np.abs(mid @ lines.normal.T - lines.offset[None, :])               # (N, L)
@@ -80,24 +101,24 @@ def associate_lines(p0: np.ndarray, p1: np.ndarray, lines: LineMap, angle_gate: 
     ok = (cos >= np.cos(angle_gate)) & (off <= offset_gate) & (gap <= extent_gap)
     if not ok.any():
         return np.zeros((0, 2), int)
-    length = np.linalg.norm(p1 - p0, axis=1)
-    seg = np.flatnonzero(ok.any(axis=1))
-    line = np.argmin(np.where(ok, off, np.inf), axis=1)[seg]               # the nearest line per segment
-    order = np.lexsort((-length[seg], line))                                # by line, longest segment first
-    seg, line = seg[order], line[order]
+    hit = np.flatnonzero(ok.any(axis=1))
+    line = np.argmin(np.where(ok, off, np.inf), axis=1)[hit]               # the nearest line per segment
+    order = np.lexsort((-seg.length[hit], line))                            # by line, longest segment first
+    hit, line = hit[order], line[order]
     first = np.concatenate([[True], line[1:] != line[:-1]])                 # each line keeps its longest
-    return np.column_stack([seg[first], line[first]]).astype(int)
+    return np.column_stack([hit[first], line[first]]).astype(int)
 
 
-def update_lines(lines: LineMap, p0: np.ndarray, p1: np.ndarray, pairs: np.ndarray, scan: int, confirm: int,
+def update_lines(lines: LineMap, seg: MapSegments, pairs: np.ndarray, scan: int, confirm: int,
                  forget_scans: int, max_lines: int, mappable: np.ndarray) -> LineMap:
     """The line map after one scan's segments (map frame): matched ones average tentative lines (length-weighted,
     ``n <- unit(w n + l n_s)``, ``d <- (w d + l d_s) / (w + l)``) and stretch every line's extent; unmatched
-    mappable ones start tentative lines; tentative lines unseen for ``forget_scans`` scans are forgotten."""
+    mappable ones start tentative lines; tentative lines unseen for ``forget_scans`` scans are forgotten.
+    ``pairs`` are :func:`associate_lines`' for ``seg`` (the segments in the map through the same estimate, or the
+    estimate before this scan's correction: association tolerates that much)."""
     out = LineMap(lines.normal.copy(), lines.offset.copy(), lines.ends.copy(), lines.sightings.copy(),
                   lines.confirmed.copy(), lines.last_seen.copy(), lines.weight.copy())
-    sn, sd = segment_lines(p0, p1)
-    length = np.linalg.norm(p1 - p0, axis=1)
+    p0, p1, sn, sd, length = seg.p0, seg.p1, seg.normal, seg.offset, seg.length
     mappable = np.asarray(mappable, bool)
     if len(pairs):
         i, j = pairs[:, 0], pairs[:, 1]                  # each line at most once (associate_lines)
@@ -110,7 +131,7 @@ def update_lines(lines: LineMap, p0: np.ndarray, p1: np.ndarray, pairs: np.ndarr
         it, jt = np.flatnonzero(tent), j[tent]
         w, l = out.weight[jt], length[i[tent]]
         nn = w[:, None] * out.normal[jt] + l[:, None] * n[it]
-        out.normal[jt] = nn / np.linalg.norm(nn, axis=1, keepdims=True)
+        out.normal[jt] = nn / norms(nn)[..., None]
         out.offset[jt] = (w * out.offset[jt] + l * d[it]) / (w + l)
         out.weight[jt] = w + l
         out.sightings[jt] += 1

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pico_bt.config import EscapeConfig
+from pico_bt.frames import norm, norms
 
 #: which way the travel direction lies from a wall's normal: t = side * R(+90 deg) n
 SIDE_SIGN: dict[str, float] = {"right": 1.0, "left": -1.0}
@@ -61,7 +62,7 @@ def wall_lines(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     ``n = +-(-u_y, u_x)`` with the sign making ``c = n . p0 >= 0``.
     """
     q = p1 - p0
-    u = q / np.maximum(np.linalg.norm(q, axis=1, keepdims=True), 1e-12)
+    u = q / np.maximum(norms(q)[..., None], 1e-12)
     n = np.column_stack([-u[:, 1], u[:, 0]])
     c = np.einsum("ij,ij->i", n, p0)
     flip = np.where(c < 0, -1.0, 1.0)
@@ -74,7 +75,7 @@ def segment_distances(p0: np.ndarray, p1: np.ndarray, point: np.ndarray | None =
     q = p1 - p0
     a = p0 if point is None else p0 - np.asarray(point, float)
     w = np.clip(-np.einsum("ij,ij->i", a, q) / np.maximum(np.einsum("ij,ij->i", q, q), 1e-12), 0.0, 1.0)
-    return np.linalg.norm(a + w[:, None] * q, axis=1)
+    return norms(a + w[:, None] * q)
 
 
 def ray_hits(direction: np.ndarray, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
@@ -171,7 +172,7 @@ def follow_wall_setpoint(p0: np.ndarray, p1: np.ndarray, cfg: EscapeConfig,
     sigma = SIDE_SIGN[cfg.follow_side]
     d, look = cfg.follow_distance_m, cfg.follow_lookahead_m
     p0, p1 = np.asarray(p0, float).reshape(-1, 2), np.asarray(p1, float).reshape(-1, 2)
-    long_enough = np.linalg.norm(p1 - p0, axis=1) >= max(cfg.follow_min_wall_m, 1e-6)
+    long_enough = norms(p1 - p0) >= max(cfg.follow_min_wall_m, 1e-6)
     if not long_enough.any():
         return WallFollowPlan("no wall")
     n, c = wall_lines(p0, p1)
@@ -209,11 +210,11 @@ def follow_wall_setpoint(p0: np.ndarray, p1: np.ndarray, cfg: EscapeConfig,
 
     hits = np.where(meets, ray_hits(ti, p0, p1), np.inf)
     j = int(np.argmin(hits))
-    meet = np.stack([ni, n[j]])
+    meet = np.array([ni, n[j]])
     if hits[j] < cfg.follow_corner_m and abs(np.linalg.det(meet)) > PARALLEL_SIN:
         corner = np.linalg.solve(meet, np.array([ci - keep, c[j] - keep]))
         return WallFollowPlan("inward corner", corner + look * t[j], t[j].copy(), j, keep)
-    ends = np.stack([p0[i], p1[i]])
+    ends = np.array([p0[i], p1[i]])
     e = ends[int(np.argmax(ends @ ti))]
     if float(e @ ti) < look:
         beyond = others & (np.maximum(p0 @ ti, p1 @ ti) > float(e @ ti))
@@ -222,7 +223,7 @@ def follow_wall_setpoint(p0: np.ndarray, p1: np.ndarray, cfg: EscapeConfig,
         g = float(gap.min()) if len(gap) else math.inf
         if g >= cfg.follow_passage_min_m:
             radius = min(d, 0.5 * g)
-            u = -e / max(float(np.linalg.norm(e)), 1e-9)
+            u = -e / max(float(norm(e)), 1e-9)
             cs, sn = math.cos(-sigma * cfg.follow_pivot_rad), math.sin(-sigma * cfg.follow_pivot_rad)
             target = e + radius * np.array([cs * u[0] - sn * u[1], sn * u[0] + cs * u[1]])
             return WallFollowPlan("outward corner", target, ti.copy(), i, radius)
@@ -272,13 +273,13 @@ def follow_corridor_setpoint(p0: np.ndarray, p1: np.ndarray, axis: np.ndarray, w
     robot, ``min(p0 . axis, p1 . axis) <= 0``); one side: ``target = w - (width/2) n`` (half
     the width off that wall); none: ``target = L axis``, straight on.
     """
-    axis = np.asarray(axis, float) / max(float(np.linalg.norm(axis)), 1e-12)
+    axis = np.asarray(axis, float) / max(float(norm(axis)), 1e-12)
     look = cfg.corridor_lookahead_m
     p0, p1 = np.asarray(p0, float).reshape(-1, 2), np.asarray(p1, float).reshape(-1, 2)
     if len(p0) == 0:
         return CorridorPlan(look * axis, axis, width_m)
     q = p1 - p0
-    length = np.linalg.norm(q, axis=1)
+    length = norms(q)
     u = q / np.maximum(length, 1e-12)[:, None]
     u *= np.where(u @ axis < 0.0, -1.0, 1.0)[:, None]
     n, c = wall_lines(p0, p1)
@@ -300,7 +301,7 @@ def follow_corridor_setpoint(p0: np.ndarray, p1: np.ndarray, axis: np.ndarray, w
     ahead = {k: c[k] * n[k] + look * u[k] for k in (left, right) if k >= 0}
     if left >= 0 and right >= 0:
         new_axis = u[left] + u[right]
-        new_axis /= max(float(np.linalg.norm(new_axis)), 1e-12)
+        new_axis /= max(float(norm(new_axis)), 1e-12)
         beside = bool(s_lo[left] <= 0.0 and s_lo[right] <= 0.0)
         return CorridorPlan(0.5 * (ahead[left] + ahead[right]), new_axis, float(c[left] + c[right]), left, right,
                             beside)

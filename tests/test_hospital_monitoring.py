@@ -8,6 +8,7 @@ import numpy as np
 
 from hospital_scenes import Harness, nested_hospital, tiny_hospital
 from pico_bt.monitoring.doors import update_doors
+from pico_bt.monitoring.hospital import HospitalMonitor
 from pico_bt.monitoring.rooms import room_confirmed, room_explored
 from pico_bt.worldmodel.hospital import HALLWAY
 from pico_bt.worldmodel.openings import ExitCandidate
@@ -87,7 +88,7 @@ def test_the_hallway_is_explored_when_its_end_has_been_seen_and_a_far_end_left_u
     h = Harness(tiny_hospital())
     hall = h.hm.room(HALLWAY)
     hall.looked = True
-    for _ in range(3):                                      # a cell is free after a few scans agree
+    for _ in range(2 * HospitalMonitor.PHASES):            # a cell is free after a few scans agree
         h.see((0.5, 0.7, math.pi))                          # looking at the parking wall only
     assert hall.frontiers and not hall.explored
     h.turn((0.5, 0.7))

@@ -75,3 +75,16 @@ def test_nothing_is_planned_through_unknown_space_or_across_a_barrier():
     assert path is None
     _pg, path = plan(grid, (1.5, 1.0), (5.5, 1.0))
     assert path is not None
+
+
+def test_many_lines_at_once_are_judged_as_each_line_alone():
+    room = box(-3, -2, 3, 2)
+    wall = np.array([[0.0, -2.0, 0.0, 1.0]])
+    pg, _ = plan(painted([room], np.vstack([outline(room), wall])), (-2.0, -1.0), (2.0, -1.0))
+    rng = np.random.default_rng(3)
+    a = np.array([-2.0, -1.0])
+    ends = rng.uniform([-3.5, -2.5], [3.5, 2.5], (60, 2))
+    together = pg.lines_clear(a, ends, NAV.min_clearance_m)
+    alone = np.array([pg.line_clear(a, b, NAV.min_clearance_m) for b in ends])
+    assert together.any() and not together.all()             # some lines pass the wall's gap, some do not
+    assert np.array_equal(together, alone)

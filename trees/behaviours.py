@@ -18,7 +18,7 @@ from py_trees.common import Access, Status
 from fsm.escape import EscapePlanner, build_machine
 from pico_bt import motion, safety
 from pico_bt.config import ControllerConfig
-from pico_bt.frames import rotation
+from pico_bt.frames import norm, rotation
 from pico_bt.io import Command
 from pico_bt.worldmodel import DriveState, WorldModel
 
@@ -107,7 +107,7 @@ class BackUp(WorldModelBehaviour):
 
     def update(self) -> Status:
         wd, wm = self.config.watchdog, self.wm
-        done = np.linalg.norm(wm.pose[:2] - self.start)
+        done = norm(wm.pose[:2] - self.start)
         if done >= wd.recovery_backoff_m or wm.now_s - self.since > wd.recovery_timeout_s:
             wm.command = Command()
             self.feedback_message = f"backed off {done:.2f} m"

@@ -31,6 +31,7 @@ import cv2
 import numpy as np
 
 from pico_bt.mapping.config import MappingConfig
+from pico_bt.perception.scan import beam_directions
 from pico_bt.perception.types import ScanPoints
 
 #: cv2 fixed-point shift for sub-cell polygon vertices (coordinates scaled by 2^shift)
@@ -74,13 +75,11 @@ class OccupancyGrid:
     # ----------------------------------------------------------------- frames
     def to_cell(self, xy: np.ndarray) -> np.ndarray:
         """Continuous cell coordinates (..., 2) as (column, row) of start-frame points [m]: ``(p - p0) / c``."""
-        xy = np.asarray(xy, float)
-        return np.stack([(xy[..., 0] - self.x0) / self.cell, (xy[..., 1] - self.y0) / self.cell], axis=-1)
+        return (np.asarray(xy, float) - (self.x0, self.y0)) / self.cell
 
     def index(self, xy: np.ndarray) -> np.ndarray:
         """Integer (row, column) (..., 2) of the cells holding start-frame points (may lie outside the grid)."""
-        c = np.floor(self.to_cell(xy)).astype(int)
-        return np.stack([c[..., 1], c[..., 0]], axis=-1)
+        return np.floor(self.to_cell(xy)).astype(int)[..., ::-1]
 
     def centre(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """Start-frame centres (..., 2) [m] of cells (rows, cols)."""
@@ -94,9 +93,12 @@ class OccupancyGrid:
     def window_around(self, xy: np.ndarray, margin_m: float = 0.0) -> Window:
         """The window of cells covering points ``xy`` (N, 2) plus ``margin_m``, clipped to the grid."""
         xy = np.asarray(xy, float).reshape(-1, 2)
-        lo = self.index(xy.min(axis=0) - margin_m)
-        hi = self.index(xy.max(axis=0) + margin_m) + 1
-        return Window(max(int(lo[0]), 0), min(int(hi[0]), self.n), max(int(lo[1]), 0), min(int(hi[1]), self.n))
+        (x_lo, y_lo), (x_hi, y_hi) = xy.min(axis=0).tolist(), xy.max(axis=0).tolist()
+        c = self.cell
+        return Window(max(math.floor((y_lo - margin_m - self.y0) / c), 0),
+                      min(math.floor((y_hi + margin_m - self.y0) / c) + 1, self.n),
+                      max(math.floor((x_lo - margin_m - self.x0) / c), 0),
+                      min(math.floor((x_hi + margin_m - self.x0) / c) + 1, self.n))
 
     def known_window(self, margin_cells: int = 2) -> Window:
         """The window of every cell updated so far, widened by ``margin_cells`` (empty before the first scan)."""
@@ -116,7 +118,7 @@ class OccupancyGrid:
         valid = np.asarray(points.valid, bool)
         no_return = np.asarray(points.no_return, bool)
         r = np.where(valid, np.asarray(points.ranges, float), 0.0)
-        unit = np.column_stack([np.cos(points.angles), np.sin(points.angles)])
+        unit = np.column_stack(beam_directions(points.angles))
         hit = valid & (r <= cfg.max_range_m)
         r_free = np.where(valid, np.clip(r - cfg.free_shrink_m, 0.0, cfg.max_range_m), 0.0)
         r_free = np.where(no_return, cfg.free_no_return_m, r_free)

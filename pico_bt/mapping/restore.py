@@ -18,6 +18,7 @@ import numpy as np
 
 from pico_bt.config import ControllerConfig
 from pico_bt.estimation import CornerLocaliser
+from pico_bt.frames import norm, norms
 from pico_bt.landmarks import LandmarkMap
 from pico_bt.linemarks import LineMap, segment_lines
 from pico_bt.mapping.grid import OccupancyGrid
@@ -50,7 +51,7 @@ def model_from_saved(saved: SavedMap, cfg: ControllerConfig) -> HospitalModel:
         exit_ = np.array([d["exit"]["x"], d["exit"]["y"]], float)
         n = exit_ - entry
         names = list(d["rooms"])
-        door = Door(int(d["id"]), a, b, n / max(float(np.linalg.norm(n)), 1e-9), ids[names[0]],
+        door = Door(int(d["id"]), a, b, n / max(float(norm(n)), 1e-9), ids[names[0]],
                     ids.get(names[1]), bool(d.get("door_in", False)), bool(d.get("door_out", False)))
         hm.doors.append(door)
         if door.room_to is not None:
@@ -73,10 +74,10 @@ def seed_landmarks(localiser: CornerLocaliser, saved: SavedMap, cfg: ControllerC
                                           np.full(n, cfg.estimation.confirm_sightings), np.ones(n, bool),
                                           np.zeros(n, int), np.zeros(n, int))
     w = saved.walls
-    w = w[np.linalg.norm(w[:, 2:] - w[:, :2], axis=1) >= cfg.estimation.line_min_length_m]
+    w = w[norms(w[:, 2:] - w[:, :2]) >= cfg.estimation.line_min_length_m]
     k = len(w)
     if k:
         normal, offset = segment_lines(w[:, :2], w[:, 2:])
         localiser.lines = LineMap(normal, offset, w.reshape(-1, 2, 2).copy(),
                                   np.full(k, cfg.estimation.line_confirm_sightings), np.ones(k, bool),
-                                  np.zeros(k, int), np.linalg.norm(w[:, 2:] - w[:, :2], axis=1))
+                                  np.zeros(k, int), norms(w[:, 2:] - w[:, :2]))

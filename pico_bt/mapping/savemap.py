@@ -24,6 +24,7 @@ import cv2
 import numpy as np
 
 from pico_bt.config import ControllerConfig
+from pico_bt.frames import norms
 from pico_bt.monitoring.rooms import room_confirmed, room_region
 from pico_bt.perception.types import NodeKind
 from pico_bt.worldmodel.core import WorldModel
@@ -67,7 +68,7 @@ def parking_wall(walls: np.ndarray, start: np.ndarray, distance_m: float | None)
     p, q = walls[:, :2], walls[:, 2:]
     d = q - p
     t = np.clip(np.einsum("ij,ij->i", hit - p, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-12), 0.0, 1.0)
-    dist = np.linalg.norm(p + t[:, None] * d - hit, axis=1)
+    dist = norms(p + t[:, None] * d - hit)
     i = int(np.argmin(dist))
     return walls[i].reshape(2, 2) if dist[i] <= 0.15 else None
 
@@ -76,7 +77,7 @@ def map_dict(hm: HospitalModel, wm: WorldModel, cfg: ControllerConfig) -> dict:
     """The saved map as a JSON-ready dict (see the module docstring)."""
     hc, mc = cfg.hospital, cfg.mapping
     walls = hm.walls.walls()
-    walls = walls[np.linalg.norm(walls[:, 2:] - walls[:, :2], axis=1) >= _MIN_SAVED_WALL_M]
+    walls = walls[norms(walls[:, 2:] - walls[:, :2]) >= _MIN_SAVED_WALL_M]
     points = walls.reshape(-1, 2)
     out: dict = {
         "name": "HospitalRoom",

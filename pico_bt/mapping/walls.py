@@ -26,13 +26,14 @@ import math
 
 import numpy as np
 
+from pico_bt.frames import norms
 from pico_bt.mapping.config import MappingConfig
 
 
 def segment_moments(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(m (N,), S1 (N, 2), S2 (N, 2, 2)) of segments ``p -> q`` (N, 2), see the module docstring."""
     p, q = np.asarray(p, float), np.asarray(q, float)
-    m = np.linalg.norm(q - p, axis=1)
+    m = norms(q - p)
     s1 = m[:, None] * 0.5 * (p + q)
     pp = p[:, :, None] * p[:, None, :]
     qq = q[:, :, None] * q[:, None, :]
@@ -68,7 +69,7 @@ def qualifies(centroid: np.ndarray, direction: np.ndarray, ends: np.ndarray, p: 
     nearest (the sum of the two offsets) wins.
     """
     d = q - p
-    ud = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)      # (N, 2)
+    ud = d / np.maximum(norms(d)[..., None], 1e-12)      # (N, 2)
     u = direction                                                              # (K, 2)
     normal = np.column_stack([-u[:, 1], u[:, 0]])
     cos_ok = np.abs(u @ ud.T) >= math.cos(cfg.wall_merge_angle_rad)           # (K, N)
@@ -109,7 +110,7 @@ class WallMap:
         """
         self.scans += 1
         p, q = np.asarray(p, float).reshape(-1, 2), np.asarray(q, float).reshape(-1, 2)
-        keep = np.linalg.norm(q - p, axis=1) >= self.cfg.wall_min_length_m
+        keep = norms(q - p) >= self.cfg.wall_min_length_m
         p, q = p[keep], q[keep]
         if len(p):
             target = np.full(len(p), -1)
@@ -133,7 +134,7 @@ class WallMap:
         self.s1 = np.vstack([self.s1, s1])
         self.s2 = np.concatenate([self.s2, s2])
         self.centroid = np.vstack([self.centroid, 0.5 * (p + q)])
-        self.direction = np.vstack([self.direction, (q - p) / np.linalg.norm(q - p, axis=1, keepdims=True)])
+        self.direction = np.vstack([self.direction, (q - p) / norms(q - p)[..., None]])
         self.ends = np.concatenate([self.ends, np.stack([p, q], axis=1)])
         self.sightings = np.append(self.sightings, np.ones(len(p), int))
 

@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from pico_bt.frames import norm
 from pico_bt.hospital_config import HospitalConfig
 from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.monitoring.rooms import Region, room_region
@@ -45,7 +46,7 @@ def find_door(doors: list[Door], c: ExitCandidate, cfg: HospitalConfig) -> Door 
     u = (c.b - c.a) / max(c.width, 1e-9)
     for d in doors:
         du = (d.b - d.a) / max(d.width, 1e-9)
-        dist = float(np.linalg.norm(d.midpoint - c.midpoint))
+        dist = float(norm(d.midpoint - c.midpoint))
         if dist <= best_d and abs(float(np.dot(u, du))) >= math.cos(_PARALLEL_RAD):
             best, best_d = d, dist
     return best
@@ -54,7 +55,7 @@ def find_door(doors: list[Door], c: ExitCandidate, cfg: HospitalConfig) -> Door 
 def blend_posts(d: Door, c: ExitCandidate, w: float) -> None:
     """Move door ``d``'s posts towards opening ``c``'s (paired by distance) with weight ``w``."""
     ca, cb = c.a, c.b
-    if np.linalg.norm(d.a - cb) + np.linalg.norm(d.b - ca) < np.linalg.norm(d.a - ca) + np.linalg.norm(d.b - cb):
+    if norm(d.a - cb) + norm(d.b - ca) < norm(d.a - ca) + norm(d.b - cb):
         ca, cb = cb, ca
     d.a = (1 - w) * d.a + w * ca
     d.b = (1 - w) * d.b + w * cb

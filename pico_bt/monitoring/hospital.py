@@ -35,6 +35,9 @@ from pico_bt.worldmodel.hospital import HALLWAY, HospitalModel
 class HospitalMonitor:
     """Turns the world model's scans and openings into the hospital model's map, rooms and doors."""
 
+    #: scans one round of the work takes (:meth:`update`): walls and nodes, the room, the doors
+    PHASES = 3
+
     def __init__(self, hm: HospitalModel, cfg: HospitalConfig, mapping: MappingConfig, search: SearchConfig,
                  fov_half_rad: float) -> None:
         self.hm = hm
@@ -55,13 +58,13 @@ class HospitalMonitor:
         """One tick: does nothing until a new good scan arrived.
 
         The grid takes every scan (the planner drives on it); the rest takes turns, scan by scan, so that no
-        tick does all of it: the rooms and doors on one scan, the walls and nodes on the next (at 20 Hz, each
-        ten times a second).
+        tick does all of it: the walls and nodes, then the room's region and frontiers, then the doors (at
+        20 Hz, each about seven times a second).
         """
         if wm.features is None or wm.scans == self._last_scan:
             return
         self._last_scan = wm.scans
-        self._turn ^= 1
+        self._turn = (self._turn + 1) % self.PHASES
         hm, f, pose = self.hm, wm.features, wm.scan_pose
         seg = f.segments
         good = seg.rms <= self.mapping.wall_max_rms_m
@@ -70,8 +73,10 @@ class HospitalMonitor:
             if not self.frozen:
                 hm.walls.add_scan(robot_to_odom(seg.p0[good], pose), robot_to_odom(seg.p1[good], pose))
                 self._nodes(f, pose)
+        elif self._turn == 1:
+            self._room()
         else:
-            self._rooms_and_doors(wm)
+            self._doors(wm)
         if hm.rooms and self.region is not None:
             room = hm.room(hm.current_room)
             room.explored = room.explored or room_explored(room)
@@ -91,8 +96,8 @@ class HospitalMonitor:
         inside = self.region.contains(hm.grid, nxy, grow_cells=3)
         room.nodes = update_nodes(room.nodes, nxy[inside], np.asarray(f.nodes.kind)[inside], self.mapping)
 
-    def _rooms_and_doors(self, wm: WorldModel) -> None:
-        """The current room's regions and frontiers, its explored flag, the hallway's end; doors from openings."""
+    def _room(self) -> None:
+        """The current room's region and frontiers, the hallway's end."""
         hm = self.hm
         room = hm.room(hm.current_room)
         # the room the planning is in, from its own seed: while the robot crosses a door it may already
@@ -105,8 +110,13 @@ class HospitalMonitor:
             room.region_cells = int(self.region.mask.sum())
             if room.ident == HALLWAY:
                 hm.hallway_end = farthest_cell(hm.grid, self.region, hm.parking.pose[:2])
+
+    def _doors(self, wm: WorldModel) -> None:
+        """Doors from the openings, attributed to the room their near side lies in."""
+        hm = self.hm
         if self.frozen:
             return
+        room = hm.room(hm.current_room)
         # doors belong to the room their near side lies in: bounded by the openings not yet doors too
         barriers = np.vstack([hm.barriers(self.cfg.door_barrier_extend_m),
                               opening_barriers(hm, wm.candidates, self.cfg)])

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from pico_bt.frames import odom_to_robot
+from pico_bt.frames import norm, norms, odom_to_robot
 
 #: cells of margin around the map's extent in the reference grid
 _MARGIN_CELLS = 10
@@ -98,7 +98,7 @@ class ReferenceMap:
         a, b = self.doors[:, :2], self.doors[:, 2:]
         d = b - a
         t = np.clip(np.einsum("nij,ij->ni", xy[:, None, :] - a[None], d) / np.maximum((d * d).sum(1), 1e-12), 0, 1)
-        near = np.linalg.norm(xy[:, None, :] - (a[None] + t[..., None] * d[None]), axis=2)
+        near = norms(xy[:, None, :] - (a[None] + t[..., None] * d[None]))
         return near.min(axis=1) <= clearance_m
 
 
@@ -113,12 +113,12 @@ def object_sightings(points_map: np.ndarray, ref: ReferenceMap, cfg: ObjectConfi
     if len(idx) < cfg.min_points:
         return []
     p = pts[idx]
-    breaks = np.flatnonzero(np.linalg.norm(np.diff(p, axis=0), axis=1) > cfg.gap_m) + 1
+    breaks = np.flatnonzero(norms(np.diff(p, axis=0)) > cfg.gap_m) + 1
     out = []
     for g in np.split(p, breaks):
         if len(g) < cfg.min_points:
             continue
-        extent = float(np.linalg.norm(g.max(axis=0) - g.min(axis=0)))
+        extent = float(norm(g.max(axis=0) - g.min(axis=0)))
         if not cfg.min_size_m <= extent <= cfg.max_size_m:
             continue
         if ref.near_door(g.mean(axis=0)[None], cfg.door_clearance_m)[0]:
@@ -154,9 +154,9 @@ class ObjectTracker:
         seen = np.zeros(len(self.tracks), bool)
         for g in sightings:
             c = g.mean(axis=0)
-            near = g[int(np.argmin(np.linalg.norm(g - pose[:2], axis=1)))]
+            near = g[int(np.argmin(norms(g - pose[:2])))]
             if self.tracks:
-                d = np.array([np.linalg.norm(t.xy - c) for t in self.tracks])
+                d = np.array([norm(t.xy - c) for t in self.tracks])
                 k = int(np.argmin(d))
                 if d[k] <= self.associate_m and not seen[k]:
                     t = self.tracks[k]

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from pico_bt.frames import norms
 from pico_bt.hospital_config import HospitalConfig
 from pico_bt.mapping.config import MappingConfig
 from pico_bt.mapping.grid import OccupancyGrid, Window
@@ -119,7 +120,7 @@ def farthest_cell(grid: OccupancyGrid, region: Region, origin: np.ndarray) -> np
     if len(i) == 0:
         return None
     xy = grid.centre(i + region.win.i0, j + region.win.j0)
-    return xy[int(np.argmax(np.linalg.norm(xy - np.asarray(origin, float), axis=1)))]
+    return xy[int(np.argmax(norms(xy - np.asarray(origin, float))))]
 
 
 def drop_given_up(xy: np.ndarray, sizes: np.ndarray, given_up: list[np.ndarray],
@@ -128,7 +129,7 @@ def drop_given_up(xy: np.ndarray, sizes: np.ndarray, given_up: list[np.ndarray],
     if len(xy) == 0 or not given_up:
         return xy, sizes
     g = np.asarray(given_up, float).reshape(-1, 2)
-    far = np.linalg.norm(xy[:, None, :] - g[None, :, :], axis=2).min(axis=1) > radius_m
+    far = norms(xy[:, None, :] - g[None, :, :]).min(axis=1) > radius_m
     return xy[far], sizes[far]
 
 
@@ -145,7 +146,7 @@ def update_nodes(nodes: RoomNodes, xy: np.ndarray, kind: np.ndarray, cfg: Mappin
     out_xy, out_kind, out_w = nodes.xy.copy(), nodes.kind.copy(), nodes.weight.copy()
     taken = np.zeros(len(xy), bool)
     if len(out_xy) and len(xy):
-        d = np.linalg.norm(xy[:, None, :] - out_xy[None, :, :], axis=2)
+        d = norms(xy[:, None, :] - out_xy[None, :, :])
         d[kind[:, None] != out_kind[None, :]] = np.inf
         used = np.zeros(len(out_xy), bool)
         for flat in np.argsort(d, axis=None):

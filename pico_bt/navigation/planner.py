@@ -29,6 +29,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from pico_bt.frames import norm, norms
 from pico_bt.mapping.grid import OccupancyGrid, Window
 from pico_bt.navigation.config import NavigationConfig
 
@@ -72,9 +73,25 @@ class PlanGrid:
     def line_clear(self, a: np.ndarray, b: np.ndarray, min_clearance_m: float) -> bool:
         """Does the straight line a -> b keep ``min_clearance_m`` all along (sampled every half map cell)?"""
         a, b = np.asarray(a, float), np.asarray(b, float)
-        n = max(2, int(math.ceil(np.linalg.norm(b - a) / (0.5 * self.cell_m / self.k))) + 1)
+        n = max(2, int(math.ceil(norm(b - a) / (0.5 * self.cell_m / self.k))) + 1)
         t = np.linspace(0.0, 1.0, n)[:, None]
         return bool(np.all(self.clearance_at(a + t * (b - a)) >= min_clearance_m))
+
+    def lines_clear(self, a: np.ndarray, b: np.ndarray, min_clearance_m: float) -> np.ndarray:
+        """:meth:`line_clear` for the lines ``a -> b_j`` from one point ``a`` (2,) to each of ``b`` (J, 2) at
+        once: the same samples, one clearance lookup for all of them. Returns (J,) bool."""
+        a, b = np.asarray(a, float), np.asarray(b, float).reshape(-1, 2)
+        if len(b) == 0:
+            return np.zeros(0, bool)
+        d = b - a
+        n = np.maximum(2, np.ceil(norms(d) / (0.5 * self.cell_m / self.k)).astype(int) + 1)   # samples per line
+        line = np.repeat(np.arange(len(b)), n)
+        start = np.concatenate([[0], np.cumsum(n)[:-1]])
+        k = np.arange(len(line)) - start[line]                  # sample index along its line
+        t = k * (1.0 / (n - 1))[line]                          # as np.linspace: k * step, the last one exactly 1
+        t[start + n - 1] = 1.0
+        ok = self.clearance_at(a + t[:, None] * d[line]) >= min_clearance_m
+        return np.logical_and.reduceat(ok, start)
 
 
 @dataclass
@@ -171,7 +188,7 @@ class Planner:
         if len(r) == 0:
             return None
         xy = field.grid.centre_of(r, c)
-        d = np.linalg.norm(xy - np.asarray(goal, float), axis=1)
+        d = norms(xy - np.asarray(goal, float))
         i = int(np.argmin(d))
         return xy[i] if d[i] <= within_m else None
 
@@ -201,9 +218,8 @@ class Planner:
         out = [pts[0]]
         i = 0
         while i < len(pts) - 1:
-            j = len(pts) - 1
-            while j > i + 1 and not pg.line_clear(pts[i], pts[j], self.cfg.min_clearance_m):
-                j -= 1
+            clear = np.flatnonzero(pg.lines_clear(pts[i], pts[i + 2:], self.cfg.min_clearance_m))
+            j = i + 2 + int(clear[-1]) if len(clear) else i + 1     # the farthest waypoint in straight sight
             out.append(pts[j])
             i = j
         return np.asarray(out)

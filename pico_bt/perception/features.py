@@ -7,8 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from pico_bt.frames import norms
 from pico_bt.perception.config import PerceptionConfig
-from pico_bt.perception.scan import jump_threshold, known_neighbours
+from pico_bt.perception.scan import beam_directions, jump_threshold, known_neighbours
 from pico_bt.perception.segments import beam_links
 from pico_bt.perception.types import Gaps, NodeKind, Nodes, ScanPoints, Segments
 
@@ -25,7 +26,7 @@ def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    n = norms(v)[..., None]
     return v / np.where(n > 0.0, n, 1.0)
 
 
@@ -64,8 +65,8 @@ def corner_candidates(segments: Segments, cfg: PerceptionConfig) -> tuple[np.nda
     ok = np.abs(det) > _PARALLEL
     d = np.where(ok, det, 1.0)
     x = np.column_stack([(cj * nk[:, 1] - ck * nj[:, 1]) / d, (nj[:, 0] * ck - nk[:, 0] * cj) / d])
-    gap_j = np.linalg.norm(segments.p1[:-1] - x, axis=1)
-    gap_k = np.linalg.norm(segments.p0[1:] - x, axis=1)
+    gap_j = norms(segments.p1[:-1] - x)
+    gap_k = norms(segments.p0[1:] - x)
     u = _unit(segments.p0[:-1] - segments.p1[:-1])
     v = _unit(segments.p1[1:] - segments.p0[1:])
     angle = np.arccos(np.clip((u * v).sum(axis=1), -1.0, 1.0))
@@ -105,7 +106,8 @@ def _beyond_is_occluded(points: ScanPoints, end_beam: np.ndarray, out_beam: np.n
     return ~found | nearer
 
 
-def find_nodes(segments: Segments, points: ScanPoints, cfg: PerceptionConfig) -> Nodes:
+def find_nodes(segments: Segments, points: ScanPoints, cfg: PerceptionConfig,
+               links: np.ndarray | None = None) -> Nodes:
     """Corner and open nodes of a scan, sorted by beam index (robot frame).
 
     * Corners (INWARD / OUTWARD) between neighbouring segments: see
@@ -128,7 +130,8 @@ def find_nodes(segments: Segments, points: ScanPoints, cfg: PerceptionConfig) ->
         return Nodes.empty()
     is_corner, x, ckind = corner_candidates(segments, cfg)
     # joined: no break (invalid beam, range jump) between the facing ends
-    breaks = np.concatenate([[0], np.cumsum(~beam_links(points, cfg))])   # breaks[i]: breaks before beam i
+    links = beam_links(points, cfg) if links is None else links
+    breaks = np.concatenate([[0], np.cumsum(~links)])   # breaks[i]: breaks before beam i
     lo, hi = segments.i1[:-1], segments.i0[1:]
     joined = is_corner | (hi <= lo) | (breaks[np.maximum(hi, lo)] == breaks[lo])
     open_p0 = np.concatenate([[True], ~joined])            # (M,): p0 of j is OPEN
@@ -185,8 +188,8 @@ def _sees_through(points: ScanPoints, ia: int, ib: int, a: np.ndarray, n_in: np.
     counted = int((valid | nothing).sum())
     if counted < cfg.gap_min_beams:
         return False
-    ang = points.angles[sl]
-    cos_in = np.cos(ang) * n_in[0] + np.sin(ang) * n_in[1]
+    cos, sin = beam_directions(points.angles)
+    cos_in = cos[sl] * n_in[0] + sin[sl] * n_in[1]
     beyond = h / np.maximum(cos_in, 1e-3)
     deep = int((nothing | (valid & (h > cfg.gap_block_tol_m) & (beyond > cfg.gap_depth_m))).sum())
     return deep >= cfg.gap_open_fraction * counted
@@ -212,7 +215,7 @@ def _post_pairs(segments: Segments, nodes: Nodes, cfg: PerceptionConfig) -> tupl
     cand_b = np.flatnonzero(outward | (free_end & (nodes.end == 0)))
     ka, kb = np.meshgrid(cand_a, cand_b, indexing="ij")
     ka, kb = ka.ravel(), kb.ravel()
-    width = np.linalg.norm(nodes.xy[kb] - nodes.xy[ka], axis=1)
+    width = norms(nodes.xy[kb] - nodes.xy[ka])
     fits = ((nodes.beam[ka] < nodes.beam[kb])
             & (width >= cfg.gap_width_min_m - cfg.gap_width_tol_m)
             & (width <= cfg.gap_width_max_m + cfg.gap_width_tol_m))
@@ -413,7 +416,7 @@ def find_gaps(segments: Segments, nodes: Nodes, points: ScanPoints, cfg: Percept
             continue
         a, b, ia, ib = cand[0], cand[1], cand[2], cand[3]
         n_in = _inward_normals(a, b)
-        order = np.argsort(np.linalg.norm(0.5 * (a + b), axis=1), kind="stable")   # nearest first; few
+        order = np.argsort(norms(0.5 * (a + b)), kind="stable")   # nearest first; few
         for i in order:
             lo, hi = int(ia[i]), int(ib[i])
             if lo >= hi or any(not (hi <= s0 or lo >= s1) for s0, s1 in spans):
@@ -425,6 +428,6 @@ def find_gaps(segments: Segments, nodes: Nodes, points: ScanPoints, cfg: Percept
         return Gaps.empty()
     chosen.sort(key=lambda row: int(row[2]))
     a, b, ia, ib, ka, kb, n_in = (np.array(col) for col in zip(*chosen))
-    return Gaps(a=a.reshape(-1, 2), b=b.reshape(-1, 2), width=np.linalg.norm(b - a, axis=1).reshape(-1),
+    return Gaps(a=a.reshape(-1, 2), b=b.reshape(-1, 2), width=norms(b - a).reshape(-1),
                 inward=n_in.reshape(-1, 2), kind_a=ka.astype(int), kind_b=kb.astype(int),
                 ia=ia.astype(int), ib=ib.astype(int))

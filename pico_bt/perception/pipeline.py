@@ -9,7 +9,7 @@ from pico_bt.io import LaserData
 from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.features import find_gaps, find_nodes
 from pico_bt.perception.scan import scan_to_points
-from pico_bt.perception.segments import split_and_merge
+from pico_bt.perception.segments import beam_links, split_and_merge
 from pico_bt.perception.types import Features, Gaps, Nodes, ScanPoints, Segments
 
 
@@ -21,8 +21,9 @@ def extract_features(laser: LaserData, cfg: PerceptionConfig | None = None) -> F
     """
     cfg = cfg if cfg is not None else PerceptionConfig()
     points = scan_to_points(laser, cfg)          # filter_ranges, then drop_outliers
-    segments = split_and_merge(points, cfg)
-    nodes = find_nodes(segments, points, cfg)
+    links = beam_links(points, cfg)              # which neighbouring beams see one surface, shared
+    segments = split_and_merge(points, cfg, links)
+    nodes = find_nodes(segments, points, cfg, links)
     gaps = find_gaps(segments, nodes, points, cfg)
     return Features(points=points, segments=segments, nodes=nodes, gaps=gaps)
 

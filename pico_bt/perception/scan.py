@@ -82,8 +82,38 @@ def geometry_problem(laser: LaserData, cfg: PerceptionConfig) -> str | None:
 
 
 def beam_angles(laser: LaserData, cfg: PerceptionConfig) -> np.ndarray:
-    """Beam directions (N,) [rad] in the robot frame: ``phi_i = angle_min + i * step`` (:func:`beam_step`)."""
-    return float(laser.angle_min) + beam_step(laser, cfg) * np.arange(len(laser.ranges), dtype=np.float64)
+    """Beam directions (N,) [rad] in the robot frame: ``phi_i = angle_min + i * step`` (:func:`beam_step`).
+
+    Read-only, and the same array for every scan of one geometry (see :func:`beam_directions`)."""
+    return _beam_table(len(laser.ranges), float(laser.angle_min), float(beam_step(laser, cfg)))[0]
+
+
+def beam_directions(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(cos phi, sin phi)`` (N,) each of beam directions ``angles``: looked up, not computed, when
+    ``angles`` came from :func:`beam_angles`."""
+    for phi, cos, sin in _BEAM_TABLES.values():
+        if phi is angles:
+            return cos, sin
+    return np.cos(angles), np.sin(angles)
+
+
+#: angles, cosines and sines (N,) per laser geometry ``(n, angle_min, step)``, read-only; a few at most
+_BEAM_TABLES: dict[tuple[int, float, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+_MAX_BEAM_TABLES = 4
+
+
+def _beam_table(n: int, angle_min: float, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    key = (n, angle_min, step)
+    table = _BEAM_TABLES.get(key)
+    if table is None:
+        phi = angle_min + step * np.arange(n, dtype=np.float64)
+        table = (phi, np.cos(phi), np.sin(phi))
+        for a in table:
+            a.flags.writeable = False
+        if len(_BEAM_TABLES) >= _MAX_BEAM_TABLES:
+            _BEAM_TABLES.clear()
+        _BEAM_TABLES[key] = table
+    return table
 
 
 def filter_ranges(laser: LaserData, cfg: PerceptionConfig) -> ScanPoints:
@@ -118,7 +148,8 @@ def filter_ranges(laser: LaserData, cfg: PerceptionConfig) -> ScanPoints:
     valid = reading & ~self_hit & inside
     no_return &= inside
     rv = np.where(valid, r, np.nan)
-    xy = np.column_stack([rv * np.cos(phi), rv * np.sin(phi)])
+    cos, sin = beam_directions(phi)
+    xy = np.column_stack([rv * cos, rv * sin])
     return ScanPoints(ranges=r, angles=phi, xy=xy, valid=valid, no_return=no_return)
 
 

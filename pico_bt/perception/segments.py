@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pico_bt.frames import norms
 from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.scan import jump_threshold
 from pico_bt.perception.types import ScanPoints, Segments
@@ -125,12 +126,14 @@ def beam_links(points: ScanPoints, cfg: PerceptionConfig) -> np.ndarray:
     return np.cumsum(paint)[:n - 1] > 0
 
 
-def find_runs(points: ScanPoints, cfg: PerceptionConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Maximal runs of linked beams (:func:`beam_links`): (starts, ends) beam indices, inclusive."""
+def find_runs(points: ScanPoints, cfg: PerceptionConfig,
+              links: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Maximal runs of linked beams (:func:`beam_links`, or ``links`` if given): (starts, ends) beam indices,
+    inclusive."""
     v = points.valid
     if not v.any():
         return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
-    linked = beam_links(points, cfg)
+    linked = beam_links(points, cfg) if links is None else links
     prev_linked = np.concatenate([[False], linked])
     next_linked = np.concatenate([linked, [False]])
     return np.flatnonzero(v & ~prev_linked), np.flatnonzero(v & ~next_linked)
@@ -200,25 +203,34 @@ def merge_collinear(segs: Segments, moments: _Moments, xy: np.ndarray,
     if len(segs) < 2:
         return segs
     cos_tol = np.cos(cfg.merge_angle_rad)
+
+    def close(n_a, c_a, ends_a, n_b, c_b, ends_b) -> np.ndarray:
+        """Rows (K,): is segment b (normal, offset, ends (K, 2, 2)) a continuation of segment a?"""
+        return ((np.einsum("ij,ij->i", n_a, n_b) >= cos_tol)
+                & (np.abs(np.einsum("kpj,kj->kp", ends_b, n_a) - c_a[:, None]).max(axis=1) <= cfg.merge_offset_m)
+                & (np.abs(np.einsum("kpj,kj->kp", ends_a, n_b) - c_b[:, None]).max(axis=1) <= cfg.merge_offset_m)
+                & (norms(ends_b[:, 0] - ends_a[:, 1]) <= cfg.merge_gap_m))
+
+    ends = np.stack([segs.p0, segs.p1], axis=1)                  # (M, 2, 2)
+    # every neighbour pair as fitted; a pair after a merge is tested again against the refitted union
+    joins = close(segs.normal[:-1], segs.offset[:-1], ends[:-1], segs.normal[1:], segs.offset[1:], ends[1:])
+    if not joins.any():
+        return segs
     i0s, i1s = [int(segs.i0[0])], [int(segs.i1[0])]
-    n_a, c_a, ends_a = segs.normal[0], float(segs.offset[0]), np.stack([segs.p0[0], segs.p1[0]])
+    cur: Segments | None = None                                  # the refitted union ending at the last segment
     for j in range(1, len(segs)):
-        n_b, c_b = segs.normal[j], float(segs.offset[j])
-        ends_b = np.stack([segs.p0[j], segs.p1[j]])
-        close = (float(n_a @ n_b) >= cos_tol
-                 and np.max(np.abs(ends_b @ n_a - c_a)) <= cfg.merge_offset_m
-                 and np.max(np.abs(ends_a @ n_b - c_b)) <= cfg.merge_offset_m
-                 and float(np.linalg.norm(ends_b[0] - ends_a[1])) <= cfg.merge_gap_m)
-        if close:                          # refit the union, compare the next one with it
+        if cur is None:
+            join = bool(joins[j - 1])
+        else:
+            join = bool(close(cur.normal, cur.offset, np.stack([cur.p0, cur.p1], axis=1),
+                              segs.normal[j:j + 1], segs.offset[j:j + 1], ends[j:j + 1])[0])
+        if join:                           # refit the union, compare the next one with it
             i1s[-1] = int(segs.i1[j])
             cur = _build(moments, xy, np.array([i0s[-1]]), np.array([i1s[-1]]))
-            n_a, c_a, ends_a = cur.normal[0], float(cur.offset[0]), np.stack([cur.p0[0], cur.p1[0]])
         else:
             i0s.append(int(segs.i0[j]))
             i1s.append(int(segs.i1[j]))
-            n_a, c_a, ends_a = n_b, c_b, ends_b
-    if len(i0s) == len(segs):
-        return segs
+            cur = None
     return _build(moments, xy, np.array(i0s), np.array(i1s))
 
 
@@ -227,8 +239,8 @@ def _select(segs: Segments, keep: np.ndarray) -> Segments:
                     segs.i0[keep], segs.i1[keep], segs.rms[keep], segs.count[keep])
 
 
-def split_and_merge(points: ScanPoints, cfg: PerceptionConfig) -> Segments:
-    """Wall segments of a scan, in beam order (robot frame).
+def split_and_merge(points: ScanPoints, cfg: PerceptionConfig, links: np.ndarray | None = None) -> Segments:
+    """Wall segments of a scan, in beam order (robot frame); ``links``: the scan's :func:`beam_links`, if known.
 
     1. runs of valid beams, broken at range jumps and no-returns, bridging short
        runs of unknown beams (:func:`find_runs`);
@@ -238,7 +250,7 @@ def split_and_merge(points: ScanPoints, cfg: PerceptionConfig) -> Segments:
     5. merge of neighbouring collinear pieces (:func:`merge_collinear`);
     6. segments shorter than ``min_length_m`` are dropped.
     """
-    starts, ends = find_runs(points, cfg)
+    starts, ends = find_runs(points, cfg, links)
     if len(starts) == 0:
         return Segments.empty()
     xy, r = points.xy, points.ranges

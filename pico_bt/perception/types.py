@@ -11,6 +11,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from pico_bt.frames import norms
+
 
 class NodeKind(IntEnum):
     """Corner-node kinds, as in the 2018 design.
@@ -88,7 +90,7 @@ class Segments:
 
     def lengths(self) -> np.ndarray:
         """Length of each segment [m]."""
-        return np.linalg.norm(self.p1 - self.p0, axis=1)
+        return norms(self.p1 - self.p0)
 
     def as_rows(self) -> np.ndarray:
         """(M, 4) rows ``(x0, y0, x1, y1)``, e.g. for :class:`pico_bt.loop.Beliefs`."""

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pico_bt.frames import norm, norms
 from pico_bt.navigation.planner import DistanceField
 from pico_bt.skills import SkillContext, Status
 from pico_bt.skills.basic import LookAround, TurnTo, Wait, heading_to
@@ -36,7 +37,7 @@ def viewpoint(field: DistanceField, frontier: np.ndarray, view_m: float, clearan
     if len(r) == 0:
         return None
     xy = pg.centre_of(r, c)
-    score = field.cost[r, c] + 2.0 * np.abs(np.linalg.norm(xy - frontier, axis=1) - view_m)
+    score = field.cost[r, c] + 2.0 * np.abs(norms(xy - frontier) - view_m)
     i = int(np.argmin(score))
     return xy[i], float(score[i])
 
@@ -120,7 +121,7 @@ class Explore:
                 self.why = "looking"
                 return Status.RUNNING
             near = [f for f in room.frontiers
-                    if np.linalg.norm(np.asarray(f) - self.frontier) <= hc.frontier_blacklist_m]
+                    if norm(np.asarray(f) - self.frontier) <= hc.frontier_blacklist_m]
             if near:                                   # looked from close by and still there: give it up
                 room.given_up.append(self.frontier.copy())
             self.phase, self.sub = "choose", None

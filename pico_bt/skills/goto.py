@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pico_bt.frames import norm, norms
 from pico_bt.monitoring.doors import opening_barriers
 from pico_bt.navigation.planner import PlanGrid
 from pico_bt.skills import SkillContext, Status
@@ -87,7 +88,7 @@ class GoTo:
         wm, nav = ctx.wm, ctx.cfg.navigation
         here = wm.pose[:2]
         tol = nav.goal_reached_m if self.tolerance_m is None else self.tolerance_m
-        if np.linalg.norm(self.goal - here) <= tol:
+        if norm(self.goal - here) <= tol:
             wm.drive = DriveRequest(DriveState.STOP)
             self.why = "at the goal"
             return Status.SUCCESS
@@ -103,13 +104,13 @@ class GoTo:
                 self.why = f"no path to ({self.goal[0]:.2f}, {self.goal[1]:.2f})"
                 return Status.FAILURE
             if first:
-                length = float(np.linalg.norm(np.diff(self.path, axis=0), axis=1).sum())
+                length = float(norms(np.diff(self.path, axis=0)).sum())
                 self.deadline = wm.now_s + nav.timeout_min_s + nav.timeout_per_m_s * length
         if wm.now_s > self.deadline:
             wm.drive = DriveRequest(DriveState.STOP)
             self.why = "took too long"
             return Status.FAILURE
-        while self.next < len(self.path) - 1 and np.linalg.norm(self.path[self.next] - here) <= nav.waypoint_reached_m:
+        while self.next < len(self.path) - 1 and norm(self.path[self.next] - here) <= nav.waypoint_reached_m:
             self.next += 1
         wm.drive = DriveRequest(DriveState.DRIVE, target=self.path[self.next].copy(), max_speed_m_s=self.max_speed_m_s)
         self.why = f"to ({self.goal[0]:.2f}, {self.goal[1]:.2f}), waypoint {self.next} of {len(self.path) - 1}"

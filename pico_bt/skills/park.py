@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from pico_bt.frames import norm
 from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.skills import SkillContext, Status
 from pico_bt.skills.basic import TurnTo
@@ -103,7 +104,7 @@ class Park:
             wm.drive = DriveRequest(DriveState.STOP)
             self.why = "reversed past the mapped wall without touching it"
             return Status.FAILURE
-        allowance = float(np.linalg.norm(wm.pose[:2] - target)) + 0.05
+        allowance = float(norm(wm.pose[:2] - target)) + 0.05
         wm.drive = DriveRequest(DriveState.PARK, target=target, max_speed_m_s=hc.parking_speed_m_s,
                                 blind_allowance_m=wm.blind_travel_m + allowance)
         self.why = f"reversing, {reversing:.1f} s"

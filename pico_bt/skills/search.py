@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pico_bt.frames import norm
 from pico_bt.monitoring.objects import ObjectTrack
 from pico_bt.skills import SkillContext, Status
 from pico_bt.skills.basic import LookAround, Wait
@@ -29,8 +30,8 @@ FOUND_PHRASE = "I found the object!"
 def stand_off_point(track: ObjectTrack, here: np.ndarray, stand_off_m: float) -> np.ndarray:
     """``p + stand_off u``: ``stand_off_m`` from the object's nearest seen point towards the robot [m]."""
     u = np.asarray(here, float) - track.near
-    n = float(np.linalg.norm(u))
-    u = u / n if n > 1e-9 else (track.near - track.xy) / max(float(np.linalg.norm(track.near - track.xy)), 1e-9)
+    n = float(norm(u))
+    u = u / n if n > 1e-9 else (track.near - track.xy) / max(float(norm(track.near - track.xy)), 1e-9)
     return track.near + stand_off_m * u
 
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pico_bt.frames import norm
 from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.mapping.walls import WallMap
 
@@ -78,7 +79,7 @@ class Door:
 
     @property
     def width(self) -> float:
-        return float(np.linalg.norm(self.b - self.a))
+        return float(norm(self.b - self.a))
 
     def entry(self, offset_m: float) -> np.ndarray:
         """The entry point, ``m - offset n``: before the door on ``room_from``'s side [m]."""

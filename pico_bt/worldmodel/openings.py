@@ -13,7 +13,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from pico_bt.config import WorldModelConfig
-from pico_bt.frames import odom_to_robot, robot_to_odom, rotation, wrap_angle
+from pico_bt.frames import (
+    norm,
+    norms,
+    odom_to_robot,
+    robot_to_odom,
+    rotation,
+    wrap_angle,
+)
 
 
 @dataclass
@@ -40,7 +47,7 @@ class ExitCandidate:
 
     @property
     def width(self) -> float:
-        return float(np.linalg.norm(self.b - self.a))
+        return float(norm(self.b - self.a))
 
 
 def gap_arrays_to_odom(a: np.ndarray, b: np.ndarray, inward: np.ndarray,
@@ -60,8 +67,8 @@ def candidate_visible(cand: ExitCandidate, pose: np.ndarray, cfg: WorldModelConf
     ``min_post_separation_rad`` apart in bearing (an opening seen edge-on
     shows no gap, and that is not evidence against it).
     """
-    posts = odom_to_robot(np.stack([cand.a, cand.b]), pose)
-    if np.linalg.norm(posts.mean(axis=0)) > cfg.visible_range_m:
+    posts = odom_to_robot(np.array([cand.a, cand.b]), pose)
+    if norm(posts.mean(axis=0)) > cfg.visible_range_m:
         return False
     bearings = np.arctan2(posts[:, 1], posts[:, 0])
     limit = cfg.visible_fov_rad
@@ -92,8 +99,8 @@ def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward:
     matched: set[int] = set()
     taken = np.zeros(len(a), bool)
     if cands and len(a):
-        cmid = np.stack([c.midpoint for c in cands])
-        dist = np.linalg.norm(cmid[:, None, :] - mids[None, :, :], axis=2)   # (C, G)
+        cmid = np.array([c.midpoint for c in cands])
+        dist = norms(cmid[:, None, :] - mids[None, :, :])   # (C, G)
         for flat in np.argsort(dist, axis=None):
             ci, gi = np.unravel_index(flat, dist.shape)
             if dist[ci, gi] > cfg.associate_m:
@@ -102,12 +109,12 @@ def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward:
                 continue
             c = cands[ci]
             ga, gb = a[gi], b[gi]
-            if np.linalg.norm(c.a - gb) + np.linalg.norm(c.b - ga) < np.linalg.norm(c.a - ga) + np.linalg.norm(c.b - gb):
+            if norm(c.a - gb) + norm(c.b - ga) < norm(c.a - ga) + norm(c.b - gb):
                 ga, gb = gb, ga
             c.a = (1 - w) * c.a + w * ga
             c.b = (1 - w) * c.b + w * gb
             n = (1 - w) * c.inward + w * inward[gi]
-            c.inward = n / max(np.linalg.norm(n), 1e-9)
+            c.inward = n / max(norm(n), 1e-9)
             c.hits += 1
             c.misses = 0
             c.confirmed = c.confirmed or c.hits >= cfg.confirm_hits

@@ -46,5 +46,6 @@ def remember_unseen(memory_xy: np.ndarray, memory_t: np.ndarray, seen_xy: np.nda
     order = np.argsort(-t, kind="stable")                  # newest first: np.unique keeps the first of a cell
     xy, t = xy[order], t[order]
     cells = np.floor(xy / cfg.unseen_cell_m).astype(np.int64)
-    _, first = np.unique(cells, axis=0, return_index=True)
+    key = (cells[:, 0] << 32) + (cells[:, 1] + (1 << 31))   # one int per cell, in (column, row) order
+    _, first = np.unique(key, return_index=True)
     return xy[first], t[first]
