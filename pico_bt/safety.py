@@ -22,6 +22,10 @@ A point already within ``r + backoff_margin`` makes the guard move away from
 it unless the command already does. Motion into the unseen zone behind the
 robot (bearing beyond ``fov_half - blind_margin``) is capped in speed and in
 total distance (``blind_distance_m``): never reverse blind further than that.
+And only into a place recent scans looked at (``blind_seen``, e.g.
+:meth:`pico_bt.worldmodel.WorldModel.looked_towards`): the points remembered
+out of view stand for what was seen there, and at the start nothing behind
+the robot has been seen at all.
 """
 from __future__ import annotations
 
@@ -74,11 +78,14 @@ def is_blind(vx: float, vy: float, cfg: SafetyConfig) -> bool:
 
 
 def guard(cmd: Command, points: np.ndarray, cfg: SafetyConfig, brake_m_s2: float,
-          blind_travel_m: float = 0.0) -> tuple[Command, Verdict]:
+          blind_travel_m: float = 0.0,
+          blind_seen: Callable[[float, float], bool] | None = None) -> tuple[Command, Verdict]:
     """The command made safe against the valid scan ``points`` (N, 2), robot frame.
 
     ``brake_m_s2``: the braking the base can do (motion's decel limit);
-    ``blind_travel_m``: distance already travelled into the unseen zone.
+    ``blind_travel_m``: distance already travelled into the unseen zone;
+    ``blind_seen(ux, uy)``: was the unseen zone along unit direction ``(ux, uy)`` looked at recently (so that
+    ``points`` hold what is there)? None: assume it was. A blind move where it was not is refused.
     Points that are not finite (a broken pose or scan upstream) mean the guard
     cannot see: it stops the translation rather than call the way clear.
     """
@@ -96,7 +103,8 @@ def guard(cmd: Command, points: np.ndarray, cfg: SafetyConfig, brake_m_s2: float
             if not moving_away:
                 away = -near / max(dist[i], 1e-9)
                 vx, vy = cfg.backoff_speed_m_s * away
-                if is_blind(vx, vy, cfg) and blind_travel_m >= cfg.blind_distance_m:
+                if is_blind(vx, vy, cfg) and (blind_travel_m >= cfg.blind_distance_m
+                                              or (blind_seen is not None and not blind_seen(*away))):
                     return Command(va=cmd.va, say=list(cmd.say)), Verdict("stopped", 0.0, 0.0)
                 return Command(vx=float(vx), vy=float(vy), va=cmd.va, say=list(cmd.say)), \
                     Verdict("back off", 0.0, 0.0)
@@ -107,7 +115,7 @@ def guard(cmd: Command, points: np.ndarray, cfg: SafetyConfig, brake_m_s2: float
     v_allow = allowed_speed(free, cfg, brake_m_s2)
     action = "clear"
     if is_blind(cmd.vx, cmd.vy, cfg):
-        if blind_travel_m >= cfg.blind_distance_m:
+        if blind_travel_m >= cfg.blind_distance_m or (blind_seen is not None and not blind_seen(ux, uy)):
             return Command(va=cmd.va, say=list(cmd.say)), Verdict("blind", free, 0.0)
         v_allow = min(v_allow, cfg.blind_speed_m_s)
         action = "blind"

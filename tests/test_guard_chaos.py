@@ -166,6 +166,44 @@ def test_a_wall_the_robot_turned_its_back_on_still_stops_it_reversing():
     assert safe.vx == 0.0 and verdict.action in ("stopped", "back off")
 
 
+def test_nothing_behind_the_robot_was_seen_at_the_start_so_it_does_not_reverse_blind():
+    """The blind-zone allowance stands for what was seen out of view; before the robot has looked behind it,
+    a reverse is refused (rotation kept); once it has turned round and back, the same reverse is allowed."""
+    import pico_bt.safety as safety
+    from pico_bt.perception.pipeline import extract_features
+    from scenes import laser_from, square_room
+
+    room = square_room(4.0)
+    wm, cfg = WorldModel(), ControllerConfig()
+    sc = cfg.safety
+    reach, half = sc.blind_distance_m + sc.footprint_radius_m, sc.footprint_radius_m + sc.side_margin_m
+
+    def seen(ux, uy):
+        return wm.looked_towards(ux, uy, reach, half)
+
+    def look(k, a):
+        wm.begin_tick(0.16 * k)
+        wm.update_odometry(0.0, 0.0, float(a))
+        wm.update_scan(extract_features(laser_from(room.segments, (0.0, 0.0, float(a))), cfg.perception), 900)
+
+    look(0, 0.0)
+    back = Command(vx=-0.3, va=0.4)
+    safe, verdict = safety.guard(back, wm.guard_points_robot(), sc, cfg.motion.decel_m_s2, 0.0, seen)
+    assert safe.vx == 0.0 and safe.va == 0.4 and verdict.action == "blind"
+    for k, a in enumerate(np.linspace(0.0, 2 * math.pi, 40)):       # a full turn in place, back to heading 0
+        look(k + 1, a)
+    safe, verdict = safety.guard(back, wm.guard_points_robot(), sc, cfg.motion.decel_m_s2, 0.0, seen)
+    assert safe.vx < 0.0 and verdict.action == "blind"              # slowly, as far as blind_distance_m
+
+
+@pytest.mark.parametrize("world_seed", [1, 3, 6])
+def test_reversing_blind_from_the_start_never_touches_the_wall_behind(world_seed):
+    """Rooms where this stream, before the robot had looked behind, bumped (found by the chaos test)."""
+    run = chaos_run(generate_escape_room(world_seed), world_seed, seconds=6.0, modes=("reverse blind",))
+    _count(run)
+    assert run.contacts == 0, (world_seed, run)
+
+
 def legal_world(kind: str, seed: int):
     return generate_escape_room(seed) if kind == "escape" else generate_hospital(seed)
 

@@ -232,7 +232,13 @@ class SafetyGuard(WorldModelBehaviour):
         cmd = safety.stop_if_unknown_ahead(cmd, wm.known_fraction, sc)
         # parking reverses onto a wall on purpose: then only the scan counts, not what was seen behind
         points = wm.points_robot() if allowance is not None else wm.guard_points_robot()
-        safe, verdict = safety.guard(cmd, points, sc, self.config.motion.decel_m_s2, wm.blind_travel_m)
+        reach, half = sc.blind_distance_m + sc.footprint_radius_m, sc.footprint_radius_m + sc.side_margin_m
+
+        def looked_at(ux: float, uy: float) -> bool:
+            return wm.looked_towards(ux, uy, reach, half)
+        # blind moves only into what recent scans looked at (at the start nothing behind); parking knows the map
+        seen = looked_at if allowance is None else None
+        safe, verdict = safety.guard(cmd, points, sc, self.config.motion.decel_m_s2, wm.blind_travel_m, seen)
         dt = 1.0 / self.config.loop.rate_hz
         speed = math.hypot(safe.vx, safe.vy)
         # Net travel into the unseen zone: driving where the laser looks pays it back

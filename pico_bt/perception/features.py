@@ -213,8 +213,7 @@ def _post_pairs(segments: Segments, nodes: Nodes, cfg: PerceptionConfig) -> tupl
     free_end = (kind == int(NodeKind.OPEN)) & ~nodes.occluded
     cand_a = np.flatnonzero(outward | (free_end & (nodes.end == 1)))
     cand_b = np.flatnonzero(outward | (free_end & (nodes.end == 0)))
-    ka, kb = np.meshgrid(cand_a, cand_b, indexing="ij")
-    ka, kb = ka.ravel(), kb.ravel()
+    ka, kb = np.repeat(cand_a, len(cand_b)), np.tile(cand_b, len(cand_a))      # every pair (a, b)
     width = norms(nodes.xy[kb] - nodes.xy[ka])
     fits = ((nodes.beam[ka] < nodes.beam[kb])
             & (width >= cfg.gap_width_min_m - cfg.gap_width_tol_m)

@@ -29,7 +29,7 @@ from pico_bt.io import Command
 from pico_bt.perception.types import Features, Gaps
 from pico_bt.worldmodel.drive import DriveRequest
 from pico_bt.worldmodel.openings import ExitCandidate, gap_arrays_to_odom, track_gaps
-from pico_bt.worldmodel.unseen import remember_unseen
+from pico_bt.worldmodel.unseen import ViewLog, remember_unseen
 
 
 # --------------------------------------------------------------------------- clearances
@@ -81,6 +81,7 @@ class WorldModel:
     points_odom: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     unseen_odom: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))    # seen, now out of view
     unseen_t: np.ndarray = field(default_factory=lambda: np.zeros(0))            # ... and when [s]
+    views: ViewLog | None = None                                         # where recent scans looked from
     last_good_scan_s: float | None = None
     valid_beams: int = 0            # readings in the last scan that arrived
     sensor_fault: str = ""          # why the last scan that arrived was not used ("" if it was)
@@ -167,6 +168,9 @@ class WorldModel:
         pts = features.points.xy[features.points.valid]
         ang = features.points.angles
         if len(ang) >= 2:                # what this scan cannot see of what was seen before: kept for the guard
+            if self.views is None:
+                self.views = ViewLog(self.cfg)
+            self.views.add(self.now_s, self.scan_pose, float(ang[0]), float(ang[-1]))
             self.unseen_odom, self.unseen_t = remember_unseen(
                 self.unseen_odom, self.unseen_t, self.points_odom, self._points_t, self.scan_pose,
                 float(ang[0]), float(ang[-1]), self.now_s, self.cfg)
@@ -246,6 +250,17 @@ class WorldModel:
         """What the safety guard checks against (N, 2), robot frame at the current pose: the last good
         scan's points and the points seen before that are out of its view (:mod:`pico_bt.worldmodel.unseen`)."""
         return odom_to_robot(np.vstack([self.points_odom, self.unseen_odom]), self.pose)
+
+    def looked_towards(self, ux: float, uy: float, reach_m: float, half_width_m: float) -> bool:
+        """Did recent scans look at all of the strip ahead of robot-frame direction ``(ux, uy)`` (unit), ``reach_m``
+        long and ``2 half_width_m`` wide? Only then does the memory of what they saw (:meth:`guard_points_robot`)
+        stand for that strip; a place never in view (behind the robot at the start) is unknown, not free."""
+        if self.views is None:
+            return False
+        s = np.linspace(0.0, reach_m, 5)
+        w = np.array([-half_width_m, 0.0, half_width_m])
+        strip = (s[:, None, None] * np.array([ux, uy]) + w[None, :, None] * np.array([-uy, ux])).reshape(-1, 2)
+        return bool(self.views.looked_at(robot_to_odom(strip, self.pose), self.now_s).all())
 
     def segments_odom(self) -> np.ndarray:
         """The last good scan's fitted wall segments (M, 4) as rows x0, y0, x1, y1, odometry frame."""

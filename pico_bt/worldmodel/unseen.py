@@ -18,8 +18,18 @@ and the previous scan's points are kept where
 
 and one point per ``cell_m`` square is kept (the newest), which bounds the
 memory by the area of the blind sector within ``radius_m``.
+
+The memory can only vouch for what some scan looked at: a place that was
+never in view (behind the robot at the start) holds no points because
+nothing was seen there, not because it is free. :class:`ViewLog` keeps where
+the recent scans looked from, and :meth:`ViewLog.looked_at` tells whether a
+point lay in the view of one of them (within ``radius_m`` of where it stood,
+at most ``max_age_s`` ago): only then is the memory's silence about it
+evidence that it is free.
 """
 from __future__ import annotations
+
+from collections import deque
 
 import numpy as np
 
@@ -49,3 +59,33 @@ def remember_unseen(memory_xy: np.ndarray, memory_t: np.ndarray, seen_xy: np.nda
     key = (cells[:, 0] << 32) + (cells[:, 1] + (1 << 31))   # one int per cell, in (column, row) order
     _, first = np.unique(key, return_index=True)
     return xy[first], t[first]
+
+
+class ViewLog:
+    """Where the recent scans looked from: time, pose (odometry frame) and the bearings of their first and last
+    beams, for at most ``unseen_max_age_s`` (see the module docstring)."""
+
+    def __init__(self, cfg: WorldModelConfig) -> None:
+        self.cfg = cfg
+        self._rows: deque[tuple[float, float, float, float, float, float]] = deque()
+
+    def add(self, t: float, pose: np.ndarray, angle_first: float, angle_last: float) -> None:
+        self._rows.append((float(t), float(pose[0]), float(pose[1]), float(pose[2]),
+                           float(angle_first), float(angle_last)))
+        while self._rows and self._rows[0][0] < t - self.cfg.unseen_max_age_s:
+            self._rows.popleft()
+
+    def looked_at(self, xy: np.ndarray, now_s: float) -> np.ndarray:
+        """Per point (K, 2), odometry frame: did a scan of the last ``unseen_max_age_s`` have it in view, at
+        most ``unseen_radius_m`` from where it stood, inside its first and last beams by ``unseen_edge_rad``?"""
+        xy = np.asarray(xy, float).reshape(-1, 2)
+        if not self._rows:
+            return np.zeros(len(xy), bool)
+        cfg = self.cfg
+        v = np.asarray(self._rows)                                      # (S, 6)
+        v = v[now_s - v[:, 0] <= cfg.unseen_max_age_s]
+        rel = xy[:, None, :] - v[None, :, 1:3]                          # (K, S, 2)
+        bearing = wrap_angle(np.arctan2(rel[..., 1], rel[..., 0]) - v[None, :, 3])
+        inside = (bearing >= v[None, :, 4] + cfg.unseen_edge_rad) & (bearing <= v[None, :, 5] - cfg.unseen_edge_rad)
+        near = np.hypot(rel[..., 0], rel[..., 1]) <= cfg.unseen_radius_m
+        return (inside & near).any(axis=1)
