@@ -1,6 +1,6 @@
 """Every tunable of the simulated robot and of the rules that score a run.
 
-One :class:`SimConfig` holds sections ``laser``, ``faults``, ``base``,
+One :class:`SimConfig` holds sections ``laser``, ``faults``, ``timing``, ``base``,
 ``odometry``, ``footprint`` and ``rules``; each field is declared with
 :func:`pico_bt.params.param` (unit, meaning, valid range), so a TOML file can
 override any of them through :func:`pico_bt.params.apply_overrides`.
@@ -54,11 +54,44 @@ class FaultConfig:
     self_hit_beams: int = param(0, "-", "beams at EACH end of the scan that see the robot itself", lo=0, hi=500)
     self_hit_min_m: float = param(0.05, "m", "shortest self-hit reading", lo=0.0, hi=1.0)
     self_hit_max_m: float = param(0.15, "m", "longest self-hit reading", lo=0.0, hi=1.0)
+    burst_rate_hz: float = param(0.0, "1/s", "scan bursts dropped: bursts start at this mean rate (a Poisson "
+                                 "process, tested at each scan; 0: off); during one no scan is published",
+                                 lo=0.0, hi=100.0)
+    burst_s: float = param(1.0, "s", "length of one dropped-scan burst", lo=0.0, hi=60.0)
+    blackout_s: float = param(0.0, "s", "laser blackout: once per run, for this long, every beam of every scan "
+                                 "reads NaN (scans still arrive; 0: off)", lo=0.0, hi=60.0)
+    odom_jump_m: float = param(0.0, "m", "odometry jump: once per run the odometry pose leaps this far in a "
+                               "random direction (0: off)", lo=0.0, hi=10.0)
+    once_earliest_s: float = param(1.0, "s", "the one-off faults (blackout, odometry jump) each start at a time "
+                                   "drawn uniformly from [once_earliest_s, once_latest_s]", lo=0.0, hi=1e4)
+    once_latest_s: float = param(10.0, "s", "latest start of a one-off fault", lo=0.0, hi=1e4)
 
     def validate(self) -> str | None:
         if self.self_hit_min_m > self.self_hit_max_m:
             return "self_hit_min_m must not exceed self_hit_max_m"
+        if self.once_earliest_s > self.once_latest_s:
+            return "once_earliest_s must not exceed once_latest_s"
         return None
+
+
+@dataclass
+class TimingConfig:
+    """When messages are stamped, delivered and obeyed; all off by default (every delay 0).
+
+    Delays are realised in whole physics steps (``base.physics_step_s``): a
+    message is delivered at the first step at or after its due time. Messages
+    of one kind are delivered in order (a later one never overtakes an earlier
+    one); only the newest delivered is read, as before.
+    """
+
+    scan_latency_s: float = param(0.0, "s", "a scan cast at time t is delivered at t + latency, stamped t",
+                                  lo=0.0, hi=2.0)
+    odometry_latency_s: float = param(0.0, "s", "odometry measured at time t is delivered at t + latency, "
+                                      "stamped t", lo=0.0, hi=2.0)
+    jitter_max_s: float = param(0.0, "s", "extra delay of each scan and odometry message, drawn uniformly from "
+                                "[0, jitter_max_s] (the stamp stays the measuring time)", lo=0.0, hi=1.0)
+    command_latency_s: float = param(0.0, "s", "the base applies a send_base_reference this long after it was sent",
+                                     lo=0.0, hi=2.0)
 
 
 @dataclass
@@ -79,6 +112,8 @@ class OdometryConfig:
     """Odometry from three omni-wheels with slightly wrong gains."""
 
     rate_hz: float = param(30.0, "Hz", "odometry publishing rate on the sim clock", lo=0.1, hi=1000.0)
+    phase_s: float = param(0.0, "s", "time of the first odometry message (then every 1 / rate_hz); scans start "
+                           "at 0, so a phase puts odometry between scans", lo=0.0, hi=10.0)
     wheel_radius_m: float = param(0.1, "m", "distance of each wheel from the robot centre", lo=0.01, hi=1.0)
     gain_spread: float = param(0.002, "-", "wheel gain is 1 + U(-spread, spread), drawn once per run",
                                lo=0.0, hi=0.5)
@@ -108,6 +143,13 @@ class RulesConfig:
 
     standstill_limit_s: float = param(30.0, "s", "standing still this long ends the run as stalled",
                                       lo=0.1, hi=1e6)
+    standstill_rule: str = param("motion", "-", "what ends a run as stalled: 'motion' (no sensible motion: "
+                                 "still_move_m / still_turn_rad, turning counts) or 'progress' (no net progress: "
+                                 "the centre stays within progress_m of where the stretch began, turning does "
+                                 "not count, so spinning or rocking in place stalls)",
+                                 choices=("motion", "progress"))
+    progress_m: float = param(0.3, "m", "net progress: getting this far from where the stretch began "
+                              "(both rules measure it; report: max_no_progress_s)", lo=0.0, hi=100.0)
     still_move_m: float = param(0.05, "m",
                                 "sensible motion: the centre moved at least this far from where standing began",
                                 lo=0.0, hi=10.0)
@@ -170,6 +212,7 @@ class SimConfig:
 
     laser: LaserConfig = section(LaserConfig)
     faults: FaultConfig = section(FaultConfig)
+    timing: TimingConfig = section(TimingConfig)
     base: BaseConfig = section(BaseConfig)
     odometry: OdometryConfig = section(OdometryConfig)
     footprint: FootprintConfig = section(FootprintConfig)

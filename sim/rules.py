@@ -11,6 +11,14 @@ centre stays within ``still_move_m`` of where it was at ``t0`` and its heading
 within ``still_turn_rad`` of the heading then. The first pose outside either
 bound restarts the window there. ``standstill_limit_s`` of standing still ends
 the run as "stalled"; the longest such stretch is reported as max_standstill_s.
+
+Net progress (:class:`NoProgress`, the stricter reading of the 2018 rule):
+the robot makes no net progress from ``t0`` for as long as its centre stays
+within ``progress_m`` of where it was at ``t0``; turning does not count, so
+spinning or rocking in place is no progress. The first position outside
+restarts the stretch there. The longest stretch is reported as
+max_no_progress_s; with ``standstill_rule = "progress"`` it is this stretch
+that ends the run as "stalled" after ``standstill_limit_s``.
 """
 from __future__ import annotations
 
@@ -104,6 +112,26 @@ class Standstill:
         if still > self.max_s:
             self.max_s = still
         return still
+
+
+@dataclass
+class NoProgress:
+    """The current stretch without net progress (see the module docstring)."""
+
+    anchor: tuple[float, float]
+    since_s: float
+    max_s: float = 0.0
+
+    def update(self, pose: Pose3, now_s: float, cfg: RulesConfig) -> float:
+        """Account for ``pose`` at ``now_s``; returns how long the robot has made no net progress [s]."""
+        dx, dy = pose[0] - self.anchor[0], pose[1] - self.anchor[1]
+        if dx * dx + dy * dy >= cfg.progress_m ** 2:
+            self.anchor, self.since_s = (pose[0], pose[1]), now_s
+            return 0.0
+        stretch = now_s - self.since_s
+        if stretch > self.max_s:
+            self.max_s = stretch
+        return stretch
 
 
 @dataclass

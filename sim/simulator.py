@@ -12,6 +12,21 @@ Time advances only through ``clock.sleep(dt)``, in whole physics steps
 5. the rules are checked (finish line, standstill, time limit);
 6. scans and odometry are published when due (newest only).
 
+Timing (``[sim.timing]``, ``[sim.odometry] phase_s``; all off by default): a
+scan is cast and stamped when it is due and delivered ``scan_latency_s`` (plus
+jitter) later; odometry likewise with ``odometry_latency_s``; a command takes
+effect ``command_latency_s`` after ``send_base_reference``. Delays are served
+in whole physics steps and in order. With every delay zero a message is
+delivered the step it is made, as before.
+
+The random draws: sensor noise, the original faults (dropped scans, NaN,
+spikes, self-hits), wheel gains and slip come from the one generator seeded
+with the run's seed, in the same order as before any timing option existed;
+jitter draws from a second generator and the faults added with the timing
+work (bursts, blackout, odometry jump) from a third, both seeded from the
+same seed. So turning a timing option or one of those faults on leaves every
+other draw of the run as it was.
+
 A hospital run started ``parked`` (a second program, after the run that
 parked) has the object in place from the start and counts as parked.
 
@@ -23,6 +38,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 
 import numpy as np
 
@@ -70,6 +86,8 @@ class Simulator:
         self.seed = seed
         self.clock = SimClock(self)
         self.rng = np.random.default_rng(seed)
+        self._jitter_rng = np.random.default_rng((seed, 1))     # jitter only
+        self._fault_rng = np.random.default_rng((seed, 2))      # bursts, blackout, odometry jump
         self._dt = config.base.physics_step_s
         self._steps = 0
         self.time_s = 0.0
@@ -90,8 +108,20 @@ class Simulator:
         self._scan_period = 1.0 / config.laser.rate_hz
         self._odom_period = 1.0 / config.odometry.rate_hz
         self._path_period = 1.0 / config.rules.path_sample_hz
-        self._next_scan = self._next_odom = self._next_path = 0.0
+        self._next_scan = self._next_path = 0.0
+        self._next_odom = config.odometry.phase_s
         self._pending: tuple[float, Pose3, np.ndarray, ScanDraws] | None = None
+        # messages made, not yet delivered: (due, message) in delivery order
+        self._scans_in_flight: deque[tuple[float, tuple[float, Pose3, np.ndarray, ScanDraws]]] = deque()
+        self._odom_in_flight: deque[tuple[float, OdometryData]] = deque()
+        self._cmd_in_flight: deque[tuple[float, Twist]] = deque()
+        f = config.faults
+        self._burst_until = -math.inf
+        self._blackout_at = self._fault_rng.uniform(f.once_earliest_s, f.once_latest_s)
+        self._jump_at = self._fault_rng.uniform(f.once_earliest_s, f.once_latest_s)
+        jump_dir = self._fault_rng.uniform(-math.pi, math.pi)
+        self._jump = (f.odom_jump_m * math.cos(jump_dir), f.odom_jump_m * math.sin(jump_dir))
+        self._jumped = f.odom_jump_m <= 0.0
         self._scan_cache: LaserData | None = None
         self._scan_new = False
         self._odom_msg: OdometryData | None = None
@@ -99,6 +129,7 @@ class Simulator:
 
         self.score = rules.Score()
         self._standstill = rules.Standstill(self._pose, 0.0)
+        self._no_progress = rules.NoProgress(self._pose[:2], 0.0)
         self._time_limit = rules.time_limit_s(task, config.rules)
         self._finish = None
         if task == "escape-room" and world.finish is not None:
@@ -136,7 +167,12 @@ class Simulator:
     def send_base_reference(self, vx: float, vy: float, va: float) -> None:
         """Hold this velocity (robot frame), clamped to the base's caps, until the next command."""
         if self.score.outcome is None:
-            self._cmd = clamp_command(vx, vy, va, self.config.base)
+            cmd = clamp_command(vx, vy, va, self.config.base)
+            latency = self.config.timing.command_latency_s
+            if latency > 0.0:
+                self._cmd_in_flight.append((self.time_s + latency, cmd))
+            else:
+                self._cmd = cmd
 
     def speak(self, text: str) -> None:
         """Record ``text`` with the sim time; in the hospital it may park the robot or find the object."""
@@ -225,6 +261,7 @@ class Simulator:
             "sim_time_s": round(self.time_s, 3),
             "bumps": self.score.bumps,
             "max_standstill_s": round(self._standstill.max_s, 3),
+            "max_no_progress_s": round(self._no_progress.max_s, 3),
             "path_length_m": round(self.path_length_m, 3),
             "spoken": [text for _t, text in self.spoken],
             "spoken_at": [[round(t, 3), text] for t, text in self.spoken],
@@ -252,6 +289,8 @@ class Simulator:
     def _step(self) -> None:
         dt = self._dt
         pose = self._pose
+        while self._cmd_in_flight and self._cmd_in_flight[0][0] <= self.time_s + _TIME_EPS_S:
+            self._cmd = self._cmd_in_flight.popleft()[1]
         vel = accelerate(self._vel, self._cmd, self.config.base, dt)
         moving = vel != (0.0, 0.0, 0.0)
         if moving:
@@ -279,6 +318,10 @@ class Simulator:
         self._vel = vel
         self._steps += 1
         self.time_s = self._steps * dt
+        if not self._jumped and self.time_s >= self._jump_at:
+            self._jumped = True
+            x, y, a = self.odometry.pose
+            self.odometry.pose = (x + self._jump[0], y + self._jump[1], a)
         self._check_rules()
         self._publish()
 
@@ -342,15 +385,23 @@ class Simulator:
         x, y, _a = self._pose
         if self._finish is not None and self._finish.passed(x, y):
             self._end(rules.FINISHED)
-        elif self._standstill.update(self._pose, self.time_s, self.config.rules) >= self.config.rules.standstill_limit_s:
+        elif self._stalled():
             self._end(rules.STALLED)
         elif self.time_s >= self._time_limit - _TIME_EPS_S:
             self._end(rules.TIMEOUT)
+
+    def _stalled(self) -> bool:
+        """Both standstill measures updated; the one ``standstill_rule`` names decides."""
+        r = self.config.rules
+        still = self._standstill.update(self._pose, self.time_s, r)
+        stuck = self._no_progress.update(self._pose, self.time_s, r)
+        return (stuck if r.standstill_rule == "progress" else still) >= r.standstill_limit_s
 
     def _end(self, outcome: str) -> None:
         if self.score.outcome is None:
             self.score.outcome = outcome
             self._cmd = self._vel = (0.0, 0.0, 0.0)
+            self._cmd_in_flight.clear()
             self._sample_path()
 
     def _sample_path(self) -> None:
@@ -368,19 +419,52 @@ class Simulator:
         if t >= self._next_path - _TIME_EPS_S:
             self._next_path += self._path_period
             self._sample_path()
+        faults, timing = self.config.faults, self.config.timing
         if t >= self._next_scan - _TIME_EPS_S:
             self._next_scan += self._scan_period
-            draws = draw_scan(self.rng, self.config.laser, self.config.faults)
-            dropped = self.config.faults.drop_scan_prob > 0 and self.rng.random() < self.config.faults.drop_scan_prob
+            draws = draw_scan(self.rng, self.config.laser, faults)
+            dropped = faults.drop_scan_prob > 0 and self.rng.random() < faults.drop_scan_prob
+            if faults.burst_rate_hz > 0 and t >= self._burst_until \
+                    and self._fault_rng.random() < -math.expm1(-faults.burst_rate_hz * self._scan_period):
+                self._burst_until = t + faults.burst_s
+            dropped = dropped or t < self._burst_until - _TIME_EPS_S
+            if faults.blackout_s > 0 and self._blackout_at <= t < self._blackout_at + faults.blackout_s - _TIME_EPS_S:
+                draws.nan[:] = True
             if not dropped:
-                self._pending = (t, self._pose, self._segments, draws)
-                self._scan_cache = None
-                self._scan_new = True
+                scan = (t, self._pose, self._segments, draws)
+                delay = timing.scan_latency_s + self._jitter()
+                if delay > 0.0:
+                    self._scans_in_flight.append((self._due(t + delay, self._scans_in_flight), scan))
+                else:
+                    self._deliver_scan(scan)
         if t >= self._next_odom - _TIME_EPS_S:
             self._next_odom += self._odom_period
             x, y, a = self.odometry.pose
-            self._odom_msg = OdometryData(x=x, y=y, a=a, timestamp=t)
-            self._odom_new = True
+            msg = OdometryData(x=x, y=y, a=a, timestamp=t)
+            delay = timing.odometry_latency_s + self._jitter()
+            if delay > 0.0:
+                self._odom_in_flight.append((self._due(t + delay, self._odom_in_flight), msg))
+            else:
+                self._odom_msg, self._odom_new = msg, True
+        while self._scans_in_flight and self._scans_in_flight[0][0] <= t + _TIME_EPS_S:
+            self._deliver_scan(self._scans_in_flight.popleft()[1])
+        while self._odom_in_flight and self._odom_in_flight[0][0] <= t + _TIME_EPS_S:
+            self._odom_msg, self._odom_new = self._odom_in_flight.popleft()[1], True
+
+    def _jitter(self) -> float:
+        """One message's extra delay [s]: U(0, jitter_max_s), from the jitter generator (0 when off)."""
+        jmax = self.config.timing.jitter_max_s
+        return float(self._jitter_rng.uniform(0.0, jmax)) if jmax > 0.0 else 0.0
+
+    @staticmethod
+    def _due(due: float, queue: deque) -> float:
+        """A message's delivery time: never before the one queued ahead of it (delivery in order)."""
+        return max(due, queue[-1][0]) if queue else due
+
+    def _deliver_scan(self, scan: tuple[float, Pose3, np.ndarray, ScanDraws]) -> None:
+        self._pending = scan
+        self._scan_cache = None
+        self._scan_new = True
 
     def odometry_in_world(self, pose: tuple[float, float, float]) -> Pose3:
         """A pose in the odometry frame, placed in the world through the true start pose (for pictures)."""

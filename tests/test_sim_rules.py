@@ -1,13 +1,15 @@
 """The rule book: finish line, standstill, time limit, parking touch, object found, rooms visited."""
 from __future__ import annotations
 
+import math
 
 import numpy as np
 import pytest
 
+from pico_bt.params import apply_overrides
 from sim.config import RulesConfig, SimConfig
 from sim.geometry import distance_to_polygon, points_in_polygon
-from sim.rules import Standstill, finish_line, phrase_matches, rooms_containing
+from sim.rules import NoProgress, Standstill, finish_line, phrase_matches, rooms_containing
 from sim.simulator import Simulator
 from sim.world import Pose, Room, World
 
@@ -131,3 +133,28 @@ def test_geometry_helpers():
     assert distance_to_polygon(sq, 3.0, 1.0) == pytest.approx(1.0) and distance_to_polygon(sq, 1, 1) == 0.0
     assert rooms_containing([Room("a", sq)], 0.5, 0.5) == ["a"]
     assert phrase_matches("  i am  PARKED! ", "I am parked!") and not phrase_matches("parked", "I am parked!")
+
+
+def test_spinning_in_place_stalls_under_the_net_progress_rule_and_not_under_the_motion_rule():
+    fast = {"standstill_limit_s": 5.0}
+    strict = Simulator(corridor_world(), apply_overrides(SimConfig(), {"rules": {**fast, "standstill_rule": "progress"}},
+                                                          "sim"), 0, "escape-room")
+    lenient = Simulator(corridor_world(), apply_overrides(SimConfig(), {"rules": fast}, "sim"), 0, "escape-room")
+    for sim in (strict, lenient):
+        drive(sim, (0.0, 0.0, 1.0), 8.0)
+    assert strict.outcome == "stalled" and strict.time_s == pytest.approx(5.0, abs=0.1)
+    assert lenient.outcome is None                                   # turning is sensible motion
+    assert lenient.report_fields()["max_no_progress_s"] == pytest.approx(8.0, abs=0.1)   # measured either way
+    assert lenient.report_fields()["max_standstill_s"] < 1.0
+
+
+def test_rocking_back_and_forth_is_no_net_progress_but_driving_on_is():
+    cfg = apply_overrides(RulesConfig(), {"progress_m": 0.3}, "rules")
+    stuck = NoProgress((0.0, 0.0), 0.0)
+    for k in range(100):                                  # +-0.2 m about the start, for 10 s
+        stuck.update((0.2 * math.sin(k / 3.0), 0.0, 0.0), 0.1 * k, cfg)
+    assert stuck.max_s == pytest.approx(9.9)
+    going = NoProgress((0.0, 0.0), 0.0)
+    for k in range(100):                                  # 0.1 m/s straight on
+        going.update((0.01 * k, 0.0, 0.0), 0.1 * k, cfg)
+    assert going.max_s < 3.1
