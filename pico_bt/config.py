@@ -112,6 +112,11 @@ class WorldModelConfig:
                                            "visible (a gap seen edge-on is not a miss)", lo=0.0)
     front_sector_rad: float = param(0.5, "rad", "half-width of the front clearance sector", lo=0.01)
     side_window_m: float = param(0.4, "m", "points with |x| below this count for the side clearances", lo=0.01)
+    odom_history_s: float = param(1.0, "s", "odometry kept, timestamped, to place each scan at the pose of its "
+                                  "own timestamp (must cover the laser's latency)", lo=0.05, hi=30.0)
+    odom_extrapolation_s: float = param(0.1, "s", "a scan newer than the newest odometry: the last two odometry "
+                                        "poses extrapolate for at most this long, then the pose holds",
+                                        lo=0.0, hi=1.0)
 
     def validate(self) -> str | None:
         if self.min_gap_width_m >= self.max_gap_width_m:

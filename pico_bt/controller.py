@@ -3,7 +3,8 @@
 Each tick (:meth:`TreeController.tick`):
 
 1. odometry updates the pose; a new scan goes through perception into the
-   world model when it has at least ``min_informative_beams`` informative
+   world model, placed at the pose of its own timestamp (the odometry
+   history in the world model), when it has at least ``min_informative_beams`` informative
    beams: readings, and no-returns (the 2018 simulator's 0.0 for nothing
    within range: open space is information). NaN and -inf are no
    information: a scan with too few informative beams is a sensor fault,
@@ -28,6 +29,7 @@ small controller of its own, as its group built it).
 """
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
@@ -58,6 +60,12 @@ def count_beams(laser: LaserData) -> tuple[int, int]:
     return n_read, n_read + int(np.count_nonzero(no_return))
 
 
+def _stamp(timestamp: float, now: float) -> float:
+    """A message's timestamp [s] as the world model uses it: a non-finite one is taken as ``now``."""
+    t = float(timestamp)
+    return t if math.isfinite(t) else now
+
+
 def _default_perceive(laser: LaserData, cfg: object) -> Features:
     from pico_bt.perception.pipeline import extract_features
     return extract_features(laser, cfg)
@@ -86,14 +94,14 @@ class TreeController:
         wm = self.world_model
         wm.begin_tick(now)
         if odom is not None:
-            wm.update_odometry(odom.x, odom.y, odom.a)
+            wm.update_odometry(odom.x, odom.y, odom.a, _stamp(odom.timestamp, now))
         if laser is not None:
             n_read, n_info = count_beams(laser)
             bad_geometry = geometry_problem(laser, self.config.perception)
             if bad_geometry is not None:       # a message whose beams cannot be placed: a sensor fault
                 wm.note_sensor_fault(bad_geometry, n_read)
             elif n_info >= self.config.watchdog.min_informative_beams:
-                wm.update_scan(self._perceive(laser, self.config.perception), n_read)
+                wm.update_scan(self._perceive(laser, self.config.perception), n_read, _stamp(laser.timestamp, now))
             else:
                 wm.note_sensor_fault(f"scan has {n_info} informative beams "
                                      f"(< {self.config.watchdog.min_informative_beams})", n_read)

@@ -368,6 +368,13 @@ class CornerLocaliser:
     def predict(self, u: np.ndarray) -> None:
         self.ekf.predict(u)
 
+    def carry(self, x: np.ndarray) -> None:
+        """Set the estimate to ``x``, its covariance unchanged: the estimate carried along odometry the
+        filter has predicted already (back to a scan's timestamp and forward again), which adds no
+        uncertainty of its own. Over a scan's latency (tenths of a second) the covariance's rotation
+        is neglected."""
+        self.ekf.f.x = np.asarray(x, float).reshape(3, 1).copy()
+
     def observe(self, node_xy: np.ndarray, node_kind: np.ndarray, seg_p0: np.ndarray | None = None,
                 seg_p1: np.ndarray | None = None) -> Observation:
         """One scan's nodes (robot frame, at the current pose): maybe a pose update, then the map update.

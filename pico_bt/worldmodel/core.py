@@ -13,6 +13,16 @@ With a ``localiser`` (:class:`pico_bt.estimation.CornerLocaliser`),
 ``pose`` is its EKF estimate, in that same start frame, and raw odometry
 stays available as ``odom_pose``; everything kept in the frame (exit
 candidates, targets, scan points) is placed with the estimate.
+
+Time: odometry and scans carry the timestamps of their messages (when they
+were measured), and the world model uses them: each scan is placed at the
+pose of its own timestamp (:mod:`pico_bt.worldmodel.odomhistory`: odometry
+interpolated there, and with a localiser the estimate carried back to that
+time for the scan's correction and forward again); the scan's age for the
+sensor watchdog is measured from its timestamp, and the standstill history
+is kept in odometry time. A scan stamped with the newest odometry's time (the
+simulator with its timing options off) is placed at the pose as it is, with
+no interpolation at all.
 """
 from __future__ import annotations
 
@@ -28,6 +38,7 @@ from pico_bt.frames import odom_to_robot, robot_to_odom, wrap_angle
 from pico_bt.io import Command
 from pico_bt.perception.types import Features, Gaps
 from pico_bt.worldmodel.drive import DriveRequest
+from pico_bt.worldmodel.odomhistory import OdometryHistory, pose_before
 from pico_bt.worldmodel.openings import ExitCandidate, gap_arrays_to_odom, track_gaps
 from pico_bt.worldmodel.unseen import remember_unseen
 
@@ -104,6 +115,12 @@ class WorldModel:
     _a_unwrapped: float = 0.0
     _points_t: float = 0.0                                                # when points_odom was seen [s]
     faulty_odometry: int = 0                                              # non-finite odometry messages ignored
+    odom_stamp_s: float | None = None       # timestamp of the newest odometry used [s]
+    odom_history: OdometryHistory | None = None   # the last odom_history_s of odometry, to place scans
+
+    def __post_init__(self) -> None:
+        if self.odom_history is None:
+            self.odom_history = OdometryHistory(self.cfg.odom_history_s, self.cfg.odom_extrapolation_s)
 
     # ----------------------------------------------------------------- updates
     def begin_tick(self, now_s: float) -> None:
@@ -111,8 +128,9 @@ class WorldModel:
         self.now_s = now_s
         self.command = None
 
-    def update_odometry(self, x: float, y: float, a: float) -> None:
-        """New odometry [m, m, rad]; keeps the odometry history for the standstill watchdog.
+    def update_odometry(self, x: float, y: float, a: float, stamp_s: float | None = None) -> None:
+        """New odometry [m, m, rad] measured at ``stamp_s`` (None: now); keeps the odometry histories,
+        for placing scans and for the standstill watchdog.
 
         With a localiser, the increment since the last odometry predicts the
         estimate (the first odometry starts it) and ``pose`` is the estimate.
@@ -144,24 +162,40 @@ class WorldModel:
             self._set_pose(odom)
         self.odom_pose = odom
         self.have_odometry = True
-        self.history.append((self.now_s, float(odom[0]), float(odom[1]), self._a_unwrapped))
-        horizon = self.now_s - 2 * self.watchdog.standstill_window_s
+        stamp = self.now_s if stamp_s is None else float(stamp_s)
+        self.odom_stamp_s = stamp
+        self.odom_history.add(stamp, float(odom[0]), float(odom[1]), self._a_unwrapped)
+        self.history.append((stamp, float(odom[0]), float(odom[1]), self._a_unwrapped))
+        horizon = stamp - 2 * self.watchdog.standstill_window_s
         while self.history and self.history[0][0] < horizon:
             self.history.popleft()
 
-    def update_scan(self, features: Features, valid_beams: int) -> None:
-        """A good scan's features (robot frame, seen from the current pose): track the exit.
+    def update_scan(self, features: Features, valid_beams: int, stamp_s: float | None = None) -> None:
+        """A good scan's features (robot frame, seen from the pose at ``stamp_s``; None: now): track the exit.
 
-        With a localiser, the scan's corner nodes first correct the estimate.
+        With a localiser, the scan's corner nodes first correct the estimate:
+        the estimate is carried back by the odometry increment ``u`` from the
+        scan's time to the newest odometry (``x_scan = x - u``, see
+        :func:`~pico_bt.worldmodel.odomhistory.pose_before`), corrected there,
+        and carried forward again (``x = x_scan (+) u``).
         """
+        stamp = self.now_s if stamp_s is None else float(stamp_s)
+        u = self._motion_since(stamp)
         if self.localiser is not None and self.have_odometry:
             seg = features.segments
+            if u is not None:
+                self.localiser.carry(pose_before(self.localiser.pose, u))
             self.localiser.observe(features.nodes.xy, features.nodes.kind, seg.p0, seg.p1)
+            scan_pose = self.localiser.pose
+            if u is not None:
+                self.localiser.carry(motion_model(scan_pose, u))
             self._set_pose(self.localiser.pose)
+            self.scan_pose = scan_pose
+        else:
+            self.scan_pose = self.pose.copy() if u is None else pose_before(self.pose, u)
         self.features = features
-        self.scan_pose = self.pose.copy()
         self.valid_beams = valid_beams
-        self.last_good_scan_s = self.now_s
+        self.last_good_scan_s = stamp
         self.sensor_fault = ""
         self.scans += 1
         pts = features.points.xy[features.points.valid]
@@ -179,6 +213,14 @@ class WorldModel:
         ga, gb, gn = gap_arrays_to_odom(g.a[width_ok], g.b[width_ok], g.inward[width_ok], self.scan_pose)
         self.candidates, self.next_candidate_id = track_gaps(
             self.candidates, ga, gb, gn, self.scan_pose, self.cfg, self.next_candidate_id, self.scan_fov_half_rad())
+
+    def _motion_since(self, stamp_s: float) -> np.ndarray | None:
+        """The odometry increment from the pose at ``stamp_s`` to the newest odometry (robot frame at
+        ``stamp_s``); None when the scan is stamped with the newest odometry's time (nothing to carry)."""
+        if self.odom_stamp_s is None or stamp_s == self.odom_stamp_s:
+            return None
+        then = self.odom_history.at(stamp_s)
+        return None if then is None else odometry_increment(then, self.odom_pose)
 
     def _set_pose(self, new: np.ndarray) -> None:
         """``pose <- new`` (the estimate, or odometry without a localiser)."""
@@ -202,7 +244,7 @@ class WorldModel:
         return self._a_unwrapped
 
     def scan_age_s(self) -> float:
-        """Seconds since the last good scan (inf if none yet)."""
+        """Seconds since the last good scan was taken, by its timestamp (inf if none yet)."""
         return np.inf if self.last_good_scan_s is None else self.now_s - self.last_good_scan_s
 
     def known_fraction(self, bearing_rad: float, half_width_rad: float) -> float | None:
@@ -268,18 +310,21 @@ class WorldModel:
         return odom_to_robot(xy_odom, self.pose)
 
     def progress(self, window_s: float) -> tuple[float, float, float]:
-        """(largest distance moved [m], net turn [rad], span covered [s]) over the last ``window_s``."""
+        """(largest distance moved [m], net turn [rad], span covered [s]) over the last ``window_s``
+        of odometry time (the window ends at the newest odometry's timestamp)."""
         if not self.history:
             return 0.0, 0.0, 0.0
         h = np.asarray(self.history)
-        h = h[h[:, 0] >= self.now_s - window_s]
+        end = h[-1, 0]
+        h = h[h[:, 0] >= end - window_s]
         if len(h) == 0:
             return 0.0, 0.0, 0.0
         moved = float(np.hypot(h[:, 1] - h[-1, 1], h[:, 2] - h[-1, 2]).max())
         turn = float(np.abs(h[:, 3] - h[-1, 3]).max())
-        return moved, turn, float(self.now_s - h[0, 0])
+        return moved, turn, float(end - h[0, 0])
 
     def reset_progress(self) -> None:
         """Forget the pose history (after a recovery, so it is judged afresh)."""
         self.history.clear()
-        self.history.append((self.now_s, *self.odom_pose[:2], self._a_unwrapped))
+        stamp = self.now_s if self.odom_stamp_s is None else self.odom_stamp_s
+        self.history.append((stamp, *self.odom_pose[:2], self._a_unwrapped))
