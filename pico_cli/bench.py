@@ -9,6 +9,11 @@ at 0.5 m/s, :mod:`sim.lowerbound`) and the controller's tick time.
 Each task of the sweep is one :class:`Job` (a strategy and a seed, a few
 bytes); the validated configurations go to every worker once; the room is
 generated on the worker from its seed.
+
+``pico bench escape-room --faults`` is the fault campaign: every class of
+``sim/presets/fault_classes.toml`` (:mod:`pico_cli.faults`) on the same rooms
+and seeds, the default strategy unless ``--strategy`` says otherwise; per
+class the outcomes, the bumps and the median time ratio.
 """
 from __future__ import annotations
 
@@ -33,6 +38,7 @@ class Job:
     strategy: str
     seed: int
     out: str | None = None      # folder for this run's report and picture, on the worker's disk
+    fault: str = ""             # fault campaign: the class this run is in ("" outside a campaign)
 
 
 def run_one(job: Job, configs: Configs) -> dict:
@@ -48,6 +54,13 @@ def run_one(job: Job, configs: Configs) -> dict:
     report = run_task(req, keep_ticks=True)
     report["lower_bound_s"] = escape_lower_bound(world, configs.sim.footprint.radius_m,
                                                  configs.sim.base.max_v_m_s)
+    return report
+
+
+def run_fault_one(job: Job, configs_by_fault: dict[str, Configs]) -> dict:
+    """One run of the fault campaign: :func:`run_one` with the configurations of the job's fault class."""
+    report = run_one(job, configs_by_fault[job.fault])
+    report["fault"] = job.fault
     return report
 
 
@@ -126,6 +139,63 @@ def bench_escape_room(seeds: range, strategies: list[str], jobs: int, config: st
     return summaries
 
 
+def bench_faults(seeds: range, strategies: list[str], jobs: int, config: str | None, out: Path | None,
+                 scheduler: str | None = None) -> tuple[list, dict[tuple[str, str], dict]]:
+    """The fault campaign on Dask: every (class, strategy, seed); the classes and the summary of each
+    (class, strategy)."""
+    import trees
+    from pico_cli.faults import configs_for, load_fault_classes
+    for s in strategies:
+        trees.strategy_module("escape-room", s)
+    base = load_configs(config)
+    classes = load_fault_classes()
+    configs = {c.name: configs_for(base, c) for c in classes}
+    work = [Job(s, seed, str(out / c.name) if out else None, c.name)
+            for c in classes for s in strategies for seed in seeds]
+    reports: dict[tuple[str, str], list[dict]] = {(c.name, s): [] for c in classes for s in strategies}
+    t0 = time.perf_counter()
+    for rep in run_sweep(run_fault_one, configs, work, jobs, scheduler):
+        reports[(rep["fault"], rep["strategy"])].append(rep)
+    summaries = {k: summarise(sorted(v, key=lambda r: r["seed"])) for k, v in reports.items()}
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "summary.json").write_text(json.dumps(
+            {"seeds": [seeds.start, seeds.stop], "wall_time_s": round(time.perf_counter() - t0, 1),
+             "workers": workers_of(jobs, scheduler),
+             "classes": [{"name": c.name, "what": c.what, "sim": c.sim,
+                          "strategies": {s: summaries[(c.name, s)] for s in strategies}} for c in classes]},
+            indent=2) + "\n")
+    return classes, summaries
+
+
+def print_fault_table(classes: list, summaries: dict[tuple[str, str], dict], seeds: range, stream=None) -> None:
+    """One row per (class, strategy): runs, finished, bumps, other outcomes, time ratios; then each class's
+    fault in words and the seeds not finished."""
+    stream = stream if stream is not None else sys.stdout
+    cols = ["runs", "finished", "bumps_total", "bumped", "stalled", "timeout", "error",
+            "median_time_ratio", "worst_time_ratio", "median_time_s"]
+    heads = ["runs", "finished", "bumps", "bumped", "stalled", "timeout", "error", "median ratio", "worst ratio",
+             "median s"]
+    width = max(len(f"{c} ({s})") for c, s in summaries)
+    print(f"escape-room fault campaign, generated seeds {seeds.start}:{seeds.stop}", file=stream)
+    print(f"{'class':{width}s} " + " ".join(f"{h:>12s}" for h in heads), file=stream)
+    strategies = sorted({s for _c, s in summaries})
+    for c in classes:
+        for s in strategies:
+            row = summaries[(c.name, s)]
+            name = c.name if len(strategies) == 1 else f"{c.name} ({s})"
+            cells = ["-" if row[k] is None else str(row[k]) for k in cols]
+            print(f"{name:{width}s} " + " ".join(f"{x:>12s}" for x in cells), file=stream)
+    print("classes:", file=stream)
+    for c in classes:
+        print(f"  {c.name}: {c.what}", file=stream)
+    for (name, s), row in summaries.items():
+        failed = row["failed_seeds"]
+        if failed:
+            shown = ", ".join(map(str, failed[:12])) + (f", ... ({len(failed)} in all)" if len(failed) > 12 else "")
+            print(f"{name} ({s}): not finished on seeds {shown}", file=stream)
+
+
 def main(args) -> int:
     if args.what == "sim":
         from sim import bench as sim_bench
@@ -138,8 +208,14 @@ def main(args) -> int:
     if args.what == "hospital":
         from pico_cli import bench_hospital
         return bench_hospital.main(args)
-    strategies = args.strategy or ["default", "seed"]
     t0 = time.perf_counter()
+    if getattr(args, "faults", False):
+        classes, summaries = bench_faults(args.seeds, args.strategy or ["default"], args.jobs, args.config,
+                                          args.out, args.scheduler)
+        print_fault_table(classes, summaries, args.seeds)
+        print(f"{sum(s['runs'] for s in summaries.values())} runs in {time.perf_counter() - t0:.0f} s wall time")
+        return 0
+    strategies = args.strategy or ["default", "seed"]
     summaries = bench_escape_room(args.seeds, strategies, args.jobs, args.config, args.out, args.scheduler)
     print_table(summaries, args.seeds)
     print(f"{sum(s['runs'] for s in summaries.values())} runs in {time.perf_counter() - t0:.0f} s wall time")

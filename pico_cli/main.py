@@ -137,6 +137,10 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="run on an existing Dask cluster, e.g. tcp://10.0.0.5:8786, instead of a local one")
     b.add_argument("--config", metavar="TOML", help="TOML file overriding settings")
+    b.add_argument("--faults", action="store_true",
+                   help="escape-room, hospital: the fault campaign: every fault class of "
+                        "sim/presets/fault_classes.toml on the same seeds (escape-room: the default strategy "
+                        "unless --strategy is given); per class finished, bumps, median time ratio")
     b.add_argument("--out", type=Path, metavar="DIR", help="folder for per-run reports and the summary JSON")
 
     m = sub.add_parser("map", help="saved maps: score one against the true world",
