@@ -14,6 +14,12 @@ found and the time to it, the whole mission, the second program, and the
 controller's tick time (pooled over the first runs). Sensor noise and
 odometry drift are on, as by default. The worlds run on Dask
 (:mod:`pico_cli.sweep`): one task per world, the configurations shipped once.
+
+``pico bench hospital --faults`` is the fault campaign of the escape room
+(:mod:`pico_cli.faults`) in hospitals: every class on the same worlds, the
+mission only (no second program); per class the missions done, the runs
+with a bump, the other outcomes and the median mission time, with its ratio
+to the median of the class without faults.
 """
 from __future__ import annotations
 
@@ -41,6 +47,7 @@ class HospitalJob:
     seed: int                 # generated world's seed, or BUILTIN
     out: str | None = None    # folder for the runs' files, on the worker's disk
     second: bool = True
+    fault: str = ""           # fault campaign: the class this run is in ("" outside a campaign)
 
 
 def _spoken_at(report: dict, phrase: str) -> float | None:
@@ -79,6 +86,13 @@ def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
     finally:
         if not job.out:
             shutil.rmtree(root, ignore_errors=True)
+
+
+def run_hospital_fault_job(job: HospitalJob, configs_by_fault: dict[str, Configs]) -> dict:
+    """One world of the fault campaign: :func:`run_hospital_job` with the configurations of the job's class."""
+    rec = run_hospital_job(job, configs_by_fault[job.fault])
+    rec["fault"] = job.fault
+    return rec
 
 
 def _median(values: list) -> float | None:
@@ -171,9 +185,66 @@ def bench_hospital(seeds: range, jobs: int, config: str | None, out: Path | None
     return summary
 
 
+def bench_hospital_faults(seeds: range, jobs: int, config: str | None, out: Path | None, builtin: bool = True,
+                          scheduler: str | None = None) -> tuple[list, dict[str, dict]]:
+    """The fault campaign in hospitals on Dask (the mission only); the classes and each class's summary."""
+    from pico_cli.faults import configs_for, load_fault_classes
+    base = load_configs(config)
+    classes = load_fault_classes()
+    configs = {c.name: configs_for(base, c) for c in classes}
+    ids = ([BUILTIN] if builtin else []) + list(seeds)
+    work = [HospitalJob(s, str(Path(out) / c.name) if out else None, False, c.name) for c in classes for s in ids]
+    records: dict[str, list[dict]] = {c.name: [] for c in classes}
+    t0 = time.perf_counter()
+    for rec in run_sweep(run_hospital_fault_job, configs, work, jobs, scheduler):
+        records[rec["fault"]].append(rec)
+    summaries = {name: summarise(sorted(recs, key=lambda r: r["seed"])) for name, recs in records.items()}
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "summary.json").write_text(json.dumps(
+            {"seeds": [seeds.start, seeds.stop], "builtin": builtin, "workers": workers_of(jobs, scheduler),
+             "wall_time_s": round(time.perf_counter() - t0, 1),
+             "classes": [{"name": c.name, "what": c.what, "sim": c.sim, "summary": summaries[c.name]}
+                         for c in classes]}, indent=2) + "\n")
+    return classes, summaries
+
+
+def print_fault_table(classes: list, summaries: dict[str, dict], label: str, stream=None) -> None:
+    """One row per class: mission done without a bump, runs with a bump, other outcomes, median mission time
+    and its ratio to the first class's (the reference without faults); then each class in words."""
+    stream = stream if stream is not None else sys.stdout
+    ref = summaries[classes[0].name]["median_mission_s"]
+    heads = ["worlds", "mission", "bumped", "stalled", "timeout", "error", "explored", "parked", "median s",
+             "ratio"]
+    width = max(len(c.name) for c in classes)
+    print(f"hospital fault campaign, {label} (the mission; no second program)", file=stream)
+    print(f"{'class':{width}s} " + " ".join(f"{h:>9s}" for h in heads), file=stream)
+    for c in classes:
+        s = summaries[c.name]
+        med = s["median_mission_s"]
+        ratio = round(med / ref, 2) if med is not None and ref else None
+        cells = [s["worlds"], s["mission_no_bumps"], s["bumped_runs"], s["stalled"], s["timeout"], s["error"],
+                 s["explored"], s["parked"], med, ratio]
+        print(f"{c.name:{width}s} " + " ".join(f"{'-' if x is None else str(x):>9s}" for x in cells), file=stream)
+    print("classes:", file=stream)
+    for c in classes:
+        print(f"  {c.name}: {c.what}", file=stream)
+    for c in classes:
+        if summaries[c.name]["mission_failed"]:
+            print(f"{c.name}: mission not done on {_seeds_text(summaries[c.name]['mission_failed'])}", file=stream)
+
+
 def main(args) -> int:
     t0 = time.perf_counter()
+    label = f"generated seeds {args.seeds.start}:{args.seeds.stop} and the built-in world"
+    if getattr(args, "faults", False):
+        classes, summaries = bench_hospital_faults(args.seeds, args.jobs, args.config, args.out,
+                                                   scheduler=args.scheduler)
+        print_fault_table(classes, summaries, label)
+        print(f"{sum(s['worlds'] for s in summaries.values())} missions in {time.perf_counter() - t0:.0f} s "
+              "wall time")
+        return 0
     s = bench_hospital(args.seeds, args.jobs, args.config, args.out, scheduler=args.scheduler)
-    print_summary(s, f"generated seeds {args.seeds.start}:{args.seeds.stop} and the built-in world")
+    print_summary(s, label)
     print(f"{s['worlds']} worlds in {time.perf_counter() - t0:.0f} s wall time")
     return 0

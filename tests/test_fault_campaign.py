@@ -5,6 +5,8 @@ blackout, odometry jump), each seen doing what it says. Simulated time only.
 """
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pytest
 
@@ -103,3 +105,23 @@ def test_an_odometry_jump_moves_the_odometry_once_by_its_size():
     steps = np.hypot(*np.diff(np.asarray(xy), axis=0).T)
     assert (steps > 1e-9).sum() == 1 and steps.max() == pytest.approx(0.2)
     assert sim.true_pose == Pose(1.5, 2.0, 0.0)                               # the robot itself did not move
+
+
+def test_the_campaign_table_has_one_row_per_class_and_says_each_fault_in_words():
+    from pico_cli.bench import print_fault_table, summarise
+    classes = load_fault_classes()
+
+    def report(seed: int, outcome: str, bumps: int = 0) -> dict:
+        return {"seed": seed, "outcome": outcome, "bumps": bumps, "sim_time_s": 20.0 + seed,
+                "lower_bound_s": 10.0, "_tick_ms": [1.0, 2.0]}
+    summaries = {(c.name, "default"): summarise([report(0, "finished"), report(1, "finished")]) for c in classes}
+    summaries[("command-latency", "default")] = summarise([report(0, "finished"), report(1, "bumped", 1)])
+    out = io.StringIO()
+    print_fault_table(classes, summaries, range(0, 2), out)
+    lines = out.getvalue().splitlines()
+    rows = {line.split()[0]: line.split()[1:] for line in lines[2:2 + len(classes)]}
+    assert list(rows) == [c.name for c in classes]
+    assert rows["none"][:3] == ["2", "2", "0"] and rows["none"][7] == "2.05"        # runs, finished, bumps; ratio
+    assert rows["command-latency"][:3] == ["2", "1", "1"]
+    assert any("command-latency (default): not finished on seeds 1" in line for line in lines)
+    assert all(any(line.strip() == f"{c.name}: {c.what}" for line in lines) for c in classes)

@@ -28,6 +28,7 @@ from pico_bt.config import ControllerConfig
 from pico_bt.controller import TreeController
 from pico_bt.io import Command
 from pico_bt.loop import run_loop
+from pico_bt.params import apply_overrides
 from pico_bt.worldmodel import WorldModel
 from sim.config import SimConfig
 from sim.generate import generate_escape_room, generate_hospital
@@ -219,3 +220,15 @@ def test_the_chaos_oracle_sees_contacts_without_the_guard(monkeypatch):
     assert max(bumped) > 0
 
 
+
+
+@settings(max_examples=4, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(kind=st.sampled_from(["escape", "hospital"]), world_seed=st.integers(0, 10_000),
+       seed=st.integers(0, 2**31 - 1))
+def test_the_guard_holds_when_the_base_obeys_100_ms_late_and_scans_arrive_100_ms_old(kind, world_seed, seed):
+    """The stopping distance the guard measured must hold although the base obeys every command 100 ms after
+    it was sent and every scan is 100 ms old when it arrives (the fault campaign's two latencies at once)."""
+    sim_cfg = apply_overrides(SimConfig(), {"timing": {"command_latency_s": 0.1, "scan_latency_s": 0.1}}, "sim")
+    run = chaos_run(legal_world(kind, world_seed), seed, seconds=15.0, sim_config=sim_cfg)
+    _count(run)
+    assert run.contacts == 0, (kind, world_seed, seed, run)
