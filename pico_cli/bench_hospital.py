@@ -224,7 +224,7 @@ def print_fault_table(classes: list, summaries: dict[str, dict], label: str, str
         med = s["median_mission_s"]
         ratio = round(med / ref, 2) if med is not None and ref else None
         cells = [s["worlds"], s["mission_no_bumps"], s["bumped_runs"], s["stalled"], s["timeout"], s["error"],
-                 s["explored"], s["parked"], med, ratio]
+                 s["explored"], s["parked"], None if med is None else round(med, 1), ratio]
         print(f"{c.name:{width}s} " + " ".join(f"{'-' if x is None else str(x):>9s}" for x in cells), file=stream)
     print("classes:", file=stream)
     for c in classes:
