@@ -22,7 +22,9 @@ class LaserData:
 
     Beam ``i`` points at ``angle_min + i * angle_increment`` (robot frame).
     Ranges outside ``[range_min, range_max]`` (including 0.0 and NaN) mean
-    "no reading" and must be treated as such.
+    "no reading" and must be treated as such. ``timestamp`` is when the scan
+    was taken [s], on the time base of :attr:`RobotIO.clock` (a bridge
+    converts the driver's stamps); it may be older than its delivery.
     """
 
     range_min: float
@@ -40,7 +42,8 @@ class LaserData:
 
 @dataclass
 class OdometryData:
-    """Odometry, as emc::OdometryData: pose [m, m, rad] in the odometry frame."""
+    """Odometry, as emc::OdometryData: pose [m, m, rad] in the odometry frame, measured at ``timestamp``
+    [s] (the time base of :attr:`RobotIO.clock`, as for :class:`LaserData`)."""
 
     x: float
     y: float

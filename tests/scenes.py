@@ -12,7 +12,7 @@ Reusable builders: :func:`square_room`, :func:`room_with_exit`,
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
 import numpy as np
@@ -44,6 +44,11 @@ def _pose(pose: Any) -> tuple[float, float, float]:
         return float(pose.x), float(pose.y), float(pose.a)
     x, y, a = pose
     return float(x), float(y), float(a)
+
+
+def stamped(laser: LaserData, timestamp: float) -> LaserData:
+    """``laser`` as a message taken at ``timestamp`` [s] (the controller ages a scan by its timestamp)."""
+    return replace(laser, timestamp=timestamp)
 
 
 def laser_from(segments: np.ndarray, pose: Any, rng: np.random.Generator | None = None,

@@ -6,7 +6,7 @@ import numpy as np
 from pico_bt.config import ControllerConfig, load_controller_config
 from pico_bt.io import OdometryData
 from pico_bt.worldmodel import ExitCandidate
-from scenes import corridor, laser_from, room_with_exit
+from scenes import corridor, laser_from, room_with_exit, stamped
 from trees.escape import build_controller
 
 DT = 0.05
@@ -29,7 +29,7 @@ def test_stale_scan_stops_the_robot_that_was_scanning():
     laser = laser_from(scene.segments, (-1.0, 0.0, np.pi))          # facing away from the exit
     moving = None
     for k in range(10):
-        moving = ctl.tick(laser, odom(-1.0, 0.0, np.pi, k * DT), k * DT)
+        moving = ctl.tick(stamped(laser, k * DT), odom(-1.0, 0.0, np.pi, k * DT), k * DT)
     assert abs(moving.va) > 0.3                                         # Scan: rotating
     t = 10 * DT
     for k in range(40):                                                 # the laser goes quiet
@@ -44,13 +44,13 @@ def test_sparse_scan_is_a_sensor_fault_and_stops():
     ctl = build_controller(ControllerConfig())
     good = laser_from(scene.segments, (-1.0, 0.0, np.pi))
     for k in range(5):
-        ctl.tick(good, odom(t=k * DT), k * DT)
+        ctl.tick(stamped(good, k * DT), odom(t=k * DT), k * DT)
     sparse = laser_from(scene.segments, (-1.0, 0.0, np.pi))
     sparse.ranges[20:] = np.nan                                            # almost every beam lost (NaN: no information)
     t = 5 * DT
     for k in range(40):
         t += DT
-        cmd = ctl.tick(sparse, odom(t=t), t)
+        cmd = ctl.tick(stamped(sparse, t), odom(t=t), t)
     assert ctl.world_model.sensor_fault and (cmd.vx, cmd.vy, cmd.va) == (0.0, 0.0, 0.0)
 
 
@@ -61,7 +61,7 @@ def drive_in(scene, pose, ticks, cfg=None):
     cmd = None
     for k in range(ticks):
         laser = laser_from(scene.segments, pose, rng)
-        cmd = ctl.tick(laser, odom(*pose, k * DT), k * DT)
+        cmd = ctl.tick(stamped(laser, k * DT), odom(*pose, k * DT), k * DT)
     return ctl, cmd
 
 
@@ -86,7 +86,7 @@ def test_in_the_corridor_drives_forward_and_centres_sideways():
     cmd = None
     rng = np.random.default_rng(0)
     for k in range(30):
-        cmd = ctl.tick(laser_from(scene.segments, pose, rng), odom(*pose, k * DT), k * DT)
+        cmd = ctl.tick(stamped(laser_from(scene.segments, pose, rng), k * DT), odom(*pose, k * DT), k * DT)
     assert wm.planning_state == "Traverse_Corridor"
     assert cmd.vx > 0.4                                                 # mostly forward, near the cap
     assert 0.05 < cmd.vy <= ctl.config.motion.max_centring_m_s + 0.05   # centring to the left
@@ -106,7 +106,7 @@ def test_safety_guard_has_the_last_word_against_a_wall_ahead():
     rng = np.random.default_rng(0)
     for k in range(20):
         wm.candidates[0].misses = -cfg_drop                              # keep the wrong belief alive
-        cmd = ctl.tick(laser_from(scene.segments, pose, rng), odom(*pose, k * DT), k * DT)
+        cmd = ctl.tick(stamped(laser_from(scene.segments, pose, rng), k * DT), odom(*pose, k * DT), k * DT)
         assert cmd.vx < 0.1
     assert wm.safety_verdict.action in ("stopped", "slowed", "back off")
 
@@ -119,7 +119,7 @@ def test_standing_still_triggers_the_backup_recovery():
     rng = np.random.default_rng(0)
     seen = set()
     for k in range(60):                                                # odometry says: not moving at all
-        ctl.tick(laser_from(scene.segments, pose, rng), odom(*pose, k * DT), k * DT)
+        ctl.tick(stamped(laser_from(scene.segments, pose, rng), k * DT), odom(*pose, k * DT), k * DT)
         seen.add(ctl.root.children[0].children[1].current_child.name
                  if ctl.root.children[0].children[1].current_child else "")
     assert "BackUp" in seen

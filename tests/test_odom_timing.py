@@ -167,3 +167,13 @@ def test_scan_latency_of_100_ms_does_not_make_the_controller_bump():
     report = run_task(RunRequest(task="escape-room", configs=configs, world=None, seed=3, out_dir=None,
                                  pictures=False))
     assert report["outcome"] == "finished" and report["bumps"] == 0, report
+
+
+def test_a_scan_stamped_ahead_of_the_clock_still_grows_old():
+    """A laser whose stamps run on another, later time base must not look fresh for ever to the watchdog."""
+    wm = WorldModel(cfg=WorldModelConfig())
+    wm.begin_tick(1.0)
+    wm.update_odometry(0.0, 0.0, 0.0, stamp_s=1.0)
+    wm.update_scan(wall_features([((1.0, -1.0), (1.0, 1.0))], np.zeros(3)), 1000, stamp_s=1e9)
+    wm.begin_tick(1.5)
+    assert wm.scan_age_s() == pytest.approx(0.5)

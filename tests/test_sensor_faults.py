@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from scenes import laser_from, room_with_exit
+from scenes import laser_from, room_with_exit, stamped
 
 from pico_bt.config import ControllerConfig
 from pico_bt.controller import count_beams
@@ -42,7 +42,7 @@ def drive_towards_exit(ctl, ticks: int, rng=None) -> tuple[float, Command]:
     scene = room_with_exit(width_m=1.0, exit_side="east")
     cmd = Command()
     for k in range(ticks):
-        cmd = ctl.tick(laser_from(scene.segments, (0.0, 0.0, 0.0), rng), odom(t=k * DT), k * DT)
+        cmd = ctl.tick(stamped(laser_from(scene.segments, (0.0, 0.0, 0.0), rng), k * DT), odom(t=k * DT), k * DT)
     return ticks * DT, cmd
 
 
@@ -69,7 +69,7 @@ def test_an_all_nan_scan_is_a_fault_and_the_robot_stops():
     cmd = moving
     for k in range(20):
         t += DT
-        cmd = ctl.tick(bad, odom(t=t), t)
+        cmd = ctl.tick(stamped(bad, t), odom(t=t), t)
     assert "informative" in ctl.world_model.sensor_fault
     assert (cmd.vx, cmd.vy, cmd.va) == (0.0, 0.0, 0.0)
 
@@ -103,7 +103,7 @@ def test_nan_odometry_is_ignored_and_never_reaches_the_pose():
     scene = room_with_exit(width_m=1.0, exit_side="east")
     for k in range(5):
         t += DT
-        cmd = ctl.tick(laser_from(scene.segments, (0.0, 0.0, 0.0)), OdometryData(np.nan, 0.0, np.inf, t), t)
+        cmd = ctl.tick(stamped(laser_from(scene.segments, (0.0, 0.0, 0.0)), t), OdometryData(np.nan, 0.0, np.inf, t), t)
     wm = ctl.world_model
     assert np.all(np.isfinite(wm.pose)) and np.allclose(wm.pose, pose, atol=1e-6)
     assert wm.faulty_odometry == 5
@@ -141,7 +141,7 @@ def test_open_space_is_no_fault_and_the_robot_keeps_looking_around():
     open_space = laser_from(np.zeros((0, 4)), (0.0, 0.0, 0.0))
     cmd = Command()
     for k in range(20):
-        cmd = ctl.tick(open_space, odom(t=k * DT), k * DT)
+        cmd = ctl.tick(stamped(open_space, k * DT), odom(t=k * DT), k * DT)
     wm = ctl.world_model
     assert wm.sensor_fault == "" and wm.scan_age_s() == 0.0 and wm.speed_scale == 1.0
     assert abs(cmd.va) > 0.3                                        # Scan: rotating, not held by the watchdog
@@ -178,7 +178,7 @@ def test_nan_and_spikes_in_every_scan_do_not_stop_the_drive_to_the_exit():
         spikes = rng.random(len(r)) < 0.01
         r[spikes] = rng.uniform(0.01, 10.0, int(spikes.sum()))
         r[rng.random(len(r)) < 0.05] = np.nan
-        cmd = ctl.tick(scan, odom(t=k * DT), k * DT)
+        cmd = ctl.tick(stamped(scan, k * DT), odom(t=k * DT), k * DT)
     wm = ctl.world_model
     assert wm.sensor_fault == "" and wm.exit() is not None
     assert wm.planning_state == "Go_To_Exit" and cmd.vx > 0.05

@@ -195,7 +195,8 @@ class WorldModel:
             self.scan_pose = self.pose.copy() if u is None else pose_before(self.pose, u)
         self.features = features
         self.valid_beams = valid_beams
-        self.last_good_scan_s = stamp
+        # a stamp ahead of the clock (another time base) must not make a scan look fresh for ever
+        self.last_good_scan_s = min(stamp, self.now_s)
         self.sensor_fault = ""
         self.scans += 1
         pts = features.points.xy[features.points.valid]
