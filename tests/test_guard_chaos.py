@@ -250,7 +250,7 @@ def test_the_chaos_oracle_sees_contacts_without_the_guard(monkeypatch):
     """A test that cannot fail is not a test: with the guard passing every command through, chaos bumps."""
     import pico_bt.safety as safety
 
-    def no_guard(cmd, points, cfg, brake, blind=0.0):
+    def no_guard(cmd, points, cfg, brake, blind=0.0, seen=None):
         return cmd, safety.Verdict("clear")
     monkeypatch.setattr(safety, "guard", no_guard)
     monkeypatch.setattr(safety, "stop_if_unknown_ahead", lambda cmd, known, cfg: cmd)
