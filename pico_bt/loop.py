@@ -30,19 +30,34 @@ class Controller(Protocol):
         ...
 
 
+def percentiles(times_ms: list[float]) -> dict[str, float]:
+    """p50, p99 and max of a list of times [ms] (zeros if it is empty)."""
+    if not times_ms:
+        return {"p50": 0.0, "p99": 0.0, "max": 0.0}
+    t = np.asarray(times_ms)
+    return {"p50": round(float(np.percentile(t, 50)), 3),
+            "p99": round(float(np.percentile(t, 99)), 3),
+            "max": round(float(t.max()), 3)}
+
+
 @dataclass
 class LoopStats:
-    """Wall-clock compute time of each tick [ms]."""
+    """The compute time of each tick [ms]: wall clock, and the CPU time of the loop's thread.
+
+    The wall time is what the 50 ms budget is about; it also counts the time the
+    operating system gave to other processes during the tick (a second benchmark
+    worker, the simulator's own thread). The thread's CPU time is the work the
+    controller itself did, the same on a busy machine as on an idle one.
+    """
 
     tick_ms: list[float] = field(default_factory=list)
+    tick_cpu_ms: list[float] = field(default_factory=list)
 
     def summary(self) -> dict[str, float]:
-        if not self.tick_ms:
-            return {"p50": 0.0, "p99": 0.0, "max": 0.0}
-        t = np.asarray(self.tick_ms)
-        return {"p50": round(float(np.percentile(t, 50)), 3),
-                "p99": round(float(np.percentile(t, 99)), 3),
-                "max": round(float(t.max()), 3)}
+        return percentiles(self.tick_ms)
+
+    def cpu_summary(self) -> dict[str, float]:
+        return percentiles(self.tick_cpu_ms)
 
 
 def run_loop(io: RobotIO, controller: Controller, rate_hz: float,
@@ -59,9 +74,10 @@ def run_loop(io: RobotIO, controller: Controller, rate_hz: float,
         while io.ok():
             laser = io.read_laser_data()
             odom = io.read_odometry_data()
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             cmd = controller.tick(laser, odom, io.clock.now())
             stats.tick_ms.append((time.perf_counter() - t0) * 1e3)
+            stats.tick_cpu_ms.append((time.thread_time() - c0) * 1e3)
             io.send_base_reference(cmd.vx, cmd.vy, cmd.va)
             for text in cmd.say:
                 io.speak(text)

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from pico_cli.configs import Configs, load_configs
-from pico_cli.sweep import run_sweep, workers_of
+from pico_cli.sweep import pooled_ticks, run_sweep, workers_of
 
 OUTCOMES = ("finished", "bumped", "stalled", "timeout", "error")
 
@@ -77,8 +77,6 @@ def summarise(reports: list[dict]) -> dict:
     times = np.array([r["sim_time_s"] for r in fin])
     ratios = np.array([r["sim_time_s"] / r["lower_bound_s"] for r in fin
                        if np.isfinite(r["lower_bound_s"]) and r["lower_bound_s"] > 0])
-    ticks = np.concatenate([np.asarray(r.pop("_tick_ms", []), float) for r in reports]) \
-        if reports else np.zeros(0)
     return {
         "runs": len(reports),
         **counts,
@@ -89,17 +87,17 @@ def summarise(reports: list[dict]) -> dict:
         "worst_time_ratio": round(float(ratios.max()), 2) if len(ratios) else None,
         "median_pose_error_m": _median(reports, "pose_error_m"),
         "median_odometry_error_m": _median(reports, "odometry_error_m"),
-        "tick_p50_ms": round(float(np.percentile(ticks, 50)), 2) if len(ticks) else None,
-        "tick_p99_ms": round(float(np.percentile(ticks, 99)), 2) if len(ticks) else None,
+        **pooled_ticks(reports),
         "failed_seeds": sorted(r["seed"] for r in reports if r["outcome"] != "finished"),
     }
 
 
 def print_table(summaries: dict[str, dict], seeds: range, stream=None) -> None:
     stream = stream if stream is not None else sys.stdout
-    cols = ["runs", *OUTCOMES, "median_time_s", "worst_time_s", "median_time_ratio", "tick_p50_ms", "tick_p99_ms"]
+    cols = ["runs", *OUTCOMES, "median_time_s", "worst_time_s", "median_time_ratio", "tick_p50_ms", "tick_p99_ms",
+            "tick_cpu_p50_ms", "tick_cpu_p99_ms"]
     heads = ["runs", "finished", "bumped", "stalled", "timeout", "error", "median s", "worst s",
-             "median ratio", "tick p50 ms", "tick p99 ms"]
+             "median ratio", "tick p50 ms", "tick p99 ms", "cpu p50 ms", "cpu p99 ms"]
     print(f"escape-room, generated seeds {seeds.start}:{seeds.stop}", file=stream)
     print(f"{'strategy':10s} " + " ".join(f"{h:>12s}" for h in heads), file=stream)
     for name, s in summaries.items():

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from pico_cli.configs import Configs, load_configs
-from pico_cli.sweep import run_sweep, workers_of
+from pico_cli.sweep import pooled_ticks, run_sweep, workers_of
 
 #: the seed number standing for the built-in hospital in job lists and tables
 BUILTIN = -1
@@ -73,7 +73,7 @@ def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
                "mission": first["outcome"] == "finished", "sim_time_s": first["sim_time_s"],
                "parked_s": _spoken_at(first, "I am parked!"), "found_s": _spoken_at(first, "I found the object!"),
                "map_precision": first.get("map_precision"), "map_recall": first.get("map_recall"),
-               "rooms": len(first.get("rooms_visited", [])), "_tick_ms": first.pop("_tick_ms", [])}
+               "rooms": len(first.get("rooms_visited", [])), "_tick_ms": first.pop("_tick_ms", []), "_tick_cpu_ms": first.pop("_tick_cpu_ms", [])}
         map_file = root / name / "mission" / "HospitalRoom.json"
         rec["second"] = None
         if job.second and map_file.exists():
@@ -102,7 +102,6 @@ def _median(values: list) -> float | None:
 
 def summarise(records: list[dict]) -> dict:
     """Counts, medians and pooled tick percentiles over the records of :func:`run_hospital_job`."""
-    ticks = np.concatenate([np.asarray(r.pop("_tick_ms", []), float) for r in records]) if records else np.zeros(0)
     seconds = [r["second"] for r in records if r["second"] is not None]
     explored_parked = [r for r in records if r["explored"] and r["parked"]]
     parked = [r["parked_s"] for r in records if r["parked_s"] is not None]
@@ -127,8 +126,7 @@ def summarise(records: list[dict]) -> dict:
         "second_found": sum(s["found"] for s in seconds),
         "second_bumped": sum(s["bumps"] > 0 for s in seconds),
         "median_second_found_s": _median([s["found_s"] for s in seconds]),
-        "tick_p50_ms": round(float(np.percentile(ticks, 50)), 2) if len(ticks) else None,
-        "tick_p99_ms": round(float(np.percentile(ticks, 99)), 2) if len(ticks) else None,
+        **pooled_ticks(records),
         "not_explored_parked": [r["seed"] for r in records if not (r["explored"] and r["parked"])],
         "mission_failed": [r["seed"] for r in records if not (r["mission"] and r["bumps"] == 0)],
         "second_failed": [r["seed"] for r in records if r["second"] is not None and not r["second"]["found"]],
@@ -156,7 +154,8 @@ def print_summary(s: dict, label: str, stream=None) -> None:
         ("whole mission time, median [s]", s["median_mission_s"]),
         ("second program (--map, parked start): found", f"{s['second_found']}/{s['second_runs']}"),
         ("second program: time to found, median [s]", s["median_second_found_s"]),
-        ("tick p50 / p99 [ms]", f"{s['tick_p50_ms']} / {s['tick_p99_ms']}"),
+        ("tick p50 / p99 [ms], wall clock", f"{s['tick_p50_ms']} / {s['tick_p99_ms']}"),
+        ("tick p50 / p99 [ms], thread CPU", f"{s['tick_cpu_p50_ms']} / {s['tick_cpu_p99_ms']}"),
     ]
     width = max(len(k) for k, _ in rows)
     for k, v in rows:

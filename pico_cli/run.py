@@ -200,6 +200,7 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
     report.update(sim.report_fields())
     report["ticks"] = len(stats.tick_ms)
     report["tick_ms"] = stats.summary()
+    report["tick_cpu_ms"] = stats.cpu_summary()
     report["wall_time_s"] = round(wall, 3)
     report["realtime_factor"] = round(report["sim_time_s"] / wall, 1) if wall > 0 else None
     report.update(pose_errors(sim, controller.beliefs(), origin))
@@ -222,6 +223,7 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
         (out / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
     if keep_ticks:
         report["_tick_ms"] = list(stats.tick_ms)
+        report["_tick_cpu_ms"] = list(stats.tick_cpu_ms)
     return report
 
 
@@ -327,8 +329,9 @@ def print_summary(report: dict, out_dir: Path | None, stream=None) -> None:
           f"{report['outcome']} after {report['sim_time_s']:.1f} s simulated, "
           f"{report['path_length_m']:.1f} m driven, {report['bumps']} bump{'' if report['bumps'] == 1 else 's'}",
           file=stream)
-    t = report["tick_ms"]
-    print(f"controller tick p50 {t['p50']:.2f} ms, p99 {t['p99']:.2f} ms, max {t['max']:.2f} ms over "
+    t, c = report["tick_ms"], report.get("tick_cpu_ms", {})
+    cpu = f" (CPU p50 {c['p50']:.2f} ms, p99 {c['p99']:.2f} ms)" if c else ""
+    print(f"controller tick p50 {t['p50']:.2f} ms, p99 {t['p99']:.2f} ms, max {t['max']:.2f} ms{cpu} over "
           f"{report['ticks']} ticks; wall time {report['wall_time_s']:.1f} s "
           f"({report.get('realtime_factor')}x real time)", file=stream)
     for when, text in report.get("spoken_at", []):

@@ -26,6 +26,8 @@ import sys
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Sequence
 
+import numpy as np
+
 from pico_bt.errors import UserError
 
 
@@ -110,3 +112,20 @@ def _result(fut, scheduler: str | None) -> dict:
 def workers_of(jobs: int, scheduler: str | None) -> int | str:
     """What to record as the sweep's workers: the local count, or the scheduler's address."""
     return scheduler if scheduler is not None else (jobs or os.cpu_count() or 1)
+
+
+def pooled_ticks(records: list[dict]) -> dict[str, float | None]:
+    """Tick percentiles [ms] pooled over the runs of a sweep, wall clock and thread CPU time.
+
+    Takes (and removes) each record's raw ``_tick_ms`` and ``_tick_cpu_ms``
+    (:func:`pico_cli.run.run_task` with ``keep_ticks``). On a machine running
+    as many workers as it has cores the wall time also counts the other
+    workers' turns; the CPU time is the controller's own work.
+    """
+    out: dict[str, float | None] = {}
+    for key, name in (("_tick_ms", "tick"), ("_tick_cpu_ms", "tick_cpu")):
+        parts = [np.asarray(r.pop(key, []), float) for r in records]
+        t = np.concatenate(parts) if parts else np.zeros(0)
+        for q in (50, 99):
+            out[f"{name}_p{q}_ms"] = round(float(np.percentile(t, q)), 2) if len(t) else None
+    return out
