@@ -20,6 +20,8 @@ from pico_bt.io import Command
 from pico_bt.navigation.planner import Planner
 from pico_bt.worldmodel.drive import DriveState
 from pico_bt.worldmodel.hospital import HALLWAY
+from sim.generate import DoorSpec, RectRoom, build_hospital
+from sim.world import Pose
 
 DT = 0.05
 
@@ -205,3 +207,23 @@ def test_past_the_exploring_budget_a_door_found_on_the_way_back_does_not_put_par
     sc.p.on_enter_Parking()
     sc.p.plan()
     assert sc.state == "Parking"
+
+
+def test_a_frontier_look_cut_short_by_the_planning_counts_for_nothing_one_that_ends_counts_once():
+    # a 14 m hallway: its far end lies beyond the laser's 10 m, a frontier after the first look all round; the
+    # door at its far end is out of view from the start, so nothing interrupts the look but the test itself
+    hallway = RectRoom("hallway", 0.0, 0.0, 14.0, 1.4)
+    room = RectRoom("room 1", 11.0, -3.0, 14.0, 0.0)
+    door = DoorSpec(("hallway", "room 1"), False, 0.0, 12.0, 12.8)
+    world = build_hospital([hallway, room], [door], Pose(0.5, 0.7, 0.0), np.array([[0.0, 0.0], [0.0, 1.4]]),
+                           np.zeros((0, 2)), name="long-hallway")
+    sc = Scenario(world)
+    hall = sc.h.hm.room(HALLWAY)
+    sc.run(lambda: sc.state == "Explore_Hallway" and getattr(sc.p.skill, "phase", "") == "go", ticks=400)
+    assert hall.frontiers and hall.looks == 0
+    sc.run(lambda: sc.h.wm.pose[0] > 1.5, ticks=200)
+    sc.p.on_enter_Explore_Hallway()          # what a door found on the way does: the room scan starts again
+    assert hall.looks == 0
+    phases = []
+    sc.run(lambda: phases.append(sc.p.skill.phase) or hall.looks > 0, ticks=800)
+    assert hall.looks == 1 and "settle" in phases

@@ -7,7 +7,10 @@ space, :mod:`pico_bt.monitoring.rooms`), the robot drives to a viewpoint for
 the nearest one and faces it. A frontier still there after that look is
 given up (a corner the laser cannot see into), so the skill always ends:
 SUCCESS once no frontier is left. At most ``max_room_looks`` frontier looks
-are spent in one room; what is left then is given up too.
+are spent in one room; what is left then is given up too. A look counts
+once it has ended (faced and settled, or no way to the viewpoint): one cut
+short because the planning left the room scan (a door found on the way, in
+a hallway with many doors) has looked at nothing.
 
 A viewpoint for frontier ``f``: among the planning cells the robot can reach
 with clearance ``frontier_clearance_m``, the one minimising
@@ -97,7 +100,6 @@ class Explore:
                 self.why = "every wall seen"
                 return Status.SUCCESS
             self.frontier, goal = pick
-            room.looks += 1
             self.phase, self.sub = "go", GoTo(goal, tolerance_m=0.2)
         if self.phase == "go":
             status = self.sub.step(ctx)
@@ -106,6 +108,7 @@ class Explore:
                 return status
             if status is Status.FAILURE:
                 room.given_up.append(self.frontier.copy())
+                room.looks += 1
                 self.phase, self.sub = "choose", None
                 return Status.RUNNING
             self.phase = "face"
@@ -124,5 +127,6 @@ class Explore:
                     if norm(np.asarray(f) - self.frontier) <= hc.frontier_blacklist_m]
             if near:                                   # looked from close by and still there: give it up
                 room.given_up.append(self.frontier.copy())
+            room.looks += 1
             self.phase, self.sub = "choose", None
         return Status.RUNNING
