@@ -125,7 +125,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "perception speed", description="Benchmarks. escape-room and hospital sweep generated "
                        "worlds on Dask: a local cluster of --jobs single-threaded worker processes, or an existing "
                        "cluster at --scheduler (its workers need pico-bt installed). Times are in seconds of "
-                       "simulated time, tick times in milliseconds of wall time.")
+                       "simulated time; tick times in milliseconds, of wall time and of the control loop thread's CPU "
+                       "time (with as many workers as cores, the wall time also counts the other workers' turns).")
     b.add_argument("what", choices=("escape-room", "hospital", "sim", "perception"), help="what to measure")
     b.add_argument("--seeds", type=_seed_range, default=range(0, 100), metavar="A:B",
                    help="generated worlds A:B, B excluded, or one seed N (default 0:100)")
