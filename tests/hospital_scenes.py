@@ -118,6 +118,13 @@ def saved_map_by_looking(world: World, cfg: ControllerConfig | None = None) -> d
     off the hallway, made by looking: round at the start, along the hallway, round inside each room."""
     from pico_bt.mapping.savemap import map_dict
 
+    h = mapped_by_looking(world, cfg)
+    return map_dict(h.hm, h.wm, h.cfg)
+
+
+def mapped_by_looking(world: World, cfg: ControllerConfig | None = None) -> Harness:
+    """The harness after mapping a hospital whose rooms all open off the hallway by looking (see
+    :func:`saved_map_by_looking`), every room explored, ready to save."""
     h = Harness(world, cfg)
     h.turn((world.start.x, world.start.y))
     xs = np.linspace(world.start.x, world.segments[:, [0, 2]].max() - 0.8, 25)
@@ -136,4 +143,4 @@ def saved_map_by_looking(world: World, cfg: ControllerConfig | None = None) -> d
     for r in h.hm.rooms:
         r.looked = r.explored = True
     h.hm.parking.parked_pose = np.array([-0.3, 0.0, 0.0])
-    return map_dict(h.hm, h.wm, h.cfg)
+    return h

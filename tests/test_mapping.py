@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from hospital_scenes import Harness, tiny_hospital
+from hospital_scenes import Harness, mapped_by_looking, tiny_hospital, two_room_hospital
 from pico_bt.config import ControllerConfig
 from pico_bt.mapping.config import MappingConfig
 from pico_bt.mapping.grid import OccupancyGrid
@@ -155,3 +155,19 @@ def test_the_score_of_a_worlds_own_walls_is_perfect():
     local = (pts @ np.array([[c, -s], [s, c]])).reshape(-1, 4)
     assert score_map(local, world, start) == (1.0, 1.0)
     assert score_map(np.zeros((0, 4)), world, start) == (None, 0.0)
+
+
+def test_a_wall_worn_to_free_cells_in_the_grid_does_not_join_two_rooms_of_the_saved_map():
+    # grazing beams can clear a thin wall's cells; the saved outlines are sealed by the mapped walls
+    h = mapped_by_looking(two_room_hospital())
+    grid = h.hm.grid
+    # the wall between room 1 and room 2 (world x = 3.5; the start frame is the world moved by -(0.5, 0.7))
+    ys = np.arange(-2.7, -2.2, grid.cell / 2)
+    for x in np.arange(2.9, 3.1, grid.cell / 2):
+        rc = grid.index(np.column_stack([np.full_like(ys, x), ys]))
+        grid.logodds[rc[:, 0], rc[:, 1]] = -grid.cfg.clamp_logodds
+    polys = {r["name"]: np.asarray(r["polygon"]) for r in map_dict(h.hm, h.wm, h.cfg)["rooms"]}
+    assert len(polys) == 3
+    r1, r2 = polys["room 1"], polys["room 2"]
+    assert r1[:, 0].max() < 3.2 and r2[:, 0].min() > 2.8          # each stays on its side of the wall
+    assert polys["hallway"][:, 1].min() > -0.9                     # and the hallway above the doors

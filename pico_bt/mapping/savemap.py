@@ -43,9 +43,19 @@ def _pt(xy) -> dict:
     return {"x": round(float(xy[0]), 4), "y": round(float(xy[1]), 4)}
 
 
-def room_outline(hm: HospitalModel, seed: np.ndarray, extend_m: float) -> np.ndarray | None:
-    """The outline (K, 2) [m] of the region of free cells around ``seed``, bounded by the doors; None if none."""
-    region = room_region(hm.grid, seed, hm.barriers(extend_m))
+def room_outline(hm: HospitalModel, seed: np.ndarray, extend_m: float,
+                 walls: np.ndarray | None = None) -> np.ndarray | None:
+    """The outline (K, 2) [m] of the region of free cells around ``seed``, bounded by the doors and by the
+    mapped ``walls`` (W, 4) [m]; None if none.
+
+    The walls seal what the grid alone may not: a thin wall seen many times at
+    grazing angles can be worn to free cells (each beam's free polygon clips
+    it), and one such hole joins two rooms into one region.
+    """
+    barriers = hm.barriers(extend_m)
+    if walls is not None and len(walls):
+        barriers = np.vstack([barriers, np.asarray(walls, float).reshape(-1, 4)])
+    region = room_region(hm.grid, seed, barriers)
     if region is None or not region.mask.any():
         return None
     mask = region.mask.astype(np.uint8)
@@ -105,7 +115,7 @@ def map_dict(hm: HospitalModel, wm: WorldModel, cfg: ControllerConfig) -> dict:
                        "nodes": [{**_pt(xy), "kind": KIND_NAMES[int(k)], "weight": int(w)}
                                  for xy, k, w in zip(r.nodes.xy[keep], r.nodes.kind[keep], r.nodes.weight[keep])],
                        "doors": list(r.doors)}
-        outline = room_outline(hm, r.seed, hc.door_barrier_extend_m)
+        outline = room_outline(hm, r.seed, hc.door_barrier_extend_m, walls)
         if outline is not None:
             r.outline = outline
             entry["polygon"] = np.round(outline, 4).tolist()
