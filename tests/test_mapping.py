@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from hospital_scenes import Harness, mapped_by_looking, tiny_hospital, two_room_hospital
+from hospital_scenes import Harness, mapped_by_looking, saved_map_by_looking, tiny_hospital, two_room_hospital
 from pico_bt.config import ControllerConfig
 from pico_bt.mapping.config import MappingConfig
 from pico_bt.mapping.grid import OccupancyGrid
-from pico_bt.mapping.savemap import MAP_FILE, MAP_PICTURE, load_saved_map, map_dict, save_map
+from pico_bt.mapping.savemap import MAP_FILE, MAP_PICTURE, inside_a_wall, load_saved_map, map_dict, save_map
 from pico_bt.mapping.walls import WallMap
 from pico_bt.perception.pipeline import extract_features
 from scenes import laser_from, square_room
@@ -171,3 +171,41 @@ def test_a_wall_worn_to_free_cells_in_the_grid_does_not_join_two_rooms_of_the_sa
     r1, r2 = polys["room 1"], polys["room 2"]
     assert r1[:, 0].max() < 3.2 and r2[:, 0].min() > 2.8          # each stays on its side of the wall
     assert polys["hallway"][:, 1].min() > -0.9                     # and the hallway above the doors
+
+
+def test_a_point_is_inside_a_wall_only_where_the_wall_goes_on_past_it_on_both_sides():
+    walls = np.array([[0.0, 0.0, 4.0, 0.0], [4.0, 0.0, 4.0, 3.0]])
+    pts = np.array([[2.0, 0.05],     # along the first wall, far from its ends
+                    [0.05, 0.0],     # at its end
+                    [2.0, 0.3],      # beside it, too far across
+                    [4.02, 1.5],     # inside the second wall (vertical)
+                    [4.0, 2.95],     # the second wall's far end
+                    [6.0, 0.0]])     # past the end of the first, on its line
+    assert inside_a_wall(pts, walls, 0.1).tolist() == [True, False, False, True, False, False]
+
+
+def test_the_saved_map_keeps_open_nodes_only_where_a_wall_ends():
+    # a box in front of the hallway's far wall ends the view of that wall twice, a dozen scans long: two open
+    # nodes in the middle of the wall; once the box is gone the wall is mapped whole, and the nodes are not saved
+    world = tiny_hospital()
+    h = mapped_by_looking(world)
+    box = np.array([[2.0, 1.15, 2.3, 1.15]])
+    for _ in range(12):
+        h.see((1.2, 0.7, math.pi / 2 + 0.3), np.vstack([world.segments, box]))
+    for _ in range(12):
+        h.see((1.2, 0.7, math.pi / 2 + 0.3))
+
+    def saved_open_nodes(margin_m: float) -> tuple[np.ndarray, np.ndarray]:
+        h.cfg.mapping.open_node_inside_wall_m = margin_m
+        saved = map_dict(h.hm, h.wm, h.cfg)
+        walls = np.array([[saved["points"][i]["x"], saved["points"][i]["y"], saved["points"][j]["x"],
+                           saved["points"][j]["y"]] for i, j in saved["walls"]])
+        opens = np.array([[n["x"], n["y"]] for r in saved["rooms"] for n in r["nodes"] if n["kind"] == "open"])
+        return opens.reshape(-1, 2), walls
+
+    opens, walls = saved_open_nodes(0.0)                  # 0: every open node saved
+    assert inside_a_wall(opens, walls, 0.1).sum() >= 2
+    opens, walls = saved_open_nodes(ControllerConfig().mapping.open_node_inside_wall_m)
+    assert not inside_a_wall(opens, walls, 0.1).any()
+    # the door's posts are wall ends: they stay (start frame: the door is x 2.1..2.9 at y -0.7)
+    assert len(opens) >= 2 and np.all(np.abs(opens[:, 1] + 0.7) < 0.1)

@@ -38,3 +38,6 @@ class MappingConfig:
     node_associate_m: float = param(0.2, "m", "a corner node joins a room node of its kind this close", lo=0.01)
     node_min_weight: int = param(5, "-", "a room node is saved once it was seen this many times (its weight)",
                                  lo=1)
+    open_node_inside_wall_m: float = param(0.1, "m", "an open node (a wall end) this close to a merged wall that "
+                                           "goes on past it by as much on both sides is the end of a partial view, "
+                                           "not of a wall: it is not saved", lo=0.0)

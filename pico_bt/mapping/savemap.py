@@ -4,9 +4,10 @@ It is a valid world file (contracts.md): ``points`` and ``walls`` as in the
 EMC format (the merged walls of :class:`pico_bt.mapping.walls.WallMap`),
 ``start`` (the origin: the frame is the start frame), ``parking_wall`` (the
 mapped wall behind the start), and ``rooms``, each with its outline
-(``polygon``, the room's region of the occupancy grid), its corner nodes
-(position, kind ``open`` / ``inward`` / ``outward``, weight = times seen) and
-its doors; ``doors`` lists every door with its posts (``segment``), the two
+(``polygon``, the room's region of the occupancy grid, bounded by the doors
+and the merged walls), its corner nodes (position, kind ``open`` /
+``inward`` / ``outward``, weight = times seen; an open end inside a merged
+wall, where a partial view of the wall ended, is left out) and its doors; ``doors`` lists every door with its posts (``segment``), the two
 rooms it joins (``rooms``), its ``entry`` and ``exit`` points and its
 ``door_in`` / ``door_out`` flags. ``hallway_end`` is the hallway's free
 point farthest from the start, ``parked_pose`` is where the robot parked
@@ -69,6 +70,22 @@ def room_outline(hm: HospitalModel, seed: np.ndarray, extend_m: float,
     return hm.grid.centre(c[:, 1] + region.win.i0, c[:, 0] + region.win.j0)
 
 
+def inside_a_wall(xy: np.ndarray, walls: np.ndarray, margin_m: float) -> np.ndarray:
+    """Per point (N,): does a wall (W, 4) [m] pass within ``margin_m`` of it and go on past it by at least
+    ``margin_m`` on both sides (the point lies inside the wall, not at an end)?"""
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    if len(xy) == 0 or len(walls) == 0:
+        return np.zeros(len(xy), bool)
+    p, d = walls[:, :2], walls[:, 2:] - walls[:, :2]
+    length = np.maximum(norms(d), 1e-12)
+    u = d / length[:, None]
+    rel = xy[:, None, :] - p[None, :, :]                                  # (N, W, 2)
+    along = np.einsum("nwj,wj->nw", rel, u)
+    across = np.abs(rel[..., 0] * u[None, :, 1] - rel[..., 1] * u[None, :, 0])
+    inside = (across <= margin_m) & (along >= margin_m) & (along <= length[None, :] - margin_m)
+    return inside.any(axis=1)
+
+
 def parking_wall(walls: np.ndarray, start: np.ndarray, distance_m: float | None) -> np.ndarray | None:
     """The mapped wall (2, 2) the ray back from ``start`` meets about ``distance_m`` away, or None."""
     if distance_m is None or len(walls) == 0:
@@ -110,6 +127,8 @@ def map_dict(hm: HospitalModel, wm: WorldModel, cfg: ControllerConfig) -> dict:
     rooms = []
     for r in hm.rooms:
         keep = r.nodes.weight >= mc.node_min_weight
+        # an open end inside a merged wall ended a partial view of it, not the wall
+        keep &= ~((r.nodes.kind == int(NodeKind.OPEN)) & inside_a_wall(r.nodes.xy, walls, mc.open_node_inside_wall_m))
         entry: dict = {"name": r.name, "id": r.ident, "depth": r.depth, "explored": bool(r.explored),
                        "confirmed": bool(room_confirmed(r, hc, mc)),
                        "nodes": [{**_pt(xy), "kind": KIND_NAMES[int(k)], "weight": int(w)}
