@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import math
 
+import cv2
 import numpy as np
 import pytest
 
@@ -11,6 +12,7 @@ from hospital_scenes import Harness, mapped_by_looking, saved_map_by_looking, ti
 from pico_bt.config import ControllerConfig
 from pico_bt.mapping.config import MappingConfig
 from pico_bt.mapping.grid import OccupancyGrid
+from pico_bt.mapping.picture import label_point
 from pico_bt.mapping.savemap import MAP_FILE, MAP_PICTURE, inside_a_wall, load_saved_map, map_dict, save_map
 from pico_bt.mapping.walls import WallMap
 from pico_bt.perception.pipeline import extract_features
@@ -209,3 +211,11 @@ def test_the_saved_map_keeps_open_nodes_only_where_a_wall_ends():
     assert not inside_a_wall(opens, walls, 0.1).any()
     # the door's posts are wall ends: they stay (start frame: the door is x 2.1..2.9 at y -0.7)
     assert len(opens) >= 2 and np.all(np.abs(opens[:, 1] + 0.7) < 0.1)
+
+
+def test_a_rooms_label_in_map_png_lies_inside_it_even_in_an_l_hallway():
+    # an L whose vertex mean lies outside it, in the corner the L wraps round
+    ell = np.array([[0, 0], [400, 0], [400, 300], [300, 300], [300, 100], [0, 100]])
+    c = label_point(ell, (320, 420))
+    assert cv2.pointPolygonTest(ell.astype(np.float32), (float(c[0]), float(c[1])), True) >= 40
+    assert cv2.pointPolygonTest(ell.astype(np.float32), tuple(map(float, ell.mean(axis=0))), False) < 0

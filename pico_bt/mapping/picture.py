@@ -33,6 +33,19 @@ def drawable_text(text: str) -> str:
     return "".join(c if " " <= c <= "~" else "?" for c in str(text))
 
 
+def label_point(polygon_px: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """The pixel of ``polygon_px`` (K, 2) farthest from its outline (an L hallway's vertex mean can lie
+    outside it, on a wall); the vertex mean if the polygon covers no pixel of ``shape``."""
+    mask = np.zeros(shape, np.uint8)
+    cv2.fillPoly(mask, [polygon_px.astype(np.int32)], 1)
+    if not mask.any():
+        return polygon_px.mean(axis=0)
+    # a zero border: outside the picture is outside the room too
+    dist = cv2.distanceTransform(cv2.copyMakeBorder(mask, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0), cv2.DIST_L2, 3)
+    v, u = np.unravel_index(int(np.argmax(dist)), dist.shape)
+    return np.array([u - 1, v - 1])
+
+
 def draw_map(data: dict) -> np.ndarray:
     """The picture (BGR) of a saved map dict (:func:`pico_bt.mapping.savemap.map_dict`)."""
     pts = np.array([[p["x"], p["y"]] for p in data.get("points", [])] or [[0.0, 0.0]], float)
@@ -67,7 +80,7 @@ def draw_map(data: dict) -> np.ndarray:
         for n in r.get("nodes", []):
             cv2.circle(img, tup(px([n["x"], n["y"]])), 3, _NODE.get(n["kind"], _TEXT), -1, cv2.LINE_AA)
         if "polygon" in r:
-            c = px(np.asarray(r["polygon"], float).mean(axis=0))
+            c = label_point(px(np.asarray(r["polygon"], float)), img.shape[:2])
             label = f"{r['name']} ({r.get('depth', 0)})"
             cv2.putText(img, drawable_text(label), (int(c[0]) - 4 * len(label), int(c[1])),
                         cv2.FONT_HERSHEY_SIMPLEX, 0.45, _TEXT, 1, cv2.LINE_AA)
