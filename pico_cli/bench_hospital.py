@@ -73,7 +73,8 @@ def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
                "mission": first["outcome"] == "finished", "sim_time_s": first["sim_time_s"],
                "parked_s": _spoken_at(first, "I am parked!"), "found_s": _spoken_at(first, "I found the object!"),
                "map_precision": first.get("map_precision"), "map_recall": first.get("map_recall"),
-               "rooms": len(first.get("rooms_visited", [])), "_tick_ms": first.pop("_tick_ms", []), "_tick_cpu_ms": first.pop("_tick_cpu_ms", [])}
+               "rooms": len(first.get("rooms_visited", [])), "_tick_ms": first.pop("_tick_ms", []),
+               "_tick_cpu_ms": first.pop("_tick_cpu_ms", [])}
         map_file = root / name / "mission" / "HospitalRoom.json"
         rec["second"] = None
         if job.second and map_file.exists():

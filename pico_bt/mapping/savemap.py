@@ -7,8 +7,9 @@ mapped wall behind the start), and ``rooms``, each with its outline
 (``polygon``, the room's region of the occupancy grid, bounded by the doors
 and the merged walls), its corner nodes (position, kind ``open`` /
 ``inward`` / ``outward``, weight = times seen; an open end inside a merged
-wall, where a partial view of the wall ended, is left out) and its doors; ``doors`` lists every door with its posts (``segment``), the two
-rooms it joins (``rooms``), its ``entry`` and ``exit`` points and its
+wall, where a partial view of the wall ended, is left out) and its doors;
+``doors`` lists every door with its posts (``segment``), the two rooms it
+joins (``rooms``), its ``entry`` and ``exit`` points and its
 ``door_in`` / ``door_out`` flags. ``hallway_end`` is the hallway's free
 point farthest from the start, ``parked_pose`` is where the robot parked
 and ``landmarks`` the corners the EKF localised on: a second program starts
@@ -128,7 +129,8 @@ def map_dict(hm: HospitalModel, wm: WorldModel, cfg: ControllerConfig) -> dict:
     for r in hm.rooms:
         keep = r.nodes.weight >= mc.node_min_weight
         # an open end inside a merged wall ended a partial view of it, not the wall
-        keep &= ~((r.nodes.kind == int(NodeKind.OPEN)) & inside_a_wall(r.nodes.xy, walls, mc.open_node_inside_wall_m))
+        keep &= ~((r.nodes.kind == int(NodeKind.OPEN))
+                  & inside_a_wall(r.nodes.xy, walls, mc.open_node_inside_wall_m))
         entry: dict = {"name": r.name, "id": r.ident, "depth": r.depth, "explored": bool(r.explored),
                        "confirmed": bool(room_confirmed(r, hc, mc)),
                        "nodes": [{**_pt(xy), "kind": KIND_NAMES[int(k)], "weight": int(w)}
