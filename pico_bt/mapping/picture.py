@@ -35,15 +35,18 @@ def drawable_text(text: str) -> str:
 
 def label_point(polygon_px: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     """The pixel of ``polygon_px`` (K, 2) farthest from its outline (an L hallway's vertex mean can lie
-    outside it, on a wall); the vertex mean if the polygon covers no pixel of ``shape``."""
+    outside it, on a wall), of those within a pixel of farthest the nearest to the vertex mean (the middle of
+    a straight hallway, not its end); the vertex mean if the polygon covers no pixel of ``shape``."""
     mask = np.zeros(shape, np.uint8)
     cv2.fillPoly(mask, [polygon_px.astype(np.int32)], 1)
     if not mask.any():
         return polygon_px.mean(axis=0)
     # a zero border: outside the picture is outside the room too
     dist = cv2.distanceTransform(cv2.copyMakeBorder(mask, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0), cv2.DIST_L2, 3)
-    v, u = np.unravel_index(int(np.argmax(dist)), dist.shape)
-    return np.array([u - 1, v - 1])
+    v, u = np.nonzero(dist >= dist.max() - 1.0)
+    mid = polygon_px.mean(axis=0) + 1.0
+    k = int(np.argmin((u - mid[0]) ** 2 + (v - mid[1]) ** 2))
+    return np.array([u[k] - 1, v[k] - 1])
 
 
 def draw_map(data: dict) -> np.ndarray:
