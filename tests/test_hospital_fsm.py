@@ -209,15 +209,19 @@ def test_past_the_exploring_budget_a_door_found_on_the_way_back_does_not_put_par
     assert sc.state == "Parking"
 
 
-def test_a_frontier_look_cut_short_by_the_planning_counts_for_nothing_one_that_ends_counts_once():
-    # a 14 m hallway: its far end lies beyond the laser's 10 m, a frontier after the first look all round; the
-    # door at its far end is out of view from the start, so nothing interrupts the look but the test itself
+def long_hallway():
+    """A 14 m hallway: its far end lies beyond the laser's 10 m, a frontier after the first look all round; the
+    door at its far end is out of view from the start."""
     hallway = RectRoom("hallway", 0.0, 0.0, 14.0, 1.4)
     room = RectRoom("room 1", 11.0, -3.0, 14.0, 0.0)
     door = DoorSpec(("hallway", "room 1"), False, 0.0, 12.0, 12.8)
-    world = build_hospital([hallway, room], [door], Pose(0.5, 0.7, 0.0), np.array([[0.0, 0.0], [0.0, 1.4]]),
-                           np.zeros((0, 2)), name="long-hallway")
-    sc = Scenario(world)
+    return build_hospital([hallway, room], [door], Pose(0.5, 0.7, 0.0), np.array([[0.0, 0.0], [0.0, 1.4]]),
+                          np.zeros((0, 2)), name="long-hallway")
+
+
+def test_a_frontier_look_cut_short_by_the_planning_counts_for_nothing_one_that_ends_counts_once():
+    # nothing interrupts the look at the far end but the test itself
+    sc = Scenario(long_hallway())
     hall = sc.h.hm.room(HALLWAY)
     sc.run(lambda: sc.state == "Explore_Hallway" and getattr(sc.p.skill, "phase", "") == "go", ticks=400)
     assert hall.frontiers and hall.looks == 0
@@ -227,3 +231,13 @@ def test_a_frontier_look_cut_short_by_the_planning_counts_for_nothing_one_that_e
     phases = []
     sc.run(lambda: phases.append(sc.p.skill.phase) or hall.looks > 0, ticks=800)
     assert hall.looks == 1 and "settle" in phases
+
+
+def test_frontiers_left_when_the_looks_are_spent_are_given_up_and_the_log_says_so():
+    cfg = ControllerConfig()
+    cfg.hospital.max_room_looks = 0
+    sc = Scenario(long_hallway(), cfg)
+    hall = sc.h.hm.room(HALLWAY)
+    sc.run(lambda: sc.state == "Check_Explored", ticks=400)
+    assert hall.given_up and not hall.frontiers
+    assert any("given up after 0 looks" in text for _t, text in sc.p.log)

@@ -91,7 +91,9 @@ class Explore:
             room.looked = True
             self.phase, self.sub = "choose", None
         if self.phase == "choose":
-            if room.looks >= hc.max_room_looks:
+            if room.looks >= hc.max_room_looks and room.frontiers:
+                ctx.hm.note(ctx.wm.now_s, f"{room.name}: {len(room.frontiers)} frontier(s) left unseen, given up "
+                                          f"after {room.looks} looks (max_room_looks)")
                 room.given_up.extend(np.asarray(f, float).copy() for f in room.frontiers)
                 room.frontiers = []
             pick = self._choose(ctx)
