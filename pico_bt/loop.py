@@ -47,7 +47,9 @@ class LoopStats:
     The wall time is what the 50 ms budget is about; it also counts the time the
     operating system gave to other processes during the tick (a second benchmark
     worker, the simulator's own thread). The thread's CPU time is the work the
-    controller itself did, the same on a busy machine as on an idle one.
+    controller itself did; other processes change it far less (through the
+    caches they share: measured 10.4 ms idle against 12.8 ms p50 beside three
+    benchmark workers on two cores).
     """
 
     tick_ms: list[float] = field(default_factory=list)

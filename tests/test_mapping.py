@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
-from hospital_scenes import Harness, mapped_by_looking, saved_map_by_looking, tiny_hospital, two_room_hospital
+from hospital_scenes import Harness, mapped_by_looking, tiny_hospital, two_room_hospital
 from pico_bt.config import ControllerConfig
 from pico_bt.mapping.config import MappingConfig
 from pico_bt.mapping.grid import OccupancyGrid
