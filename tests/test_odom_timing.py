@@ -20,7 +20,7 @@ from pico_bt.estimation import CornerLocaliser, motion_model
 from pico_bt.io import Command
 from pico_bt.params import apply_overrides
 from pico_bt.worldmodel import WorldModel
-from pico_bt.worldmodel.odomhistory import OdometryHistory, pose_before
+from pico_bt.worldmodel.odomhistory import OdometryHistory, PoseLog, pose_before
 from pico_cli.configs import Configs, load_configs
 from pico_cli.run import RunRequest, run_task
 from sim.config import SimConfig
@@ -47,6 +47,20 @@ def test_history_extrapolates_a_little_past_the_newest_then_holds_and_holds_befo
     assert h.at(1.15)[0] == pytest.approx(1.075)             # extrapolated
     assert h.at(5.0)[0] == pytest.approx(1.1)                # at most 0.1 s beyond: then it holds
     assert h.at(0.0)[0] == pytest.approx(1.0)                # before the oldest: the oldest
+
+
+def test_the_pose_log_keeps_the_newest_samples_in_order_across_its_wraps_and_forgets_by_time():
+    log = PoseLog(max_len=3)
+    for k in range(10):                                      # several moves of the live part to the front
+        log.append(float(k), 10.0 * k, 0.0, 0.0)
+        want = [float(j) for j in range(max(0, k - 2), k + 1)]
+        assert log.array()[:, 0].tolist() == want
+    log.forget_before(8.5)
+    assert log.array()[:, 1].tolist() == [90.0]
+    log.forget_before(100.0)
+    assert len(log) == 0 and log.array().shape == (0, 4)
+    log.append(11.0, 1.0, 2.0, 3.0)
+    assert log.array().tolist() == [[11.0, 1.0, 2.0, 3.0]]
 
 
 def test_history_ignores_a_stamp_out_of_order_and_forgets_what_is_older_than_it_keeps():

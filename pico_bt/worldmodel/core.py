@@ -26,7 +26,6 @@ no interpolation at all.
 """
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -38,7 +37,7 @@ from pico_bt.frames import odom_to_robot, robot_to_odom, wrap_angle
 from pico_bt.io import Command
 from pico_bt.perception.types import Features, Gaps
 from pico_bt.worldmodel.drive import DriveRequest
-from pico_bt.worldmodel.odomhistory import OdometryHistory, pose_before
+from pico_bt.worldmodel.odomhistory import OdometryHistory, PoseLog, pose_before
 from pico_bt.worldmodel.openings import ExitCandidate, gap_arrays_to_odom, track_gaps
 from pico_bt.worldmodel.unseen import ViewLog, remember_unseen
 
@@ -112,7 +111,7 @@ class WorldModel:
     scans: int = 0
     # (t, x, y, unwrapped a) of odometry; trimmed to twice the standstill window by time, the
     # length cap only bounds memory should the clock stall
-    history: deque = field(default_factory=lambda: deque(maxlen=4000))
+    history: PoseLog = field(default_factory=lambda: PoseLog(4000))
     _a_unwrapped: float = 0.0
     _points_t: float = 0.0                                                # when points_odom was seen [s]
     faulty_odometry: int = 0                                              # non-finite odometry messages ignored
@@ -166,10 +165,8 @@ class WorldModel:
         stamp = self.now_s if stamp_s is None else float(stamp_s)
         self.odom_stamp_s = stamp
         self.odom_history.add(stamp, float(odom[0]), float(odom[1]), self._a_unwrapped)
-        self.history.append((stamp, float(odom[0]), float(odom[1]), self._a_unwrapped))
-        horizon = stamp - 2 * self.watchdog.standstill_window_s
-        while self.history and self.history[0][0] < horizon:
-            self.history.popleft()
+        self.history.append(stamp, float(odom[0]), float(odom[1]), self._a_unwrapped)
+        self.history.forget_before(stamp - 2 * self.watchdog.standstill_window_s)
 
     def update_scan(self, features: Features, valid_beams: int, stamp_s: float | None = None) -> None:
         """A good scan's features (robot frame, seen from the pose at ``stamp_s``; None: now): track the exit.
@@ -328,9 +325,9 @@ class WorldModel:
     def progress(self, window_s: float) -> tuple[float, float, float]:
         """(largest distance moved [m], net turn [rad], span covered [s]) over the last ``window_s``
         of odometry time (the window ends at the newest odometry's timestamp)."""
-        if not self.history:
+        if not len(self.history):
             return 0.0, 0.0, 0.0
-        h = np.asarray(self.history)
+        h = self.history.array()
         end = h[-1, 0]
         h = h[h[:, 0] >= end - window_s]
         if len(h) == 0:
@@ -343,4 +340,4 @@ class WorldModel:
         """Forget the pose history (after a recovery, so it is judged afresh)."""
         self.history.clear()
         stamp = self.now_s if self.odom_stamp_s is None else self.odom_stamp_s
-        self.history.append((stamp, *self.odom_pose[:2], self._a_unwrapped))
+        self.history.append(stamp, float(self.odom_pose[0]), float(self.odom_pose[1]), self._a_unwrapped)

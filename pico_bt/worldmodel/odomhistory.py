@@ -85,6 +85,46 @@ class OdometryHistory:
         return np.array([p[0], p[1], float(wrap_angle(p[2]))])
 
 
+class PoseLog:
+    """Timestamped poses ``(t, x, y, a_unwrapped)``, oldest first, in one preallocated array.
+
+    Appended at the end, forgotten from the front, read as one array view
+    (:meth:`array`) without building an array from the samples each time:
+    the standstill watchdog reads the whole window every tick. At most
+    ``max_len`` samples are kept (the oldest go first).
+    """
+
+    def __init__(self, max_len: int) -> None:
+        self.max_len = max_len
+        self._a = np.empty((2 * max_len, 4))
+        self._lo = self._hi = 0
+
+    def __len__(self) -> int:
+        return self._hi - self._lo
+
+    def append(self, t: float, x: float, y: float, a_unwrapped: float) -> None:
+        if self._hi == len(self._a):                       # full to the end: move the live part to the front
+            n = self._hi - self._lo                        # (n <= max_len <= lo: the slices do not overlap)
+            self._a[:n] = self._a[self._lo:self._hi]
+            self._lo, self._hi = 0, n
+        self._a[self._hi] = (t, x, y, a_unwrapped)
+        self._hi += 1
+        if self._hi - self._lo > self.max_len:
+            self._lo += 1
+
+    def forget_before(self, t: float) -> None:
+        """Drop the samples at the front stamped before ``t``."""
+        while self._lo < self._hi and self._a[self._lo, 0] < t:
+            self._lo += 1
+
+    def clear(self) -> None:
+        self._lo = self._hi = 0
+
+    def array(self) -> np.ndarray:
+        """The samples (N, 4), oldest first: a view, valid until the next :meth:`append`."""
+        return self._a[self._lo:self._hi]
+
+
 def pose_before(x: np.ndarray, u: np.ndarray) -> np.ndarray:
     """The pose ``x0`` with ``x0 (+) u = x``: the increment ``u = (dx, dy, da)`` undone::
 
