@@ -77,7 +77,8 @@ def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
                "_tick_cpu_ms": first.pop("_tick_cpu_ms", [])}
         map_file = root / name / "mission" / "HospitalRoom.json"
         rec["second"] = None
-        if job.second and map_file.exists():
+        if job.second and first["parked"] and map_file.exists():     # a map saved without parking has no
+            # parked pose for the second program to start from: the mission failed, nothing to search from
             second = run_task(RunRequest(task="hospital", configs=configs, world=world, seed=max(job.seed, 0),
                                          out_dir=root / name / "second", pictures=job.out is not None,
                                          map_file=map_file, start_parked=True))

@@ -68,3 +68,26 @@ def test_the_progress_bar_shows_on_a_terminal_and_is_quiet_on_a_pipe():
         with progress_bar(2, stream=stream) as bar:
             bar.update(2)
         assert ("2/2" in stream.getvalue()) is shown, stream.getvalue()
+
+
+def test_a_hospital_mission_that_saved_its_map_without_parking_is_counted_and_the_sweep_goes_on(
+        tmp_path, monkeypatch):
+    """The map of a mission that gave up parking has no parked pose: there is nothing for a second
+    program to start from, so it is not run (it used to end the whole benchmark with a user error)."""
+    import pico_cli.run
+    from pico_cli import bench_hospital
+
+    calls = []
+
+    def fake_run_task(req, keep_ticks=False):
+        calls.append(req)
+        req.out_dir.mkdir(parents=True)
+        (req.out_dir / "HospitalRoom.json").write_text("{}")      # saved on giving up, no parked pose
+        return {"world": "w", "outcome": "stalled", "bumps": 0, "explored": False, "parked": False,
+                "object_found": False, "sim_time_s": 131.2, "spoken_at": [], "rooms_visited": ["hallway"]}
+
+    monkeypatch.setattr(pico_cli.run, "run_task", fake_run_task)
+    rec = bench_hospital.run_hospital_job(bench_hospital.HospitalJob(0, out=str(tmp_path)), load_configs(None))
+    assert len(calls) == 1 and rec["second"] is None
+    summary = bench_hospital.summarise([rec])
+    assert summary["explored_and_parked"] == 0 and summary["stalled"] == 1 and summary["second_runs"] == 0
