@@ -220,6 +220,8 @@ class SafetyGuard(WorldModelBehaviour):
     it never ends and never yields.
     """
 
+    _fov_config: tuple[float, object] | None = None      # (field of view, the safety config made for it)
+
     def update(self) -> Status:
         wm, sc = self.wm, self.config.safety
         allowance = getattr(wm.drive, "blind_allowance_m", None)
@@ -227,7 +229,12 @@ class SafetyGuard(WorldModelBehaviour):
             sc = replace(sc, blind_distance_m=max(sc.blind_distance_m, allowance))
         fov = wm.scan_fov_half_rad()
         if fov is not None:              # the laser's own field of view decides where the robot is blind
-            sc = replace(sc, fov_half_rad=fov)
+            if allowance is not None:
+                sc = replace(sc, fov_half_rad=fov)
+            else:                        # the same laser scan after scan: made once per field of view
+                if self._fov_config is None or self._fov_config[0] != fov:
+                    self._fov_config = (fov, replace(sc, fov_half_rad=fov))
+                sc = self._fov_config[1]
         cmd = wm.command if wm.command is not None else Command()
         cmd = safety.stop_if_unknown_ahead(cmd, wm.known_fraction, sc)
         # parking reverses onto a wall on purpose: then only the scan counts, not what was seen behind

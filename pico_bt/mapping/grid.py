@@ -132,7 +132,9 @@ class OccupancyGrid:
             seg = np.asarray(segments_robot, float).reshape(-1, 2, 2)
             segs = (seg @ rot.T + pose[:2]).reshape(-1, 4)
         extent = [poly] + ([hits] if len(hits) else []) + ([segs.reshape(-1, 2)] if segs is not None else [])
-        win = self.window_around(np.vstack(extent), margin_m=2 * self.cell)
+        # the corners of each part's bounds bound them all (no array of every point built for that)
+        corners = np.array([[p.min(axis=0), p.max(axis=0)] for p in extent]).reshape(-1, 2)
+        win = self.window_around(corners, margin_m=2 * self.cell)
         if win.empty():
             return
         rows, cols = win.shape

@@ -68,15 +68,15 @@ def candidate_visible(cand: ExitCandidate, pose: np.ndarray, cfg: WorldModelConf
     shows no gap, and that is not evidence against it).
     """
     posts = odom_to_robot(np.array([cand.a, cand.b]), pose)
-    if norm(posts.mean(axis=0)) > cfg.visible_range_m:
+    if norm(0.5 * (posts[0] + posts[1])) > cfg.visible_range_m:
         return False
-    bearings = np.arctan2(posts[:, 1], posts[:, 0])
+    b0, b1 = np.arctan2(posts[:, 1], posts[:, 0]).tolist()
     limit = cfg.visible_fov_rad
     if fov_half_rad is not None:
         limit = min(limit, fov_half_rad - cfg.visible_edge_margin_rad)
-    if np.any(np.abs(bearings) > limit):
+    if abs(b0) > limit or abs(b1) > limit:
         return False
-    return abs(float(wrap_angle(bearings[1] - bearings[0]))) >= cfg.min_post_separation_rad
+    return abs(float(wrap_angle(b1 - b0))) >= cfg.min_post_separation_rad
 
 
 def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward: np.ndarray,
