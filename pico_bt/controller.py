@@ -30,6 +30,7 @@ small controller of its own, as its group built it).
 from __future__ import annotations
 
 import math
+import time
 from typing import Callable
 
 import numpy as np
@@ -88,26 +89,44 @@ class TreeController:
         self.tree.setup()
         self._perceive = perceive or _default_perceive
         self._last_tick_s: float | None = None
+        #: set to a dict to have each tick add the thread CPU time [ms] of its stages to it (for benchmarks):
+        #: perception, world model, monitoring, tree, motion limits
+        self.stage_cpu_ms: dict[str, float] | None = None
+        self._lap_s = 0.0
+
+    def _lap(self, stage: str) -> None:
+        """When stages are timed: add the thread CPU time since the last lap to ``stage``."""
+        if self.stage_cpu_ms is not None:
+            t = time.thread_time()
+            self.stage_cpu_ms[stage] = self.stage_cpu_ms.get(stage, 0.0) + 1e3 * (t - self._lap_s)
+            self._lap_s = t
 
     def tick(self, laser: LaserData | None, odom: OdometryData | None, now: float) -> Command:
         """One loop period: sense, decide, limit (robot-frame command)."""
+        self._lap_s = time.thread_time() if self.stage_cpu_ms is not None else 0.0
         wm = self.world_model
         wm.begin_tick(now)
         if odom is not None:
             wm.update_odometry(odom.x, odom.y, odom.a, _stamp(odom.timestamp, now))
+            self._lap("world model")
         if laser is not None:
             n_read, n_info = count_beams(laser)
             bad_geometry = geometry_problem(laser, self.config.perception)
             if bad_geometry is not None:       # a message whose beams cannot be placed: a sensor fault
                 wm.note_sensor_fault(bad_geometry, n_read)
             elif n_info >= self.config.watchdog.min_informative_beams:
-                wm.update_scan(self._perceive(laser, self.config.perception), n_read, _stamp(laser.timestamp, now))
+                features = self._perceive(laser, self.config.perception)
+                self._lap("perception")
+                wm.update_scan(features, n_read, _stamp(laser.timestamp, now))
             else:
                 wm.note_sensor_fault(f"scan has {n_info} informative beams "
                                      f"(< {self.config.watchdog.min_informative_beams})", n_read)
+        self._lap("world model")
         if self.monitor is not None:
             self.monitor(wm)
+            self._lap("monitoring")
         self.tree.tick()
+        self._lap("tree")
         wanted = wm.command if wm.command is not None else Command()
         if wm.say:
             wanted = Command(wanted.vx, wanted.vy, wanted.va, say=[*wanted.say, *wm.say])
@@ -119,6 +138,7 @@ class TreeController:
         self._last_tick_s = now
         sent = motion.limit(wanted, wm.previous_command, dt, self.config.motion)
         wm.previous_command = Command(sent.vx, sent.vy, sent.va)
+        self._lap("motion limits")
         return sent
 
     def close(self) -> None:

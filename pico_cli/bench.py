@@ -206,6 +206,9 @@ def main(args) -> int:
     if args.what == "hospital":
         from pico_cli import bench_hospital
         return bench_hospital.main(args)
+    if args.what == "controller":
+        from pico_cli import bench_controller
+        return bench_controller.main(args)
     t0 = time.perf_counter()
     if getattr(args, "faults", False):
         classes, summaries = bench_faults(args.seeds, args.strategy or ["default"], args.jobs, args.config,

@@ -64,6 +64,13 @@ def _nonneg_int(text: str) -> int:
     return v
 
 
+def _pos_int(text: str) -> int:
+    v = _nonneg_int(text)
+    if v == 0:
+        raise argparse.ArgumentTypeError("expected a positive number, got 0")
+    return v
+
+
 def _version() -> str:
     """The installed package's version (``pico --version``)."""
     from importlib.metadata import PackageNotFoundError, version
@@ -127,7 +134,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "cluster at --scheduler (its workers need pico-bt installed). Times are in seconds of "
                        "simulated time; tick times in milliseconds, of wall time and of the control loop thread's CPU "
                        "time (with as many workers as cores, the wall time also counts the other workers' turns).")
-    b.add_argument("what", choices=("escape-room", "hospital", "sim", "perception"), help="what to measure")
+    b.add_argument("what", choices=("escape-room", "hospital", "sim", "perception", "controller"),
+                   help="what to measure")
     b.add_argument("--seeds", type=_seed_range, default=range(0, 100), metavar="A:B",
                    help="generated worlds A:B, B excluded, or one seed N (default 0:100)")
     b.add_argument("--strategy", action="append", help="escape-room: strategy to run (repeatable; default: "
@@ -143,6 +151,13 @@ def build_parser() -> argparse.ArgumentParser:
                         "sim/presets/fault_classes.toml on the same seeds (escape-room: the default strategy "
                         "unless --strategy is given); per class finished, bumps, median time ratio")
     b.add_argument("--out", type=Path, metavar="DIR", help="folder for per-run reports and the summary JSON")
+    b.add_argument("--task", choices=("escape-room", "hospital"), default="hospital",
+                   help="controller: the task whose run is recorded and replayed (default hospital)")
+    b.add_argument("--world", metavar="FILE", help="controller: the world of that run (default: the task's "
+                   "built-in world)")
+    b.add_argument("--seed", type=_nonneg_int, default=0, metavar="N", help="controller: the run's seed (default 0)")
+    b.add_argument("--rounds", type=_pos_int, default=2, metavar="R",
+                   help="controller: replays of the recorded run into fresh controllers (default 2)")
 
     m = sub.add_parser("map", help="saved maps: score one against the true world",
                        description="Saved maps: score one against the true world.")

@@ -11,6 +11,7 @@ import traceback
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
+from typing import Any, Callable
 
 import numpy as np
 
@@ -44,6 +45,8 @@ class RunRequest:
     start_parked: bool = False               # ... starting at its parked pose (else at its origin)
     pictures: bool = True
     notes: list[str] = field(default_factory=list)
+    # benchmarks: wraps the controller the run drives (pico_cli.bench_controller records its inputs so)
+    wrap_controller: Callable[[Any], Any] | None = None
 
 
 def resolve_world(task: str, world: str | Path | World | None, limits: WorldLimits | None = None) -> World:
@@ -102,6 +105,8 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
     elif req.map_file is not None or req.hint is not None:
         raise UserError("--map and --hint are options of the hospital task")
     controller = trees.build_controller(req.task, req.strategy, req.configs.controller, **options)
+    if req.wrap_controller is not None:
+        controller = req.wrap_controller(controller)
     sim = Simulator(world, req.configs.sim, seed=req.seed, task=req.task, start=start,
                     realtime=req.realtime, parked=prior is not None)
     out = req.out_dir

@@ -1,0 +1,47 @@
+"""``pico bench controller``: a run's inputs replayed into fresh controllers give the run's commands, timed."""
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from pico_cli.bench_controller import STAGES, record, replay
+from pico_cli.configs import load_configs
+from pico_cli.main import main
+
+
+@pytest.fixture(scope="module")
+def escape_run():
+    configs = load_configs(None)
+    ticks, report = record("escape-room", None, 0, configs)
+    return configs, ticks, report
+
+
+def test_a_replay_sends_the_runs_commands_tick_for_tick_and_times_every_tick_and_stage(escape_run):
+    configs, ticks, report = escape_run
+    assert report["outcome"] == "finished" and len(ticks) == report["ticks"]
+    r = replay(ticks, "escape-room", configs, None)
+    assert r.first_difference is None
+    assert len(r.cpu_ms) == len(ticks) and min(r.cpu_ms) >= 0.0
+    assert set(r.stage_cpu_ms) <= set(STAGES) and {"perception", "world model", "tree"} <= set(r.stage_cpu_ms)
+    total, staged = sum(r.cpu_ms), sum(r.stage_cpu_ms.values())
+    assert staged <= total * 1.001 + 1.0 and staged >= 0.9 * total     # the stages are the tick, nearly all of it
+
+
+def test_a_replay_that_does_not_send_what_the_run_sent_is_caught_at_the_first_tick_it_differs(escape_run):
+    configs, ticks, _ = escape_run
+    k = len(ticks) // 2
+    tampered = list(ticks)
+    vx, vy, va, say = ticks[k].command
+    tampered[k] = dataclasses.replace(ticks[k], command=(vx + 0.1, vy, va, say))
+    assert replay(tampered, "escape-room", configs, None).first_difference == k
+
+
+def test_the_command_prints_each_replay_and_refuses_zero_rounds(capsys):
+    assert main(["bench", "controller", "--task", "escape-room", "--rounds", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "ticks recorded in a run that finished" in out
+    assert "replay 1: thread CPU p50" in out and "the run's commands, tick for tick" in out
+    assert "perception" in out
+    assert main(["bench", "controller", "--rounds", "0"]) == 2
+    assert "--rounds: expected a positive number, got 0" in capsys.readouterr().err
