@@ -128,12 +128,14 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--out", type=Path, default=Path("diagrams"), metavar="DIR",
                     help="folder to write them into (default: diagrams)")
 
-    b = sub.add_parser("bench", help="benchmarks: escape-room and hospital sweeps (on Dask), simulator and "
-                       "perception speed", description="Benchmarks. escape-room and hospital sweep generated "
-                       "worlds on Dask: a local cluster of --jobs single-threaded worker processes, or an existing "
-                       "cluster at --scheduler (its workers need pico-bt installed). Times are in seconds of "
+    b = sub.add_parser("bench", help="benchmarks: escape-room and hospital sweeps (on Dask), simulator, "
+                       "perception and controller speed", description="Benchmarks. escape-room and hospital sweep "
+                       "generated worlds on Dask: a local cluster of --jobs single-threaded worker processes, or an "
+                       "existing cluster at --scheduler (its workers need pico-bt installed). Times are in seconds of "
                        "simulated time; tick times in milliseconds, of wall time and of the control loop thread's CPU "
-                       "time (with as many workers as cores, the wall time also counts the other workers' turns).")
+                       "time (with as many workers as cores, the wall time also counts the other workers' turns). "
+                       "controller records one run of --task and replays its inputs into fresh controllers, timing "
+                       "each tick and its stages by thread CPU time.")
     b.add_argument("what", choices=("escape-room", "hospital", "sim", "perception", "controller"),
                    help="what to measure")
     b.add_argument("--seeds", type=_seed_range, default=range(0, 100), metavar="A:B",
