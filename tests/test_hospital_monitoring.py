@@ -96,3 +96,22 @@ def test_the_hallway_is_explored_when_its_end_has_been_seen_and_a_far_end_left_u
         h.see((x, 0.7, 0.0))
     h.turn((4.0, 0.7))
     assert hall.frontiers == []
+
+
+def test_a_wall_worn_to_free_cells_does_not_join_a_rooms_region_to_the_next_unless_told_to_leave_it_open():
+    # grazing beams can wear a thin wall's cells to free ones (seen where two rooms' walls meet at a corner):
+    # then the room's region, and with it the room new doors are booked to, ran on into the room beyond
+    from hospital_scenes import mapped_by_looking, two_room_hospital
+
+    for sealed in (True, False):
+        h = mapped_by_looking(two_room_hospital())
+        h.cfg.hospital.seal_regions_with_walls = sealed
+        grid = h.hm.grid
+        ys = np.arange(-2.7, -2.2, grid.cell / 2)           # the wall between room 1 and room 2 (start frame x = 3)
+        for x in np.arange(2.9, 3.1, grid.cell / 2):
+            rc = grid.index(np.column_stack([np.full_like(ys, x), ys]))
+            grid.logodds[rc[:, 0], rc[:, 1]] = -grid.cfg.clamp_logodds
+        h.hm.current_room = next(r.ident for r in h.hm.rooms if r.name == "room 1")
+        h.monitor._room()
+        x_max = h.monitor.region.bounds_xy(grid)[1][0]
+        assert (x_max < 3.2) if sealed else (x_max > 3.5), (sealed, x_max)

@@ -96,13 +96,24 @@ class HospitalMonitor:
         inside = self.region.contains(hm.grid, nxy, grow_cells=3)
         room.nodes = update_nodes(room.nodes, nxy[inside], np.asarray(f.nodes.kind)[inside], self.mapping)
 
+    def _room_barriers(self) -> np.ndarray:
+        """What bounds a room's region (B, 4) [m]: every door and, with ``seal_regions_with_walls``, every
+        merged wall. The walls seal what the grid alone may not: a thin wall seen at grazing angles is worn
+        to free cells by the beams' free polygons (where two rooms' walls meet at a corner, say), and one
+        such hole joins the room with the one beyond (the saved map's outlines are sealed so too,
+        :func:`pico_bt.mapping.savemap.room_outline`)."""
+        doors = self.hm.barriers(self.cfg.door_barrier_extend_m)
+        if not self.cfg.seal_regions_with_walls:
+            return doors
+        return np.vstack([doors, self.hm.walls.walls()])
+
     def _room(self) -> None:
         """The current room's region and frontiers, the hallway's end."""
         hm = self.hm
         room = hm.room(hm.current_room)
         # the room the planning is in, from its own seed: while the robot crosses a door it may already
         # stand in the next room, whose doors must not become this room's
-        self.region = room_region(hm.grid, room.seed, hm.barriers(self.cfg.door_barrier_extend_m))
+        self.region = room_region(hm.grid, room.seed, self._room_barriers())
         if self.region is not None:
             xy, sizes = frontiers(hm.grid, self.region, self.cfg.frontier_min_cells)
             xy, sizes = drop_given_up(xy, sizes, room.given_up, self.cfg.frontier_blacklist_m)
@@ -118,8 +129,7 @@ class HospitalMonitor:
             return
         room = hm.room(hm.current_room)
         # doors belong to the room their near side lies in: bounded by the openings not yet doors too
-        barriers = np.vstack([hm.barriers(self.cfg.door_barrier_extend_m),
-                              opening_barriers(hm, wm.candidates, self.cfg)])
+        barriers = np.vstack([self._room_barriers(), opening_barriers(hm, wm.candidates, self.cfg)])
         self.strict_region = room_region(hm.grid, room.seed, barriers)
         if self.strict_region is None:
             return
