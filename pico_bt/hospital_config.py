@@ -23,11 +23,13 @@ class HospitalConfig:
                                      "seen from a doorway, such openings were taken for doors of the wrong room "
                                      "(3 of 51 hospitals, `pico bench hospital`), while the generator keeps wall "
                                      "beside every door")
-    seal_regions_with_walls: bool = param(True, "-", "a room's region (its frontiers, the room a new door "
-                                          "belongs to) is bounded by the merged walls as well as by the doors: "
-                                          "off, a thin wall worn to free cells in the grid (at a corner where "
-                                          "two rooms' walls meet) let a room's region leak into the hallway, and "
-                                          "an opening there became a door of that room")
+    seal_regions_with_walls: bool = param(False, "-", "a room's region (its frontiers, the room a new door "
+                                          "belongs to) is bounded by the merged walls as well as by the doors: a "
+                                          "thin wall worn to free cells in the grid (at a corner where two rooms' "
+                                          "walls meet) lets a room's region leak into the hallway, and with "
+                                          "room_door_one_post an opening there became a door of that room "
+                                          "(generated seed 0); off by default: not yet measured over the "
+                                          "benchmark (README, known limits)")
     door_associate_m: float = param(0.45, "m", "an opening whose midpoint is this close to a door's is that door "
                                     "(seen again, maybe from its other side)", lo=0.01)
     door_smoothing: float = param(0.2, "-", "weight of a new sighting in a door's posts (0..1)", lo=0.0, hi=1.0)
