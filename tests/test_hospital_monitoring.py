@@ -115,3 +115,31 @@ def test_a_wall_worn_to_free_cells_does_not_join_a_rooms_region_to_the_next_unle
         h.monitor._room()
         x_max = h.monitor.region.bounds_xy(grid)[1][0]
         assert (x_max < 3.2) if sealed else (x_max > 3.5), (sealed, x_max)
+
+
+def test_an_opening_confirmed_with_one_post_from_a_room_is_no_door_nor_barrier_of_the_hallway():
+    # with room_door_one_post, one-post openings are tracked while the robot is in a room; seen from there
+    # through its door, the bend of an L hallway is one. Back in the hallway it must not become a door of
+    # the hallway, nor cut the hallway's region as an opening not yet a door
+    from pico_bt.config import WorldModelConfig
+    from pico_bt.monitoring.doors import opening_barriers
+    from pico_bt.worldmodel.openings import track_gaps
+
+    cfg = WorldModelConfig()
+    a, b, n = np.array([[4.0, -0.6]]), np.array([[4.0, 0.6]]), np.array([[1.0, 0.0]])    # across the hallway
+    cands, nid = [], 0
+    for _ in range(cfg.confirm_hits):                           # seen with one post only
+        cands, nid = track_gaps(cands, a, b, n, np.zeros(3), cfg, nid, two_posts=np.array([False]))
+    c = cands[0]
+    c.ident = 999                                               # not the opening of a door the harness made
+    assert c.confirmed and not c.two_posts_confirmed and c.two_post_hits == 0
+    h = Harness(nested_hospital())
+    h.turn((0.5, 0.7))
+    h.hm.current_room = HALLWAY
+    before = len(h.hm.doors)
+    assert update_doors(h.hm, [c], h.monitor.region, h.hm.grid, h.cfg.hospital, {}) == []
+    assert len(h.hm.doors) == before and len(opening_barriers(h.hm, [c], h.cfg.hospital)) == 0
+    for _ in range(cfg.confirm_hits):                           # seen with both posts as often: it counts
+        cands, nid = track_gaps(cands, a, b, n, np.zeros(3), cfg, nid, two_posts=np.array([True]))
+    assert cands[0].two_posts_confirmed and len(opening_barriers(h.hm, [cands[0]], h.cfg.hospital)) == 1
+    assert len(update_doors(h.hm, [cands[0]], h.monitor.region, h.hm.grid, h.cfg.hospital, {})) == 1

@@ -61,9 +61,9 @@ DONE_STATES = ("Finished",)
 
 
 def two_post_gaps(gaps: Gaps) -> np.ndarray:
-    """Which gaps have a post (a node: a corner or a wall end) on both sides, not a wall that goes on (in the
-    hallway only these are doors, in rooms too unless ``room_door_one_post``: see ``HospitalConfig``)."""
-    return (np.asarray(gaps.kind_a) >= 0) & (np.asarray(gaps.kind_b) >= 0)
+    """Which gaps have a post on both sides (:meth:`Gaps.two_posts`): in the hallway only these are openings,
+    in rooms too unless ``room_door_one_post`` (see ``HospitalConfig``)."""
+    return gaps.two_posts()
 
 
 def new_hospital_model(config: ControllerConfig) -> HospitalModel:

@@ -15,6 +15,9 @@ consistent sightings). Each tick, every confirmed opening of door width
   by every door *and* every opening not yet confirmed (an opening seen
   through another door belongs to that other room, and waits until the
   robot is there). Its normal points away from the robot, into the opening.
+  In the hallway an opening counts (as a door, or a barrier) only once its
+  sightings with a post on both sides alone confirm it
+  (:func:`hallway_refuses`).
 
 Should a door still be taken for the wrong room's (seen through an opening
 no scan had shown yet), :func:`reattribute_doors` moves it to the room its
@@ -30,7 +33,7 @@ from pico_bt.frames import norm
 from pico_bt.hospital_config import HospitalConfig
 from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.monitoring.rooms import Region, room_region
-from pico_bt.worldmodel.hospital import Door, HospitalModel
+from pico_bt.worldmodel.hospital import HALLWAY, Door, HospitalModel
 from pico_bt.worldmodel.openings import ExitCandidate
 
 #: two door lines are the same door when their directions are within this angle [rad]
@@ -65,13 +68,23 @@ def blend_posts(d: Door, c: ExitCandidate, w: float) -> None:
     d.normal = n if float(np.dot(n, d.normal)) >= 0.0 else -n
 
 
+def hallway_refuses(hm: HospitalModel, c: ExitCandidate, cfg: HospitalConfig) -> bool:
+    """In the hallway (with ``hallway_door_two_posts``), an opening not confirmed by its sightings with a
+    post on both sides is no door to be: with ``room_door_one_post`` one-post openings are tracked while the
+    robot is in a room, and seen from there through its door the bend of an L hallway is one."""
+    return hm.current_room == HALLWAY and cfg.hallway_door_two_posts and not c.two_posts_confirmed
+
+
 def opening_barriers(hm: HospitalModel, openings: list[ExitCandidate], cfg: HospitalConfig) -> np.ndarray:
     """Every tracked opening of door width that is not a door (yet), as a barrier line (B, 4) [m], stretched
-    ``door_barrier_extend_m`` past its posts: space behind one may be another room."""
+    ``door_barrier_extend_m`` past its posts: space behind one may be another room (not in the hallway for
+    an opening it refuses, :func:`hallway_refuses`)."""
     known = {d.opening for d in hm.doors}
     rows = []
     for c in openings:
         if c.ident in known or c.rejected or not cfg.door_min_width_m <= c.width <= cfg.door_max_width_m:
+            continue
+        if hallway_refuses(hm, c, cfg):
             continue
         u = (c.b - c.a) / max(c.width, 1e-9)
         rows.append(np.concatenate([c.a - cfg.door_barrier_extend_m * u, c.b + cfg.door_barrier_extend_m * u]))
@@ -126,7 +139,7 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
                 blend_posts(d, c, cfg.door_smoothing)
                 d.sightings += new_sightings
             continue
-        if region is None:
+        if region is None or hallway_refuses(hm, c, cfg):
             continue
         probe = c.midpoint - cfg.door_side_probe_m * c.inward
         if not region.contains(grid, probe[None])[0]:

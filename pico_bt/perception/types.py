@@ -168,6 +168,11 @@ class Gaps:
     def __len__(self) -> int:
         return len(self.a)
 
+    def two_posts(self) -> np.ndarray:
+        """(G,) bool: a post (a corner or a wall end) on both sides, not a wall that goes on at one of them
+        (kind ``ON_WALL``, -1: :func:`pico_bt.perception.features.find_gaps`)."""
+        return (np.asarray(self.kind_a) >= 0) & (np.asarray(self.kind_b) >= 0)
+
     def centres(self) -> np.ndarray:
         """(G, 2) mid-points of the openings [m]."""
         return 0.5 * (self.a + self.b)

@@ -214,7 +214,8 @@ class WorldModel:
             width_ok &= self.gap_filter(g)
         ga, gb, gn = gap_arrays_to_odom(g.a[width_ok], g.b[width_ok], g.inward[width_ok], self.scan_pose)
         self.candidates, self.next_candidate_id = track_gaps(
-            self.candidates, ga, gb, gn, self.scan_pose, self.cfg, self.next_candidate_id, self.scan_fov_half_rad())
+            self.candidates, ga, gb, gn, self.scan_pose, self.cfg, self.next_candidate_id, self.scan_fov_half_rad(),
+            two_posts=g.two_posts()[width_ok])
 
     def _motion_since(self, stamp_s: float) -> np.ndarray | None:
         """The odometry increment from the pose at ``stamp_s`` to the newest odometry (robot frame at

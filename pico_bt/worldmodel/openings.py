@@ -29,7 +29,9 @@ class ExitCandidate:
 
     ``a``, ``b``: posts [m]; ``inward``: unit normal into the opening (away
     from the room); ``hits``: sightings; ``misses``: consecutive scans in which
-    it should have been seen and was not.
+    it should have been seen and was not; ``two_post_hits``: the sightings with
+    a post (a corner or a wall end) on both sides, not a wall that goes on at
+    one of them, and ``two_posts_confirmed`` once those alone confirm it.
     """
 
     ident: int
@@ -40,6 +42,8 @@ class ExitCandidate:
     misses: int = 0
     confirmed: bool = False
     rejected: bool = False          # planning found it a dead end
+    two_post_hits: int = 1
+    two_posts_confirmed: bool = True   # track_gaps counts it; one made by hand is taken as seen with two posts
 
     @property
     def midpoint(self) -> np.ndarray:
@@ -81,7 +85,8 @@ def candidate_visible(cand: ExitCandidate, pose: np.ndarray, cfg: WorldModelConf
 
 def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward: np.ndarray,
                pose: np.ndarray, cfg: WorldModelConfig, next_id: int,
-               fov_half_rad: float | None = None) -> tuple[list[ExitCandidate], int]:
+               fov_half_rad: float | None = None,
+               two_posts: np.ndarray | None = None) -> tuple[list[ExitCandidate], int]:
     """One scan's gaps (odometry frame, rows) against the tracked candidates.
 
     Association: a gap joins the nearest candidate whose midpoint is within
@@ -93,8 +98,11 @@ def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward:
     dropped at ``drop_misses`` consecutive misses (hysteresis: confirmation is
     not revoked by one bad scan). A rejected candidate (a dead end) is never
     dropped, so the same opening seen again joins it and stays rejected.
+    ``two_posts`` (G,) tells which gaps had a post on both sides (None: all);
+    a candidate counts those sightings apart (``two_post_hits``).
     """
     w = cfg.smoothing
+    two_posts = np.ones(len(a), bool) if two_posts is None else np.asarray(two_posts, bool)
     mids = 0.5 * (a + b)
     matched: set[int] = set()
     taken = np.zeros(len(a), bool)
@@ -117,6 +125,8 @@ def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward:
             c.inward = n / max(norm(n), 1e-9)
             c.hits += 1
             c.misses = 0
+            c.two_post_hits += int(two_posts[gi])
+            c.two_posts_confirmed = c.two_posts_confirmed or c.two_post_hits >= cfg.confirm_hits
             c.confirmed = c.confirmed or c.hits >= cfg.confirm_hits
             matched.add(int(ci))
             taken[gi] = True
@@ -128,6 +138,7 @@ def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward:
             kept.append(c)
     for gi in np.flatnonzero(~taken):
         kept.append(ExitCandidate(next_id, a[gi].copy(), b[gi].copy(), inward[gi].copy(),
-                                  confirmed=cfg.confirm_hits <= 1))
+                                  confirmed=cfg.confirm_hits <= 1, two_post_hits=int(two_posts[gi]),
+                                  two_posts_confirmed=bool(two_posts[gi]) and cfg.confirm_hits <= 1))
         next_id += 1
     return kept, next_id
