@@ -28,8 +28,8 @@ class HospitalConfig:
                                           "thin wall worn to free cells in the grid (at a corner where two rooms' "
                                           "walls meet) lets a room's region leak into the hallway, and with "
                                           "room_door_one_post an opening there became a door of that room "
-                                          "(generated seed 0); off by default: not yet measured over the "
-                                          "benchmark (README, known limits)")
+                                          "(generated seed 0); off by default, as room_door_one_post: the two "
+                                          "together are measured in the README (known limits)")
     door_associate_m: float = param(0.45, "m", "an opening whose midpoint is this close to a door's is that door "
                                     "(seen again, maybe from its other side)", lo=0.01)
     door_smoothing: float = param(0.2, "-", "weight of a new sighting in a door's posts (0..1)", lo=0.0, hi=1.0)
