@@ -18,18 +18,17 @@ class HospitalConfig:
                                          "sides: an opening where one side is a wall that goes on looks exactly "
                                          "like the bend of an L hallway (in a room, a rectangle, it is a door flush "
                                          "with a corner)")
-    room_door_one_post: bool = param(False, "-", "in a room (not the hallway) an opening bounded by one wall end "
-                                     "and a wall that goes on (a door flush with a room corner) is a door too; off: "
-                                     "seen from a doorway, such openings were taken for doors of the wrong room "
-                                     "(3 of 51 hospitals, `pico bench hospital`), while the generator keeps wall "
-                                     "beside every door")
-    seal_regions_with_walls: bool = param(False, "-", "a room's region (its frontiers, the room a new door "
+    room_door_one_post: bool = param(True, "-", "in a room (not the hallway) an opening bounded by one wall end "
+                                     "and a wall that goes on (a door flush with a room corner) is a door too; "
+                                     "off: such doors are lost (hand-made hospital-flush-doors); it relies on "
+                                     "seal_regions_with_walls and the hallway's two-post rule, without which "
+                                     "openings seen from a doorway were taken for doors of the wrong room")
+    seal_regions_with_walls: bool = param(True, "-", "a room's region (its frontiers, the room a new door "
                                           "belongs to) is bounded by the merged walls as well as by the doors: a "
                                           "thin wall worn to free cells in the grid (at a corner where two rooms' "
                                           "walls meet) lets a room's region leak into the hallway, and with "
                                           "room_door_one_post an opening there became a door of that room "
-                                          "(generated seed 0); off by default, as room_door_one_post: the two "
-                                          "together are measured in the README (known limits)")
+                                          "(generated seed 0)")
     door_associate_m: float = param(0.45, "m", "an opening whose midpoint is this close to a door's is that door "
                                     "(seen again, maybe from its other side)", lo=0.01)
     door_smoothing: float = param(0.2, "-", "weight of a new sighting in a door's posts (0..1)", lo=0.0, hi=1.0)
