@@ -66,7 +66,7 @@ from transitions import Machine
 
 from fsm.declare import make_machine
 from pico_bt.config import EscapeConfig, WorldModelConfig
-from pico_bt.frames import norm, norms
+from pico_bt.frames import bounds, norm, norms
 from pico_bt.wallfollow import SIDE_SIGN, CorridorPlan, WallFollowPlan, follow_corridor_setpoint, follow_wall_setpoint
 from pico_bt.worldmodel import DriveRequest, DriveState, ExitCandidate, WorldModel, odom_to_robot, robot_to_odom
 from pico_bt.worldmodel import rotation as rotation_matrix
@@ -165,7 +165,8 @@ def vantage_point(points_odom: np.ndarray, pose: np.ndarray, cfg: EscapeConfig) 
     here = pose[:2]
     if len(points_odom) == 0:
         return here + cfg.vantage_step_m * np.array([math.cos(pose[2]), math.sin(pose[2])])
-    centre = 0.5 * (points_odom.min(axis=0) + points_odom.max(axis=0))
+    lo, hi = bounds(points_odom)
+    centre = 0.5 * (lo + hi)
     if norm(centre - here) > cfg.vantage_wall_m:
         return centre
     d = norms(points_odom - here)

@@ -34,7 +34,7 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
 from pico_bt.config import EstimationConfig
-from pico_bt.frames import norms, rotation, wrap_angle
+from pico_bt.frames import columns, norms, rotation, wrap_angle
 from pico_bt.landmarks import LandmarkMap, associate, landmark_nodes, update_map
 from pico_bt.linemarks import (LineMap, MapSegments, associate_lines, line_measurements, segment_lines,
                                update_lines)
@@ -338,7 +338,7 @@ def robust_fit(src: np.ndarray, dst: np.ndarray,
             return None
         res = norms(src @ r.T + t - dst)
         res[~keep] = -np.inf
-        keep[int(np.argmax(res))] = False
+        keep[int(res.argmax())] = False
 
 
 class CornerLocaliser:
@@ -472,7 +472,7 @@ class CornerLocaliser:
             n_r, e_r = segment_lines(p0[conf[:, 0]], p1[conf[:, 0]])
             r = np.diag([cfg.line_sigma_rad ** 2, cfg.line_sigma_m ** 2])
             h, jac = line_measurements(self.lines.normal[conf[:, 1]], self.lines.offset[conf[:, 1]], x)
-            z = np.column_stack([np.arctan2(n_r[:, 1], n_r[:, 0]), e_r])
+            z = columns(np.arctan2(n_r[:, 1], n_r[:, 0]), e_r)
             fused = int(self.ekf.update_lines(z, h, jac, r).sum())
         self.lines_fused += fused
         x, p = self.ekf.x, self.ekf.P

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pico_bt.frames import norms
+from pico_bt.frames import columns, norms
 
 
 @dataclass
@@ -57,7 +57,7 @@ def segment_lines(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarra
     origin's side: ``n = perp(unit(p1 - p0))``, flipped so that ``n . p0 >= 0``."""
     d = np.asarray(p1, float) - np.asarray(p0, float)
     u = d / np.maximum(norms(d)[..., None], 1e-12)
-    n = np.column_stack([-u[:, 1], u[:, 0]])
+    n = columns(-u[:, 1], u[:, 0])
     c = np.einsum("ij,ij->i", n, p0)
     flip = c < 0
     n[flip] *= -1.0
@@ -93,7 +93,7 @@ def associate_lines(seg: MapSegments, lines: LineMap, angle_gate: float, offset_
     cos = np.abs(sn @ lines.normal.T)                                        # (N, L)
     mid = 0.5 * (p0 + p1)
     off = np.abs(mid @ lines.normal.T - lines.offset[None, :])               # (N, L)
-    t = np.column_stack([-lines.normal[:, 1], lines.normal[:, 0]])            # (L, 2) along each line
+    t = columns(-lines.normal[:, 1], lines.normal[:, 0])            # (L, 2) along each line
     te = np.einsum("lij,lj->li", lines.ends, t)                               # (L, 2)
     lo, hi = te.min(axis=1), te.max(axis=1)
     ta, tb = p0 @ t.T, p1 @ t.T                                               # (N, L)
@@ -101,12 +101,12 @@ def associate_lines(seg: MapSegments, lines: LineMap, angle_gate: float, offset_
     ok = (cos >= np.cos(angle_gate)) & (off <= offset_gate) & (gap <= extent_gap)
     if not ok.any():
         return np.zeros((0, 2), int)
-    hit = np.flatnonzero(ok.any(axis=1))
-    line = np.argmin(np.where(ok, off, np.inf), axis=1)[hit]               # the nearest line per segment
+    hit = ok.any(axis=1).nonzero()[0]
+    line = np.where(ok, off, np.inf).argmin(axis=1)[hit]               # the nearest line per segment
     order = np.lexsort((-seg.length[hit], line))                            # by line, longest segment first
     hit, line = hit[order], line[order]
     first = np.concatenate([[True], line[1:] != line[:-1]])                 # each line keeps its longest
-    return np.column_stack([hit[first], line[first]]).astype(int)
+    return columns(hit[first], line[first]).astype(int)
 
 
 def update_lines(lines: LineMap, seg: MapSegments, pairs: np.ndarray, scan: int, confirm: int,
@@ -128,7 +128,7 @@ def update_lines(lines: LineMap, seg: MapSegments, pairs: np.ndarray, scan: int,
         sign = np.where(np.einsum("ij,ij->i", sn[i], out.normal[j]) < 0, -1.0, 1.0)
         n, d = sn[i] * sign[:, None], sd[i] * sign      # the same line with the other normal
         tent = ~out.confirmed[j]
-        it, jt = np.flatnonzero(tent), j[tent]
+        it, jt = tent.nonzero()[0], j[tent]
         w, l = out.weight[jt], length[i[tent]]
         nn = w[:, None] * out.normal[jt] + l[:, None] * n[it]
         out.normal[jt] = nn / norms(nn)[..., None]
@@ -136,7 +136,7 @@ def update_lines(lines: LineMap, seg: MapSegments, pairs: np.ndarray, scan: int,
         out.weight[jt] = w + l
         out.sightings[jt] += 1
         out.confirmed[jt] = out.sightings[jt] >= confirm
-        tdir = np.column_stack([-out.normal[j, 1], out.normal[j, 0]])
+        tdir = columns(-out.normal[j, 1], out.normal[j, 0])
         pts = np.stack([out.ends[j, 0], out.ends[j, 1], p0[i], p1[i]], axis=1)      # (K, 4, 2)
         tt = np.einsum("kpj,kj->kp", pts, tdir)
         foot = out.offset[j, None] * out.normal[j]
@@ -147,12 +147,12 @@ def update_lines(lines: LineMap, seg: MapSegments, pairs: np.ndarray, scan: int,
     if len(pairs):
         new[pairs[:, 0]] = False
     new &= mappable
-    new_idx = np.flatnonzero(new)[: max(max_lines - len(out), 0)]
+    new_idx = new.nonzero()[0][: max(max_lines - len(out), 0)]
     if len(new_idx) == 0:
         return out
     ends = np.stack([p0[new_idx], p1[new_idx]], axis=1)
     k = len(new_idx)
-    return LineMap(np.vstack([out.normal, sn[new_idx]]), np.concatenate([out.offset, sd[new_idx]]),
+    return LineMap(np.concatenate([out.normal, sn[new_idx]]), np.concatenate([out.offset, sd[new_idx]]),
                    np.concatenate([out.ends, ends]), np.concatenate([out.sightings, np.ones(k, int)]),
                    np.concatenate([out.confirmed, np.full(k, confirm <= 1)]),
                    np.concatenate([out.last_seen, np.full(k, scan)]),
@@ -180,4 +180,4 @@ def line_measurements(normal_map: np.ndarray, offset_map: np.ndarray,
     jac = np.zeros((len(d), 2, 3))
     jac[:, 0, 2] = -1.0
     jac[:, 1, 0], jac[:, 1, 1] = -n[:, 0], -n[:, 1]
-    return np.column_stack([phi, e]), jac
+    return columns(phi, e), jac

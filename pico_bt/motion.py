@@ -27,6 +27,7 @@ from enum import Enum
 import numpy as np
 
 from pico_bt.config import MotionConfig
+from pico_bt.frames import clamp
 from pico_bt.io import Command
 
 
@@ -57,12 +58,12 @@ def region_of(x: float, y: float, cfg: MotionConfig) -> Region:
 def approach_speed(d: float, cfg: MotionConfig, v_max: float | None = None) -> float:
     """v(d) = clip(v_max d / slow_down, v_min, v_max) [m/s] at distance ``d`` [m]."""
     top = cfg.max_vx_m_s if v_max is None else min(v_max, cfg.max_vx_m_s)
-    return float(np.clip(top * d / cfg.slow_down_m, min(cfg.min_speed_m_s, top), top))
+    return clamp(top * d / cfg.slow_down_m, min(cfg.min_speed_m_s, top), top)
 
 
 def turn_rate(angle: float, cfg: MotionConfig, floor: bool = True) -> float:
     """va = clip(k angle, +-va_max), at least ``min_rotate`` in magnitude if ``floor`` [rad/s]."""
-    va = float(np.clip(cfg.heading_gain_1_s * angle, -cfg.max_va_rad_s, cfg.max_va_rad_s))
+    va = clamp(cfg.heading_gain_1_s * angle, -cfg.max_va_rad_s, cfg.max_va_rad_s)
     if floor and abs(va) < cfg.min_rotate_rad_s:
         va = math.copysign(cfg.min_rotate_rad_s, angle if angle != 0 else -1.0)
     return va
@@ -103,7 +104,7 @@ def drive_to_point(x: float, y: float, cfg: MotionConfig,
 
 def rotate(rate_rad_s: float, cfg: MotionConfig) -> Command:
     """Rotate in place at ``rate_rad_s`` (counter-clockwise positive), capped."""
-    return Command(va=float(np.clip(rate_rad_s, -cfg.max_va_rad_s, cfg.max_va_rad_s)))
+    return Command(va=clamp(rate_rad_s, -cfg.max_va_rad_s, cfg.max_va_rad_s))
 
 
 def centring_vy(left_m: float, right_m: float, cfg: MotionConfig) -> float:
@@ -112,24 +113,24 @@ def centring_vy(left_m: float, right_m: float, cfg: MotionConfig) -> float:
     Offset from the centre ``e = (left - right) / 2`` (positive: the centre is
     to the left); ``vy = clip(k e, +-max_centring)``. No wall on a side: no term.
     """
-    if not (np.isfinite(left_m) and np.isfinite(right_m)):
+    if not (math.isfinite(left_m) and math.isfinite(right_m)):
         return 0.0
     e = 0.5 * (left_m - right_m)
-    return float(np.clip(cfg.centring_gain_1_s * e, -cfg.max_centring_m_s, cfg.max_centring_m_s))
+    return clamp(cfg.centring_gain_1_s * e, -cfg.max_centring_m_s, cfg.max_centring_m_s)
 
 
 def cap_velocity(cmd: Command, cfg: MotionConfig) -> Command:
     """Clip each axis to its cap: |vx| <= max_vx, |vy| <= max_vy, |va| <= max_va."""
-    return Command(vx=float(np.clip(cmd.vx, -cfg.max_vx_m_s, cfg.max_vx_m_s)),
-                   vy=float(np.clip(cmd.vy, -cfg.max_vy_m_s, cfg.max_vy_m_s)),
-                   va=float(np.clip(cmd.va, -cfg.max_va_rad_s, cfg.max_va_rad_s)), say=list(cmd.say))
+    return Command(vx=clamp(cmd.vx, -cfg.max_vx_m_s, cfg.max_vx_m_s),
+                   vy=clamp(cmd.vy, -cfg.max_vy_m_s, cfg.max_vy_m_s),
+                   va=clamp(cmd.va, -cfg.max_va_rad_s, cfg.max_va_rad_s), say=list(cmd.say))
 
 
 def _ramp(new: float, prev: float, up: float, down: float) -> float:
     """Step from ``prev`` towards ``new`` by at most ``up`` when speeding up, ``down`` when slowing."""
     slowing = new * prev < 0 or abs(new) < abs(prev)
     step = down if slowing else up
-    return prev + float(np.clip(new - prev, -step, step))
+    return prev + clamp(new - prev, -step, step)
 
 
 def limit_acceleration(cmd: Command, prev: Command, dt: float, cfg: MotionConfig) -> Command:

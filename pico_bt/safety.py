@@ -89,14 +89,14 @@ def guard(cmd: Command, points: np.ndarray, cfg: SafetyConfig, brake_m_s2: float
     Points that are not finite (a broken pose or scan upstream) mean the guard
     cannot see: it stops the translation rather than call the way clear.
     """
-    if not np.all(np.isfinite(points)):
+    if not np.isfinite(points).all():
         return Command(va=0.0, say=list(cmd.say)), Verdict("stopped", 0.0, 0.0)
     r = cfg.footprint_radius_m
     band = r + cfg.side_margin_m
     s = math.hypot(cmd.vx, cmd.vy)
     if len(points):
         dist = np.hypot(points[:, 0], points[:, 1])
-        i = int(np.argmin(dist))
+        i = int(dist.argmin())
         if dist[i] < r + cfg.backoff_margin_m:
             near = points[i]
             moving_away = s > 0 and (cmd.vx * near[0] + cmd.vy * near[1]) < 0

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pico_bt.config import EscapeConfig
-from pico_bt.frames import norm, norms
+from pico_bt.frames import columns, norm, norms
 
 #: which way the travel direction lies from a wall's normal: t = side * R(+90 deg) n
 SIDE_SIGN: dict[str, float] = {"right": 1.0, "left": -1.0}
@@ -63,7 +63,7 @@ def wall_lines(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     q = p1 - p0
     u = q / np.maximum(norms(q)[..., None], 1e-12)
-    n = np.column_stack([-u[:, 1], u[:, 0]])
+    n = columns(-u[:, 1], u[:, 0])
     c = np.einsum("ij,ij->i", n, p0)
     flip = np.where(c < 0, -1.0, 1.0)
     return n * flip[:, None], c * flip
@@ -176,7 +176,7 @@ def follow_wall_setpoint(p0: np.ndarray, p1: np.ndarray, cfg: EscapeConfig,
     if not long_enough.any():
         return WallFollowPlan("no wall")
     n, c = wall_lines(p0, p1)
-    t = sigma * np.column_stack([-n[:, 1], n[:, 0]])
+    t = sigma * columns(-n[:, 1], n[:, 0])
     dist = np.where(long_enough, segment_distances(p0, p1), np.inf)
     if previous_direction is not None:
         prev = np.asarray(previous_direction, float)

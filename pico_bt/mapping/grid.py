@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from pico_bt.frames import bounds, columns
 from pico_bt.mapping.config import MappingConfig
 from pico_bt.perception.scan import beam_directions
 from pico_bt.perception.types import ScanPoints
@@ -93,7 +94,8 @@ class OccupancyGrid:
     def window_around(self, xy: np.ndarray, margin_m: float = 0.0) -> Window:
         """The window of cells covering points ``xy`` (N, 2) plus ``margin_m``, clipped to the grid."""
         xy = np.asarray(xy, float).reshape(-1, 2)
-        (x_lo, y_lo), (x_hi, y_hi) = xy.min(axis=0).tolist(), xy.max(axis=0).tolist()
+        lo, hi = bounds(xy)
+        (x_lo, y_lo), (x_hi, y_hi) = lo.tolist(), hi.tolist()
         c = self.cell
         return Window(max(math.floor((y_lo - margin_m - self.y0) / c), 0),
                       min(math.floor((y_hi + margin_m - self.y0) / c) + 1, self.n),
@@ -118,7 +120,7 @@ class OccupancyGrid:
         valid = np.asarray(points.valid, bool)
         no_return = np.asarray(points.no_return, bool)
         r = np.where(valid, np.asarray(points.ranges, float), 0.0)
-        unit = np.column_stack(beam_directions(points.angles))
+        unit = columns(*beam_directions(points.angles))
         hit = valid & (r <= cfg.max_range_m)
         r_free = np.where(valid, np.clip(r - cfg.free_shrink_m, 0.0, cfg.max_range_m), 0.0)
         r_free = np.where(no_return, cfg.free_no_return_m, r_free)
@@ -133,7 +135,7 @@ class OccupancyGrid:
             segs = (seg @ rot.T + pose[:2]).reshape(-1, 4)
         extent = [poly] + ([hits] if len(hits) else []) + ([segs.reshape(-1, 2)] if segs is not None else [])
         # the corners of each part's bounds bound them all (no array of every point built for that)
-        corners = np.array([[p.min(axis=0), p.max(axis=0)] for p in extent]).reshape(-1, 2)
+        corners = np.concatenate([np.stack(bounds(p)) for p in extent])
         win = self.window_around(corners, margin_m=2 * self.cell)
         if win.empty():
             return
@@ -153,7 +155,7 @@ class OccupancyGrid:
             cv2.polylines(delta, list(ends), False, cfg.hit_logodds, thickness=1, lineType=cv2.LINE_8, shift=_SHIFT)
         view = self.logodds[win.slices]
         view += delta
-        np.clip(view, -cfg.clamp_logodds, cfg.clamp_logodds, out=view)
+        view.clip(-cfg.clamp_logodds, cfg.clamp_logodds, out=view)
         t = self.touched
         self.touched = win if t is None else Window(min(t.i0, win.i0), max(t.i1, win.i1),
                                                     min(t.j0, win.j0), max(t.j1, win.j1))

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from pico_bt.frames import norms
+from pico_bt.frames import columns, norms
 from pico_bt.mapping.config import MappingConfig
 
 
@@ -53,7 +53,7 @@ def lines_of(m: np.ndarray, s1: np.ndarray, s2: np.ndarray) -> tuple[np.ndarray,
     cyy = s2[:, 1, 1] / m - c[:, 1] ** 2
     cxy = s2[:, 0, 1] / m - c[:, 0] * c[:, 1]
     theta = 0.5 * np.arctan2(2.0 * cxy, cxx - cyy)
-    return c, np.column_stack([np.cos(theta), np.sin(theta)])
+    return c, columns(np.cos(theta), np.sin(theta))
 
 
 def qualifies(centroid: np.ndarray, direction: np.ndarray, ends: np.ndarray, p: np.ndarray, q: np.ndarray,
@@ -71,7 +71,7 @@ def qualifies(centroid: np.ndarray, direction: np.ndarray, ends: np.ndarray, p: 
     d = q - p
     ud = d / np.maximum(norms(d)[..., None], 1e-12)      # (N, 2)
     u = direction                                                              # (K, 2)
-    normal = np.column_stack([-u[:, 1], u[:, 0]])
+    normal = columns(-u[:, 1], u[:, 0])
     cos_ok = np.abs(u @ ud.T) >= math.cos(cfg.wall_merge_angle_rad)           # (K, N)
     nc = np.sum(normal * centroid, axis=1)[:, None]
     off_p, off_q = np.abs(normal @ p.T - nc), np.abs(normal @ q.T - nc)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pico_bt.frames import norms
+from pico_bt.frames import columns, norms
 from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.scan import beam_directions, jump_threshold, known_neighbours
 from pico_bt.perception.segments import beam_links
@@ -64,12 +64,12 @@ def corner_candidates(segments: Segments, cfg: PerceptionConfig) -> tuple[np.nda
     det = _cross(nj, nk)
     ok = np.abs(det) > _PARALLEL
     d = np.where(ok, det, 1.0)
-    x = np.column_stack([(cj * nk[:, 1] - ck * nj[:, 1]) / d, (nj[:, 0] * ck - nk[:, 0] * cj) / d])
+    x = columns((cj * nk[:, 1] - ck * nj[:, 1]) / d, (nj[:, 0] * ck - nk[:, 0] * cj) / d)
     gap_j = norms(segments.p1[:-1] - x)
     gap_k = norms(segments.p0[1:] - x)
     u = _unit(segments.p0[:-1] - segments.p1[:-1])
     v = _unit(segments.p1[1:] - segments.p0[1:])
-    angle = np.arccos(np.clip((u * v).sum(axis=1), -1.0, 1.0))
+    angle = np.arccos((u * v).sum(axis=1).clip(-1.0, 1.0))
     is_corner = (ok & (gap_j <= cfg.corner_max_gap_m) & (gap_k <= cfg.corner_max_gap_m)
                  & (angle >= cfg.corner_angle_min_rad) & (angle <= cfg.corner_angle_max_rad))
     w = -x
@@ -131,7 +131,7 @@ def find_nodes(segments: Segments, points: ScanPoints, cfg: PerceptionConfig,
     is_corner, x, ckind = corner_candidates(segments, cfg)
     # joined: no break (invalid beam, range jump) between the facing ends
     links = beam_links(points, cfg) if links is None else links
-    breaks = np.concatenate([[0], np.cumsum(~links)])   # breaks[i]: breaks before beam i
+    breaks = np.concatenate([[0], (~links).cumsum()])   # breaks[i]: breaks before beam i
     lo, hi = segments.i1[:-1], segments.i0[1:]
     joined = is_corner | (hi <= lo) | (breaks[np.maximum(hi, lo)] == breaks[lo])
     open_p0 = np.concatenate([[True], ~joined])            # (M,): p0 of j is OPEN
@@ -183,7 +183,7 @@ def _sees_through(points: ScanPoints, ia: int, ib: int, a: np.ndarray, n_in: np.
     valid = points.valid[sl]
     nothing = points.no_return[sl]
     h = np.where(valid, (points.xy[sl] - a) @ n_in, 0.0)
-    if np.any(valid & (h < -cfg.gap_block_tol_m)):
+    if (valid & (h < -cfg.gap_block_tol_m)).any():
         return False
     counted = int((valid | nothing).sum())
     if counted < cfg.gap_min_beams:
@@ -211,8 +211,8 @@ def _post_pairs(segments: Segments, nodes: Nodes, cfg: PerceptionConfig) -> tupl
     kind = nodes.kind
     outward = kind == int(NodeKind.OUTWARD)
     free_end = (kind == int(NodeKind.OPEN)) & ~nodes.occluded
-    cand_a = np.flatnonzero(outward | (free_end & (nodes.end == 1)))
-    cand_b = np.flatnonzero(outward | (free_end & (nodes.end == 0)))
+    cand_a = (outward | (free_end & (nodes.end == 1))).nonzero()[0]
+    cand_b = (outward | (free_end & (nodes.end == 0))).nonzero()[0]
     ka, kb = np.repeat(cand_a, len(cand_b)), np.tile(cand_b, len(cand_a))      # every pair (a, b)
     width = norms(nodes.xy[kb] - nodes.xy[ka])
     fits = ((nodes.beam[ka] < nodes.beam[kb])
@@ -293,7 +293,7 @@ def _wall_end_openings(segments: Segments, nodes: Nodes, points: ScanPoints,
     lengths = segments.lengths()
     dirs = _unit(segments.p1 - segments.p0)
     rows: list[tuple[int, int, float]] = []       # (node, wall, side): side +1 opening after P, -1 before
-    for k in np.flatnonzero(is_post):
+    for k in is_post.nonzero()[0]:
         j = int(nodes.segment[k])
         if kind[k] == int(NodeKind.OUTWARD):
             rows += [(k, j, 1.0), (k, min(j + 1, m - 1), -1.0)]
@@ -319,7 +319,7 @@ def _wall_end_openings(segments: Segments, nodes: Nodes, points: ScanPoints,
         ((kind[k_idx] == int(NodeKind.OUTWARD))[:, None]
          & (np.abs(np.arange(m)[None, :] - nodes.segment[k_idx][:, None] - 0.5) < 1.0))
     # the field of view: the first and last beams that know anything (readings or no-returns)
-    known = np.flatnonzero(points.valid | points.no_return)
+    known = (points.valid | points.no_return).nonzero()[0]
     if len(known) == 0:
         return empty
     first_in, last_in = int(known[0]), int(known[-1])
@@ -330,13 +330,13 @@ def _wall_end_openings(segments: Segments, nodes: Nodes, points: ScanPoints,
         ((w_m <= lengths[None, :] + cfg.gap_inline_m) | cut_hi[None, :])
     hit = crosses & ~own & (s > 0.0) & on_extent
     s = np.where(hit, s, np.inf)
-    first = np.argmin(s, axis=1)
+    first = s.argmin(axis=1)
     s_first = s[np.arange(len(rows)), first]
     lo, hi = cfg.gap_width_min_m - cfg.gap_width_tol_m, cfg.gap_width_max_m + cfg.gap_width_tol_m
     fits = np.isfinite(s_first) & (s_first >= lo) & (s_first <= hi)
     if not fits.any():
         return empty
-    r = np.flatnonzero(fits)
+    r = fits.nonzero()[0]
     qxy = post[r] + s_first[r, None] * e[r]
     iq = _beam_of(points, qxy)
     seg_q = first[r]
@@ -348,7 +348,7 @@ def _wall_end_openings(segments: Segments, nodes: Nodes, points: ScanPoints,
     beyond_lo = ~in_view & (bq < points.angles[first_in]) & cut_lo[seg_q] & (side[r] < 0)
     # ... and only a short stretch of it hidden: no post with a door's width of wall beside it fits there
     edge = np.where(beyond_hi, points.angles[last_in], points.angles[first_in])
-    u_edge = np.column_stack([np.cos(edge), np.sin(edge)])
+    u_edge = columns(np.cos(edge), np.sin(edge))
     p_r, e_r = post[r], e[r]
     den_e = _cross(e_r, u_edge)
     t_edge = np.where(np.abs(den_e) > _PARALLEL, _cross(u_edge, p_r) / np.where(np.abs(den_e) > _PARALLEL,

@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from pico_bt.frames import columns
 from pico_bt.io import LaserData
 from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.types import ScanPoints
@@ -149,7 +150,7 @@ def filter_ranges(laser: LaserData, cfg: PerceptionConfig) -> ScanPoints:
     no_return &= inside
     rv = np.where(valid, r, np.nan)
     cos, sin = beam_directions(phi)
-    xy = np.column_stack([rv * cos, rv * sin])
+    xy = columns(rv * cos, rv * sin)
     return ScanPoints(ranges=r, angles=phi, xy=xy, valid=valid, no_return=no_return)
 
 
@@ -227,7 +228,7 @@ def drop_outliers(points: ScanPoints, cfg: PerceptionConfig) -> ScanPoints:
         return (~agree_a & ~agree_b) | (one_surface & off)
 
     v = points.valid
-    idx = np.flatnonzero(v)
+    idx = v.nonzero()[0]
     suspect = idx[suspicious(v, idx)]
     if len(suspect) == 0:
         return points

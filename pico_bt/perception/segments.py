@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pico_bt.frames import norms
+from pico_bt.frames import columns, norms
 from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.scan import jump_threshold
 from pico_bt.perception.types import ScanPoints, Segments
@@ -31,7 +31,7 @@ def _tls_from_moments(n: np.ndarray, sx: np.ndarray, sy: np.ndarray, sxx: np.nda
     cxy = sxy / n - mx * my
     cyy = syy / n - my * my
     theta = 0.5 * np.arctan2(2.0 * cxy, cxx - cyy)          # direction of the major axis
-    normal = np.column_stack([-np.sin(theta), np.cos(theta)])
+    normal = columns(-np.sin(theta), np.cos(theta))
     offset = normal[:, 0] * mx + normal[:, 1] * my
     flip = offset < 0.0                                      # normal away from the robot
     normal[flip] *= -1.0
@@ -80,8 +80,8 @@ class _Moments:
         v = points.valid
         x = np.where(v, points.xy[:, 0], 0.0)
         y = np.where(v, points.xy[:, 1], 0.0)
-        cols = np.column_stack([v.astype(np.float64), x, y, x * x, x * y, y * y])
-        self.cum = np.vstack([np.zeros((1, 6)), np.cumsum(cols, axis=0)])
+        cols = columns(v.astype(np.float64), x, y, x * x, x * y, y * y)
+        self.cum = np.concatenate([np.zeros((1, 6)), cols.cumsum(axis=0)])
 
     def fit(self, i0: np.ndarray, i1: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """TLS fits of the valid points in beam ranges ``[i0, i1]`` (inclusive): normal, offset, rms, count."""
@@ -111,11 +111,11 @@ def beam_links(points: ScanPoints, cfg: PerceptionConfig) -> np.ndarray:
     n = len(r)
     if n < 2:
         return np.zeros(0, dtype=bool)
-    idx = np.flatnonzero(v)
+    idx = v.nonzero()[0]
     if len(idx) < 2:
         return np.zeros(n - 1, dtype=bool)
     j, k = idx[:-1], idx[1:]
-    noret = np.concatenate([[0], np.cumsum(points.no_return)])     # noret[i]: no-returns before beam i
+    noret = np.concatenate([[0], points.no_return.cumsum()])     # noret[i]: no-returns before beam i
     between_free = noret[k] == noret[j + 1]                           # no no-return strictly between
     with np.errstate(invalid="ignore"):
         close = np.abs(r[k] - r[j]) <= jump_threshold(r[j], r[k], cfg)
@@ -123,7 +123,7 @@ def beam_links(points: ScanPoints, cfg: PerceptionConfig) -> np.ndarray:
     paint = np.zeros(n + 1, dtype=int)
     paint[j[ok]] += 1              # the j are distinct, so are the k: plain fancy indexing adds once each
     paint[k[ok]] -= 1
-    return np.cumsum(paint)[:n - 1] > 0
+    return paint.cumsum()[:n - 1] > 0
 
 
 def find_runs(points: ScanPoints, cfg: PerceptionConfig,
@@ -136,7 +136,7 @@ def find_runs(points: ScanPoints, cfg: PerceptionConfig,
     linked = beam_links(points, cfg) if links is None else links
     prev_linked = np.concatenate([[False], linked])
     next_linked = np.concatenate([linked, [False]])
-    return np.flatnonzero(v & ~prev_linked), np.flatnonzero(v & ~next_linked)
+    return (v & ~prev_linked).nonzero()[0], (v & ~next_linked).nonzero()[0]
 
 
 def split_run(xy: np.ndarray, ranges: np.ndarray, i0: int, i1: int,
@@ -166,7 +166,7 @@ def split_run(xy: np.ndarray, ranges: np.ndarray, i0: int, i1: int,
         else:
             d = np.abs(e[0] * q[:, 1] - e[1] * q[:, 0]) / length
         d = np.where(np.isnan(d), -1.0, d)           # bridged unknown beams are never split points
-        k = int(np.argmax(d))
+        k = int(d.argmax())
         kk = a + 1 + k
         if d[k] > cfg.split_base_m + cfg.split_per_m * ranges[kk]:
             stack.append((kk, b))       # popped after (a, kk): output stays in beam order

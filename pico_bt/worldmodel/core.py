@@ -142,7 +142,7 @@ class WorldModel:
         they measure the robot's own motion, which a filter correction is not.
         """
         odom = np.array([x, y, a], float)
-        if not np.all(np.isfinite(odom)):
+        if not np.isfinite(odom).all():
             self.sensor_fault = f"odometry not finite ({x}, {y}, {a})"
             self.faulty_odometry += 1
             return
@@ -290,7 +290,7 @@ class WorldModel:
     def guard_points_robot(self) -> np.ndarray:
         """What the safety guard checks against (N, 2), robot frame at the current pose: the last good
         scan's points and the points seen before that are out of its view (:mod:`pico_bt.worldmodel.unseen`)."""
-        return odom_to_robot(np.vstack([self.points_odom, self.unseen_odom]), self.pose)
+        return odom_to_robot(np.concatenate([self.points_odom, self.unseen_odom]), self.pose)
 
     def looked_towards(self, ux: float, uy: float, reach_m: float, half_width_m: float) -> bool:
         """Did recent scans look at all of the strip ahead of robot-frame direction ``(ux, uy)`` (unit), ``reach_m``

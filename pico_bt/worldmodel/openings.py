@@ -136,7 +136,7 @@ def track_gaps(cands: list[ExitCandidate], a: np.ndarray, b: np.ndarray, inward:
             c.misses += 1
         if c.misses < cfg.drop_misses or c.rejected:   # a known dead end is remembered, never re-proposed
             kept.append(c)
-    for gi in np.flatnonzero(~taken):
+    for gi in (~taken).nonzero()[0]:
         kept.append(ExitCandidate(next_id, a[gi].copy(), b[gi].copy(), inward[gi].copy(),
                                   confirmed=cfg.confirm_hits <= 1, two_post_hits=int(two_posts[gi]),
                                   two_posts_confirmed=bool(two_posts[gi]) and cfg.confirm_hits <= 1))

@@ -41,7 +41,7 @@ def remember_unseen(memory_xy: np.ndarray, memory_t: np.ndarray, seen_xy: np.nda
                     scan_pose: np.ndarray, angle_first: float, angle_last: float, now_s: float,
                     cfg: WorldModelConfig) -> tuple[np.ndarray, np.ndarray]:
     """The new memory (points (M, 2), times seen (M,)) after a scan from ``scan_pose`` (see the module)."""
-    xy = np.vstack([np.asarray(seen_xy, float).reshape(-1, 2), memory_xy])
+    xy = np.concatenate([np.asarray(seen_xy, float).reshape(-1, 2), memory_xy])
     t = np.concatenate([np.full(len(xy) - len(memory_xy), float(seen_t)), memory_t])
     if len(xy) == 0 or cfg.unseen_radius_m <= 0.0:
         return np.zeros((0, 2)), np.zeros(0)
@@ -49,7 +49,7 @@ def remember_unseen(memory_xy: np.ndarray, memory_t: np.ndarray, seen_xy: np.nda
     bearing = wrap_angle(np.arctan2(rel[:, 1], rel[:, 0]) - scan_pose[2])
     lo, hi = angle_first + cfg.unseen_edge_rad, angle_last - cfg.unseen_edge_rad
     keep = ((bearing < lo) | (bearing > hi)) & (np.hypot(rel[:, 0], rel[:, 1]) <= cfg.unseen_radius_m) \
-        & (now_s - t <= cfg.unseen_max_age_s) & np.all(np.isfinite(xy), axis=1)
+        & (now_s - t <= cfg.unseen_max_age_s) & np.isfinite(xy).all(axis=1)
     xy, t = xy[keep], t[keep]
     if len(xy) == 0:
         return np.zeros((0, 2)), np.zeros(0)
