@@ -118,22 +118,40 @@ def test_the_guard_stops_when_what_it_checks_is_not_finite():
     assert (safe.vx, safe.vy) == (0.0, 0.0) and verdict.action == "stopped"
 
 
-def test_blind_travel_is_net_so_alternating_commands_cannot_add_up():
-    """Backing up blind, a tick forward, backing up again: the blind budget is not reset by the tick forward."""
+def _reverse_in_ticks(period_s: float, pattern) -> tuple[float, float]:
+    """Guard ``pattern(k)`` commands, ticks ``period_s`` apart, the space behind taken as recently looked at
+    and nothing near: only the blind-travel rule can stop a reverse. The net distance reversed [m] (each
+    command held until the next tick) and the safety config's blind distance."""
     from trees.behaviours import SafetyGuard
     cfg = ControllerConfig()
     ctl = build_controller(cfg)
-    drive_towards_exit(ctl, 5)
+    t, _ = drive_towards_exit(ctl, 5)
     wm = ctl.world_model
     guard_node = next(b for b in ctl.root.iterate() if isinstance(b, SafetyGuard))
-    dt = 1.0 / cfg.loop.rate_hz
-    wm.points_odom = np.zeros((0, 2))                                  # nothing near: only the blind rule acts
+    wm.points_odom = np.zeros((0, 2))
+    wm.looked_towards = lambda *_: True
     net_back = 0.0
     for k in range(200):
-        wm.command = Command(vx=-0.2) if k % 5 else Command(vx=0.2)   # four ticks back, one forward
+        t += period_s
+        wm.begin_tick(t)
+        wm.command = pattern(k)
         guard_node.update()
-        net_back -= wm.command.vx * dt
-    assert net_back <= cfg.safety.blind_distance_m + 0.2 * dt
+        net_back -= wm.command.vx * period_s
+    return net_back, cfg.safety.blind_distance_m
+
+
+def test_blind_travel_is_net_so_alternating_commands_cannot_add_up():
+    """Backing up blind, a tick forward, backing up again: the blind budget is not reset by the tick forward."""
+    net_back, limit = _reverse_in_ticks(DT, lambda k: Command(vx=-0.2) if k % 5 else Command(vx=0.2))
+    assert 0.5 * limit < net_back <= limit + 0.2 * DT
+
+
+def test_blind_travel_counts_the_time_that_passed_when_ticks_run_late():
+    """Ticks three periods apart (a controller running late): each command holds three times as long, and
+    the reverse still ends after ``blind_distance_m`` of travel, not three times that."""
+    late = 3 * DT
+    net_back, limit = _reverse_in_ticks(late, lambda k: Command(vx=-0.2))
+    assert 0.5 * limit < net_back <= limit + 0.2 * late
 
 
 def test_open_space_is_no_fault_and_the_robot_keeps_looking_around():

@@ -215,8 +215,8 @@ class SafetyGuard(WorldModelBehaviour):
     ``known_fraction()``, ``scan_fov_half_rad()`` (the blind zone lies beyond the last scan's own
     field of view), ``blind_travel_m`` and the drive request's ``blind_allowance_m`` (parking
     reverses further into the unseen zone than ``blind_distance_m``, as far as the map says the wall
-    is); writes the safe ``world_model.command`` and updates
-    ``blind_travel_m`` (net distance driven into the unseen zone). Always RUNNING:
+    is); writes the safe ``world_model.command`` and ``blind_rate_m_s``, by which the world model
+    counts ``blind_travel_m`` (net distance driven into the unseen zone). Always RUNNING:
     it never ends and never yields.
     """
 
@@ -246,14 +246,11 @@ class SafetyGuard(WorldModelBehaviour):
         # blind moves only into what recent scans looked at (at the start nothing behind); parking knows the map
         seen = looked_at if allowance is None else None
         safe, verdict = safety.guard(cmd, points, sc, self.config.motion.decel_m_s2, wm.blind_travel_m, seen)
-        dt = 1.0 / self.config.loop.rate_hz
         speed = math.hypot(safe.vx, safe.vy)
-        # Net travel into the unseen zone: driving where the laser looks pays it back
-        # metre for metre, so alternating commands cannot add up to a long blind drive.
-        if speed > 0 and safety.is_blind(safe.vx, safe.vy, sc):
-            wm.blind_travel_m += speed * dt
-        elif speed > 0:
-            wm.blind_travel_m = max(0.0, wm.blind_travel_m - speed * dt)
+        # Net travel into the unseen zone, counted at the next tick over the time the command held
+        # (WorldModel.begin_tick): driving where the laser looks pays it back metre for metre, so
+        # alternating commands cannot add up to a long blind drive.
+        wm.blind_rate_m_s = speed if speed > 0 and safety.is_blind(safe.vx, safe.vy, sc) else -speed
         wm.command = safe
         wm.safety_verdict = verdict
         self.feedback_message = f"{verdict.action} (free {verdict.free_m:.2f} m, x{verdict.scale:.2f})"

@@ -107,7 +107,8 @@ class WorldModel:
     previous_command: Command = field(default_factory=Command)
     speed_scale: float = 1.0        # sensor watchdog's slow-down factor (0..1)
     safety_verdict: object = None   # the safety guard's last verdict (pico_bt.safety.Verdict)
-    blind_travel_m: float = 0.0
+    blind_travel_m: float = 0.0     # net distance driven into the unseen zone [m] (the safety guard's)
+    blind_rate_m_s: float = 0.0     # how fast the last command adds to it (< 0: pays it back) [m/s]
     scans: int = 0
     # (t, x, y, unwrapped a) of odometry; trimmed to twice the standstill window by time, the
     # length cap only bounds memory should the clock stall
@@ -124,7 +125,14 @@ class WorldModel:
 
     # ----------------------------------------------------------------- updates
     def begin_tick(self, now_s: float) -> None:
-        """A new tick: no command yet (the tree must write one, else the robot stops)."""
+        """A new tick: no command yet (the tree must write one, else the robot stops).
+
+        The last command held from the last tick until now: its travel into the unseen zone
+        (``blind_rate_m_s``, set by the safety guard) is counted over the time that really passed,
+        which is longer than the loop's period when a tick ran late."""
+        if self.blind_rate_m_s:
+            held = max(now_s - self.now_s, 0.0)
+            self.blind_travel_m = max(0.0, self.blind_travel_m + self.blind_rate_m_s * held)
         self.now_s = now_s
         self.command = None
 
