@@ -15,6 +15,11 @@ The controller decides from its inputs alone, so every replay must send the
 commands the run sent, tick for tick: the benchmark checks that and says
 where a replay first differs (a controller that read a clock or a random
 generator of its own would).
+
+This machine's speed changes by the hour, by more than a code change does,
+so the benchmark also times a fixed piece of work before and after the
+replays (:func:`reference_ms`: perception of the same 100 scans) and reports
+each round's p99 as a multiple of it, a figure that compares across hours.
 """
 from __future__ import annotations
 
@@ -79,6 +84,23 @@ class Replay:
     first_difference: int | None = None
 
 
+def reference_ms(n_scans: int = 100) -> float:
+    """The machine's speed now: the median thread-CPU time [ms] of :func:`extract_features` over the same
+    ``n_scans`` scans of generated escape rooms (:func:`pico_cli.perception_bench.sample_scans`, seed 0)."""
+    from pico_bt.perception.config import PerceptionConfig
+    from pico_bt.perception.pipeline import extract_features
+    from pico_cli.perception_bench import sample_scans
+
+    cfg = PerceptionConfig()
+    scans = sample_scans(n_scans, 0)
+    times = []
+    for scan in scans:
+        c0 = time.thread_time()
+        extract_features(scan, cfg)
+        times.append(1e3 * (time.thread_time() - c0))
+    return float(np.median(times))
+
+
 def record(task: str, world, seed: int, configs: Configs, strategy: str = "default") -> tuple[list[Tick], dict]:
     """Run ``task`` once in ``world`` (None: the built-in one); the ticks it recorded and the run's report."""
     from pico_cli.run import RunRequest, run_task
@@ -127,6 +149,7 @@ def bench_controller(task: str, world_path: str | None, seed: int, rounds: int, 
     configs = load_configs(config)
     world = resolve_world(task, world_path, configs.sim.limits)
     ticks, report = record(task, world, seed, configs, strategy)
+    ref_before = reference_ms()
     rounds_out = []
     for _ in range(rounds):
         r = replay(ticks, task, configs, world.hint if task == "hospital" else None, strategy)
@@ -136,7 +159,10 @@ def bench_controller(task: str, world_path: str | None, seed: int, rounds: int, 
                            "wall_ms": percentiles(r.wall_ms),
                            "stage_cpu_ms_per_tick": {k: round(v / n, 3) for k, v in r.stage_cpu_ms.items()},
                            "first_difference": r.first_difference})
-    return {"task": task, "world": world.name, "seed": seed, "strategy": strategy, "ticks": len(ticks),
+    ref = 0.5 * (ref_before + reference_ms())
+    for r in rounds_out:
+        r["p99_in_references"] = round(r["cpu_ms"]["p99"] / ref, 2)
+    return {"reference_ms": round(ref, 3),"task": task, "world": world.name, "seed": seed, "strategy": strategy, "ticks": len(ticks),
             "run": {"outcome": report["outcome"], "sim_time_s": report["sim_time_s"],
                     "tick_cpu_ms": report["tick_cpu_ms"]},
             "rounds": rounds_out}
@@ -149,12 +175,15 @@ def print_bench(b: dict, stream=None) -> None:
           f"recorded in a run that {run['outcome']} after {run['sim_time_s']:.1f} s simulated "
           f"(tick CPU p50 {run['tick_cpu_ms']['p50']:.2f} ms, p99 {run['tick_cpu_ms']['p99']:.2f} ms in the run)",
           file=stream)
+    print(f"machine reference (perception of 100 fixed scans, median, before and after the replays): "
+          f"{b['reference_ms']:.3f} ms", file=stream)
     for i, r in enumerate(b["rounds"], 1):
         c, w = r["cpu_ms"], r["wall_ms"]
         same = ("the run's commands, tick for tick" if r["first_difference"] is None
                 else f"DIFFERS from the run from tick {r['first_difference']}")
         print(f"replay {i}: thread CPU p50 {c['p50']:.2f} ms, p90 {c['p90']:.2f}, p99 {c['p99']:.2f}, "
-              f"max {c['max']:.2f}, mean {c['mean']:.2f} (wall p50 {w['p50']:.2f}, p99 {w['p99']:.2f}); {same}",
+              f"max {c['max']:.2f}, mean {c['mean']:.2f} (wall p50 {w['p50']:.2f}, p99 {w['p99']:.2f}); "
+              f"p99 = {r['p99_in_references']:.2f} references; {same}",
               file=stream)
         stages = r["stage_cpu_ms_per_tick"]
         if stages:

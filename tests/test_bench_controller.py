@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import pytest
 
@@ -43,5 +44,10 @@ def test_the_command_prints_each_replay_and_refuses_zero_rounds(capsys):
     assert "ticks recorded in a run that finished" in out
     assert "replay 1: thread CPU p50" in out and "the run's commands, tick for tick" in out
     assert "perception" in out
+    ref = re.search(r"machine reference \(.*\): ([0-9.]+) ms", out)
+    p99 = re.search(r"p99 ([0-9.]+), max", out)
+    multiple = re.search(r"p99 = ([0-9.]+) references", out)
+    assert ref and p99 and multiple and float(ref.group(1)) > 0
+    assert abs(float(multiple.group(1)) - float(p99.group(1)) / float(ref.group(1))) < 0.02 * float(multiple.group(1)) + 0.01
     assert main(["bench", "controller", "--rounds", "0"]) == 2
     assert "--rounds: expected a positive number, got 0" in capsys.readouterr().err
