@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from pico_bt.config import WorldModelConfig
+from pico_bt.frames import bounds, clamp, columns
 from pico_bt.perception.types import Features, Gaps, Nodes, ScanPoints, Segments
 from pico_bt.worldmodel import WorldModel, clearances, odom_to_robot, robot_to_odom
 
@@ -43,6 +44,25 @@ def test_frames_round_trip():
     p = np.array([[0.3, 0.4], [-1.0, 2.0]])
     assert np.allclose(odom_to_robot(robot_to_odom(p, pose), pose), p)
     assert np.allclose(robot_to_odom(np.array([1.0, 0.0]), np.array([0.0, 0.0, np.pi / 2])), [0.0, 1.0])
+
+
+def test_the_frame_helpers_give_what_the_numpy_forms_they_replace_give():
+    rng = np.random.default_rng(3)
+    for n in (0, 1, 7, 1000):
+        x, y, k = rng.normal(size=n), rng.normal(size=n), rng.integers(0, 9, n)
+        assert np.array_equal(columns(x, y), np.column_stack([x, y]))
+        assert columns(k, x).dtype == np.column_stack([k, x]).dtype == np.float64
+        assert columns(k, k).dtype == np.column_stack([k, k]).dtype
+        assert columns(x, y).flags.c_contiguous
+    xy = rng.normal(size=(500, 2))
+    lo, hi = bounds(xy)
+    assert np.array_equal(lo, xy.min(axis=0)) and np.array_equal(hi, xy.max(axis=0))
+    xy[7, 1] = np.nan
+    assert np.isnan(bounds(xy)[0][1]) and np.isnan(bounds(xy)[1][1]) and not np.isnan(bounds(xy)[0][0])
+    for v in (-3.0, -0.5, 0.0, 0.7, 4.0, np.nan, np.float64(2.5)):
+        assert np.array_equal(clamp(v, -1.0, 1.0), float(np.clip(v, -1.0, 1.0)), equal_nan=True)
+        assert type(clamp(v, -1.0, 1.0)) is float
+    assert clamp(0.3, 1.0, 0.5) == float(np.clip(0.3, 1.0, 0.5)) == 0.5          # bounds crossed: the upper
 
 
 def test_gap_seen_once_then_lost_is_not_confirmed_and_is_dropped():

@@ -134,9 +134,7 @@ class OccupancyGrid:
             seg = np.asarray(segments_robot, float).reshape(-1, 2, 2)
             segs = (seg @ rot.T + pose[:2]).reshape(-1, 4)
         extent = [poly] + ([hits] if len(hits) else []) + ([segs.reshape(-1, 2)] if segs is not None else [])
-        # the corners of each part's bounds bound them all (no array of every point built for that)
-        corners = np.concatenate([np.stack(bounds(p)) for p in extent])
-        win = self.window_around(corners, margin_m=2 * self.cell)
+        win = self.window_around(np.concatenate(extent), margin_m=2 * self.cell)
         if win.empty():
             return
         rows, cols = win.shape
