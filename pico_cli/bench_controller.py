@@ -162,7 +162,8 @@ def bench_controller(task: str, world_path: str | None, seed: int, rounds: int, 
     ref = 0.5 * (ref_before + reference_ms())
     for r in rounds_out:
         r["p99_in_references"] = round(r["cpu_ms"]["p99"] / ref, 2)
-    return {"reference_ms": round(ref, 3),"task": task, "world": world.name, "seed": seed, "strategy": strategy, "ticks": len(ticks),
+    return {"task": task, "world": world.name, "seed": seed, "strategy": strategy, "ticks": len(ticks),
+            "reference_ms": round(ref, 3),
             "run": {"outcome": report["outcome"], "sim_time_s": report["sim_time_s"],
                     "tick_cpu_ms": report["tick_cpu_ms"]},
             "rounds": rounds_out}

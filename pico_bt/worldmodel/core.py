@@ -129,10 +129,12 @@ class WorldModel:
 
         The last command held from the last tick until now: its travel into the unseen zone
         (``blind_rate_m_s``, set by the safety guard) is counted over the time that really passed,
-        which is longer than the loop's period when a tick ran late."""
+        which is longer than the loop's period when a tick ran late. The rate is then spent: a tick whose
+        command the guard did not see adds nothing and pays nothing back."""
         if self.blind_rate_m_s:
             held = max(now_s - self.now_s, 0.0)
             self.blind_travel_m = max(0.0, self.blind_travel_m + self.blind_rate_m_s * held)
+            self.blind_rate_m_s = 0.0
         self.now_s = now_s
         self.command = None
 
