@@ -148,8 +148,9 @@ def bench_faults(seeds: range, strategies: list[str], jobs: int, config: str | N
     base = load_configs(config)
     classes = load_fault_classes()
     configs = {c.name: configs_for(base, c) for c in classes}
+    # world by world, every class of a world together: a campaign cut short has all classes on the same worlds
     work = [Job(s, seed, str(out / c.name) if out else None, c.name)
-            for c in classes for s in strategies for seed in seeds]
+            for seed in seeds for c in classes for s in strategies]
     reports: dict[tuple[str, str], list[dict]] = {(c.name, s): [] for c in classes for s in strategies}
     t0 = time.perf_counter()
     for rep in run_sweep(run_fault_one, configs, work, jobs, scheduler):

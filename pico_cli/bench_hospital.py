@@ -194,7 +194,8 @@ def bench_hospital_faults(seeds: range, jobs: int, config: str | None, out: Path
     classes = load_fault_classes()
     configs = {c.name: configs_for(base, c) for c in classes}
     ids = ([BUILTIN] if builtin else []) + list(seeds)
-    work = [HospitalJob(s, str(Path(out) / c.name) if out else None, False, c.name) for c in classes for s in ids]
+    # world by world, every class of a world together: a campaign cut short has all classes on the same worlds
+    work = [HospitalJob(s, str(Path(out) / c.name) if out else None, False, c.name) for s in ids for c in classes]
     records: dict[str, list[dict]] = {c.name: [] for c in classes}
     t0 = time.perf_counter()
     for rec in run_sweep(run_hospital_fault_job, configs, work, jobs, scheduler):
