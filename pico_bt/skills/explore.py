@@ -110,6 +110,8 @@ class Explore:
                 return status
             if status is Status.FAILURE:
                 room.given_up.append(self.frontier.copy())
+                ctx.hm.note(ctx.wm.now_s, f"{room.name}: frontier at ({self.frontier[0]:.1f}, "
+                                          f"{self.frontier[1]:.1f}) given up: the drive to a place to look from failed")
                 room.looks += 1
                 self.phase, self.sub = "choose", None
                 return Status.RUNNING
@@ -129,6 +131,8 @@ class Explore:
                     if norm(np.asarray(f) - self.frontier) <= hc.frontier_blacklist_m]
             if near:                                   # looked from close by and still there: give it up
                 room.given_up.append(self.frontier.copy())
+                ctx.hm.note(ctx.wm.now_s, f"{room.name}: frontier at ({self.frontier[0]:.1f}, "
+                                          f"{self.frontier[1]:.1f}) given up: still there after a look at it")
             room.looks += 1
             self.phase, self.sub = "choose", None
         return Status.RUNNING
