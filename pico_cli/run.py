@@ -343,8 +343,12 @@ def print_summary(report: dict, out_dir: Path | None, stream=None) -> None:
         print(f"  said at {when:.1f} s: {text}", file=stream)
     if report.get("task") == "hospital":
         yes = {True: "yes", False: "no", None: "-"}
-        line = (f"explored {yes[report.get('explored')]}, parked {yes[report.get('parked')]}, "
-                f"object found {yes[report.get('object_found')]}")
+        if report.get("second_program"):       # starts parked with the map: exploring and parking are not its tasks
+            line = (f"object found {yes[report.get('object_found')]} (a second program: it starts parked "
+                    f"and explores nothing; the report's explored and parked are scored all the same)")
+        else:
+            line = (f"explored {yes[report.get('explored')]}, parked {yes[report.get('parked')]}, "
+                    f"object found {yes[report.get('object_found')]}")
         if report.get("map_file"):
             line += f"; map {report['map_file']} and map.png"
             if report.get("map_precision") is not None:

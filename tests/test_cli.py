@@ -172,3 +172,21 @@ def test_start_pose_help_gives_its_units():
         for action in parser._actions:
             if "--start" in action.option_strings:
                 assert "[m]" in action.help and "[rad]" in action.help, parser.prog
+
+
+def _hospital_report(**fields) -> dict:
+    report = {"task": "hospital", "world": "w", "seed": 0, "strategy": "default", "outcome": "finished",
+              "sim_time_s": 30.0, "path_length_m": 9.0, "bumps": 0, "ticks": 600, "wall_time_s": 3.0,
+              "realtime_factor": 10.0, "tick_ms": {"p50": 4.0, "p99": 6.0, "max": 7.0},
+              "explored": False, "parked": True, "object_found": True}
+    report.update(fields)
+    return report
+
+
+def test_the_summary_of_a_second_program_does_not_score_it_on_exploring(capsys):
+    from pico_cli.run import print_summary
+    print_summary(_hospital_report(second_program=True), None)
+    first = capsys.readouterr().out
+    assert "object found yes (a second program" in first and "explored no" not in first
+    print_summary(_hospital_report(second_program=False), None)
+    assert "explored no, parked yes, object found yes" in capsys.readouterr().out
