@@ -11,7 +11,11 @@ The hinted rooms go first, nearest first; then every other room (the
 hallway is searched on the way), each time the one nearest to where the
 robot will be, so the order drives little (a nearest-neighbour tour on the
 door tree; the distance between two rooms is the length of the route between
-their centres through the doors' midpoints). Every pick says its rule.
+their centres through the doors' midpoints); last, with
+``search_hallway_end``, the hallway's far end (its mapped free point
+farthest from the start: round an L's bend, or past an opening that was
+never a door, such as a door flush with a corner of the hallway, where a
+room's space is mapped as the hallway's). Every pick says its rule.
 """
 from __future__ import annotations
 
@@ -57,8 +61,10 @@ def route_length(hm: HospitalModel, src: int, dst: int) -> float:
     return float(norms(np.diff(np.asarray(pts), axis=0)).sum())
 
 
-def search_order(hm: HospitalModel, hint: str | dict | None, here: int) -> list[tuple[int, str]]:
-    """The rooms to search (not the hallway), in order, each with the rule that picked it."""
+def search_order(hm: HospitalModel, hint: str | dict | None, here: int,
+                 hallway_end: bool = False) -> list[tuple[int, str]]:
+    """The rooms to search, in order, each with the rule that picked it: the hallway (searched at its far end)
+    only last and only with ``hallway_end`` and a far end mapped."""
     kind, name = parse_hint(hint)
     rooms = [r.ident for r in hm.rooms if r.ident != HALLWAY]
     first: list[int] = []
@@ -82,4 +88,6 @@ def search_order(hm: HospitalModel, hint: str | dict | None, here: int) -> list[
             order.append((nxt, rule))
             left.remove(nxt)
             at = nxt
+    if hallway_end and hm.hallway_end is not None:
+        order.append((HALLWAY, "last: the hallway's far end, where its mapped space reaches farthest from the start"))
     return order

@@ -56,6 +56,9 @@ class HospitalConfig:
                                    "far from it", lo=0.2)
     frontier_blacklist_m: float = param(0.6, "m", "a frontier still there after the robot looked at it from close "
                                         "by is given up, with every frontier this close to it", lo=0.05)
+    frontier_close_view_m: float = param(0.3, "m", "a frontier still there after a look from frontier_view_m is "
+                                         "looked at once more, from a free point about this far from it; as far "
+                                         "as frontier_view_m or farther: no second look", lo=0.0)
     frontier_clearance_m: float = param(0.35, "m", "a viewpoint keeps at least this clearance", lo=0.2)
     room_min_corners: int = param(3, "-", "a room hypothesis needs this many inward corners (the seed: three, "
                                   "as a door can take a corner's place)", lo=0)
@@ -109,3 +112,5 @@ class SearchConfig:
                                "the object; the rules count 'close' within 0.8 m", lo=0.25)
     still_s: float = param(1.0, "s", "standing still this long before saying it found the object", lo=0.0)
     rounds: int = param(2, "-", "times every room is searched before the search gives up", lo=1)
+    search_hallway_end: bool = param(True, "-", "after the rooms, each round also looks round at the hallway's "
+                                     "far end (round an L's bend, or past an opening that was never a door)")

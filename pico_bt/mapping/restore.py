@@ -9,6 +9,7 @@ Everything is in the saved map's frame, the first run's start frame:
   doors (posts, the normal from ``room_from`` to ``room_to`` along entry ->
   exit, flags), with each room's parent door the one that leads into it;
 * parking: done (the first program parked), at the saved parked pose;
+* the hallway's far end, where the object search looks last;
 * the EKF's landmarks: the saved corners and walls, confirmed, so the robot
   localises on the map from its first scan.
 """
@@ -61,6 +62,7 @@ def model_from_saved(saved: SavedMap, cfg: ControllerConfig) -> HospitalModel:
     hm.next_door_id = 1 + max((d.ident for d in hm.doors), default=-1)
     hm.parking.parked = True
     hm.parking.parked_pose = saved.parked_pose
+    hm.hallway_end = None if saved.hallway_end is None else saved.hallway_end.copy()
     hm.task = "search"
     return hm
 

@@ -182,6 +182,7 @@ class SavedMap:
     landmarks: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     landmark_kinds: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     source: str = ""
+    hallway_end: np.ndarray | None = None               # (2,) the hallway's free point farthest from the start
 
 
 class MapError(ValueError):
@@ -224,11 +225,15 @@ def saved_map_from_dict(data: object, source: str = "<map>") -> SavedMap:
         parked = None if pp is None else np.array([float(pp["x"]), float(pp["y"]), float(pp["a"])])
         pw = data.get("parking_wall")
         pwall = None if pw is None else np.asarray(pw, float).reshape(2, 2)
+        he = data.get("hallway_end")
+        hallway_end = None if he is None else np.array([float(he["x"]), float(he["y"])])
     except (KeyError, TypeError, ValueError, IndexError) as exc:
         raise MapError(f"{source}: not a saved pico-bt map ({type(exc).__name__}: {exc})") from None
     if not np.all(np.isfinite(walls)) or not np.all(np.isfinite(lm_xy)):
         raise MapError(f"{source}: points: not finite")
-    return SavedMap(walls, rooms, doors, parked, pwall, lm_xy, lm_kind, source)
+    if hallway_end is not None and not np.all(np.isfinite(hallway_end)):
+        raise MapError(f"{source}: hallway_end: not finite")
+    return SavedMap(walls, rooms, doors, parked, pwall, lm_xy, lm_kind, source, hallway_end)
 
 
 def reference_of(saved: SavedMap, cell_m: float):

@@ -5,7 +5,10 @@ laser sees 4 rad, so a turn of ``look_turn_rad`` sees all round); then, while
 the room monitor reports frontiers (free space of the room next to unknown
 space, :mod:`pico_bt.monitoring.rooms`), the robot drives to a viewpoint for
 the nearest one and faces it. A frontier still there after that look is
-given up (a corner the laser cannot see into), so the skill always ends:
+looked at once more from ``frontier_close_view_m`` (through an opening
+that is not a door, say, which a look from the room shows at a grazing
+angle only), and still there after that it is given up (a corner the
+laser cannot see into), so the skill always ends:
 SUCCESS once no frontier is left. At most ``max_room_looks`` frontier looks
 are spent in one room; what is left then is given up too. A look counts
 once it has ended (faced and settled, or no way to the viewpoint): one cut
@@ -53,6 +56,8 @@ class Explore:
     def __init__(self) -> None:
         self.sub = None
         self.frontier: np.ndarray | None = None
+        self.close = False                       # the look under way is the close one
+        self.look_closer: np.ndarray | None = None   # a frontier that outlived the last look, from afar
         self.phase = "look"
         self.why = ""
 
@@ -66,6 +71,16 @@ class Explore:
         fronts = np.asarray(room.frontiers, float)
         pg = ctx.planner.window(np.vstack([here, fronts]), planning_barriers(ctx))
         field = ctx.planner.distances(pg, here)
+        if self.look_closer is not None:       # the frontier that outlived the last look, from close by
+            d = norms(fronts - self.look_closer)
+            self.look_closer = None
+            i = int(d.argmin())
+            if d[i] <= hc.frontier_blacklist_m and field is not None:
+                vp = viewpoint(field, fronts[i], hc.frontier_close_view_m, hc.frontier_clearance_m)
+                if vp is not None:
+                    self.close = True
+                    return fronts[i], vp[0]
+        self.close = False
         best = None
         for f in fronts:
             vp = None if field is None else viewpoint(field, f, hc.frontier_view_m, hc.frontier_clearance_m)
@@ -129,7 +144,11 @@ class Explore:
                 return Status.RUNNING
             near = [f for f in room.frontiers
                     if norm(np.asarray(f) - self.frontier) <= hc.frontier_blacklist_m]
-            if near:                                   # looked from close by and still there: give it up
+            if near and not self.close and hc.frontier_close_view_m < hc.frontier_view_m:
+                self.look_closer = self.frontier.copy()      # still there: once more, from close by
+                ctx.hm.note(ctx.wm.now_s, f"{room.name}: frontier at ({self.frontier[0]:.1f}, "
+                                          f"{self.frontier[1]:.1f}) still there after a look: looking from closer")
+            elif near:                                 # looked from close by and still there: give it up
                 room.given_up.append(self.frontier.copy())
                 ctx.hm.note(ctx.wm.now_s, f"{room.name}: frontier at ({self.frontier[0]:.1f}, "
                                           f"{self.frontier[1]:.1f}) given up: still there after a look at it")

@@ -2,7 +2,8 @@
 
 For each room of the order: the route there (:class:`pico_bt.skills.route.Route`),
 then to the room's middle (the centroid of its saved outline, or the
-reachable point nearest to it) and a look all round. The object monitor
+reachable point nearest to it; for the hallway, its far end
+``hallway_end``) and a look all round. The object monitor
 (:mod:`pico_bt.monitoring.objects`) watches every scan all the while, on the
 way too (it may see the object through a door); as soon as it confirms an
 object, the robot takes the route to the object's room (the saved outline
@@ -23,6 +24,7 @@ from pico_bt.skills.basic import LookAround, Wait
 from pico_bt.skills.goto import GoTo
 from pico_bt.skills.route import Route
 from pico_bt.worldmodel.drive import DriveRequest, DriveState
+from pico_bt.worldmodel.hospital import HALLWAY
 
 FOUND_PHRASE = "I found the object!"
 
@@ -129,7 +131,8 @@ class Search:
                     return Status.RUNNING
                 self.note(f"cannot get into {hm.room(room).name} ({self.sub.why}): skipping it")
                 return Status.RUNNING if self._next_room(ctx) else Status.FAILURE
-            self.phase, self.sub = "middle", GoTo(hm.room(room).centre, tolerance_m=0.3, nearest_within_m=1.5)
+            middle = hm.hallway_end if room == HALLWAY and hm.hallway_end is not None else hm.room(room).centre
+            self.phase, self.sub = "middle", GoTo(middle, tolerance_m=0.3, nearest_within_m=1.5)
         if self.phase == "recover":
             status = self.sub.step(ctx)
             self.why = f"looking round before trying {hm.room(room).name} again: {self.sub.why}"
