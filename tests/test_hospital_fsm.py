@@ -241,3 +241,28 @@ def test_frontiers_left_when_the_looks_are_spent_are_given_up_and_the_log_says_s
     sc.run(lambda: sc.state == "Check_Explored", ticks=400)
     assert hall.given_up and not hall.frontiers
     assert any("given up after 0 looks" in text for _t, text in sc.p.log)
+
+
+def hallway_flush_door():
+    """A 6 m hallway whose only door is flush with its far corner: the end wall runs on as the room's wall, so
+    from the hallway the opening has one post and looks like an L's bend; the room lies beside the opening,
+    behind the hallway's wall, where no look from the hallway sees."""
+    hallway = RectRoom("hallway", 0.0, 0.0, 6.0, 1.4)
+    room = RectRoom("room 1", 3.0, -3.0, 6.0, 0.0)
+    door = DoorSpec(("hallway", "room 1"), False, 0.0, 5.1, 6.0)
+    return build_hospital([hallway, room], [door], Pose(0.5, 0.7, 0.0), np.array([[0.0, 0.0], [0.0, 1.4]]),
+                          np.zeros((0, 2)), name="hallway-flush-door")
+
+
+@pytest.mark.parametrize("close_look", [True, False])
+def test_a_frontier_that_outlives_a_look_from_afar_is_looked_at_from_close_by_before_it_is_given_up(close_look):
+    cfg = ControllerConfig()
+    if not close_look:
+        cfg.hospital.frontier_close_view_m = cfg.hospital.frontier_view_m      # no second, closer look
+    sc = Scenario(hallway_flush_door(), cfg)
+    sc.run(lambda: sc.state == "Parking", ticks=3000)
+    inside = sc.h.to_start((4.0, -2.0, 0.0))[:2]                               # deep in the room, out of view
+    seen = sc.h.hm.grid.state_at(np.array([inside]))[0] == -1                  # mapped free
+    closer = any("looking from closer" in text for _t, text in sc.p.log)
+    assert closer == close_look and seen == close_look
+    assert any("given up" in text for _t, text in sc.p.log) != close_look

@@ -67,6 +67,26 @@ def test_a_named_room_goes_first_and_no_hint_searches_the_nearest_room_first():
         parse_hint({"rule": "biggest-room"})
 
 
+def test_the_hallways_far_end_is_searched_last_and_only_when_asked_and_mapped():
+    hm = tree_model({0: None, 1: 0, 2: 0}, {0: (0, 0), 1: (1, 2), 2: (6, 2)})
+    assert [r for r, _ in search_order(hm, None, 0, hallway_end=True)] == [1, 2]     # no far end mapped
+    hm.hallway_end = np.array([9.0, -2.0])
+    order = search_order(hm, "room:room 2", 0, hallway_end=True)
+    assert [r for r, _ in order] == [2, 1, 0] and "far end" in order[-1][1]
+    assert [r for r, _ in search_order(hm, "room:room 2", 0)] == [2, 1]
+
+
+def test_a_saved_maps_hallway_end_comes_back_and_a_broken_one_is_refused(tiny_map):
+    from pico_bt.mapping.savemap import MapError
+    _h, data, _ref = tiny_map
+    saved = saved_map_from_dict(dict(data, hallway_end={"x": 4.5, "y": -1.25}))
+    assert np.allclose(saved.hallway_end, [4.5, -1.25])
+    assert saved_map_from_dict({k: v for k, v in data.items() if k != "hallway_end"}).hallway_end is None
+    for bad in ({"x": "far"}, {"x": float("nan"), "y": 0.0}):
+        with pytest.raises(MapError, match="hallway_end|not a saved"):
+            saved_map_from_dict(dict(data, hallway_end=bad))
+
+
 @pytest.fixture(scope="module")
 def tiny_map():
     """The tiny hospital mapped (hallway and room 1), its saved map and the reference built from it."""
@@ -153,6 +173,7 @@ def test_a_second_program_starts_from_the_saved_map_alone_and_goes_straight_to_t
         assert hm.current_room == 0 and hm.reference is not None
         assert len(hm.walls.walls()) == len(data["walls"])
         assert np.allclose(ctl.world_model.origin, [0.3, 0.0, 0.0])
+        assert np.allclose(hm.hallway_end, [data["hallway_end"][k] for k in "xy"])
         from pico_bt.io import OdometryData
         from scenes import laser_from as scan_of
         world_pose = (0.5 + 0.3, 0.7, 0.0)                       # the parked pose, in the world
