@@ -8,11 +8,7 @@ skill fails at once: it never reverses into what it has not seen. The robot driv
 ``start - (D - parking_stand_off_m) h`` (``h`` the start heading's unit
 vector), turns to the start heading, and reverses at ``parking_speed_m_s``
 towards ``start - (D + parking_extra_m) h``: past the wall, so it is the
-touch that ends it. The speed holds all the way (the motion layer does not
-slow down for a park target): ramping down near the target, the push fell
-to half the parking speed and below, under the mark the touch is felt by,
-whenever the wall stood a little farther than the map said (generated
-hospital 27 after a 0.2 m odometry jump: 230 s of pushing, never parked). The touch is felt, not seen: the command sent (after the
+touch that ends it. The touch is felt, not seen: the command sent (after the
 safety guard) has been reversing for ``touch_window_s`` while odometry shows
 less than ``touch_progress_m`` of progress over that window (a stop the guard
 ordered is no touch). The safety guard is told how far it may go blind.
