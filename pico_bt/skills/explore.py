@@ -91,6 +91,10 @@ class Explore:
                 best = (f, vp[0], vp[1])
         return None if best is None else (best[0], best[1])
 
+    def _note(self, ctx: SkillContext, room, what: str) -> None:
+        """The planning log's line on the frontier under way."""
+        ctx.hm.note(ctx.wm.now_s, f"{room.name}: frontier at ({self.frontier[0]:.1f}, {self.frontier[1]:.1f}) {what}")
+
     def step(self, ctx: SkillContext) -> Status:
         hc = ctx.cfg.hospital
         room = ctx.hm.room(ctx.hm.current_room)
@@ -125,8 +129,7 @@ class Explore:
                 return status
             if status is Status.FAILURE:
                 room.given_up.append(self.frontier.copy())
-                ctx.hm.note(ctx.wm.now_s, f"{room.name}: frontier at ({self.frontier[0]:.1f}, "
-                                          f"{self.frontier[1]:.1f}) given up: the drive to a place to look from failed")
+                self._note(ctx, room, "given up: the drive to a place to look from failed")
                 room.looks += 1
                 self.phase, self.sub = "choose", None
                 return Status.RUNNING
@@ -146,12 +149,10 @@ class Explore:
                     if norm(np.asarray(f) - self.frontier) <= hc.frontier_blacklist_m]
             if near and not self.close and hc.frontier_close_view_m < hc.frontier_view_m:
                 self.look_closer = self.frontier.copy()      # still there: once more, from close by
-                ctx.hm.note(ctx.wm.now_s, f"{room.name}: frontier at ({self.frontier[0]:.1f}, "
-                                          f"{self.frontier[1]:.1f}) still there after a look: looking from closer")
+                self._note(ctx, room, "still there after a look: looking from closer")
             elif near:                                 # looked from close by and still there: give it up
                 room.given_up.append(self.frontier.copy())
-                ctx.hm.note(ctx.wm.now_s, f"{room.name}: frontier at ({self.frontier[0]:.1f}, "
-                                          f"{self.frontier[1]:.1f}) given up: still there after a look at it")
+                self._note(ctx, room, "given up: still there after a look at it")
             room.looks += 1
             self.phase, self.sub = "choose", None
         return Status.RUNNING
