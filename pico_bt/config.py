@@ -117,6 +117,12 @@ class WorldModelConfig:
     odom_extrapolation_s: float = param(0.1, "s", "a scan newer than the newest odometry: the last two odometry "
                                         "poses extrapolate for at most this long, then the pose holds",
                                         lo=0.0, hi=1.0)
+    odom_max_speed_m_s: float = param(1.5, "m/s", "odometry that moved faster than this since the last message is "
+                                      "implausible for the base (a jump): the increment is dropped", lo=0.1,
+                                      hi=20.0)
+    odom_max_turn_rate_rad_s: float = param(4.0, "rad/s", "... or turned faster than this", lo=0.1, hi=50.0)
+    odom_gate_min_dt_s: float = param(0.02, "s", "the speeds above are taken over at least this long (messages "
+                                      "closer in time are not told apart)", lo=0.001, hi=1.0)
 
     def validate(self) -> str | None:
         if self.min_gap_width_m >= self.max_gap_width_m:

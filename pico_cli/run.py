@@ -209,6 +209,10 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
     report["wall_time_s"] = round(wall, 3)
     report["realtime_factor"] = round(report["sim_time_s"] / wall, 1) if wall > 0 else None
     report.update(pose_errors(sim, controller.beliefs(), origin))
+    wm = getattr(controller, "world_model", None)
+    if wm is not None:     # what the controller refused of its sensors
+        report["sensor_faults"] = {"scans_unusable": wm.faulty_scans, "odometry_ignored": wm.faulty_odometry,
+                                   "odometry_jumps": wm.odom_jumps}
     if req.task == "hospital":
         report.update(hospital_fields(controller, world, origin, out))
         report["second_program"] = prior is not None

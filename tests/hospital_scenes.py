@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from pico_bt.config import ControllerConfig
+from pico_bt.config import PICO_MAX_ROTATION_RAD_S, PICO_MAX_TRANSLATION_M_S, ControllerConfig
 from pico_bt.estimation import CornerLocaliser
 from pico_bt.monitoring.hospital import HospitalMonitor
 from pico_bt.perception.pipeline import extract_features
@@ -50,7 +50,9 @@ def nested_hospital() -> World:
 class Harness:
     """A world model, a hospital model and its monitoring, fed with scans of ``world`` taken at world poses.
 
-    Odometry is exact (the truth in the start frame); ``localise`` turns the EKF on.
+    Odometry is exact (the truth in the start frame); ``localise`` turns the EKF on. The clock runs at
+    least one 0.05 s tick per scan, longer when the pose moved farther than PICO's base could in a tick
+    (the world model drops odometry that moves faster than the base can, as a jump).
     """
 
     def __init__(self, world: World, config: ControllerConfig | None = None, localise: bool = False,
@@ -78,10 +80,16 @@ class Harness:
 
     def see(self, pose: tuple[float, float, float], segments: np.ndarray | None = None) -> None:
         """One tick at world ``pose``: odometry, the scan of the walls (or ``segments``), the monitoring."""
-        self.t += 0.05
         wm = self.wm
+        odom = self.to_start(pose)
+        if wm.have_odometry:
+            step = math.hypot(odom[0] - wm.odom_pose[0], odom[1] - wm.odom_pose[1])
+            turn = abs(math.remainder(odom[2] - wm.odom_pose[2], 2 * math.pi))
+            self.t += max(0.05, step / PICO_MAX_TRANSLATION_M_S, turn / PICO_MAX_ROTATION_RAD_S)
+        else:
+            self.t += 0.05
         wm.begin_tick(self.t)
-        wm.update_odometry(*self.to_start(pose))
+        wm.update_odometry(*odom)
         walls = self.world.segments if segments is None else segments
         wm.update_scan(extract_features(laser_from(walls, pose, self.rng), self.cfg.perception), 1000)
         self.monitor.update(wm)

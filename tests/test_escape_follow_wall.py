@@ -181,8 +181,9 @@ def test_following_past_its_budget_scans_again_then_follows_on():
     p.wm.begin_tick(ESC.follow_budget_s + 0.1)
     p.plan()
     assert p.state == "Scan" and p.wm.drive.state is DriveState.ROTATE
-    p.wm.update_odometry(POSE[0], POSE[1], POSE[2] + 2.0)
-    p.wm.update_odometry(POSE[0], POSE[1], POSE[2] + 4.0 + 0.1)          # a full scan, nothing found
+    t = p.wm.now_s                                                      # turning at PICO's 1.2 rad/s
+    p.wm.update_odometry(POSE[0], POSE[1], POSE[2] + 2.0, t + 2.0 / 1.2)
+    p.wm.update_odometry(POSE[0], POSE[1], POSE[2] + 4.0 + 0.1, t + 4.1 / 1.2)   # a full scan, nothing found
     p.plan()
     assert p.state == "Follow_Wall"
 
@@ -191,7 +192,8 @@ def test_driving_the_distance_budget_scans_again():
     p = follower([along_robot([(-3.0, -0.5), (40.0, -0.5)])])
     p.plan()
     for k in range(1, 5):                                               # 4/3 of the budget
-        p.wm.update_odometry(*(POSE + [k * ESC.follow_budget_m / 3, 0.0, 0.0]))
+        d = k * ESC.follow_budget_m / 3
+        p.wm.update_odometry(*(POSE + [d, 0.0, 0.0]), d / 0.5)          # driving at PICO's 0.5 m/s
         p.plan()
     assert p.state == "Scan"
 

@@ -130,6 +130,7 @@ def test_two_scans_from_two_vantage_points_found_nothing_follows_the_nearest_wal
     assert p.state == "Go_To_Vantage_Point"                           # one place looked from: not yet
     vantage = p.vantage.copy()
     assert np.allclose(vantage, [2.0, 0.5], atol=0.1)
+    t += float(np.linalg.norm(vantage - wm.pose[:2])) / 0.5               # the drive there, at PICO's 0.5 m/s
     wm.begin_tick(t)
     wm.update_odometry(*vantage, wm.pose[2])
     p.plan()

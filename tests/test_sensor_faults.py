@@ -110,6 +110,46 @@ def test_nan_odometry_is_ignored_and_never_reaches_the_pose():
     assert np.all(np.isfinite([cmd.vx, cmd.vy, cmd.va]))
 
 
+def odometry_drive(wm: WorldModel, twist: tuple[float, float, float], steps: int, jump_at: int | None = None,
+                   jump: tuple[float, float, float] = (0.0, 0.0, 0.0), dt: float = DT) -> np.ndarray:
+    """Feed ``wm`` the odometry of a robot holding ``twist`` (robot frame) for ``steps`` messages ``dt`` apart,
+    every message from ``jump_at`` on moved by ``jump`` (a rigid transform, ``jump (+) pose``, as odometry
+    that leapt and then integrated on from there); the true final pose."""
+    from pico_bt.estimation import motion_model
+    true = np.zeros(3)
+    wm.update_odometry(0.0, 0.0, 0.0, 0.0)
+    for k in range(1, steps + 1):
+        true = motion_model(true, np.asarray(twist) * dt)
+        seen = motion_model(jump, true) if jump_at is not None and k >= jump_at else true
+        wm.update_odometry(*seen, k * dt)
+    return true
+
+
+@pytest.mark.parametrize("twist", [(0.3, 0.0, 0.0), (0.2, -0.2, 0.5), (0.0, 0.0, 1.2)])
+def test_an_odometry_jump_faster_than_the_base_is_dropped_and_later_odometry_carried_past_it(twist):
+    wm = WorldModel()
+    true = odometry_drive(wm, twist, 100, jump_at=40, jump=(0.2, -0.1, 0.0))
+    assert wm.odom_jumps == 1 and wm.faulty_odometry == 1
+    # the step is filled in at the last speed: the pose ends where the robot is, not 0.22 m off
+    assert np.linalg.norm(wm.pose[:2] - true[:2]) < 1e-6
+    assert abs(math.remainder(wm.pose[2] - true[2], 2 * math.pi)) < 1e-6
+    assert abs(wm.heading_unwrapped - twist[2] * 100 * DT) < 1e-6
+
+
+def test_a_heading_jump_is_dropped_too():
+    wm = WorldModel()
+    true = odometry_drive(wm, (0.2, 0.0, 0.0), 60, jump_at=30, jump=(0.0, 0.0, 0.5))
+    assert wm.odom_jumps == 1 and np.allclose(wm.pose, true, atol=1e-6)
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.05, 0.2])
+def test_odometry_at_the_base_s_caps_is_never_taken_for_a_jump(dt):
+    """Full speed diagonally and full turn rate, at any odometry rate: every step is used as it is."""
+    wm = WorldModel()
+    true = odometry_drive(wm, (0.5, 0.5, 1.2), int(5.0 / dt), dt=dt)
+    assert wm.odom_jumps == 0 and np.allclose(wm.pose, true, atol=1e-9)
+
+
 def test_the_guard_stops_when_what_it_checks_is_not_finite():
     from pico_bt.safety import guard
     cfg = ControllerConfig()
@@ -204,6 +244,17 @@ def test_nan_and_spikes_in_every_scan_do_not_stop_the_drive_to_the_exit():
 
 # --- whole runs with the faults preset ------------------------------------------------------------
 
+def test_an_odometry_jump_in_a_run_never_reaches_the_pose():
+    """A whole escape run with a 0.3 m odometry jump early on: the controller's pose stays on the truth."""
+    configs = load_configs(None)
+    configs.sim = apply_overrides(configs.sim, {"faults": {"odom_jump_m": 0.3, "once_earliest_s": 2.0,
+                                                           "once_latest_s": 4.0}})
+    report = run_task(RunRequest(task="escape-room", configs=configs, world=generate_escape_room(0), pictures=False))
+    assert report["outcome"] == "finished" and report["bumps"] == 0
+    assert report["odometry_error_m"] > 0.25 and report["pose_error_m"] < 0.05, report
+    assert report["sensor_faults"]["odometry_jumps"] == 1       # the one jump, and no other message
+
+
 @pytest.mark.parametrize("seed", [1, 4, 9])
 def test_generated_escape_rooms_are_escaped_with_sensor_faults_on(seed):
     configs = load_configs(None)
@@ -212,3 +263,4 @@ def test_generated_escape_rooms_are_escaped_with_sensor_faults_on(seed):
                                  seed=seed, pictures=False))
     assert report["outcome"] == "finished", report
     assert report["bumps"] == 0
+    assert report["sensor_faults"]["odometry_jumps"] == 0       # driving as the base does is never a jump

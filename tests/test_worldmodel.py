@@ -109,7 +109,7 @@ def test_candidates_are_tracked_in_the_odometry_frame_while_the_robot_moves():
         pose = np.array([0.1 * k, 0.05 * k, 0.1 * k])
         wm.pose = pose
         seen = odom_to_robot(posts_odom, pose)
-        scan(wm, features([(tuple(seen[0]), tuple(seen[1]))]), 0.05 * k)
+        scan(wm, features([(tuple(seen[0]), tuple(seen[1]))]), 0.2 * k)   # at a speed the base can do
     assert len(wm.candidates) == 1
     assert np.allclose(wm.exit().midpoint, posts_odom.mean(axis=0), atol=1e-6)
 

@@ -115,7 +115,11 @@ class WorldModel:
     history: PoseLog = field(default_factory=lambda: PoseLog(4000))
     _a_unwrapped: float = 0.0
     _points_t: float = 0.0                                                # when points_odom was seen [s]
-    faulty_odometry: int = 0                                              # non-finite odometry messages ignored
+    faulty_odometry: int = 0                                              # odometry messages ignored or dropped
+    odom_jumps: int = 0                                                   # ... of them, increments too fast
+    # carries odometry past its jumps (odometry used = correction (+) odometry seen); identity until one
+    odom_correction: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    _odom_rate: np.ndarray = field(default_factory=lambda: np.zeros(3))   # last plausible increment per second
     odom_stamp_s: float | None = None       # timestamp of the newest odometry used [s]
     odom_history: OdometryHistory | None = None   # the last odom_history_s of odometry, to place scans
 
@@ -148,6 +152,13 @@ class WorldModel:
         odometry is first placed in that frame, ``origin (+) odom``.
         Non-finite odometry is a sensor fault: it is recorded and ignored, so it
         can never poison the pose (and with it every point the guard checks).
+        So is a jump: an increment faster than the base can move
+        (``odom_max_speed_m_s`` or ``odom_max_turn_rate_rad_s`` since the last
+        odometry, over at least ``odom_gate_min_dt_s``). The step is filled in
+        at the speed of the last plausible one, and the later odometry is
+        carried by the same correction (``odom_correction``), so the jump
+        never reaches the pose; what is lost is how the robot's speed changed
+        in that one step.
         The history and the unwrapped heading follow odometry, not the estimate:
         they measure the robot's own motion, which a filter correction is not.
         """
@@ -158,6 +169,21 @@ class WorldModel:
             return
         if self.origin is not None:          # the working frame is not where odometry starts
             odom = motion_model(self.origin, odom)
+        stamp = self.now_s if stamp_s is None else float(stamp_s)
+        if self.have_odometry:
+            seen = odom
+            odom = motion_model(self.odom_correction, seen)
+            u = odometry_increment(self.odom_pose, odom)
+            dt = self._odom_dt(stamp)
+            jump = self._implausible(u, dt)
+            if jump:
+                self.sensor_fault = f"odometry jumped ({jump}): the step is replaced by the last speed"
+                self.faulty_odometry += 1
+                self.odom_jumps += 1
+                odom = motion_model(self.odom_pose, self._odom_rate * dt)
+                self.odom_correction = pose_before(odom, seen)      # correction (+) seen = the pose filled in
+            elif stamp > (self.odom_stamp_s or 0.0):
+                self._odom_rate = u / dt
         if self.have_odometry:
             self._a_unwrapped += float(wrap_angle(odom[2] - self.odom_pose[2]))
         else:
@@ -172,11 +198,25 @@ class WorldModel:
             self._set_pose(odom)
         self.odom_pose = odom
         self.have_odometry = True
-        stamp = self.now_s if stamp_s is None else float(stamp_s)
         self.odom_stamp_s = stamp
         self.odom_history.add(stamp, float(odom[0]), float(odom[1]), self._a_unwrapped)
         self.history.append(stamp, float(odom[0]), float(odom[1]), self._a_unwrapped)
         self.history.forget_before(stamp - 2 * self.watchdog.standstill_window_s)
+
+    def _odom_dt(self, stamp_s: float) -> float:
+        """Time [s] since the last odometry used, at least ``odom_gate_min_dt_s``."""
+        last = stamp_s if self.odom_stamp_s is None else self.odom_stamp_s
+        return max(stamp_s - last, self.cfg.odom_gate_min_dt_s)
+
+    def _implausible(self, u: np.ndarray, dt: float) -> str:
+        """Why the odometry increment ``u`` over ``dt`` [s] is faster than the base can move ("" if it is not)."""
+        cfg = self.cfg
+        step, turn = float(np.hypot(u[0], u[1])), abs(float(u[2]))
+        if step > cfg.odom_max_speed_m_s * dt:
+            return f"{step:.3f} m in {dt:.3f} s"
+        if turn > cfg.odom_max_turn_rate_rad_s * dt:
+            return f"{turn:.3f} rad in {dt:.3f} s"
+        return ""
 
     def update_scan(self, features: Features, valid_beams: int, stamp_s: float | None = None) -> None:
         """A good scan's features (robot frame, seen from the pose at ``stamp_s``; None: now): track the exit.
