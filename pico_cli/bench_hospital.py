@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pico_bt.errors import UserError
 from pico_cli.configs import Configs, load_configs
 from pico_cli.sweep import pooled_ticks, run_sweep, workers_of
 
@@ -79,11 +80,16 @@ def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
         rec["second"] = None
         if job.second and first["parked"] and map_file.exists():     # a map saved without parking has no
             # parked pose for the second program to start from: the mission failed, nothing to search from
-            second = run_task(RunRequest(task="hospital", configs=configs, world=world, seed=max(job.seed, 0),
-                                         out_dir=root / name / "second", pictures=job.out is not None,
-                                         map_file=map_file, start_parked=True))
-            rec["second"] = {"outcome": second["outcome"], "bumps": second["bumps"],
-                             "found": second["object_found"], "found_s": _spoken_at(second, "I found the object!")}
+            try:
+                second = run_task(RunRequest(task="hospital", configs=configs, world=world, seed=max(job.seed, 0),
+                                             out_dir=root / name / "second", pictures=job.out is not None,
+                                             map_file=map_file, start_parked=True))
+            except UserError as exc:     # the saved parked pose lies in a wall: the first run's map is off
+                rec["second"] = {"outcome": f"not started: {exc}", "bumps": 0, "found": False, "found_s": None}
+            else:
+                rec["second"] = {"outcome": second["outcome"], "bumps": second["bumps"],
+                                 "found": second["object_found"],
+                                 "found_s": _spoken_at(second, "I found the object!")}
         return rec
     finally:
         if not job.out:
