@@ -30,7 +30,7 @@ States (the seed's, by name):
 * ``Parking``: back to the hallway through the door tree
   (:class:`pico_bt.skills.route.Route`), to the start, then reverse into the
   parking wall (:class:`pico_bt.skills.park.Park`); the touch, "I am
-  parked!", the map saved; then ``Object_Detection``. A try that fails
+  parked!", the map saved; off the wall straight ahead, then ``Object_Detection``. A try that fails
   starts again from where the robot is; ``parking_attempts`` failures end in
   ``Finished`` (the log says why). A door of the room it is in that turns
   out, on the way back, to be still to pass (one first seen through another
@@ -386,6 +386,12 @@ class HospitalPlanner:
             return
         status = self.skill.step(self.ctx)
         hm.skill = f"{self.skill.name}: {self.skill.why}"
+        if isinstance(self.skill, Park) and self.skill.touched and hm.parking.parked_pose is None:
+            hm.parking.parked_pose = self.wm.pose.copy()     # said against the wall; Park then leaves it
+            self.wm.say.append(PARKED_PHRASE)
+            self.note("parked against the wall behind the start")
+            if self.on_map_done is not None:
+                self.on_map_done()
         if status is Status.RUNNING:
             return
         if isinstance(self.skill, Route) and status is Status.SUCCESS:
@@ -393,11 +399,7 @@ class HospitalPlanner:
             return
         if status is Status.SUCCESS:
             hm.parking.parked = True
-            hm.parking.parked_pose = self.wm.pose.copy()
-            self.wm.say.append(PARKED_PHRASE)
-            self.note("parked against the wall behind the start")
-            if self.on_map_done is not None:
-                self.on_map_done()
+            self.note(f"parking done: {self.skill.why}")
             return
         self.parking_failures += 1
         if self.parking_failures >= self.cfg.hospital.parking_attempts:

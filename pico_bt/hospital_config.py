@@ -82,6 +82,9 @@ class HospitalConfig:
     touch_window_s: float = param(0.4, "s", "reversing with (almost) no odometry progress for this long is the "
                                   "touch", lo=0.05)
     touch_progress_m: float = param(0.01, "m", "... less than this progress over the window", lo=0.0)
+    parking_leave_m: float = param(0.08, "m", "after the touch, the robot drives this far straight ahead, off the "
+                                   "wall, before anything turns or slides it (with the footprint on the wall, "
+                                   "either scrapes it)", lo=0.0, hi=0.5)
     parking_attempts: int = param(3, "-", "tries at parking before the robot gives up on it", lo=1)
     parking_search_m: float = param(1.5, "m", "the parking wall is looked for in the map this far behind the "
                                     "start (the rules put it within 1 m)", lo=0.3)

@@ -55,9 +55,11 @@ def region_of(x: float, y: float, cfg: MotionConfig) -> Region:
     return Region.DRIVE
 
 
-def approach_speed(d: float, cfg: MotionConfig, v_max: float | None = None) -> float:
-    """v(d) = clip(v_max d / slow_down, v_min, v_max) [m/s] at distance ``d`` [m]."""
+def approach_speed(d: float, cfg: MotionConfig, v_max: float | None = None, steady: bool = False) -> float:
+    """v(d) = clip(v_max d / slow_down, v_min, v_max) [m/s] at distance ``d`` [m]; ``steady``: v_max all the way."""
     top = cfg.max_vx_m_s if v_max is None else min(v_max, cfg.max_vx_m_s)
+    if steady:
+        return top
     return clamp(top * d / cfg.slow_down_m, min(cfg.min_speed_m_s, top), top)
 
 
@@ -77,11 +79,13 @@ def translate_along(bearing: float, speed: float, cfg: MotionConfig) -> tuple[fl
 
 
 def drive_to_point(x: float, y: float, cfg: MotionConfig,
-                   v_max: float | None = None) -> tuple[Command, Region]:
+                   v_max: float | None = None, steady: bool = False) -> tuple[Command, Region]:
     """The seed's drive-to-point law for a robot-frame target (x, y) [m].
 
     The holonomic base translates straight at the target while the heading
-    turns towards it. Returns the command and its region.
+    turns towards it. Returns the command and its region. ``steady``: no
+    slowing down near the target (a limit rather than a goal: parking creeps
+    at its set speed until it touches the wall).
     """
     region = region_of(x, y, cfg)
     b = math.atan2(y, x)
@@ -93,7 +97,7 @@ def drive_to_point(x: float, y: float, cfg: MotionConfig,
         return Command(va=va), region
     if region is Region.SIDE:
         return Command(va=turn_rate(b, cfg)), region
-    v = approach_speed(math.hypot(x, y), cfg, v_max)
+    v = approach_speed(math.hypot(x, y), cfg, v_max, steady)
     vx, vy = translate_along(b, v, cfg)
     if region is Region.DRIVE_ROTATE:
         va = turn_rate(b, cfg, floor=False)

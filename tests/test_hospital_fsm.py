@@ -16,6 +16,7 @@ import pytest
 from fsm.hospital import PARKED_PHRASE, HospitalPlanner, build_machine
 from hospital_scenes import Harness, nested_hospital, tiny_hospital
 from pico_bt.config import ControllerConfig
+from pico_bt.frames import rotation
 from pico_bt.io import Command
 from pico_bt.navigation.planner import Planner
 from pico_bt.worldmodel.drive import DriveState
@@ -170,8 +171,16 @@ def test_parking_reverses_blind_only_as_far_as_the_map_says_the_wall_is_then_say
     allowed = req.blind_allowance_m - sc.h.wm.blind_travel_m
     assert to_wall < allowed <= to_wall + sc.h.cfg.hospital.parking_extra_m + 0.06
     sc.run(lambda: PARKED_PHRASE in sc.said, ticks=600)
-    assert sc.h.hm.parking.parked and sc.map_done_calls == 1
-    assert sc.pose[0] == pytest.approx(0.2, abs=1e-6)        # against the wall
+    assert sc.map_done_calls == 1 and sc.h.hm.parking.parked_pose is not None
+    assert sc.pose[0] == pytest.approx(0.2, abs=1e-6)        # said against the wall
+    assert not sc.h.hm.parking.parked                        # ... then off it, before the search
+    touch = sc.pose.copy()
+    sc.run(lambda: sc.h.hm.parking.parked, ticks=200)
+    # straight ahead: neither turned nor slid along the wall (either scrapes it)
+    ahead, beside = rotation(touch[2]).T @ (sc.pose[:2] - touch[:2])     # in the robot frame at the touch
+    assert ahead == pytest.approx(sc.h.cfg.hospital.parking_leave_m, abs=0.03)
+    assert beside == pytest.approx(0.0, abs=1e-6) and sc.pose[2] == pytest.approx(touch[2], abs=1e-9)
+    assert sc.map_done_calls == 1
     sc.p.plan()
     assert sc.state == "Object_Detection"
 

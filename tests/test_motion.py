@@ -62,6 +62,40 @@ def test_speed_ramps_down_near_the_target():
     assert near.vx == pytest.approx(M.max_vx_m_s / 3)
 
 
+def test_a_steady_drive_keeps_its_speed_to_the_target_as_parking_does():
+    park_speed = 0.1
+    for d in (0.3, 0.1, 2 * M.close_m):
+        ramped, _ = motion.drive_to_point(d, 0.0, M, v_max=park_speed)
+        steady, region = motion.drive_to_point(d, 0.0, M, v_max=park_speed, steady=True)
+        assert ramped.vx < park_speed and steady.vx == pytest.approx(park_speed)
+    assert motion.drive_to_point(0.5 * M.close_m, 0.0, M, v_max=park_speed, steady=True)[1] is motion.Region.REACHED
+
+
+def test_the_park_drive_reverses_at_the_parking_speed_right_up_to_its_target():
+    import py_trees
+    from py_trees.common import Access
+
+    from pico_bt.config import ControllerConfig
+    from pico_bt.worldmodel import WorldModel
+    from pico_bt.worldmodel.drive import DriveRequest, DriveState
+    from trees.behaviours import WORLD_MODEL_KEY, Drive
+    cfg = ControllerConfig()
+    wm = WorldModel(cfg=cfg.worldmodel, watchdog=cfg.watchdog)
+    wm.update_odometry(0.0, 0.0, 0.0)
+    ns = "/test_park_drive"
+    writer = py_trees.blackboard.Client(name="test", namespace=ns)
+    writer.register_key(key=WORLD_MODEL_KEY, access=Access.WRITE)
+    writer.world_model = wm
+    try:
+        drive = Drive("Drive", ns, cfg)
+        for behind_m in (0.5, 0.15):          # the park target is a limit: no slowing down before it
+            wm.drive = DriveRequest(DriveState.PARK, target=np.array([-behind_m, 0.0]), max_speed_m_s=0.1)
+            drive.update()
+            assert wm.command.vx == pytest.approx(-0.1) and abs(wm.command.vy) < 1e-9
+    finally:
+        py_trees.blackboard.Blackboard.unset(f"{ns}/{WORLD_MODEL_KEY}")
+
+
 def test_translation_keeps_its_direction_under_the_axis_caps():
     vx, vy = motion.translate_along(math.radians(60), 0.9, M)
     assert max(abs(vx), abs(vy)) <= M.max_vx_m_s + 1e-12

@@ -185,7 +185,9 @@ class Drive(WorldModelBehaviour):
         elif req.state in (DriveState.DRIVE, DriveState.PARK) and req.target is not None:
             x, y = wm.to_robot(req.target)
             if req.state is DriveState.PARK:
-                cmd, region = motion.drive_to_point(-x, -y, mc, v_max=req.max_speed_m_s)
+                # the park target is a limit, not a goal: creep at the set speed until the touch (a ramp
+                # down would bring the push below what the touch is felt by, short of the limit)
+                cmd, region = motion.drive_to_point(-x, -y, mc, v_max=req.max_speed_m_s, steady=True)
                 cmd = Command(vx=-cmd.vx, vy=-cmd.vy, va=cmd.va)
             else:
                 cmd, region = motion.drive_to_point(x, y, mc, v_max=req.max_speed_m_s)

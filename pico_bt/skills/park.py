@@ -4,14 +4,25 @@ The laser does not see behind the robot, so the wall comes from the map: the
 distance ``D`` from the start back to the first occupied cell along the
 start heading's reverse (:func:`wall_behind`), seen when the robot looked
 around at the start. With no wall mapped within ``parking_search_m`` the
-skill fails at once: it never reverses into what it has not seen. The robot drives to the stand-off point
-``start - (D - parking_stand_off_m) h`` (``h`` the start heading's unit
-vector), turns to the start heading, and reverses at ``parking_speed_m_s``
-towards ``start - (D + parking_extra_m) h``: past the wall, so it is the
-touch that ends it. The touch is felt, not seen: the command sent (after the
-safety guard) has been reversing for ``touch_window_s`` while odometry shows
-less than ``touch_progress_m`` of progress over that window (a stop the guard
-ordered is no touch). The safety guard is told how far it may go blind.
+skill fails at once: it never reverses into what it has not seen.
+
+1. The robot drives to the stand-off point ``start - (D - parking_stand_off_m) h``
+   (``h`` the start heading's unit vector) and turns to the start heading.
+2. It reverses at ``parking_speed_m_s`` towards ``start - (D + parking_extra_m) h``:
+   past the wall, so it is the touch that ends it. The speed holds all the
+   way (the motion layer does not slow down for a park target): ramping down
+   near the target, the push fell under the mark the touch is felt by
+   whenever the wall stood a little farther than the map said. The touch is
+   felt, not seen: the command sent (after the safety guard) has been
+   reversing for ``touch_window_s`` while odometry shows less than
+   ``touch_progress_m`` of progress over that window (a stop the guard
+   ordered is no touch). The safety guard is told how far it may go blind.
+   The touch sets ``touched``: the planner says it is parked then.
+3. It leaves the wall straight ahead, ``parking_leave_m`` along its heading,
+   without turning or sliding: with the footprint on the wall, any turn or
+   sideways drive (the next skill's first command) scrapes it. Blocked in
+   front, it gives up the leave after three times the time it should take
+   at the motion layer's ``min_speed_m_s`` and succeeds all the same.
 """
 from __future__ import annotations
 
@@ -51,6 +62,9 @@ class Park:
         self.reverse_since: float | None = None
         self.pushing_since: float | None = None
         self.wall_m: float | None = None
+        self.touched = False
+        self.leave_from: np.ndarray | None = None     # pose at the touch
+        self.leave_since = 0.0
         self.why = ""
 
     def step(self, ctx: SkillContext) -> Status:
@@ -85,6 +99,8 @@ class Park:
             self.phase, self.sub = "reverse", None
             self.reverse_since = wm.now_s
             wm.reset_progress()
+        if self.phase == "leave":
+            return self._leave(ctx)
         # reverse until the touch
         reach = wall + hc.parking_extra_m
         target = start[:2] - reach * h
@@ -96,9 +112,11 @@ class Park:
         pushed = self.pushing_since is not None and wm.now_s - self.pushing_since >= hc.touch_window_s
         if pushed and reversing > 2.0 * hc.touch_window_s and span >= 0.9 * hc.touch_window_s \
                 and moved < hc.touch_progress_m:
+            self.touched, self.phase = True, "leave"
+            self.leave_from, self.leave_since = wm.pose.copy(), wm.now_s
             wm.drive = DriveRequest(DriveState.STOP)
             self.why = f"touched the wall after {reversing:.1f} s of reversing"
-            return Status.SUCCESS
+            return Status.RUNNING
         behind = float(np.dot(wm.pose[:2] - target, -h))     # > 0: past the target without a touch
         if behind > 0.0:
             wm.drive = DriveRequest(DriveState.STOP)
@@ -108,4 +126,25 @@ class Park:
         wm.drive = DriveRequest(DriveState.PARK, target=target, max_speed_m_s=hc.parking_speed_m_s,
                                 blind_allowance_m=wm.blind_travel_m + allowance)
         self.why = f"reversing, {reversing:.1f} s"
+        return Status.RUNNING
+
+    def _leave(self, ctx: SkillContext) -> Status:
+        """Straight ahead, off the wall touched (step 3 of the module docstring)."""
+        wm, hc, mc = ctx.wm, ctx.cfg.hospital, ctx.cfg.motion
+        a0 = float(self.leave_from[2])
+        ahead = float(np.dot(wm.pose[:2] - self.leave_from[:2], [math.cos(a0), math.sin(a0)]))
+        if ahead >= hc.parking_leave_m:
+            wm.drive = DriveRequest(DriveState.STOP)
+            self.why = f"off the wall by {ahead:.2f} m"
+            return Status.SUCCESS
+        allowed = 3.0 * hc.parking_leave_m / max(mc.min_speed_m_s, 1e-3)
+        if wm.now_s - self.leave_since > allowed:
+            wm.drive = DriveRequest(DriveState.STOP)
+            self.why = f"left the wall by only {ahead:.2f} m in {allowed:.1f} s (blocked ahead)"
+            return Status.SUCCESS
+        # a target on the robot's own heading every tick: bearing 0, so the drive is a pure vx
+        h = np.array([math.cos(wm.pose[2]), math.sin(wm.pose[2])])
+        target = wm.pose[:2] + (hc.parking_leave_m - ahead + mc.close_m) * h
+        wm.drive = DriveRequest(DriveState.DRIVE, target=target, max_speed_m_s=hc.parking_speed_m_s)
+        self.why = f"leaving the wall, {ahead:.2f} of {hc.parking_leave_m:.2f} m"
         return Status.RUNNING
