@@ -18,6 +18,7 @@ import numpy as np
 import trees
 from pico_bt.errors import UserError
 from pico_bt.loop import Command, LoopStats, run_loop
+from pico_bt.worldmodel import WorldModel
 from pico_cli.configs import Configs
 from sim.builtin import builtin_world_path
 from sim.config import WorldLimits
@@ -210,7 +211,7 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
     report["realtime_factor"] = round(report["sim_time_s"] / wall, 1) if wall > 0 else None
     report.update(pose_errors(sim, controller.beliefs(), origin))
     wm = getattr(controller, "world_model", None)
-    if wm is not None:     # what the controller refused of its sensors
+    if isinstance(wm, WorldModel):     # what the controller refused of its sensors (the seed's has no such count)
         report["sensor_faults"] = {"scans_unusable": wm.faulty_scans, "odometry_ignored": wm.faulty_odometry,
                                    "odometry_jumps": wm.odom_jumps}
     if req.task == "hospital":
