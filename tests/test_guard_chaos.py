@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -38,6 +39,9 @@ from trees.behaviours import WORLD_MODEL_KEY, SafetyGuard, SensorWatchdog, World
 MODES = ("random", "at nearest wall", "sideways into a wall", "reverse blind", "turn away then reverse",
          "forward")
 RATE_HZ = 20.0
+#: ``PICO_CHAOS_SCALE=N`` multiplies the number of random chaos runs by N: the long pass the README
+#: reports (the suite runs N = 1)
+SCALE = int(os.environ.get("PICO_CHAOS_SCALE", "1"))
 _namespaces = itertools.count()
 
 
@@ -226,7 +230,7 @@ def _count(run: ChaosRun) -> None:
     TOTALS["contacts"] += run.contacts
 
 
-@settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=8 * SCALE, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(kind=st.sampled_from(["escape", "escape", "hospital"]), world_seed=st.integers(0, 10_000),
        seed=st.integers(0, 2**31 - 1))
 def test_no_command_stream_makes_the_guarded_robot_touch_a_wall(kind, world_seed, seed):
@@ -236,7 +240,7 @@ def test_no_command_stream_makes_the_guarded_robot_touch_a_wall(kind, world_seed
     assert run.ticks >= int(15.0 * RATE_HZ) - 2
 
 
-@settings(max_examples=4, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=4 * SCALE, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(world_seed=st.integers(0, 10_000), seed=st.integers(0, 2**31 - 1))
 def test_turning_away_from_a_wall_and_reversing_into_it_never_touches_it(world_seed, seed):
     """The wall the robot just turned its back on is out of the scan: what the guard remembers of it must hold."""
@@ -260,7 +264,7 @@ def test_the_chaos_oracle_sees_contacts_without_the_guard(monkeypatch):
 
 
 
-@settings(max_examples=4, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=4 * SCALE, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(kind=st.sampled_from(["escape", "hospital"]), world_seed=st.integers(0, 10_000),
        seed=st.integers(0, 2**31 - 1))
 def test_the_guard_holds_when_the_base_obeys_100_ms_late_and_scans_arrive_100_ms_old(kind, world_seed, seed):
