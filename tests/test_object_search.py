@@ -184,3 +184,22 @@ def test_a_second_program_starts_from_the_saved_map_alone_and_goes_straight_to_t
         assert math.isfinite(cmd.vx)
     finally:
         ctl.close()
+
+
+def test_a_second_program_parked_just_outside_every_saved_outline_starts_in_the_nearest_room():
+    """Found by the fault campaign's laser blackout (generated seed 56, `--seeds 40:100`): the blackout
+    during the first look round left the hallway's saved outline 3 cm short of the parking wall, so the
+    parked pose lay in no outline; the second program started in no room and crashed on its second scan."""
+    from pathlib import Path
+
+    from pico_bt.mapping.savemap import load_saved_map
+    from pico_bt.worldmodel.hospital import HALLWAY
+    from trees.hospital import HospitalController
+
+    prior = load_saved_map(Path(__file__).parent / "data" / "parked-outside-outline.json")
+    ctrl = HospitalController(ControllerConfig(), prior_map=prior, start_pose=prior.parked_pose)
+    hm = ctrl.hospital
+    assert hm.room_at(prior.parked_pose[:2]) is None
+    assert hm.current_room == HALLWAY
+    inside = hm.rooms[2].centre
+    assert hm.nearest_room(inside) == hm.room_at(inside) == 2

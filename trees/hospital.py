@@ -142,7 +142,7 @@ class HospitalController(TreeController):
         if prior_map is not None:
             self.hospital = model_from_saved(prior_map, config)
             self.hospital.reference = reference_of(prior_map, config.mapping.cell_m)
-            self.hospital.current_room = self.hospital.room_at(np.zeros(2) if start_pose is None else start_pose[:2])
+            self.hospital.current_room = self.hospital.nearest_room(np.zeros(2) if start_pose is None else start_pose[:2])
             wm.origin = np.zeros(3) if start_pose is None else np.asarray(start_pose, float)
             if localiser is not None:
                 seed_landmarks(localiser, prior_map, config)

@@ -20,6 +20,7 @@ import numpy as np
 from pico_bt.frames import norm
 from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.mapping.walls import WallMap
+from pico_bt.wallfollow import segment_distances
 
 HALLWAY = 0
 
@@ -211,6 +212,25 @@ class HospitalModel:
             if r.outline is not None and inside_polygon(r.outline, xy):
                 return r.ident
         return None
+
+    def nearest_room(self, xy: np.ndarray) -> int:
+        """:meth:`room_at`, or else the room whose outline passes nearest ``xy`` (the hallway if none has one).
+
+        A saved outline is the room's region at the grid's resolution: a pose in the last few centimetres
+        before a wall (parked against it) can lie just outside every outline, and is in the nearest room.
+        """
+        inside = self.room_at(xy)
+        if inside is not None:
+            return inside
+        best, best_d = HALLWAY, np.inf
+        for r in self.rooms:
+            if r.outline is None or len(r.outline) < 2:
+                continue
+            ring = np.asarray(r.outline, float)
+            d = float(segment_distances(ring, np.roll(ring, -1, axis=0), xy).min())
+            if d < best_d:
+                best, best_d = r.ident, d
+        return best
 
     def doors_of(self, room: int) -> list[Door]:
         return [self.door(i) for i in self.rooms[room].doors]
