@@ -222,15 +222,12 @@ class HospitalModel:
         inside = self.room_at(xy)
         if inside is not None:
             return inside
-        best, best_d = HALLWAY, np.inf
-        for r in self.rooms:
-            if r.outline is None or len(r.outline) < 2:
-                continue
+        outlined = [r for r in self.rooms if r.outline is not None and len(r.outline) >= 2]
+
+        def gap(r: Room) -> float:
             ring = np.asarray(r.outline, float)
-            d = float(segment_distances(ring, np.roll(ring, -1, axis=0), xy).min())
-            if d < best_d:
-                best, best_d = r.ident, d
-        return best
+            return float(segment_distances(ring, np.roll(ring, -1, axis=0), xy).min())
+        return min(outlined, key=gap).ident if outlined else HALLWAY
 
     def doors_of(self, room: int) -> list[Door]:
         return [self.door(i) for i in self.rooms[room].doors]
