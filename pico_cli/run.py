@@ -197,8 +197,9 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
     finally:
         close = getattr(controller, "close", None)
         if callable(close):
-            close()
+            _after_loop(close, sim, notes, "close()")
     wall = time.perf_counter() - wall0
+    beliefs = _after_loop(controller.beliefs, sim, notes, "beliefs()")
     if recorder is not None:
         recorder.close()
 
@@ -209,7 +210,7 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
     report["tick_cpu_ms"] = stats.cpu_summary()
     report["wall_time_s"] = round(wall, 3)
     report["realtime_factor"] = round(report["sim_time_s"] / wall, 1) if wall > 0 else None
-    report.update(pose_errors(sim, controller.beliefs(), origin))
+    report.update(pose_errors(sim, beliefs, origin))
     wm = getattr(controller, "world_model", None)
     if isinstance(wm, WorldModel):     # what the controller refused of its sensors (the seed's has no such count)
         report["sensor_faults"] = {"scans_unusable": wm.faulty_scans, "odometry_ignored": wm.faulty_odometry,
@@ -222,19 +223,35 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
     report = json_safe(report)
     if out is not None:
         if req.pictures:
-            render_run(world, sim.path, sim.true_pose, controller.beliefs(), out / "run.png", caption(report),
+            render_run(world, sim.path, sim.true_pose, beliefs, out / "run.png", caption(report),
                        start=origin, footprint=req.configs.sim.footprint)
             report["picture"] = str(out / "run.png")
         if recorder is not None:
             report["video"] = str(out / "run.mp4")
         if runlog is not None:
             report["log"] = str(out / "run.mcap")
-            runlog.close(sim.time_s, sim.true_pose, controller.beliefs(), report)
+            runlog.close(sim.time_s, sim.true_pose, beliefs, report)
         (out / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
     if keep_ticks:
         report["_tick_ms"] = list(stats.tick_ms)
         report["_tick_cpu_ms"] = list(stats.tick_cpu_ms)
     return report
+
+
+def _after_loop(call, sim: Simulator, notes: list[str], what: str):
+    """``call()`` once the loop has ended; if it raises (a controller bug), its traceback, a note, and None.
+
+    The run is then scored an error unless it had already ended otherwise (a
+    finish or a bump stands: the simulator decided it); either way the report,
+    the pictures and the log are still written, without what ``call`` would give.
+    """
+    try:
+        return call()
+    except Exception:
+        traceback.print_exc()
+        sim.end("error")
+        notes.append(f"the controller's {what} raised after the run (traceback on stderr)")
+        return None
 
 
 def json_safe(value):
@@ -318,6 +335,8 @@ def pose_errors(sim: Simulator, beliefs, origin: Pose) -> dict:
 
     truth = sim.true_pose
     out = {}
+    if beliefs is None:                  # the controller could not say (a bug): no value, never a guess
+        return {"pose_error_m": None, "pose_error_rad": None}
     for key, pose in (("pose_error", beliefs.pose), ("odometry_error", beliefs.odometry_pose)):
         if pose is None:
             continue

@@ -204,11 +204,13 @@ class RunLog:
     def scene(self, t_s: float, beliefs: Beliefs) -> None:
         self._put("/beliefs", t_s, fg.scene_update(belief_entities(t_s, beliefs)))
 
-    def close(self, t_s: float, true_pose: Pose, beliefs: Beliefs, report: dict | None) -> None:
+    def close(self, t_s: float, true_pose: Pose, beliefs: Beliefs | None, report: dict | None) -> None:
         """The pose where the run ended, the final beliefs, the outcome, report.json as metadata; then the
-        file's summary and index."""
-        self._transforms(t_s, true_pose, beliefs)
-        self.scene(t_s, beliefs)
+        file's summary and index. ``beliefs`` None (the controller could not give them): the log ends with
+        the last beliefs it had."""
+        if beliefs is not None:
+            self._transforms(t_s, true_pose, beliefs)
+            self.scene(t_s, beliefs)
         if report is not None:
             ok = report.get("success")
             self._log(t_s, fg.INFO if ok else fg.WARNING, f"run ended: {report.get('outcome')}", "run")

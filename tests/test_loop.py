@@ -1,6 +1,8 @@
 """The control loop and the run around it, when things go wrong."""
 from __future__ import annotations
 
+import json
+
 import py_trees
 import pytest
 
@@ -78,6 +80,45 @@ def test_a_run_whose_controller_raises_is_scored_error_with_its_ticks(monkeypatc
     assert report["outcome"] == "error" and report["success"] is False
     assert report["ticks"] == 40
     assert "a controller bug" in capsys.readouterr().err     # the bug keeps its traceback
+
+
+class BrokenAfterTick:
+    """Wraps a controller: tick ``n`` raises, and from then on so do ``beliefs()`` and ``close()``."""
+
+    def __init__(self, controller, n: int) -> None:
+        self._controller, self._n, self.broken = controller, n, False
+
+    def tick(self, *args):
+        self._n -= 1
+        if self._n <= 0:
+            self.broken = True
+        if self.broken:
+            raise RuntimeError("a controller bug")
+        return self._controller.tick(*args)
+
+    def beliefs(self):
+        if self.broken:
+            raise RuntimeError("beliefs of a broken controller")
+        return self._controller.beliefs()
+
+    def close(self):
+        if self.broken:
+            raise RuntimeError("close of a broken controller")
+
+
+def test_a_controller_broken_past_the_loop_still_gets_its_report_pictures_and_log(tmp_path, capsys):
+    out = tmp_path / "run"
+    report = run_task(RunRequest(task="escape-room", configs=load_configs(None), world=generate_escape_room(2),
+                                 out_dir=out, log=True, video=True,
+                                 wrap_controller=lambda c: BrokenAfterTick(c, 30)))
+    assert report["outcome"] == "error" and report["ticks"] == 29
+    assert report["pose_error_m"] is None
+    assert any("beliefs()" in n for n in report["notes"]) and any("close()" in n for n in report["notes"])
+    assert json.loads((out / "report.json").read_text())["outcome"] == "error"
+    for name in ("run.png", "run.mcap", "run.mp4"):
+        assert (out / name).stat().st_size > 0, name
+    err = capsys.readouterr().err
+    assert "beliefs of a broken controller" in err and "close of a broken controller" in err
 
 
 def test_runs_leave_nothing_behind_on_the_blackboard():
