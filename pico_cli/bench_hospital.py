@@ -5,8 +5,10 @@ Per world, two runs:
 1. the mission in one go: explore, map, park ("I am parked!", the map
    saved), then find the object;
 2. a second program: the map the first run saved as its only memory,
-   starting at its parked pose (``pico run hospital --map ... --start-parked``),
-   finding the object alone.
+   believing it stands at the saved parked pose and standing where the
+   first run truly parked, the pose error at parking and all (``pico run
+   hospital --map ... --start-parked --stand-at X,Y,A``, ``X,Y,A`` the first
+   report's ``parked_pose``), finding the object alone.
 
 Printed: explored every room and parked, bumps, stalls, timeouts, the time
 to parked (median, worst), the map's precision and recall (medians), object
@@ -62,6 +64,7 @@ def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
     """Both runs of one world; a compact record of what they achieved."""
     from pico_cli.run import RunRequest, run_task
     from sim.generate import generate_hospital
+    from sim.world import Pose
 
     world = None if job.seed == BUILTIN else generate_hospital(job.seed)
     root = Path(job.out) if job.out else Path(tempfile.mkdtemp(prefix="pico-bench-"))
@@ -83,7 +86,8 @@ def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
             try:
                 second = run_task(RunRequest(task="hospital", configs=configs, world=world, seed=max(job.seed, 0),
                                              out_dir=root / name / "second", pictures=job.out is not None,
-                                             map_file=map_file, start_parked=True))
+                                             map_file=map_file, start_parked=True,
+                                             stand_at=Pose(*first["parked_pose"])))
             except UserError as exc:     # the saved parked pose lies in a wall: the first run's map is off
                 rec["second"] = {"outcome": f"not started: {exc}", "bumps": 0, "found": False, "found_s": None}
             else:

@@ -109,6 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "(HospitalRoom.json) as the only memory and search for the object")
     r.add_argument("--start-parked", action="store_true", help="with --map: start at the map's parked pose "
                    "(else at its origin, the start of the run that saved it)")
+    r.add_argument("--stand-at", type=_pose, metavar="X,Y,A", help="with --map: where the robot truly stands in "
+                   "the world, e.g. the first run's report's parked_pose (default: where the map's start pose "
+                   "lies); the controller still believes it stands at the map's pose")
 
     w = sub.add_parser("worlds", help="list, generate and draw worlds", description="List, generate and draw worlds.")
     wsub = w.add_subparsers(dest="worlds_command", required=True, parser_class=_Parser)
@@ -246,13 +249,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         args.task = load_world(args.world, limits=configs.sim.limits).task
         if args.task is None:
             raise UserError(f"pico run: {args.world} names no task: name one (escape-room or hospital)")
-    if args.start_parked and args.map is None:
-        raise UserError("pico run: --start-parked needs --map")
+    for flag, given in (("--start-parked", args.start_parked), ("--stand-at", args.stand_at is not None)):
+        if given and args.map is None:
+            raise UserError(f"pico run: {flag} needs --map")
     out = args.out if args.out is not None else fresh_run_dir(args.task)
     req = RunRequest(task=args.task, configs=configs, world=args.world, seed=args.seed,
                      strategy=args.strategy, out_dir=out, video=args.video, log=args.log,
                      realtime=args.realtime, start=args.start, hint=args.hint, map_file=args.map,
-                     start_parked=args.start_parked)
+                     start_parked=args.start_parked, stand_at=args.stand_at)
     report = run_task(req)
     if args.json:
         print(json.dumps(report, indent=2))

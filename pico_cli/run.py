@@ -44,6 +44,7 @@ class RunRequest:
     hint: str | dict | None = None           # hospital: what the search is told (None: the world's hint)
     map_file: Path | None = None             # hospital, second program: the saved map to start from
     start_parked: bool = False               # ... starting at its parked pose (else at its origin)
+    stand_at: Pose | None = None             # ... where the robot truly stands (None: where the map says)
     pictures: bool = True
     notes: list[str] = field(default_factory=list)
     # benchmarks: wraps the controller the run drives (pico_cli.bench_controller records its inputs so)
@@ -300,8 +301,11 @@ def second_program_start(req: RunRequest, world: World, origin: Pose) -> tuple:
 
     The map is in the start frame of the run that saved it, whose start pose
     in the world is ``origin`` (the world's, or ``--start``). Started parked,
-    the robot stands at that run's parked pose, ``origin (+) parked``, moved
-    forward out of the wall by the few millimetres the saved pose may lie in it.
+    the robot believes it stands at that run's parked pose; it truly stands
+    at ``req.stand_at`` (where the first run really parked, its report's
+    ``parked_pose``) or, not given, where the belief puts it, ``origin (+)
+    parked``. Either is moved forward out of the wall by the few millimetres
+    it may lie in it.
     """
     from pico_bt.mapping.savemap import MapError, load_saved_map
     from sim.base import compose_pose
@@ -315,12 +319,16 @@ def second_program_start(req: RunRequest, world: World, origin: Pose) -> tuple:
         if prior.parked_pose is None:
             raise UserError(f"--start-parked: {req.map_file} has no parked_pose (the run that saved it did not park)")
         map_start = prior.parked_pose.copy()
-    x, y, a = compose_pose((origin.x, origin.y, origin.a), tuple(map_start))
+    if req.stand_at is not None:
+        x, y, a = req.stand_at.x, req.stand_at.y, req.stand_at.a
+    else:
+        x, y, a = compose_pose((origin.x, origin.y, origin.a), tuple(map_start))
     for step in range(21):                                  # at most 2 cm forward, in 1 mm steps
         cand = Pose(x + 0.001 * step * math.cos(a), y + 0.001 * step * math.sin(a), a)
         if start_problem(world, cand) is None and Simulator.start_is_free(world, req.configs.sim, cand):
             return prior, cand, map_start
-    raise UserError(f"--map: the pose {req.map_file} starts from, ({x:.2f}, {y:.2f}), is not free in this world")
+    what = "--stand-at" if req.stand_at is not None else f"--map: the pose {req.map_file} starts from,"
+    raise UserError(f"{what} ({x:.2f}, {y:.2f}) is not free in this world")
 
 
 def pose_errors(sim: Simulator, beliefs, origin: Pose) -> dict:

@@ -128,6 +128,7 @@ class Simulator:
         self._odom_new = False
 
         self.score = rules.Score()
+        self.parked_pose: Pose | None = None      # hospital: the true pose when the parking was scored
         self._standstill = rules.Standstill(self._pose, 0.0)
         self._no_progress = rules.NoProgress(self._pose[:2], 0.0)
         self._time_limit = rules.time_limit_s(task, config.rules)
@@ -270,7 +271,10 @@ class Simulator:
             names = [r.name for r in self.world.rooms]
             visited = [n for n in names if n in self.score.rooms_visited]
             fields.update(rooms_visited=visited, explored=bool(names) and len(visited) == len(names),
-                          parked=self.score.parked, object_found=self.score.object_found)
+                          parked=self.score.parked, object_found=self.score.object_found, parked_pose=None)
+            if self.parked_pose is not None:
+                p = self.parked_pose
+                fields["parked_pose"] = [round(float(v), 4) for v in (p.x, p.y, p.a)]
         return fields
 
     # -------------------------------------------------------------- simulation
@@ -352,6 +356,7 @@ class Simulator:
         if self.task != "hospital" or self.score.parked:
             return
         self.score.parked = True
+        self.parked_pose = self.true_pose
         if self.world.object_polygon is not None:
             self._set_segments(np.vstack([self._segments, polygon_edges(self.world.object_polygon)]))
 

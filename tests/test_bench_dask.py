@@ -95,8 +95,8 @@ def test_a_hospital_mission_that_saved_its_map_without_parking_is_counted_and_th
 
 def test_a_second_program_whose_parked_pose_is_not_free_is_counted_as_not_found_and_the_sweep_goes_on(
         tmp_path, monkeypatch):
-    """A first run whose map is off (an odometry jump) may save a parked pose inside a wall of the true
-    world: the second program cannot start there. That one world records it; the sweep goes on."""
+    """The second program stands where the first run truly parked; should that not be free (the robot
+    parked in contact), that one world records it and the sweep goes on."""
     import pico_cli.run
     from pico_bt.errors import UserError
     from pico_cli import bench_hospital
@@ -106,17 +106,18 @@ def test_a_second_program_whose_parked_pose_is_not_free_is_counted_as_not_found_
     def fake_run_task(req, keep_ticks=False):
         calls.append(req)
         if req.start_parked:
-            raise UserError(f"--map: the pose {req.map_file} starts from, (0.10, 1.00), is not free in this world")
+            raise UserError(f"--stand-at ({req.stand_at.x:.2f}, {req.stand_at.y:.2f}) is not free in this world")
         req.out_dir.mkdir(parents=True)
         (req.out_dir / "HospitalRoom.json").write_text("{}")
         return {"world": "w", "outcome": "finished", "bumps": 0, "explored": True, "parked": True,
-                "object_found": True, "sim_time_s": 190.0,
+                "object_found": True, "sim_time_s": 190.0, "parked_pose": [0.1, 1.0, 0.0],
                 "spoken_at": [[150.0, "I am parked!"], [190.0, "I found the object!"]], "rooms_visited": ["hallway"]}
 
     monkeypatch.setattr(pico_cli.run, "run_task", fake_run_task)
     rec = bench_hospital.run_hospital_job(bench_hospital.HospitalJob(3, out=str(tmp_path)), load_configs(None))
-    assert len(calls) == 2 and calls[1].start_parked
-    assert rec["second"]["outcome"].startswith("not started: --map: the pose") and not rec["second"]["found"]
+    assert len(calls) == 2 and calls[1].start_parked and (calls[1].stand_at.x, calls[1].stand_at.y) == (0.1, 1.0)
+    assert rec["second"]["outcome"] == "not started: --stand-at (0.10, 1.00) is not free in this world"
+    assert not rec["second"]["found"]
     summary = bench_hospital.summarise([rec])
     assert summary["second_runs"] == 1 and summary["second_found"] == 0 and summary["second_failed"] == [3]
     assert summary["explored_and_parked"] == 1

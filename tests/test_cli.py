@@ -34,6 +34,9 @@ def assert_one_line_error(code: int, err: str, *needles: str) -> None:
     (["run", "escape-room", "--strategy", "teleport"], "teleport"),
     (["bench", "escape-room", "--seeds", "5:2"], "5:2"),
     (["frobnicate"], "frobnicate"),
+    (["run", "hospital", "--start-parked"], "--start-parked needs --map"),
+    (["run", "hospital", "--stand-at", "0,0,0"], "--stand-at needs --map"),
+    (["run", "hospital", "--stand-at", "0,0,nan"], "--stand-at"),
 ])
 def test_bad_usage_is_one_line_and_status_2(args, needle, capsys, tmp_path):
     if args[0] == "run":

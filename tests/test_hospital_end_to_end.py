@@ -3,14 +3,18 @@ then a second program that has only the saved map."""
 from __future__ import annotations
 
 import json
+import math
 
+import numpy as np
 import pytest
 
 from hospital_scenes import tiny_hospital
+from pico_bt.errors import UserError
 from pico_cli.configs import load_configs
 from pico_cli.run import RunRequest, run_task
 from sim.mapscore import score_map
-from sim.world import load_world
+from sim.geometry import distances_to_segments
+from sim.world import Pose, load_world
 
 
 @pytest.fixture(scope="module")
@@ -51,3 +55,28 @@ def test_a_second_program_with_only_the_saved_map_finds_the_object_from_the_park
     assert r["second_program"] and r["outcome"] == "finished"
     assert r["object_found"] and r["bumps"] == 0
     assert [text for _t, text in r["spoken_at"]] == ["I found the object!"]
+
+
+def test_a_second_program_standing_where_the_mission_truly_parked_finds_the_object(mission, tmp_path):
+    """The benchmark's second program: the robot stands where the first run really parked (its report's
+    parked_pose, next to the parking wall) while believing the saved parked pose."""
+    out, first = mission
+    world = tiny_hospital()
+    x, y, a = first["parked_pose"]
+    assert distances_to_segments(np.asarray(world.parking_wall, float).reshape(1, 4), x, y)[0] < 0.5
+    r = run_task(RunRequest(task="hospital", configs=load_configs(None), world=world, seed=6, out_dir=tmp_path,
+                            map_file=out / "HospitalRoom.json", start_parked=True, stand_at=Pose(x, y, a)))
+    sx, sy, sa = r["parked_pose"]                      # a second program is parked where it starts
+    assert math.hypot(sx - x, sy - y) <= 0.021 and sa == pytest.approx(a, abs=1e-4)
+    assert r["outcome"] == "finished" and r["object_found"] and r["bumps"] == 0
+
+
+def test_a_second_program_told_to_stand_in_a_wall_is_refused_before_it_runs(mission, tmp_path):
+    out, _first = mission
+    world = tiny_hospital()
+    (x1, y1), (x2, y2) = np.asarray(world.parking_wall, float)
+    with pytest.raises(UserError, match=r"^--stand-at \(.*\) is not free in this world$"):
+        run_task(RunRequest(task="hospital", configs=load_configs(None), world=world, out_dir=tmp_path / "run",
+                            map_file=out / "HospitalRoom.json", start_parked=True,
+                            stand_at=Pose((x1 + x2) / 2, (y1 + y2) / 2, 0.0)))
+    assert not (tmp_path / "run").exists()
