@@ -198,9 +198,14 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
     finally:
         close = getattr(controller, "close", None)
         if callable(close):
-            _after_loop(close, sim, notes, "close()")
+            _after_loop(close, sim, notes, "the controller's close()")
     wall = time.perf_counter() - wall0
-    beliefs = _after_loop(controller.beliefs, sim, notes, "beliefs()")
+    beliefs = _after_loop(controller.beliefs, sim, notes, "the controller's beliefs()")
+    hospital = {}
+    if req.task == "hospital":
+        hospital = _after_loop(lambda: hospital_fields(controller, world, origin, out), sim, notes,
+                               "scoring the controller's saved map") or {"map_file": None, "map_precision": None, "map_recall": None}
+        hospital["second_program"] = prior is not None
     if recorder is not None:
         recorder.close()
 
@@ -216,9 +221,7 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
     if isinstance(wm, WorldModel):     # what the controller refused of its sensors (the seed's has no such count)
         report["sensor_faults"] = {"scans_unusable": wm.faulty_scans, "odometry_ignored": wm.faulty_odometry,
                                    "odometry_jumps": wm.odom_jumps}
-    if req.task == "hospital":
-        report.update(hospital_fields(controller, world, origin, out))
-        report["second_program"] = prior is not None
+    report.update(hospital)
     if notes:
         report["notes"] = notes
     report = json_safe(report)
@@ -240,7 +243,8 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
 
 
 def _after_loop(call, sim: Simulator, notes: list[str], what: str):
-    """``call()`` once the loop has ended; if it raises (a controller bug), its traceback, a note, and None.
+    """``call()`` once the loop has ended; if it raises (a controller bug: its beliefs, closing it, scoring
+    the map it saved), its traceback, a note, and None.
 
     The run is then scored an error unless it had already ended otherwise (a
     finish or a bump stands: the simulator decided it); either way the report,
@@ -251,7 +255,7 @@ def _after_loop(call, sim: Simulator, notes: list[str], what: str):
     except Exception:
         traceback.print_exc()
         sim.end("error")
-        notes.append(f"the controller's {what} raised after the run (traceback on stderr)")
+        notes.append(f"{what} raised after the run (traceback on stderr)")
         return None
 
 

@@ -7,6 +7,7 @@ import py_trees
 import pytest
 
 import trees
+from hospital_scenes import tiny_hospital
 from pico_bt.io import Command, WallClock
 from pico_bt.loop import LoopStats, run_loop
 from pico_cli.configs import load_configs
@@ -119,6 +120,19 @@ def test_a_controller_broken_past_the_loop_still_gets_its_report_pictures_and_lo
         assert (out / name).stat().st_size > 0, name
     err = capsys.readouterr().err
     assert "beliefs of a broken controller" in err and "close of a broken controller" in err
+
+
+def test_a_hospital_controller_whose_saved_map_is_malformed_gets_a_report_without_its_score(tmp_path, capsys):
+    class SavedGarbage(BrokenAfterTick):
+        saved_map = {"points": "not a list of points", "walls": []}
+
+    out = tmp_path / "run"
+    report = run_task(RunRequest(task="hospital", configs=load_configs(None), world=tiny_hospital(),
+                                 out_dir=out, wrap_controller=lambda c: SavedGarbage(c, 30)))
+    assert report["outcome"] == "error" and report["map_precision"] is None and not report["second_program"]
+    assert any("saved map" in n for n in report["notes"])
+    assert json.loads((out / "report.json").read_text())["map_recall"] is None
+    assert "Traceback" in capsys.readouterr().err
 
 
 def test_runs_leave_nothing_behind_on_the_blackboard():
