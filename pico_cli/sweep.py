@@ -67,7 +67,32 @@ def _client(jobs: int, scheduler: str | None, config: SweepConfig):
     cluster = LocalCluster(n_workers=jobs or os.cpu_count() or 1, threads_per_worker=1, processes=True,
                            dashboard_address=None, memory_limit=config.worker_memory_limit,
                            silence_logs=logging.ERROR)
-    return Client(cluster)
+    client = Client(cluster)
+    client.run(_quiet_last_heartbeat)
+    return client
+
+
+LAST_HEARTBEAT = "Failed to communicate with scheduler during heartbeat"
+
+
+class _LastHeartbeat(logging.Filter):
+    """Drops a local worker's ERROR that its heartbeat found the scheduler gone, with its traceback.
+
+    On a local cluster that closes, a worker's last heartbeat can race the
+    scheduler's closing (dask/distributed#7192): a page of traceback after a
+    sweep that went well. A scheduler lost mid-sweep still ends the sweep,
+    through the tasks' futures.
+    """
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not record.getMessage().startswith(LAST_HEARTBEAT)
+
+
+def _quiet_last_heartbeat() -> None:
+    """Run on each local worker: install :class:`_LastHeartbeat` on its ``distributed.worker`` log."""
+    log = logging.getLogger("distributed.worker")
+    if not any(isinstance(f, _LastHeartbeat) for f in log.filters):
+        log.addFilter(_LastHeartbeat())
 
 
 def run_sweep(fn: Callable[[Any, Any], dict], shared: Any, items: Sequence[Any], jobs: int = 0,

@@ -29,6 +29,24 @@ def test_two_dask_workers_give_the_results_of_running_each_job_here():
     assert summarise([on_dask[("default", 0)]])["finished"] == here[("default", 0)]["success"]
 
 
+def test_local_workers_drop_only_the_heartbeat_that_races_the_closing_scheduler():
+    import logging
+
+    from pico_cli.sweep import LAST_HEARTBEAT, _client, _LastHeartbeat
+
+    def record(msg: str) -> logging.LogRecord:
+        return logging.LogRecord("distributed.worker", logging.ERROR, __file__, 1, msg, None, None)
+    assert not _LastHeartbeat().filter(record(LAST_HEARTBEAT + "."))
+    assert _LastHeartbeat().filter(record("Compute Failed"))
+    client = _client(1, None, SweepConfig())
+    try:
+        installed = client.run(lambda: [type(f).__name__ for f in logging.getLogger("distributed.worker").filters])
+    finally:
+        client.close()
+        client.cluster.close()
+    assert list(installed.values()) == [["_LastHeartbeat"]]
+
+
 def test_a_scheduler_that_does_not_answer_is_a_user_error():
     with pytest.raises(UserError, match="--scheduler"):
         list(run_sweep(run_one, load_configs(None), [Job("seed", 0)], scheduler="tcp://127.0.0.1:9",
