@@ -103,7 +103,9 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
             prior, start, map_start = second_program_start(req, world, origin)
             options.update(prior_map=prior, start_pose=map_start)
             notes.append(f"second program: {req.map_file} is the only memory; starting at "
-                         f"{'its parked pose' if req.start_parked else 'its origin'}")
+                         f"{'its parked pose' if req.start_parked else 'its origin'}"
+                         + ("" if req.stand_at is None else f", standing at ({start.x:.3f}, {start.y:.3f}, "
+                                                             f"heading {start.a:.3f}) in the world"))
     elif req.map_file is not None or req.hint is not None:
         raise UserError("--map and --hint are options of the hospital task")
     controller = trees.build_controller(req.task, req.strategy, req.configs.controller, **options)

@@ -68,6 +68,7 @@ def test_a_second_program_standing_where_the_mission_truly_parked_finds_the_obje
                             map_file=out / "HospitalRoom.json", start_parked=True, stand_at=Pose(x, y, a)))
     sx, sy, sa = r["parked_pose"]                      # a second program is parked where it starts
     assert math.hypot(sx - x, sy - y) <= 0.021 and sa == pytest.approx(a, abs=1e-4)
+    assert any(f"standing at ({sx:.3f}, {sy:.3f}" in note for note in r["notes"])
     assert r["outcome"] == "finished" and r["object_found"] and r["bumps"] == 0
 
 
