@@ -89,10 +89,7 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
         start = default_start(world, req.configs.sim.footprint.radius_m, limits=req.configs.sim.limits)
         notes.append(f"world has no start pose: starting at the most open enclosed point "
                          f"({start.x:.2f}, {start.y:.2f}, heading {start.a:.2f})")
-    if world.unknown_keys:
-        notes.append(f"world keys not used (not part of the format): {', '.join(world.unknown_keys)}")
-    if req.task == "escape-room" and world.finish is None:
-        notes.append("world has no finish line: the escape room cannot be finished in it")
+    notes += world_notes(req.task, world)
     origin = start                       # where the controller's frame lies in the world (pictures, scores)
     options: dict = {}
     prior = None
@@ -125,6 +122,18 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
         if created:                      # refused or failed to write: leave no half-written run folder
             shutil.rmtree(out, ignore_errors=True)
         raise
+
+
+def world_notes(task: str, world: World) -> list[str]:
+    """What the report should say about a world that loads but cannot give the task its whole run."""
+    notes = []
+    if world.unknown_keys:
+        notes.append(f"world keys not used (not part of the format): {', '.join(world.unknown_keys)}")
+    if task == "escape-room" and world.finish is None:
+        notes.append("world has no finish line: the escape room cannot be finished in it")
+    if task == "hospital" and world.object_polygon is None:
+        notes.append("world has no object: the hospital can be explored and parked in, not finished")
+    return notes
 
 
 def output_names(req: RunRequest) -> list[str]:

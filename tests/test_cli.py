@@ -193,3 +193,18 @@ def test_the_summary_of_a_second_program_does_not_score_it_on_exploring(capsys):
     assert "object found yes (a second program" in first and "explored no" not in first
     print_summary(_hospital_report(second_program=False), None)
     assert "explored no, parked yes, object found yes" in capsys.readouterr().out
+
+
+def test_a_world_its_task_cannot_be_finished_in_is_named_in_a_note():
+    from dataclasses import replace
+
+    from hospital_scenes import tiny_hospital
+    from pico_cli.run import world_notes
+    from sim.generate import generate_escape_room
+
+    assert world_notes("hospital", tiny_hospital()) == []
+    assert world_notes("hospital", replace(tiny_hospital(), object_polygon=None)) == [
+        "world has no object: the hospital can be explored and parked in, not finished"]
+    assert world_notes("escape-room", generate_escape_room(0)) == []
+    assert world_notes("escape-room", replace(generate_escape_room(0), finish=None)) == [
+        "world has no finish line: the escape room cannot be finished in it"]
