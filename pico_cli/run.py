@@ -215,7 +215,7 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
     hospital = {}
     if req.task == "hospital":
         hospital = _after_loop(lambda: hospital_fields(controller, world, origin, out), sim, notes,
-                               "scoring the controller's saved map") or {"map_file": None, "map_precision": None, "map_recall": None}
+                               "scoring the controller's saved map") or dict(NO_MAP)
         hospital["second_program"] = prior is not None
     if recorder is not None:
         recorder.close()
@@ -285,6 +285,9 @@ def json_safe(value):
     return value
 
 
+NO_MAP = {"map_file": None, "map_precision": None, "map_recall": None}    # no saved map to name or score
+
+
 def hospital_fields(controller, world: World, start: Pose, out: Path | None) -> dict:
     """The hospital's own report fields: the saved map's file and its score against the world (scoring only).
 
@@ -296,7 +299,7 @@ def hospital_fields(controller, world: World, start: Pose, out: Path | None) -> 
     from sim.mapscore import score_map
 
     saved = getattr(controller, "saved_map", None)
-    fields = {"map_file": None, "map_precision": None, "map_recall": None}
+    fields = dict(NO_MAP)
     if out is not None and (out / MAP_FILE).exists():
         fields["map_file"] = MAP_FILE
     if saved is not None and len(world.segments):

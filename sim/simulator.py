@@ -270,11 +270,10 @@ class Simulator:
         if self.task == "hospital":
             names = [r.name for r in self.world.rooms]
             visited = [n for n in names if n in self.score.rooms_visited]
+            p = self.parked_pose
             fields.update(rooms_visited=visited, explored=bool(names) and len(visited) == len(names),
-                          parked=self.score.parked, object_found=self.score.object_found, parked_pose=None)
-            if self.parked_pose is not None:
-                p = self.parked_pose
-                fields["parked_pose"] = [round(float(v), 4) for v in (p.x, p.y, p.a)]
+                          parked=self.score.parked, object_found=self.score.object_found,
+                          parked_pose=None if p is None else [round(float(v), 4) for v in (p.x, p.y, p.a)])
         return fields
 
     # -------------------------------------------------------------- simulation
