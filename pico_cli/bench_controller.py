@@ -16,6 +16,11 @@ commands the run sent, tick for tick: the benchmark checks that and says
 where a replay first differs (a controller that read a clock or a random
 generator of its own would).
 
+A recording can be kept (``--save-recording F.npz``: every tick's inputs and
+the command the run sent) and replayed later (``--recording F.npz``) into the
+controller of another commit: the way to show that a change of code left
+every command as it was.
+
 This machine's speed changes by the hour, by more than a code change does,
 so the benchmark also times a fixed piece of work before and after the
 replays (:func:`reference_ms`: perception of the same 100 scans) and reports
@@ -24,6 +29,7 @@ each round's p99 as a multiple of it, a figure that compares across hours.
 from __future__ import annotations
 
 import copy
+import json
 import sys
 import tempfile
 import time
@@ -33,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 import trees
+from pico_bt.errors import UserError
 from pico_bt.io import Command, LaserData, OdometryData
 from pico_bt.loop import percentiles
 from pico_cli.configs import Configs, load_configs
@@ -82,6 +89,60 @@ class Replay:
     wall_ms: list[float] = field(default_factory=list)
     stage_cpu_ms: dict[str, float] = field(default_factory=dict)
     first_difference: int | None = None
+
+
+def save_recording(path: Path, ticks: list[Tick], meta: dict) -> None:
+    """Write ``ticks`` to ``path`` (.npz): scans as one float32 array with per-tick offsets, odometry, the clock,
+    the commands and ``meta`` (task, world, seed, strategy, hint) as JSON. Plain arrays, so a recording outlives
+    the classes that made it."""
+    n = len(ticks)
+    has_laser = np.array([t.laser is not None for t in ticks])
+    has_odom = np.array([t.odom is not None for t in ticks])
+    lasers = [t.laser for t in ticks if t.laser is not None]
+    lengths = np.array([len(s.ranges) for s in lasers], np.int64)
+    laser_fields = np.array([[s.range_min, s.range_max, s.angle_min, s.angle_max, s.angle_increment, s.timestamp]
+                             for s in lasers], float).reshape(-1, 6)
+    ranges = np.concatenate([np.asarray(s.ranges, np.float32) for s in lasers]) if lasers else np.zeros(0, np.float32)
+    odom = np.array([[o.x, o.y, o.a, o.timestamp] for o in (t.odom for t in ticks) if o is not None],
+                    float).reshape(-1, 4)
+    commands = np.array([t.command[:3] for t in ticks], float).reshape(n, 3)
+    said = [list(t.command[3]) for t in ticks]
+    np.savez_compressed(path, has_laser=has_laser, has_odom=has_odom, laser_lengths=lengths,
+                        laser_fields=laser_fields, ranges=ranges, odom=odom,
+                        now=np.array([t.now for t in ticks], float), commands=commands,
+                        said=np.array(json.dumps(said)), meta=np.array(json.dumps(meta)))
+
+
+def load_recording(path: Path) -> tuple[list[Tick], dict]:
+    """The ticks and the meta of a recording written by :func:`save_recording`; a file that is not one is a
+    :class:`~pico_bt.errors.UserError`."""
+    try:
+        z = np.load(path)
+    except (OSError, ValueError) as exc:
+        raise UserError(f"{path}: not a recording of pico bench controller ({type(exc).__name__})") from None
+    if not isinstance(z, np.lib.npyio.NpzFile) or "commands" not in z.files:
+        raise UserError(f"{path}: not a recording of pico bench controller")
+    with z:
+        has_laser, has_odom = z["has_laser"], z["has_odom"]
+        lengths, fields, ranges, odom = z["laser_lengths"], z["laser_fields"], z["ranges"], z["odom"]
+        now, commands = z["now"], z["commands"]
+        said, meta = json.loads(str(z["said"])), json.loads(str(z["meta"]))
+    offsets = np.concatenate([[0], np.cumsum(lengths)])
+    ticks: list[Tick] = []
+    i_laser = i_odom = 0
+    for k in range(len(now)):
+        laser = odo = None
+        if has_laser[k]:
+            f = fields[i_laser]
+            laser = LaserData(float(f[0]), float(f[1]), float(f[2]), float(f[3]), float(f[4]), float(f[5]),
+                              ranges[offsets[i_laser]:offsets[i_laser + 1]].copy())
+            i_laser += 1
+        if has_odom[k]:
+            o = odom[i_odom]
+            odo = OdometryData(float(o[0]), float(o[1]), float(o[2]), float(o[3]))
+            i_odom += 1
+        ticks.append(Tick(laser, odo, float(now[k]), (*(float(v) for v in commands[k]), tuple(said[k]))))
+    return ticks, meta
 
 
 def reference_ms(n_scans: int = 100) -> float:
@@ -142,17 +203,29 @@ def replay(ticks: list[Tick], task: str, configs: Configs, hint, strategy: str =
 
 
 def bench_controller(task: str, world_path: str | None, seed: int, rounds: int, config: str | None,
-                     strategy: str = "default") -> dict:
-    """Record one run, replay it ``rounds`` times; the figures of every round."""
+                     strategy: str = "default", save_to: Path | None = None,
+                     recording: Path | None = None) -> dict:
+    """Record one run (or load ``recording``), replay it ``rounds`` times; the figures of every round.
+    ``save_to``: keep the recording there for a later ``recording=``."""
     from pico_cli.run import resolve_world
 
     configs = load_configs(config)
-    world = resolve_world(task, world_path, configs.sim.limits)
-    ticks, report = record(task, world, seed, configs, strategy)
+    if recording is not None:
+        ticks, meta = load_recording(recording)
+        task, strategy, hint = meta["task"], meta["strategy"], meta["hint"]
+        world_name, seed, run = meta["world"], meta["seed"], meta["run"]
+    else:
+        world = resolve_world(task, world_path, configs.sim.limits)
+        ticks, report = record(task, world, seed, configs, strategy)
+        hint, world_name = (world.hint if task == "hospital" else None), world.name
+        run = {"outcome": report["outcome"], "sim_time_s": report["sim_time_s"], "tick_cpu_ms": report["tick_cpu_ms"]}
+        if save_to is not None:
+            save_recording(save_to, ticks, {"task": task, "world": world_name, "seed": seed, "strategy": strategy,
+                                            "hint": hint, "run": run})
     ref_before = reference_ms()
     rounds_out = []
     for _ in range(rounds):
-        r = replay(ticks, task, configs, world.hint if task == "hospital" else None, strategy)
+        r = replay(ticks, task, configs, hint, strategy)
         n = len(r.cpu_ms)
         rounds_out.append({"cpu_ms": {**percentiles(r.cpu_ms), "p90": round(float(np.percentile(r.cpu_ms, 90)), 3),
                                       "mean": round(float(np.mean(r.cpu_ms)), 3)},
@@ -162,18 +235,17 @@ def bench_controller(task: str, world_path: str | None, seed: int, rounds: int, 
     ref = 0.5 * (ref_before + reference_ms())
     for r in rounds_out:
         r["p99_in_references"] = round(r["cpu_ms"]["p99"] / ref, 2)
-    return {"task": task, "world": world.name, "seed": seed, "strategy": strategy, "ticks": len(ticks),
-            "reference_ms": round(ref, 3),
-            "run": {"outcome": report["outcome"], "sim_time_s": report["sim_time_s"],
-                    "tick_cpu_ms": report["tick_cpu_ms"]},
-            "rounds": rounds_out}
+    return {"task": task, "world": world_name, "seed": seed, "strategy": strategy, "ticks": len(ticks),
+            "reference_ms": round(ref, 3), "recording": str(recording) if recording is not None else None,
+            "run": run, "rounds": rounds_out}
 
 
 def print_bench(b: dict, stream=None) -> None:
     stream = stream if stream is not None else sys.stdout
     run = b["run"]
+    source = f"loaded from {b['recording']}, recorded" if b.get("recording") else "recorded"
     print(f"controller, {b['task']} in {b['world']} (seed {b['seed']}, strategy {b['strategy']}): {b['ticks']} ticks "
-          f"recorded in a run that {run['outcome']} after {run['sim_time_s']:.1f} s simulated "
+          f"{source} in a run that {run['outcome']} after {run['sim_time_s']:.1f} s simulated "
           f"(tick CPU p50 {run['tick_cpu_ms']['p50']:.2f} ms, p99 {run['tick_cpu_ms']['p99']:.2f} ms in the run)",
           file=stream)
     print(f"machine reference (perception of 100 fixed scans, median, before and after the replays): "
@@ -195,6 +267,6 @@ def print_bench(b: dict, stream=None) -> None:
 
 def main(args) -> int:
     b = bench_controller(args.task, args.world, args.seed, args.rounds, args.config,
-                         (args.strategy or ["default"])[0])
+                         (args.strategy or ["default"])[0], save_to=args.save_recording, recording=args.recording)
     print_bench(b)
     return 0 if all(r["first_difference"] is None for r in b["rounds"]) else 1

@@ -163,6 +163,12 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=_nonneg_int, default=0, metavar="N", help="controller: the run's seed (default 0)")
     b.add_argument("--rounds", type=_pos_int, default=2, metavar="R",
                    help="controller: replays of the recorded run into fresh controllers (default 2)")
+    rec = b.add_mutually_exclusive_group()
+    rec.add_argument("--save-recording", type=Path, metavar="F.npz",
+                     help="controller: keep the recorded run (inputs and commands) in F.npz")
+    rec.add_argument("--recording", type=Path, metavar="F.npz",
+                     help="controller: replay this recording (from --save-recording, maybe of another commit) "
+                          "instead of recording a run; --task, --world, --seed and --strategy come from it")
 
     m = sub.add_parser("map", help="saved maps: score one against the true world",
                        description="Saved maps: score one against the true world.")

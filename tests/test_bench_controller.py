@@ -51,3 +51,28 @@ def test_the_command_prints_each_replay_and_refuses_zero_rounds(capsys):
     assert abs(float(multiple.group(1)) - float(p99.group(1)) / float(ref.group(1))) < 0.02 * float(multiple.group(1)) + 0.01
     assert main(["bench", "controller", "--rounds", "0"]) == 2
     assert "--rounds: expected a positive number, got 0" in capsys.readouterr().err
+
+
+def test_a_saved_recording_replays_as_the_run_and_a_changed_command_in_it_is_caught(escape_run, tmp_path):
+    from pico_cli.bench_controller import load_recording, save_recording
+
+    configs, ticks, report = escape_run
+    path = tmp_path / "rec.npz"
+    save_recording(path, ticks, {"task": "escape-room", "world": "w", "seed": 0, "strategy": "default", "hint": None,
+                                 "run": {}})
+    loaded, meta = load_recording(path)
+    assert meta["task"] == "escape-room" and len(loaded) == len(ticks)
+    assert [t.command for t in loaded] == [t.command for t in ticks]
+    assert replay(loaded, "escape-room", configs, None).first_difference is None
+    k = len(loaded) // 3
+    vx, vy, va, say = loaded[k].command
+    loaded[k] = dataclasses.replace(loaded[k], command=(vx, vy, va + 1e-9, say))
+    assert replay(loaded, "escape-room", configs, None).first_difference == k
+
+
+def test_a_file_that_is_not_a_recording_is_refused_in_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.npz"
+    bad.write_text("not numpy")
+    assert main(["bench", "controller", "--recording", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("pico: ") and "not a recording" in err and "\n" not in err
