@@ -15,7 +15,7 @@ States (what the robot is doing about the task):
   there: back to ``Scan``.
 * ``Traverse_Corridor``: follow the corridor as it is seen: the set-point
   ``corridor_lookahead_m`` ahead on the centre line of the side walls in view
-  (:func:`pico_bt.wallfollow.follow_corridor_setpoint`), the corridor's
+  (:func:`pico_bt.tasks.escape.wallfollow.follow_corridor_setpoint`), the corridor's
   direction and width re-measured from them every scan, so drift in the
   frame the exit was remembered in and a corridor that turns change
   nothing. No reaction to individual walls beyond that (the seed's lesson):
@@ -31,7 +31,7 @@ States (what the robot is doing about the task):
 * ``Follow_Wall``: the fallback when no exit is visible from anywhere the
   robot has looked (``follow_after_scans`` Scans, at the start and at vantage
   points, found nothing): follow the wall on ``follow_side`` at
-  ``follow_distance_m`` (:func:`pico_bt.wallfollow.follow_wall_setpoint`), on
+  ``follow_distance_m`` (:func:`pico_bt.tasks.escape.wallfollow.follow_wall_setpoint`), on
   the fitted wall segments, through inward and outward corners. The exit is
   in the perimeter, so following the perimeter passes its mouth; there the
   followed wall ends (go round its end) or, with an exit flush with a corner,
@@ -65,11 +65,18 @@ import numpy as np
 from transitions import Machine
 
 from fsm.declare import make_machine
-from pico_bt.config import EscapeConfig, WorldModelConfig
-from pico_bt.frames import bounds, norm, norms
-from pico_bt.wallfollow import SIDE_SIGN, CorridorPlan, WallFollowPlan, follow_corridor_setpoint, follow_wall_setpoint
+from pico_bt.common.frames import bounds, norm, norms
+from pico_bt.tasks.escape.config import EscapeConfig
+from pico_bt.tasks.escape.wallfollow import (
+    SIDE_SIGN,
+    CorridorPlan,
+    WallFollowPlan,
+    follow_corridor_setpoint,
+    follow_wall_setpoint,
+)
 from pico_bt.worldmodel import DriveRequest, DriveState, ExitCandidate, WorldModel, odom_to_robot, robot_to_odom
 from pico_bt.worldmodel import rotation as rotation_matrix
+from pico_bt.worldmodel.config import WorldModelConfig
 
 STATES: list[str] = ["Scan", "Go_To_Exit", "Traverse_Corridor", "Go_To_Vantage_Point", "Follow_Wall",
                      "Finished"]

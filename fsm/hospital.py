@@ -7,11 +7,11 @@ States (the seed's, by name):
   all round once (so the wall behind it is mapped before anything else);
   then ``Explore_Hallway``.
 * ``Explore_Hallway``: the room scan of the hallway (look around, then visit
-  what is left unseen, :class:`pico_bt.skills.explore.Explore`). A door of
+  what is left unseen, :class:`pico_bt.tasks.hospital.skills.explore.Explore`). A door of
   the hallway the robot has not been through (``door_in`` unset) sends it to
   ``Go_To_Room`` as soon as it is confirmed, as the seed did; a hallway with
   no frontier left and no such door goes to ``Check_Explored``.
-* ``Go_To_Room``: pass one door (:class:`pico_bt.skills.door.PassDoor`):
+* ``Go_To_Room``: pass one door (:class:`pico_bt.tasks.hospital.skills.door.PassDoor`):
   entry point, face the door, cross on its axis to the exit point. The door
   is chosen on entry: the nearest unexplored door of this room, or, when the
   room is done, the door it was entered by, backwards. Through the door, a
@@ -28,16 +28,16 @@ States (the seed's, by name):
   cannot be reached from here (doors given up, frontiers no viewpoint sees):
   the log says what, and the robot parks.
 * ``Parking``: back to the hallway through the door tree
-  (:class:`pico_bt.skills.route.Route`), to the start, then reverse into the
-  parking wall (:class:`pico_bt.skills.park.Park`); the touch, "I am
+  (:class:`pico_bt.tasks.hospital.skills.route.Route`), to the start, then reverse into the
+  parking wall (:class:`pico_bt.tasks.hospital.skills.park.Park`); the touch, "I am
   parked!", the map saved; off the wall straight ahead, then ``Object_Detection``. A try that fails
   starts again from where the robot is; ``parking_attempts`` failures end in
   ``Finished`` (the log says why). A door of the room it is in that turns
   out, on the way back, to be still to pass (one first seen through another
   room's door belongs here after all) sends it to ``Go_To_Room`` first.
 * ``Object_Detection``: the object search on the saved map
-  (:class:`pico_bt.skills.search.Search`): the rooms in the order the hint
-  and the driving distance give (:func:`fsm.search.search_order`, each pick
+  (:class:`pico_bt.tasks.hospital.search.skill.Search`): the rooms in the order the hint
+  and the driving distance give (:func:`pico_bt.tasks.hospital.search.order.search_order`, each pick
   logged with its rule), a look all round in each, the object as what the
   scan sees that the map does not explain; drive to it, stand still, "I
   found the object!". A second program (started with a saved map as its
@@ -65,21 +65,21 @@ import numpy as np
 from transitions import Machine
 
 from fsm.declare import make_machine
-from fsm.search import parse_hint, search_order
+from pico_bt.common.frames import norm
 from pico_bt.config import ControllerConfig
-from pico_bt.frames import norm
-from pico_bt.monitoring.objects import ObjectTracker
+from pico_bt.control.request import DriveRequest, DriveState
 from pico_bt.navigation.planner import Planner
-from pico_bt.skills import SkillContext, Status
-from pico_bt.skills.basic import LookAround
-from pico_bt.skills.door import PassDoor
-from pico_bt.skills.explore import Explore
-from pico_bt.skills.park import Park
-from pico_bt.skills.route import Route, mark_passed
-from pico_bt.skills.search import Search
+from pico_bt.tasks.hospital.model import HALLWAY, Door, HospitalModel
+from pico_bt.tasks.hospital.search.objects import ObjectTracker
+from pico_bt.tasks.hospital.search.order import parse_hint, search_order
+from pico_bt.tasks.hospital.search.skill import Search
+from pico_bt.tasks.hospital.skills import SkillContext, Status
+from pico_bt.tasks.hospital.skills.basic import LookAround
+from pico_bt.tasks.hospital.skills.door import PassDoor
+from pico_bt.tasks.hospital.skills.explore import Explore
+from pico_bt.tasks.hospital.skills.park import Park
+from pico_bt.tasks.hospital.skills.route import Route, mark_passed
 from pico_bt.worldmodel.core import WorldModel
-from pico_bt.worldmodel.drive import DriveRequest, DriveState
-from pico_bt.worldmodel.hospital import HALLWAY, Door, HospitalModel
 
 STATES: list[str] = ["Initialize", "Explore_Hallway", "Go_To_Room", "Explore_Room", "Check_Explored", "Parking",
                      "Object_Detection", "Finished"]
@@ -359,7 +359,7 @@ class HospitalPlanner:
 
     def _passed(self, door_id: int, forward: bool) -> None:
         """Go_To_Room passed its door: the room beyond is created the first time (the seed's Go_To_Room does
-        this), then the door's flag and the current room (:func:`pico_bt.skills.route.mark_passed`)."""
+        this), then the door's flag and the current room (:func:`pico_bt.tasks.hospital.skills.route.mark_passed`)."""
         hm = self.hm
         d = hm.door(door_id)
         if forward and d.room_to is None:

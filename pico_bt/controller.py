@@ -36,12 +36,12 @@ from typing import Callable
 import numpy as np
 import py_trees
 
-from pico_bt import motion
 from pico_bt.config import ControllerConfig
-from pico_bt.estimation import CornerLocaliser
-from pico_bt.io import Beliefs, Command, LaserData, OdometryData
+from pico_bt.control import drive, limiter
+from pico_bt.localisation.ekf import CornerLocaliser
 from pico_bt.perception.scan import classify_ranges, geometry_problem
 from pico_bt.perception.types import Features
+from pico_bt.robot.io import Beliefs, Command, LaserData, OdometryData
 from pico_bt.worldmodel import WorldModel, robot_to_odom
 
 TreeBuilder = Callable[[ControllerConfig, WorldModel], py_trees.behaviour.Behaviour]
@@ -73,7 +73,7 @@ def _default_perceive(laser: LaserData, cfg: object) -> Features:
 
 
 class TreeController:
-    """Implements :class:`pico_bt.loop.Controller` around a py_trees tree and a :class:`WorldModel`."""
+    """Implements :class:`pico_bt.robot.loop.Controller` around a py_trees tree and a :class:`WorldModel`."""
 
     def __init__(self, config: ControllerConfig, build_tree: TreeBuilder,
                  perceive: Perceive | None = None, monitor: Monitor | None = None,
@@ -136,7 +136,7 @@ class TreeController:
         period = 1.0 / self.config.loop.rate_hz
         dt = period if self._last_tick_s is None or now <= self._last_tick_s else now - self._last_tick_s
         self._last_tick_s = now
-        sent = motion.limit(wanted, wm.previous_command, dt, self.config.motion)
+        sent = limiter.limit(wanted, wm.previous_command, dt, self.config.motion)
         wm.previous_command = Command(sent.vx, sent.vy, sent.va)
         self._lap("motion limits")
         return sent

@@ -39,11 +39,10 @@ from pathlib import Path
 import numpy as np
 
 import trees
-from pico_bt.errors import UserError
-from pico_bt.io import Command, LaserData, OdometryData
-from pico_bt.loop import percentiles
+from pico_bt.common.errors import UserError
+from pico_bt.robot.io import Command, LaserData, OdometryData
+from pico_bt.robot.loop import percentiles
 from pico_cli.configs import Configs, load_configs
-
 
 #: the controller's stages in the order a tick runs them (pico_bt.controller.TreeController.tick)
 STAGES = ("perception", "world model", "monitoring", "tree", "motion limits")
@@ -115,7 +114,7 @@ def save_recording(path: Path, ticks: list[Tick], meta: dict) -> None:
 
 def load_recording(path: Path) -> tuple[list[Tick], dict]:
     """The ticks and the meta of a recording written by :func:`save_recording`; a file that is not one is a
-    :class:`~pico_bt.errors.UserError`."""
+    :class:`~pico_bt.common.errors.UserError`."""
     try:
         z = np.load(path)
     except (OSError, ValueError) as exc:

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pico_bt.errors import UserError
+from pico_bt.common.errors import UserError
 from pico_cli.configs import Configs, load_configs
 from pico_cli.sweep import pooled_ticks, run_sweep, workers_of
 

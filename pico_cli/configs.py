@@ -17,9 +17,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from pico_bt.common.errors import ConfigError
+from pico_bt.common.params import apply_overrides, load_toml
 from pico_bt.config import ControllerConfig
-from pico_bt.errors import ConfigError
-from pico_bt.params import apply_overrides, load_toml
 from sim.config import SimConfig
 
 #: The top-level tables of a config file.

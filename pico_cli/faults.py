@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import sim
-from pico_bt.errors import ConfigError
-from pico_bt.params import apply_overrides, load_toml
+from pico_bt.common.errors import ConfigError
+from pico_bt.common.params import apply_overrides, load_toml
 from pico_cli.configs import Configs
 
 #: the campaign's table of fault classes

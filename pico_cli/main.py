@@ -10,7 +10,7 @@ import math
 import sys
 from pathlib import Path
 
-from pico_bt.errors import UserError
+from pico_bt.common.errors import UserError
 
 TASK_NAMES = ("escape-room", "hospital")
 
@@ -326,7 +326,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
 
 
 def _cmd_config(args: argparse.Namespace) -> int:
-    from pico_bt.params import describe
+    from pico_bt.common.params import describe
     from pico_cli.configs import load_configs
 
     configs = load_configs(args.config)

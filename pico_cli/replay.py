@@ -19,8 +19,8 @@ import numpy as np
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
-from pico_bt.errors import UserError
-from pico_bt.io import Beliefs
+from pico_bt.common.errors import UserError
+from pico_bt.robot.io import Beliefs
 from pico_cli import foxglove as fg
 from pico_cli.runlog import NODE_KIND_NAMES, REPORT_METADATA, TRUTH, WORLD
 from sim.config import FootprintConfig

@@ -16,8 +16,8 @@ from typing import Any, Callable
 import numpy as np
 
 import trees
-from pico_bt.errors import UserError
-from pico_bt.loop import Command, LoopStats, run_loop
+from pico_bt.common.errors import UserError
+from pico_bt.robot.loop import Command, LoopStats, run_loop
 from pico_bt.worldmodel import WorldModel
 from pico_cli.configs import Configs
 from sim.builtin import builtin_world_path
@@ -144,7 +144,7 @@ def output_names(req: RunRequest) -> list[str]:
     if req.video:
         names.append("run.mp4")
     if req.task == "hospital":
-        from pico_bt.mapping.savemap import MAP_FILE, MAP_PICTURE
+        from pico_bt.tasks.hospital.mapfile.save import MAP_FILE, MAP_PICTURE
         names += [MAP_FILE, MAP_PICTURE]
     return names
 
@@ -295,7 +295,7 @@ def hospital_fields(controller, world: World, start: Pose, out: Path | None) -> 
     score the map the controller saved on parking (:func:`sim.mapscore.score_map`),
     null when it saved none or the world has no walls to score against.
     """
-    from pico_bt.mapping.savemap import MAP_FILE
+    from pico_bt.tasks.hospital.mapfile.save import MAP_FILE
     from sim.mapscore import score_map
 
     saved = getattr(controller, "saved_map", None)
@@ -325,7 +325,7 @@ def second_program_start(req: RunRequest, world: World, origin: Pose) -> tuple:
     parked``. Either is moved forward out of the wall by the few millimetres
     it may lie in it.
     """
-    from pico_bt.mapping.savemap import MapError, load_saved_map
+    from pico_bt.tasks.hospital.mapfile.save import MapError, load_saved_map
     from sim.base import compose_pose
 
     try:

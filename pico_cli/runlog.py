@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 from mcap.writer import Writer
 
-from pico_bt.io import Beliefs, Command, LaserData, OdometryData
+from pico_bt.robot.io import Beliefs, Command, LaserData, OdometryData
 from pico_cli import foxglove as fg
 from sim import render as colours
 from sim.config import FootprintConfig
@@ -225,7 +225,7 @@ def _finite(p) -> tuple[float, float, float]:
 
 
 class LoggedIO:
-    """A :class:`pico_bt.io.RobotIO` that passes everything through and logs the scans and odometry read."""
+    """A :class:`pico_bt.robot.io.RobotIO` that passes everything through and logs the scans and odometry read."""
 
     def __init__(self, io, log: RunLog) -> None:
         self._io, self._log = io, log

@@ -28,7 +28,7 @@ from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
-from pico_bt.errors import UserError
+from pico_bt.common.errors import UserError
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ import json
 from importlib import resources
 from pathlib import Path
 
-from pico_bt.errors import WorldError
+from pico_bt.common.errors import WorldError
 
 #: task name -> the world ``pico run TASK`` uses when no ``--world`` is given
 BUILTIN: dict[str, str] = {"escape-room": "escape-room-2018", "hospital": "hospital-2018"}

@@ -2,8 +2,8 @@
 
 One :class:`SimConfig` holds sections ``laser``, ``faults``, ``timing``, ``base``,
 ``odometry``, ``footprint`` and ``rules``; each field is declared with
-:func:`pico_bt.params.param` (unit, meaning, valid range), so a TOML file can
-override any of them through :func:`pico_bt.params.apply_overrides`.
+:func:`pico_bt.common.params.param` (unit, meaning, valid range), so a TOML file can
+override any of them through :func:`pico_bt.common.params.apply_overrides`.
 
 Defaults follow PICO and the EMC 2018 rules (see shared/reference/emc.md).
 """
@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from pico_bt.params import param, section
+from pico_bt.common.params import param, section
 
 
 @dataclass

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pico_bt.io import LaserData
+from pico_bt.robot.io import LaserData
 from sim.config import FaultConfig, LaserConfig
 
 TWO_PI = 2.0 * np.pi

@@ -52,8 +52,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pico_bt.errors import WorldError
-from pico_bt.params import param
+from pico_bt.common.errors import WorldError
+from pico_bt.common.params import param
 from sim.geometry import clearance, segment_segment_distance
 from sim.world import World
 

@@ -2,7 +2,7 @@
 
 The picture has x to the right and y up, at a fixed scale [px/m] chosen from
 the world's bounds (:class:`View`). Ground truth (walls, the true path) is
-drawn in the world frame; the controller's :class:`pico_bt.loop.Beliefs` are
+drawn in the world frame; the controller's :class:`pico_bt.robot.loop.Beliefs` are
 in the odometry frame and are placed in the world through the start pose
 ``p_w = R(a0) p_o + (x0, y0)`` (ground truth, fine for pictures).
 """
@@ -18,7 +18,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pico_bt.io import Beliefs
+from pico_bt.robot.io import Beliefs
 from sim.config import FootprintConfig
 from sim.world import Pose, World
 

@@ -1,4 +1,4 @@
-"""The simulated PICO: a :class:`pico_bt.io.RobotIO` over a :class:`sim.world.World`.
+"""The simulated PICO: a :class:`pico_bt.robot.io.RobotIO` over a :class:`sim.world.World`.
 
 Time advances only through ``clock.sleep(dt)``, in whole physics steps
 (``base.physics_step_s``; ``dt`` is rounded up to the next step). Each step:
@@ -42,8 +42,8 @@ from collections import deque
 
 import numpy as np
 
-from pico_bt.errors import ConfigError, WorldError
-from pico_bt.io import LaserData, OdometryData
+from pico_bt.common.errors import ConfigError, WorldError
+from pico_bt.robot.io import LaserData, OdometryData
 from sim import rules
 from sim.base import Pose3, Twist, accelerate, clamp_command, compose_pose, integrate_twist
 from sim.config import SimConfig
@@ -60,7 +60,7 @@ _TIME_EPS_S = 1e-9
 
 
 class SimClock:
-    """The simulator's :class:`pico_bt.io.Clock`: ``sleep(dt)`` runs the simulation for ``dt``."""
+    """The simulator's :class:`pico_bt.robot.io.Clock`: ``sleep(dt)`` runs the simulation for ``dt``."""
 
     def __init__(self, sim: "Simulator") -> None:
         self._sim = sim

@@ -2,7 +2,7 @@
 
 Frame: world metres and radians; a heading ``a`` is counter-clockwise from +x.
 Loading (JSON world files, EMC vector maps, EMC heightmaps) is in this module;
-everything refused is a :class:`pico_bt.errors.WorldError` with one line that
+everything refused is a :class:`pico_bt.common.errors.WorldError` with one line that
 names the file, the key and what is wrong: ``FILE: KEY: what is wrong``.
 
 Formats (see contracts.md):
@@ -25,11 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from pico_bt.errors import WorldError
+from pico_bt.common.errors import WorldError
 from sim import heightmap as hm
 from sim.config import WorldLimits
-from sim.geometry import (clearance, points_in_polygon, polygon_area, polygon_centroid, polygon_edges,
-                          polygon_is_simple)
+from sim.geometry import clearance, points_in_polygon, polygon_area, polygon_centroid, polygon_edges, polygon_is_simple
 from sim.laser import cast_rays
 
 TASKS = ("escape-room", "hospital")

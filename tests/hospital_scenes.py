@@ -10,13 +10,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from pico_bt.config import PICO_MAX_ROTATION_RAD_S, PICO_MAX_TRANSLATION_M_S, ControllerConfig
-from pico_bt.estimation import CornerLocaliser
-from pico_bt.monitoring.hospital import HospitalMonitor
-from pico_bt.perception.pipeline import extract_features
-from pico_bt.worldmodel.core import WorldModel
 from scenes import laser_from
+
+from pico_bt.config import ControllerConfig
+from pico_bt.localisation.ekf import CornerLocaliser
+from pico_bt.perception.pipeline import extract_features
+from pico_bt.robot.config import PICO_MAX_ROTATION_RAD_S, PICO_MAX_TRANSLATION_M_S
+from pico_bt.tasks.hospital.monitoring.monitor import HospitalMonitor
+from pico_bt.worldmodel.core import WorldModel
 from sim.generate import DoorSpec, RectRoom, build_hospital
 from sim.world import Pose, World
 from trees.hospital import new_hospital_model, two_post_gaps
@@ -122,9 +123,9 @@ def two_room_hospital(object_room: int = 2, closed_door: int | None = None) -> W
 
 
 def saved_map_by_looking(world: World, cfg: ControllerConfig | None = None) -> dict:
-    """The saved map (as :func:`pico_bt.mapping.savemap.map_dict` gives it) of a hospital whose rooms all open
+    """The saved map (as :func:`pico_bt.tasks.hospital.mapfile.save.map_dict` gives it) of a hospital whose rooms all open
     off the hallway, made by looking: round at the start, along the hallway, round inside each room."""
-    from pico_bt.mapping.savemap import map_dict
+    from pico_bt.tasks.hospital.mapfile.save import map_dict
 
     h = mapped_by_looking(world, cfg)
     return map_dict(h.hm, h.wm, h.cfg)

@@ -17,7 +17,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from pico_bt.io import LaserData
+from pico_bt.robot.io import LaserData
 from sim.laser import cast_rays
 
 #: the 2018 PICO laser (emc.md)

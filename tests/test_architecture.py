@@ -9,7 +9,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 #: what sim/ may use of the controller side: the robot interface (with its records) and neutral helpers
-SIM_MAY_IMPORT = {"pico_bt.io", "pico_bt.params", "pico_bt.errors"}
+SIM_MAY_IMPORT = {"pico_bt.robot.io", "pico_bt.common.params", "pico_bt.common.errors"}
 
 
 def imported_modules(path: Path) -> set[str]:
@@ -48,9 +48,9 @@ def test_simulator_uses_only_the_robot_interface():
 LAYERS = [
     ("perception", ["pico_bt.perception"]),
     ("world model", ["pico_bt.worldmodel", "pico_bt.mapping.grid", "pico_bt.mapping.walls", "pico_bt.mapping.config",
-                     "pico_bt.estimation", "pico_bt.landmarks", "pico_bt.linemarks"]),
-    ("monitoring", ["pico_bt.monitoring", "pico_bt.mapping"]),
-    ("skills", ["pico_bt.skills", "pico_bt.navigation"]),
+                     "pico_bt.localisation.ekf", "pico_bt.localisation.corners", "pico_bt.localisation.lines"]),
+    ("monitoring", ["pico_bt.tasks.hospital.monitoring", "pico_bt.mapping"]),
+    ("skills", ["pico_bt.tasks.hospital.skills", "pico_bt.navigation"]),
     ("decision", ["fsm", "trees"]),
 ]
 

@@ -5,7 +5,7 @@ import io
 
 import pytest
 
-from pico_bt.errors import UserError
+from pico_bt.common.errors import UserError
 from pico_cli.bench import Job, run_one, summarise
 from pico_cli.configs import load_configs
 from pico_cli.main import main
@@ -116,7 +116,7 @@ def test_a_second_program_whose_parked_pose_is_not_free_is_counted_as_not_found_
     """The second program stands where the first run truly parked; should that not be free (the robot
     parked in contact), that one world records it and the sweep goes on."""
     import pico_cli.run
-    from pico_bt.errors import UserError
+    from pico_bt.common.errors import UserError
     from pico_cli import bench_hospital
 
     calls = []

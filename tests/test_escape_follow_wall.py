@@ -11,8 +11,8 @@ import pytest
 from fsm.escape import EscapePlanner, build_machine, entry_point
 from pico_bt.config import ControllerConfig
 from pico_bt.perception.types import Features, Gaps, Nodes, ScanPoints, Segments
+from pico_bt.tasks.escape.wallfollow import follow_wall_setpoint, ray_hits, segment_distances, wall_lines
 from pico_bt.worldmodel import DriveState, ExitCandidate, WorldModel, odom_to_robot, robot_to_odom
-from pico_bt.wallfollow import follow_wall_setpoint, ray_hits, segment_distances, wall_lines
 
 CFG = ControllerConfig()
 ESC = CFG.escape

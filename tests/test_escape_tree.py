@@ -2,11 +2,11 @@
 from __future__ import annotations
 
 import numpy as np
+from scenes import corridor, laser_from, room_with_exit, stamped
 
 from pico_bt.config import ControllerConfig, load_controller_config
-from pico_bt.io import OdometryData
+from pico_bt.robot.io import OdometryData
 from pico_bt.worldmodel import ExitCandidate
-from scenes import corridor, laser_from, room_with_exit, stamped
 from trees.escape import build_controller
 
 DT = 0.05

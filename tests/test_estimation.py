@@ -6,8 +6,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pico_bt.config import EstimationConfig, load_controller_config
-from pico_bt.estimation import (
+from pico_bt.common.frames import wrap_angle as wrap
+from pico_bt.config import load_controller_config
+from pico_bt.localisation.config import EstimationConfig
+from pico_bt.localisation.ekf import (
     CornerLocaliser,
     Ekf,
     jacob_f,
@@ -15,7 +17,6 @@ from pico_bt.estimation import (
     odometry_increment,
     rigid_transform_2d,
 )
-from pico_bt.frames import wrap_angle as wrap
 from pico_bt.perception.types import (
     Features,
     Gaps,

@@ -10,10 +10,10 @@ import io
 import numpy as np
 import pytest
 
-from pico_bt.errors import ConfigError
+from pico_bt.common.errors import ConfigError
+from pico_bt.common.params import apply_overrides
 from pico_cli.configs import load_configs
 from pico_cli.faults import FaultClass, configs_for, load_fault_classes
-from pico_bt.params import apply_overrides
 from sim.config import SimConfig
 from sim.simulator import Simulator
 from sim.world import Pose, World

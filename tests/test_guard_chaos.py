@@ -25,11 +25,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from py_trees.common import Access, Status
 
+from pico_bt.common.params import apply_overrides
 from pico_bt.config import ControllerConfig
 from pico_bt.controller import TreeController
-from pico_bt.io import Command
-from pico_bt.loop import run_loop
-from pico_bt.params import apply_overrides
+from pico_bt.robot.io import Command
+from pico_bt.robot.loop import run_loop
 from pico_bt.worldmodel import WorldModel
 from sim.config import SimConfig
 from sim.generate import generate_escape_room, generate_hospital
@@ -151,9 +151,10 @@ def chaos_run(world, seed: int, seconds: float, modes: tuple[str, ...] = MODES,
 
 def test_a_wall_the_robot_turned_its_back_on_still_stops_it_reversing():
     """Facing a wall 4 cm away, turning round in place: the wall leaves the scan but not the guard's view."""
-    import pico_bt.safety as safety
-    from pico_bt.perception.pipeline import extract_features
     from scenes import laser_from, square_room
+
+    import pico_bt.control.guard as safety
+    from pico_bt.perception.pipeline import extract_features
 
     room = square_room(4.0)                        # the east wall at x = 2
     x = 2.0 - 0.2 - 0.04                           # footprint 0.2 m: 4 cm from it
@@ -174,9 +175,10 @@ def test_a_wall_the_robot_turned_its_back_on_still_stops_it_reversing():
 def test_nothing_behind_the_robot_was_seen_at_the_start_so_it_does_not_reverse_blind():
     """The blind-zone allowance stands for what was seen out of view; before the robot has looked behind it,
     a reverse is refused (rotation kept); once it has turned round and back, the same reverse is allowed."""
-    import pico_bt.safety as safety
-    from pico_bt.perception.pipeline import extract_features
     from scenes import laser_from, square_room
+
+    import pico_bt.control.guard as safety
+    from pico_bt.perception.pipeline import extract_features
 
     room = square_room(4.0)
     wm, cfg = WorldModel(), ControllerConfig()
@@ -252,7 +254,7 @@ def test_turning_away_from_a_wall_and_reversing_into_it_never_touches_it(world_s
 
 def test_the_chaos_oracle_sees_contacts_without_the_guard(monkeypatch):
     """A test that cannot fail is not a test: with the guard passing every command through, chaos bumps."""
-    import pico_bt.safety as safety
+    import pico_bt.control.guard as safety
 
     def no_guard(cmd, points, cfg, brake, blind=0.0, seen=None):
         return cmd, safety.Verdict("clear")

@@ -7,13 +7,13 @@ import math
 
 import numpy as np
 import pytest
-
 from hospital_scenes import tiny_hospital
-from pico_bt.errors import UserError
+
+from pico_bt.common.errors import UserError
 from pico_cli.configs import load_configs
 from pico_cli.run import RunRequest, run_task
-from sim.mapscore import score_map
 from sim.geometry import distances_to_segments
+from sim.mapscore import score_map
 from sim.world import Pose, load_world
 
 

@@ -12,15 +12,15 @@ import math
 
 import numpy as np
 import pytest
+from hospital_scenes import Harness, nested_hospital, tiny_hospital
 
 from fsm.hospital import PARKED_PHRASE, HospitalPlanner, build_machine
-from hospital_scenes import Harness, nested_hospital, tiny_hospital
+from pico_bt.common.frames import rotation
 from pico_bt.config import ControllerConfig
-from pico_bt.frames import rotation
-from pico_bt.io import Command
+from pico_bt.control.request import DriveState
 from pico_bt.navigation.planner import Planner
-from pico_bt.worldmodel.drive import DriveState
-from pico_bt.worldmodel.hospital import HALLWAY
+from pico_bt.robot.io import Command
+from pico_bt.tasks.hospital.model import HALLWAY
 from sim.generate import DoorSpec, RectRoom, build_hospital
 from sim.world import Pose
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
 from hospital_scenes import Harness, nested_hospital, tiny_hospital
-from pico_bt.monitoring.doors import update_doors
-from pico_bt.monitoring.hospital import HospitalMonitor
-from pico_bt.monitoring.rooms import room_confirmed, room_explored
-from pico_bt.worldmodel.hospital import HALLWAY
+
+from pico_bt.tasks.hospital.model import HALLWAY
+from pico_bt.tasks.hospital.monitoring.doors import update_doors
+from pico_bt.tasks.hospital.monitoring.monitor import HospitalMonitor
+from pico_bt.tasks.hospital.monitoring.rooms import room_confirmed, room_explored
 from pico_bt.worldmodel.openings import ExitCandidate
 from sim.generate import DoorSpec, RectRoom, build_hospital
 from sim.world import Pose
@@ -121,8 +121,8 @@ def test_an_opening_confirmed_with_one_post_from_a_room_is_no_door_nor_barrier_o
     # with room_door_one_post, one-post openings are tracked while the robot is in a room; seen from there
     # through its door, the bend of an L hallway is one. Back in the hallway it must not become a door of
     # the hallway, nor cut the hallway's region as an opening not yet a door
-    from pico_bt.config import WorldModelConfig
-    from pico_bt.monitoring.doors import opening_barriers
+    from pico_bt.tasks.hospital.monitoring.doors import opening_barriers
+    from pico_bt.worldmodel.config import WorldModelConfig
     from pico_bt.worldmodel.openings import track_gaps
 
     cfg = WorldModelConfig()

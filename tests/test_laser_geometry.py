@@ -13,17 +13,17 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from scenes import laser_from, room_with_exit
 
 from pico_bt.config import ControllerConfig
-from pico_bt.io import LaserData, OdometryData
 from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.pipeline import extract_features
 from pico_bt.perception.scan import beam_step, geometry_problem
-from pico_bt.config import WorldModelConfig
+from pico_bt.robot.io import LaserData, OdometryData
 from pico_bt.worldmodel import ExitCandidate, candidate_visible
+from pico_bt.worldmodel.config import WorldModelConfig
 from pico_cli.configs import Configs, check_fit
 from pico_cli.run import RunRequest, run_task
-from scenes import laser_from, room_with_exit
 from sim.config import SimConfig
 from sim.generate import generate_escape_room
 

@@ -5,11 +5,11 @@ import json
 
 import py_trees
 import pytest
+from hospital_scenes import tiny_hospital
 
 import trees
-from hospital_scenes import tiny_hospital
-from pico_bt.io import Command, WallClock
-from pico_bt.loop import LoopStats, run_loop
+from pico_bt.robot.io import Command, WallClock
+from pico_bt.robot.loop import LoopStats, run_loop
 from pico_cli.configs import load_configs
 from pico_cli.run import RunRequest, run_task
 from sim.generate import generate_escape_room

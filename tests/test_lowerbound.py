@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from pico_bt.errors import WorldError
+from pico_bt.common.errors import WorldError
 from sim.geometry import clearance, segment_segment_distance
 from sim.lowerbound import LowerBoundConfig, escape_lower_bound, path_length, shortest_escape_path
 from sim.world import Pose, World

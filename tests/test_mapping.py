@@ -7,16 +7,16 @@ import math
 import cv2
 import numpy as np
 import pytest
-
 from hospital_scenes import Harness, mapped_by_looking, tiny_hospital, two_room_hospital
+from scenes import laser_from, square_room
+
 from pico_bt.config import ControllerConfig
 from pico_bt.mapping.config import MappingConfig
 from pico_bt.mapping.grid import OccupancyGrid
-from pico_bt.mapping.picture import label_point
-from pico_bt.mapping.savemap import MAP_FILE, MAP_PICTURE, inside_a_wall, load_saved_map, map_dict, save_map
 from pico_bt.mapping.walls import WallMap
 from pico_bt.perception.pipeline import extract_features
-from scenes import laser_from, square_room
+from pico_bt.tasks.hospital.mapfile.picture import label_point
+from pico_bt.tasks.hospital.mapfile.save import MAP_FILE, MAP_PICTURE, inside_a_wall, load_saved_map, map_dict, save_map
 from sim.mapscore import score_map
 from sim.world import Pose, load_world
 

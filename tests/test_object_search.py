@@ -6,17 +6,17 @@ import math
 
 import numpy as np
 import pytest
-
-from fsm.search import parse_hint, search_order
 from hospital_scenes import Harness, tiny_hospital
+from scenes import laser_from
+
 from pico_bt.config import ControllerConfig
 from pico_bt.mapping.grid import OccupancyGrid
-from pico_bt.mapping.savemap import map_dict, reference_of, saved_map_from_dict
 from pico_bt.mapping.walls import WallMap
-from pico_bt.monitoring.objects import ObjectConfigView, ObjectTracker, object_sightings
-from pico_bt.skills.search import stand_off_point
-from pico_bt.worldmodel.hospital import HospitalModel
-from scenes import laser_from
+from pico_bt.tasks.hospital.mapfile.save import map_dict, reference_of, saved_map_from_dict
+from pico_bt.tasks.hospital.model import HospitalModel
+from pico_bt.tasks.hospital.search.objects import ObjectConfigView, ObjectTracker, object_sightings
+from pico_bt.tasks.hospital.search.order import parse_hint, search_order
+from pico_bt.tasks.hospital.search.skill import stand_off_point
 from sim.geometry import distance_to_polygon, polygon_edges
 
 CFG = ControllerConfig()
@@ -77,7 +77,7 @@ def test_the_hallways_far_end_is_searched_last_and_only_when_asked_and_mapped():
 
 
 def test_a_saved_maps_hallway_end_comes_back_and_a_broken_one_is_refused(tiny_map):
-    from pico_bt.mapping.savemap import MapError
+    from pico_bt.tasks.hospital.mapfile.save import MapError
     _h, data, _ref = tiny_map
     saved = saved_map_from_dict(dict(data, hallway_end={"x": 4.5, "y": -1.25}))
     assert np.allclose(saved.hallway_end, [4.5, -1.25])
@@ -157,7 +157,7 @@ def test_a_sighting_seen_once_is_no_object(tiny_map):
 def test_a_second_program_starts_from_the_saved_map_alone_and_goes_straight_to_the_search(tiny_map, tmp_path):
     import json
 
-    from pico_bt.mapping.savemap import load_saved_map
+    from pico_bt.tasks.hospital.mapfile.save import load_saved_map
     from trees.hospital import build_controller
 
     h, data, _ref = tiny_map
@@ -174,8 +174,9 @@ def test_a_second_program_starts_from_the_saved_map_alone_and_goes_straight_to_t
         assert len(hm.walls.walls()) == len(data["walls"])
         assert np.allclose(ctl.world_model.origin, [0.3, 0.0, 0.0])
         assert np.allclose(hm.hallway_end, [data["hallway_end"][k] for k in "xy"])
-        from pico_bt.io import OdometryData
         from scenes import laser_from as scan_of
+
+        from pico_bt.robot.io import OdometryData
         world_pose = (0.5 + 0.3, 0.7, 0.0)                       # the parked pose, in the world
         cmd = ctl.tick(scan_of(h.world.segments, world_pose), OdometryData(0.0, 0.0, 0.0, 0.0), 0.0)
         assert ctl.world_model.planning_state == "Object_Detection"
@@ -192,8 +193,8 @@ def test_a_second_program_parked_just_outside_every_saved_outline_starts_in_the_
     parked pose lay in no outline; the second program started in no room and crashed on its second scan."""
     from pathlib import Path
 
-    from pico_bt.mapping.savemap import load_saved_map
-    from pico_bt.worldmodel.hospital import HALLWAY
+    from pico_bt.tasks.hospital.mapfile.save import load_saved_map
+    from pico_bt.tasks.hospital.model import HALLWAY
     from trees.hospital import HospitalController
 
     prior = load_saved_map(Path(__file__).parent / "data" / "parked-outside-outline.json")

@@ -13,20 +13,21 @@ import numpy as np
 import py_trees
 import pytest
 from py_trees.common import Status
+from test_escape_follow_wall import wall_features
 
-from pico_bt.config import ControllerConfig, WorldModelConfig
+from pico_bt.common.params import apply_overrides
+from pico_bt.config import ControllerConfig
 from pico_bt.controller import TreeController
-from pico_bt.estimation import CornerLocaliser, motion_model
-from pico_bt.io import Command
-from pico_bt.params import apply_overrides
+from pico_bt.localisation.ekf import CornerLocaliser, motion_model
+from pico_bt.robot.io import Command
 from pico_bt.worldmodel import WorldModel
+from pico_bt.worldmodel.config import WorldModelConfig
 from pico_bt.worldmodel.odomhistory import OdometryHistory, PoseLog, pose_before
 from pico_cli.configs import Configs, load_configs
 from pico_cli.run import RunRequest, run_task
 from sim.config import SimConfig
 from sim.simulator import Simulator
 from sim.world import Pose, World
-from test_escape_follow_wall import wall_features
 
 
 def test_history_interpolates_between_samples_and_through_the_heading_wrap():

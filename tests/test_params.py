@@ -8,9 +8,9 @@ from dataclasses import fields, is_dataclass
 import pytest
 
 import pico_cli.configs as configs_module
+from pico_bt.common.errors import ConfigError
+from pico_bt.common.params import apply_overrides
 from pico_bt.config import ControllerConfig, load_controller_config
-from pico_bt.errors import ConfigError
-from pico_bt.params import apply_overrides
 from pico_cli.configs import load_configs
 from pico_cli.main import main
 from sim.config import SimConfig

@@ -5,15 +5,15 @@ import math
 
 import numpy as np
 import pytest
+from scenes import corridor, laser_from, room_with_exit, square_room
 
-from pico_bt.errors import ConfigError
-from pico_bt.params import apply_overrides, check_all_documented
+from pico_bt.common.errors import ConfigError
+from pico_bt.common.params import apply_overrides, check_all_documented
 from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.pipeline import extract_features, features_to_frame
 from pico_bt.perception.scan import scan_to_points
 from pico_bt.perception.segments import fit_line
 from pico_bt.perception.types import NodeKind
-from scenes import corridor, laser_from, room_with_exit, square_room
 
 CFG = PerceptionConfig()
 #: corners and posts must be found this close to the truth [m]

@@ -6,12 +6,12 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from scenes import laser_from
 
 import trees
 from fsm import seed as seed_fsm
 from pico_bt.config import ControllerConfig
-from pico_bt.io import LaserData
-from scenes import laser_from
+from pico_bt.robot.io import LaserData
 from trees import seed as seed_tree
 
 
@@ -203,7 +203,7 @@ def hallway_room(width_m: float):
 def run_seed(world, seed: int):
     """The seed strategy in the simulator; the report and how deep the robot got into the hallway, and where it
     ended (metres past the hallway's mouth along its axis, ground truth)."""
-    from pico_bt.loop import LoopStats, run_loop
+    from pico_bt.robot.loop import LoopStats, run_loop
     from pico_cli.configs import load_configs
     from sim.simulator import Simulator
     configs = load_configs(None)

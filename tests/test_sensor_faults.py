@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from scenes import laser_from, room_with_exit, stamped
 
+from pico_bt.common.params import apply_overrides
 from pico_bt.config import ControllerConfig
+from pico_bt.control.guard import stop_if_unknown_ahead
 from pico_bt.controller import count_beams
-from pico_bt.io import Command, OdometryData
-from pico_bt.params import apply_overrides
 from pico_bt.perception.pipeline import extract_features
-from pico_bt.safety import stop_if_unknown_ahead
+from pico_bt.robot.io import Command, OdometryData
 from pico_bt.worldmodel import WorldModel
 from pico_cli.configs import load_configs
 from pico_cli.run import RunRequest, run_task
@@ -115,7 +115,7 @@ def odometry_drive(wm: WorldModel, twist: tuple[float, float, float], steps: int
     """Feed ``wm`` the odometry of a robot holding ``twist`` (robot frame) for ``steps`` messages ``dt`` apart,
     every message from ``jump_at`` on moved by ``jump`` (a rigid transform, ``jump (+) pose``, as odometry
     that leapt and then integrated on from there); the true final pose."""
-    from pico_bt.estimation import motion_model
+    from pico_bt.localisation.ekf import motion_model
     true = np.zeros(3)
     wm.update_odometry(0.0, 0.0, 0.0, 0.0)
     for k in range(1, steps + 1):
@@ -151,7 +151,7 @@ def test_odometry_at_the_base_s_caps_is_never_taken_for_a_jump(dt):
 
 
 def test_the_guard_stops_when_what_it_checks_is_not_finite():
-    from pico_bt.safety import guard
+    from pico_bt.control.guard import guard
     cfg = ControllerConfig()
     points = np.array([[2.0, 0.0], [np.nan, np.nan]])
     safe, verdict = guard(Command(vx=0.4), points, cfg.safety, cfg.motion.decel_m_s2)

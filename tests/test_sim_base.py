@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from pico_bt.errors import WorldError
-from pico_bt.io import Clock, RobotIO
+from pico_bt.common.errors import WorldError
+from pico_bt.robot.io import Clock, RobotIO
 from sim.base import clamp_command, compose_pose, integrate_twist, relative_pose
 from sim.config import BaseConfig, FootprintConfig, OdometryConfig, RulesConfig, SimConfig
 from sim.contact import box_overlaps
@@ -172,8 +172,8 @@ def test_same_seed_same_commands_give_identical_runs_and_lazy_reads_change_nothi
 
 
 def test_every_sim_setting_is_documented_and_overrides_are_validated():
-    from pico_bt.errors import ConfigError
-    from pico_bt.params import apply_overrides, check_all_documented
+    from pico_bt.common.errors import ConfigError
+    from pico_bt.common.params import apply_overrides, check_all_documented
     assert check_all_documented(SimConfig()) == []
     cfg = apply_overrides(SimConfig(), {"footprint": {"shape": "box"}, "laser": {"noise_m": 0.02}})
     assert cfg.footprint.shape == "box" and cfg.laser.noise_m == 0.02

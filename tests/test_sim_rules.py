@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from pico_bt.params import apply_overrides
+from pico_bt.common.params import apply_overrides
 from sim.config import RulesConfig, SimConfig
 from sim.geometry import distance_to_polygon, points_in_polygon
 from sim.rules import NoProgress, Standstill, finish_line, phrase_matches, rooms_containing

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pico_bt.params import apply_overrides
+from pico_bt.common.params import apply_overrides
 from sim.config import SimConfig
 from sim.simulator import Simulator
 from sim.world import Pose, World

@@ -4,10 +4,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pico_bt.config import WorldModelConfig
-from pico_bt.frames import bounds, clamp, columns
+from pico_bt.common.frames import bounds, clamp, columns
 from pico_bt.perception.types import Features, Gaps, Nodes, ScanPoints, Segments
 from pico_bt.worldmodel import WorldModel, clearances, odom_to_robot, robot_to_odom
+from pico_bt.worldmodel.config import WorldModelConfig
 
 CFG = WorldModelConfig()
 

@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
-from pico_bt.errors import WorldError
+from pico_bt.common.errors import WorldError
 from sim.builtin import BUILTIN, builtin_world_path, list_builtin
 from sim.generate import check_escape_room, check_hospital, generate_hospital
 from sim.world import Pose, default_start, load_world, save_world, world_to_dict

@@ -3,7 +3,7 @@
 Each strategy module exposes::
 
     build_tree(config: ControllerConfig, world_model) -> py_trees.behaviour.Behaviour
-    build_controller(config: ControllerConfig) -> pico_bt.loop.Controller
+    build_controller(config: ControllerConfig) -> pico_bt.robot.loop.Controller
 
 and the registry below names them, so the command line, the benchmark and
 the diagram writer all build the very objects that run.
@@ -13,7 +13,7 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
-from pico_bt.errors import UserError
+from pico_bt.common.errors import UserError
 
 #: (task, strategy) -> module in this package
 STRATEGIES: dict[tuple[str, str], str] = {

@@ -2,8 +2,8 @@
 
 Every behaviour finds the one :class:`pico_bt.worldmodel.WorldModel` on the
 blackboard under ``<namespace>/world_model`` and writes its command of this
-tick to ``world_model.command``. Skills live in ``pico_bt.motion``,
-``pico_bt.safety`` and the planning machines in ``fsm/``.
+tick to ``world_model.command``. Skills live in ``pico_bt.control.drive``,
+``pico_bt.control.guard`` and the planning machines in ``fsm/``.
 """
 from __future__ import annotations
 
@@ -16,10 +16,10 @@ import py_trees
 from py_trees.common import Access, Status
 
 from fsm.escape import EscapePlanner, build_machine
-from pico_bt import motion, safety
+from pico_bt.common.frames import norm, rotation
 from pico_bt.config import ControllerConfig
-from pico_bt.frames import norm, rotation
-from pico_bt.io import Command
+from pico_bt.control import drive, guard, limiter
+from pico_bt.robot.io import Command
 from pico_bt.worldmodel import DriveState, WorldModel
 
 WORLD_MODEL_KEY = "world_model"
@@ -138,7 +138,7 @@ class Spin(WorldModelBehaviour):
             wm.reset_progress()
             self.feedback_message = f"spun {turned:.2f} rad"
             return Status.SUCCESS
-        wm.command = motion.rotate(self.config.motion.max_va_rad_s, self.config.motion)
+        wm.command = drive.rotate(self.config.motion.max_va_rad_s, self.config.motion)
         self.feedback_message = f"spinning, {turned:.2f} of {wd.recovery_spin_rad:.2f} rad"
         return Status.RUNNING
 
@@ -180,23 +180,23 @@ class Drive(WorldModelBehaviour):
         wm, mc = self.wm, self.config.motion
         req = wm.drive
         if req.state is DriveState.ROTATE:
-            cmd = motion.rotate(req.rotate_rad_s, mc)
+            cmd = drive.rotate(req.rotate_rad_s, mc)
             self.feedback_message = f"rotating at {cmd.va:.2f} rad/s"
         elif req.state in (DriveState.DRIVE, DriveState.PARK) and req.target is not None:
             x, y = wm.to_robot(req.target)
             if req.state is DriveState.PARK:
                 # the park target is a limit, not a goal: creep at the set speed until the touch (a ramp
                 # down would bring the push below what the touch is felt by, short of the limit)
-                cmd, region = motion.drive_to_point(-x, -y, mc, v_max=req.max_speed_m_s, steady=True)
+                cmd, region = drive.drive_to_point(-x, -y, mc, v_max=req.max_speed_m_s, steady=True)
                 cmd = Command(vx=-cmd.vx, vy=-cmd.vy, va=cmd.va)
             else:
-                cmd, region = motion.drive_to_point(x, y, mc, v_max=req.max_speed_m_s)
-            if req.centre and region is not motion.Region.REACHED:
+                cmd, region = drive.drive_to_point(x, y, mc, v_max=req.max_speed_m_s)
+            if req.centre and region is not drive.Region.REACHED:
                 cl = wm.clearances()
                 if cl.left + cl.right < mc.centring_max_width_m:
-                    cmd.vy += motion.centring_vy(cl.left, cl.right, mc)
+                    cmd.vy += drive.centring_vy(cl.left, cl.right, mc)
             self.feedback_message = f"{req.state.value} to ({x:.2f}, {y:.2f}): {region.value}"
-            if region is motion.Region.REACHED:
+            if region is drive.Region.REACHED:
                 wm.command = cmd
                 return Status.SUCCESS
         else:
@@ -208,10 +208,10 @@ class Drive(WorldModelBehaviour):
 
 
 class SafetyGuard(WorldModelBehaviour):
-    """Filter the tick's final command through the swept-footprint check (:func:`pico_bt.safety.guard`).
+    """Filter the tick's final command through the swept-footprint check (:func:`pico_bt.control.guard.guard`).
 
     First cuts translation towards a direction the last good scan knows
-    nothing about (:func:`pico_bt.safety.stop_if_unknown_ahead`): never drive
+    nothing about (:func:`pico_bt.control.guard.stop_if_unknown_ahead`): never drive
     blind. Reads ``world_model.command`` (None: stop), ``points_robot()``,
     ``guard_points_robot()`` (the scan and what was seen out of its view; parking: the scan only),
     ``known_fraction()``, ``scan_fov_half_rad()`` (the blind zone lies beyond the last scan's own
@@ -238,7 +238,7 @@ class SafetyGuard(WorldModelBehaviour):
                     self._fov_config = (fov, replace(sc, fov_half_rad=fov))
                 sc = self._fov_config[1]
         cmd = wm.command if wm.command is not None else Command()
-        cmd = safety.stop_if_unknown_ahead(cmd, wm.known_fraction, sc)
+        cmd = guard.stop_if_unknown_ahead(cmd, wm.known_fraction, sc)
         # parking reverses onto a wall on purpose: then only the scan counts, not what was seen behind
         points = wm.points_robot() if allowance is not None else wm.guard_points_robot()
         reach, half = sc.blind_distance_m + sc.footprint_radius_m, sc.footprint_radius_m + sc.side_margin_m
@@ -247,12 +247,12 @@ class SafetyGuard(WorldModelBehaviour):
             return wm.looked_towards(ux, uy, reach, half)
         # blind moves only into what recent scans looked at (at the start nothing behind); parking knows the map
         seen = looked_at if allowance is None else None
-        safe, verdict = safety.guard(cmd, points, sc, self.config.motion.decel_m_s2, wm.blind_travel_m, seen)
+        safe, verdict = guard.guard(cmd, points, sc, self.config.motion.decel_m_s2, wm.blind_travel_m, seen)
         speed = math.hypot(safe.vx, safe.vy)
         # Net travel into the unseen zone, counted at the next tick over the time the command held
         # (WorldModel.begin_tick): driving where the laser looks pays it back metre for metre, so
         # alternating commands cannot add up to a long blind drive.
-        wm.blind_rate_m_s = speed if speed > 0 and safety.is_blind(safe.vx, safe.vy, sc) else -speed
+        wm.blind_rate_m_s = speed if speed > 0 and guard.is_blind(safe.vx, safe.vy, sc) else -speed
         wm.command = safe
         wm.safety_verdict = verdict
         self.feedback_message = f"{verdict.action} (free {verdict.free_m:.2f} m, x{verdict.scale:.2f})"

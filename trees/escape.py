@@ -11,7 +11,7 @@
     |   |   +-- Spin                rotate in place
     |   +-- Escape (Sequence)
     |       +-- Plan Escape         step the planning machine (fsm.escape)
-    |       +-- Drive               drive request -> command (pico_bt.motion)
+    |       +-- Drive               drive request -> command (pico_bt.control.drive)
     +-- Safety Guard                filters whatever command was chosen
 
 The safety guard is last, so it always has the final word on the command.
@@ -26,8 +26,16 @@ from py_trees.common import Access
 from pico_bt.config import ControllerConfig
 from pico_bt.controller import TreeController
 from pico_bt.worldmodel import WorldModel
-from trees.behaviours import (WORLD_MODEL_KEY, BackUp, Drive, IsStandingStill, PlanEscape, SafetyGuard,
-                              SensorWatchdog, Spin)
+from trees.behaviours import (
+    WORLD_MODEL_KEY,
+    BackUp,
+    Drive,
+    IsStandingStill,
+    PlanEscape,
+    SafetyGuard,
+    SensorWatchdog,
+    Spin,
+)
 
 _instances = itertools.count()
 

@@ -13,7 +13,7 @@
     |       +-- Find Object (Sequence)
     |       |   +-- Is Parked?      the map is saved: the object search is the task
     |       |   +-- Plan Search     step the planning machine (fsm.hospital: Object_Detection)
-    |       |   +-- Drive           drive request -> command (pico_bt.motion)
+    |       |   +-- Drive           drive request -> command (pico_bt.control.drive)
     |       +-- Explore, Map And Park (Sequence)
     |           +-- Plan Exploration  step the planning machine (Initialize ... Parking)
     |           +-- Drive
@@ -24,7 +24,7 @@ the tree decides which task it is, the machine what to do about it.
 
 The safety guard is last, so it always has the final word on the command.
 Each tick, before the tree, the controller's monitoring step
-(:class:`pico_bt.monitoring.hospital.HospitalMonitor`) turns the newest scan
+(:class:`pico_bt.tasks.hospital.monitoring.monitor.HospitalMonitor`) turns the newest scan
 into the map, the rooms and the doors the machine reads.
 """
 from __future__ import annotations
@@ -40,19 +40,29 @@ from py_trees.common import Access
 from fsm.hospital import HospitalPlanner
 from pico_bt.config import ControllerConfig
 from pico_bt.controller import TreeController
-from pico_bt.estimation import CornerLocaliser
-from pico_bt.io import Beliefs
+from pico_bt.localisation.ekf import CornerLocaliser
 from pico_bt.mapping.grid import OccupancyGrid
-from pico_bt.mapping.restore import model_from_saved, seed_landmarks
-from pico_bt.mapping.savemap import SavedMap, reference_of
 from pico_bt.mapping.walls import WallMap
-from pico_bt.monitoring.hospital import HospitalMonitor
 from pico_bt.navigation.planner import Planner
 from pico_bt.perception.types import Gaps
+from pico_bt.robot.io import Beliefs
+from pico_bt.tasks.hospital.mapfile.restore import model_from_saved, seed_landmarks
+from pico_bt.tasks.hospital.mapfile.save import SavedMap, reference_of
+from pico_bt.tasks.hospital.model import HALLWAY, HospitalModel
+from pico_bt.tasks.hospital.monitoring.monitor import HospitalMonitor
 from pico_bt.worldmodel.core import WorldModel
-from pico_bt.worldmodel.hospital import HALLWAY, HospitalModel
-from trees.behaviours import (HOSPITAL_KEY, WORLD_MODEL_KEY, BackUp, Drive, IsParked, IsStandingStill,
-                              PlanHospital, SafetyGuard, SensorWatchdog, Spin)
+from trees.behaviours import (
+    HOSPITAL_KEY,
+    WORLD_MODEL_KEY,
+    BackUp,
+    Drive,
+    IsParked,
+    IsStandingStill,
+    PlanHospital,
+    SafetyGuard,
+    SensorWatchdog,
+    Spin,
+)
 
 _instances = itertools.count()
 
@@ -169,7 +179,7 @@ class HospitalController(TreeController):
 
     def _map_done(self) -> None:
         """Parked (or parking given up): the map is final; keep it as saved (and write it, if there is a place)."""
-        from pico_bt.mapping.savemap import map_dict, save_map, saved_map_from_dict
+        from pico_bt.tasks.hospital.mapfile.save import map_dict, save_map, saved_map_from_dict
 
         self.hospital_monitor.frozen = True
         self.saved_map = map_dict(self.hospital, self.world_model, self.config)

@@ -30,8 +30,9 @@ from fsm.seed import (
     WallFlags,
     build_machine,
 )
-from pico_bt.config import ControllerConfig, SeedConfig
-from pico_bt.io import Beliefs, Command, LaserData, OdometryData
+from pico_bt.config import ControllerConfig
+from pico_bt.robot.io import Beliefs, Command, LaserData, OdometryData
+from pico_bt.tasks.escape.config import SeedConfig
 
 
 def sector_masks(angles: np.ndarray, seed: SeedConfig) -> np.ndarray:
@@ -115,7 +116,7 @@ def build_tree(config: ControllerConfig, world_model: WallFlags | None = None) -
 
 
 class SeedController:
-    """The seed's loop body (a :class:`pico_bt.loop.Controller`): perceive, step, drive.
+    """The seed's loop body (a :class:`pico_bt.robot.loop.Controller`): perceive, step, drive.
 
     A tick without a new scan keeps the booleans and the planning state, so the
     last drive state is sent again, as the seed's loop did.

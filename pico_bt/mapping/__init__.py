@@ -2,7 +2,7 @@
 
 * :mod:`pico_bt.mapping.grid`: the log-odds occupancy grid;
 * :mod:`pico_bt.mapping.walls`: scan segments merged into straight walls;
-* :mod:`pico_bt.mapping.savemap`: ``HospitalRoom.json`` (a world file) written and read back;
-* :mod:`pico_bt.mapping.restore`: a second program's memory rebuilt from it;
-* :mod:`pico_bt.mapping.picture`: ``map.png``.
+* :mod:`pico_bt.tasks.hospital.mapfile.save`: ``HospitalRoom.json`` (a world file) written and read back;
+* :mod:`pico_bt.tasks.hospital.mapfile.restore`: a second program's memory rebuilt from it;
+* :mod:`pico_bt.tasks.hospital.mapfile.picture`: ``map.png``.
 """

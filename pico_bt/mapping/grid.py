@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from pico_bt.frames import bounds, columns
+from pico_bt.common.frames import bounds, columns
 from pico_bt.mapping.config import MappingConfig
 from pico_bt.perception.scan import beam_directions
 from pico_bt.perception.types import ScanPoints

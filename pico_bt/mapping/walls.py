@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from pico_bt.frames import columns, norms
+from pico_bt.common.frames import columns, norms
 from pico_bt.mapping.config import MappingConfig
 
 

@@ -3,12 +3,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from pico_bt.params import param
+from pico_bt.common.params import param
 
 
 @dataclass
 class NavigationConfig:
-    """The grid planner (:mod:`pico_bt.navigation.planner`) and the path follower (:mod:`pico_bt.skills.goto`)."""
+    """The grid planner (:mod:`pico_bt.navigation.planner`) and the path follower (:mod:`pico_bt.tasks.hospital.skills.goto`)."""
 
     cell_m: float = param(0.1, "m", "side of a planning cell (a whole number of map cells)", lo=0.02, hi=1.0)
     min_clearance_m: float = param(0.25, "m", "a planned path keeps the robot's centre at least this far from "

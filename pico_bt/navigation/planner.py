@@ -29,7 +29,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from pico_bt.frames import norm, norms
+from pico_bt.common.frames import norm, norms
 from pico_bt.mapping.grid import OccupancyGrid, Window
 from pico_bt.navigation.config import NavigationConfig
 

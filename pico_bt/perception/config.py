@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from pico_bt.params import param
+from pico_bt.common.params import param
 
 
 @dataclass

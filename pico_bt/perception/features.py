@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pico_bt.frames import columns, norms
+from pico_bt.common.frames import columns, norms
 from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.scan import beam_directions, jump_threshold, known_neighbours
 from pico_bt.perception.segments import beam_links

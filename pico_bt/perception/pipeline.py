@@ -5,12 +5,12 @@ from typing import Any
 
 import numpy as np
 
-from pico_bt.io import LaserData
 from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.features import find_gaps, find_nodes
 from pico_bt.perception.scan import scan_to_points
 from pico_bt.perception.segments import beam_links, split_and_merge
 from pico_bt.perception.types import Features, Gaps, Nodes, ScanPoints, Segments
+from pico_bt.robot.io import LaserData
 
 
 def extract_features(laser: LaserData, cfg: PerceptionConfig | None = None) -> Features:
@@ -39,7 +39,7 @@ def features_to_frame(features: Features, pose: Any) -> Features:
     """The same features expressed in another frame, in which the robot stood at ``pose``.
 
     ``pose`` is ``(x, y, a)`` [m, m, rad] (a tuple or anything with ``x``,
-    ``y``, ``a``, e.g. :class:`pico_bt.io.OdometryData`): the robot frame's
+    ``y``, ``a``, e.g. :class:`pico_bt.robot.io.OdometryData`): the robot frame's
     origin and heading in the target frame. Points map as::
 
         p_world = R(a) p + t,   R(a) = [[cos a, -sin a], [sin a, cos a]],   t = (x, y)

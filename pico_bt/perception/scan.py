@@ -19,10 +19,10 @@ import math
 
 import numpy as np
 
-from pico_bt.frames import columns
-from pico_bt.io import LaserData
+from pico_bt.common.frames import columns
 from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.types import ScanPoints
+from pico_bt.robot.io import LaserData
 
 
 def classify_ranges(ranges: np.ndarray, range_min: float, range_max: float) -> tuple[np.ndarray, np.ndarray]:

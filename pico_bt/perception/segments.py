@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pico_bt.frames import columns, norms
+from pico_bt.common.frames import columns, norms
 from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.scan import jump_threshold
 from pico_bt.perception.types import ScanPoints, Segments

@@ -11,7 +11,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from pico_bt.frames import norms
+from pico_bt.common.frames import norms
 
 
 class NodeKind(IntEnum):
@@ -93,7 +93,7 @@ class Segments:
         return norms(self.p1 - self.p0)
 
     def as_rows(self) -> np.ndarray:
-        """(M, 4) rows ``(x0, y0, x1, y1)``, e.g. for :class:`pico_bt.loop.Beliefs`."""
+        """(M, 4) rows ``(x0, y0, x1, y1)``, e.g. for :class:`pico_bt.robot.loop.Beliefs`."""
         return np.hstack([self.p0, self.p1]) if len(self) else np.zeros((0, 4))
 
     @classmethod
@@ -178,7 +178,7 @@ class Gaps:
         return 0.5 * (self.a + self.b)
 
     def as_rows(self) -> np.ndarray:
-        """(G, 4) rows ``(ax, ay, bx, by)``, e.g. for :class:`pico_bt.loop.Beliefs`."""
+        """(G, 4) rows ``(ax, ay, bx, by)``, e.g. for :class:`pico_bt.robot.loop.Beliefs`."""
         return np.hstack([self.a, self.b]) if len(self) else np.zeros((0, 4))
 
     @classmethod

@@ -2,14 +2,14 @@
 
 Perception writes the newest features into it; the opening tracker
 (:mod:`pico_bt.worldmodel.openings`) turns gaps seen scan after scan into
-exit and door hypotheses with hysteresis; task monitoring (:mod:`pico_bt.monitoring`)
+exit and door hypotheses with hysteresis; task monitoring (:mod:`pico_bt.tasks.hospital.monitoring`)
 gives them meaning;
 the planning machine writes the drive request (target and drive state); the
 tree's behaviours write the command of this tick.
 
 Frames: ``pose`` and everything named ``*_odom`` are in the odometry frame
 (origin at the start pose); ``features`` is in the robot frame at scan time.
-With a ``localiser`` (:class:`pico_bt.estimation.CornerLocaliser`),
+With a ``localiser`` (:class:`pico_bt.localisation.ekf.CornerLocaliser`),
 ``pose`` is its EKF estimate, in that same start frame, and raw odometry
 stays available as ``odom_pose``; everything kept in the frame (exit
 candidates, targets, scan points) is placed with the estimate.
@@ -31,12 +31,12 @@ from typing import Callable
 
 import numpy as np
 
-from pico_bt.config import WatchdogConfig, WorldModelConfig
-from pico_bt.estimation import CornerLocaliser, motion_model, odometry_increment
-from pico_bt.frames import odom_to_robot, robot_to_odom, wrap_angle
-from pico_bt.io import Command
+from pico_bt.common.frames import odom_to_robot, robot_to_odom, wrap_angle
+from pico_bt.control.request import DriveRequest
+from pico_bt.localisation.ekf import CornerLocaliser, motion_model, odometry_increment
 from pico_bt.perception.types import Features, Gaps
-from pico_bt.worldmodel.drive import DriveRequest
+from pico_bt.robot.io import Command
+from pico_bt.worldmodel.config import WatchdogConfig, WorldModelConfig
 from pico_bt.worldmodel.odomhistory import OdometryHistory, PoseLog, pose_before
 from pico_bt.worldmodel.openings import ExitCandidate, gap_arrays_to_odom, track_gaps
 from pico_bt.worldmodel.unseen import ViewLog, remember_unseen
@@ -106,7 +106,7 @@ class WorldModel:
     say: list[str] = field(default_factory=list)   # what to say this tick (the controller sends it, then clears it)
     previous_command: Command = field(default_factory=Command)
     speed_scale: float = 1.0        # sensor watchdog's slow-down factor (0..1)
-    safety_verdict: object = None   # the safety guard's last verdict (pico_bt.safety.Verdict)
+    safety_verdict: object = None   # the safety guard's last verdict (pico_bt.control.guard.Verdict)
     blind_travel_m: float = 0.0     # net distance driven into the unseen zone [m] (the safety guard's)
     blind_rate_m_s: float = 0.0     # how fast the last command adds to it (< 0: pays it back) [m/s]
     scans: int = 0

@@ -24,7 +24,7 @@ from collections import deque
 
 import numpy as np
 
-from pico_bt.frames import wrap_angle
+from pico_bt.common.frames import wrap_angle
 
 
 def interpolate_pose(t: float, t0: float, p0: tuple[float, float, float], t1: float,

@@ -12,8 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pico_bt.config import WorldModelConfig
-from pico_bt.frames import (
+from pico_bt.common.frames import (
     norm,
     norms,
     odom_to_robot,
@@ -21,6 +20,7 @@ from pico_bt.frames import (
     rotation,
     wrap_angle,
 )
+from pico_bt.worldmodel.config import WorldModelConfig
 
 
 @dataclass

@@ -33,8 +33,8 @@ from collections import deque
 
 import numpy as np
 
-from pico_bt.config import WorldModelConfig
-from pico_bt.frames import wrap_angle
+from pico_bt.common.frames import wrap_angle
+from pico_bt.worldmodel.config import WorldModelConfig
 
 
 def remember_unseen(memory_xy: np.ndarray, memory_t: np.ndarray, seen_xy: np.ndarray, seen_t: float,

@@ -1,0 +1,1 @@
+"""What every stage uses: array geometry and frames, the configuration machinery, the errors."""

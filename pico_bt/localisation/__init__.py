@@ -1,0 +1,1 @@
+"""The pose: an EKF (filterpy) fusing odometry with corner and wall-line landmarks."""

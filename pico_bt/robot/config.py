@@ -1,0 +1,17 @@
+"""The robot's own limits and the control loop's rate."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pico_bt.common.params import param
+
+#: PICO's hardware velocity caps (emc.md): |vx|, |vy| [m/s] and |va| [rad/s].
+PICO_MAX_TRANSLATION_M_S = 0.5
+PICO_MAX_ROTATION_RAD_S = 1.2
+
+
+@dataclass
+class LoopConfig:
+    """The control loop."""
+
+    rate_hz: float = param(20.0, "Hz", "controller tick rate (the seed's FREQ)", lo=1.0, hi=100.0)

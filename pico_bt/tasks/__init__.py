@@ -1,0 +1,1 @@
+"""Each task's own code: its configuration, models, monitoring and skills."""

@@ -1,0 +1,1 @@
+"""The escape room: the wall follower and its configuration."""

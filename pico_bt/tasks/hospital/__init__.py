@@ -1,0 +1,1 @@
+"""The hospital: rooms and doors, their monitoring, the skills, the object search, the saved map."""

@@ -1,0 +1,119 @@
+"""Every tunable of the hospital task: door and room monitoring, exploration, parking and the object search."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from pico_bt.common.params import param
+
+
+@dataclass
+class HospitalConfig:
+    """The hospital's monitoring (doors, rooms, explored flags) and planning machine (:mod:`fsm.hospital`)."""
+
+    # --- doors --------------------------------------------------------------------------------
+    door_min_width_m: float = param(0.42, "m", "narrowest confirmed opening that becomes a door", lo=0.0)
+    door_max_width_m: float = param(1.65, "m", "widest confirmed opening that becomes a door", lo=0.0)
+    hallway_door_two_posts: bool = param(True, "-", "in the hallway a door is an opening with a wall end on both "
+                                         "sides: an opening where one side is a wall that goes on looks exactly "
+                                         "like the bend of an L hallway (in a room, a rectangle, it is a door flush "
+                                         "with a corner)")
+    room_door_one_post: bool = param(True, "-", "in a room (not the hallway) an opening bounded by one wall end "
+                                     "and a wall that goes on (a door flush with a room corner) is a door too; "
+                                     "off: such doors are lost (hand-made hospital-flush-doors); it relies on "
+                                     "seal_regions_with_walls and the hallway's two-post rule, without which "
+                                     "openings seen from a doorway were taken for doors of the wrong room")
+    seal_regions_with_walls: bool = param(True, "-", "a room's region (its frontiers, the room a new door "
+                                          "belongs to) is bounded by the merged walls as well as by the doors: a "
+                                          "thin wall worn to free cells in the grid (at a corner where two rooms' "
+                                          "walls meet) lets a room's region leak into the hallway, and with "
+                                          "room_door_one_post an opening there became a door of that room "
+                                          "(generated seed 0)")
+    door_associate_m: float = param(0.45, "m", "an opening whose midpoint is this close to a door's is that door "
+                                    "(seen again, maybe from its other side)", lo=0.01)
+    door_smoothing: float = param(0.2, "-", "weight of a new sighting in a door's posts (0..1)", lo=0.0, hi=1.0)
+    door_side_probe_m: float = param(0.3, "m", "a door belongs to the room the point this far before it (on "
+                                     "the robot's side) lies in", lo=0.05)
+    entry_offset_m: float = param(0.45, "m", "entry point: this far before the door's midpoint, along its normal",
+                                  lo=0.25)
+    exit_offset_m: float = param(0.6, "m", "exit point: this far past the door's midpoint, along its normal",
+                                 lo=0.25)
+    door_barrier_extend_m: float = param(0.15, "m", "a door drawn as a barrier of its room reaches this far past "
+                                         "each post into the wall, so no gap is left at the jambs", lo=0.0)
+    cross_lookahead_m: float = param(0.35, "m", "crossing a door, the set-point is this far ahead of the robot's "
+                                     "projection on the door's axis (pulls it onto the axis)", lo=0.05)
+    cross_align_rad: float = param(0.25, "rad", "before crossing, the heading is turned to within this of the "
+                                   "door's normal (the laser then sees both posts)", lo=0.01, hi=math.pi)
+    cross_speed_m_s: float = param(0.3, "m/s", "speed cap while crossing a door", lo=0.05, hi=0.5)
+    cross_timeout_s: float = param(20.0, "s", "a door crossing gives up after this long", lo=1.0)
+    # --- rooms and exploration ---------------------------------------------------------------
+    look_turn_rad: float = param(2.6, "rad", "a look-around turns this far (the laser sees 4 rad: 2 pi - 4 = "
+                                 "2.28 rad completes the circle)", lo=0.1, hi=2 * math.pi)
+    look_rate_rad_s: float = param(1.0, "rad/s", "turn rate while looking around", lo=0.05, hi=1.2)
+    frontier_min_cells: int = param(8, "cells", "a frontier (free cells of the room next to unknown ones) "
+                                    "smaller than this is noise, not unexplored space", lo=1)
+    frontier_view_m: float = param(1.2, "m", "to look at a frontier, the robot goes to a free point about this "
+                                   "far from it", lo=0.2)
+    frontier_blacklist_m: float = param(0.6, "m", "a frontier still there after the robot looked at it from close "
+                                        "by is given up, with every frontier this close to it", lo=0.05)
+    frontier_close_view_m: float = param(0.3, "m", "a frontier still there after a look from frontier_view_m is "
+                                         "looked at once more, from a free point about this far from it; as far "
+                                         "as frontier_view_m or farther: no second look", lo=0.0)
+    frontier_clearance_m: float = param(0.35, "m", "a viewpoint keeps at least this clearance", lo=0.2)
+    room_min_corners: int = param(3, "-", "a room hypothesis needs this many inward corners (the seed: three, "
+                                  "as a door can take a corner's place)", lo=0)
+    max_room_looks: int = param(4, "-", "frontier looks in one room before what is left is given up", lo=0)
+    door_attempts: int = param(2, "-", "a door the robot failed to pass this many times (facing or crossing it) "
+                               "is given up", lo=1)
+    door_no_path_attempts: int = param(6, "-", "a door no way to was found this many times is given up", lo=1)
+    door_retry_s: float = param(8.0, "s", "after no way to a door was found, it is tried again this much later "
+                                "(the map grows meanwhile)", lo=0.0)
+    explore_budget_s: float = param(380.0, "s", "exploring longer than this parks with the map there is (the "
+                                    "hospital's limit is 600 s, and the object search needs time too)", lo=1.0)
+    # --- parking ------------------------------------------------------------------------------
+    parking_speed_m_s: float = param(0.1, "m/s", "reversing speed into the parking wall (the rules want a slow "
+                                     "touch)", lo=0.01, hi=0.25)
+    parking_align_rad: float = param(0.05, "rad", "before reversing, the heading is turned to within this of "
+                                     "the start heading (the wall was behind the start)", lo=0.005)
+    parking_stand_off_m: float = param(0.45, "m", "the reverse starts this far (centre to wall) in front of the "
+                                       "mapped parking wall", lo=0.25)
+    parking_extra_m: float = param(0.3, "m", "reversing goes on at most this far past where the map says the "
+                                   "wall is, waiting for the touch", lo=0.0)
+    touch_window_s: float = param(0.4, "s", "reversing with (almost) no odometry progress for this long is the "
+                                  "touch", lo=0.05)
+    touch_progress_m: float = param(0.01, "m", "... less than this progress over the window", lo=0.0)
+    parking_leave_m: float = param(0.08, "m", "after the touch, the robot drives this far straight ahead, off the "
+                                   "wall, before anything turns or slides it (with the footprint on the wall, "
+                                   "either scrapes it)", lo=0.0, hi=0.5)
+    parking_attempts: int = param(3, "-", "tries at parking before the robot gives up on it", lo=1)
+    parking_search_m: float = param(1.5, "m", "the parking wall is looked for in the map this far behind the "
+                                    "start (the rules put it within 1 m)", lo=0.3)
+
+
+@dataclass
+class SearchConfig:
+    """The object search (:class:`pico_bt.tasks.hospital.search.skill.Search`) and the object monitoring
+    (:mod:`pico_bt.tasks.hospital.search.objects`)."""
+
+    hint: str = param("", "-", "what the search is told: 'most-doors-from-hallway', 'room:NAME' (a room of the "
+                      "saved map), or '' (nothing: every room, in the order that drives least)")
+    tolerance_m: float = param(0.2, "m", "a scan point farther than this from every mapped wall, in a mapped "
+                               "room, is not explained by the map", lo=0.02)
+    gap_m: float = param(0.15, "m", "unexplained points farther apart than this (neighbours in beam order) "
+                         "belong to different things", lo=0.01)
+    min_points: int = param(5, "points", "an object sighting has at least this many unexplained points", lo=1)
+    min_size_m: float = param(0.05, "m", "an object sighting spans at least this much", lo=0.0)
+    max_size_m: float = param(1.0, "m", "... and at most this much (a wall the map lacks is longer)", lo=0.05)
+    door_clearance_m: float = param(0.35, "m", "a sighting this close to a door line is the doorway, not an "
+                                    "object", lo=0.0)
+    associate_m: float = param(0.4, "m", "a sighting joins an object track whose centre is this close", lo=0.01)
+    confirm_hits: int = param(5, "-", "sightings that confirm an object", lo=1)
+    drop_misses: int = param(10, "-", "misses in a row (while in view) that drop an unconfirmed track", lo=1)
+    view_range_m: float = param(5.0, "m", "a track nearer than this and in the field of view should be seen",
+                                lo=0.1)
+    stand_off_m: float = param(0.45, "m", "the robot stops about this far (centre to the object's surface) from "
+                               "the object; the rules count 'close' within 0.8 m", lo=0.25)
+    still_s: float = param(1.0, "s", "standing still this long before saying it found the object", lo=0.0)
+    rounds: int = param(2, "-", "times every room is searched before the search gives up", lo=1)
+    search_hallway_end: bool = param(True, "-", "after the rooms, each round also looks round at the hallway's "
+                                     "far end (round an L's bend, or past an opening that was never a door)")

@@ -1,0 +1,149 @@
+"""Door monitoring: confirmed openings become doors of the room the robot is in.
+
+The world model tracks every gap in the walls as an opening with hysteresis
+(:func:`pico_bt.worldmodel.openings.track_gaps`: confirmed after several
+consistent sightings). Each tick, every confirmed opening of door width
+(``door_min_width_m`` .. ``door_max_width_m``) is
+
+* the same door as one already known when its midpoint lies within
+  ``door_associate_m`` of that door's and the two lines are parallel (seen
+  again, perhaps from the other side): the door's posts move towards the
+  opening's, ``x <- (1 - w) x + w x_new`` (``w = door_smoothing``, posts
+  paired by distance), and it counts a sighting;
+* otherwise a new door of the current room, if the point ``door_side_probe_m``
+  before it on the robot's side lies in the current room's region, bounded
+  by every door *and* every opening not yet confirmed (an opening seen
+  through another door belongs to that other room, and waits until the
+  robot is there). Its normal points away from the robot, into the opening.
+  In the hallway an opening counts (as a door, or a barrier) only once its
+  sightings with a post on both sides alone confirm it
+  (:func:`hallway_refuses`).
+
+Should a door still be taken for the wrong room's (seen through an opening
+no scan had shown yet), :func:`reattribute_doors` moves it to the room its
+entry point turns out to lie in.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pico_bt.common.frames import norm
+from pico_bt.mapping.grid import OccupancyGrid
+from pico_bt.tasks.hospital.config import HospitalConfig
+from pico_bt.tasks.hospital.model import HALLWAY, Door, HospitalModel
+from pico_bt.tasks.hospital.monitoring.rooms import Region, room_region
+from pico_bt.worldmodel.openings import ExitCandidate
+
+#: two door lines are the same door when their directions are within this angle [rad]
+_PARALLEL_RAD = math.radians(30.0)
+
+
+def find_door(doors: list[Door], c: ExitCandidate, cfg: HospitalConfig) -> Door | None:
+    """The known door that opening ``c`` is (its tracked opening, or the nearest parallel one close by)."""
+    for d in doors:
+        if d.opening == c.ident:
+            return d
+    best, best_d = None, cfg.door_associate_m
+    u = (c.b - c.a) / max(c.width, 1e-9)
+    for d in doors:
+        du = (d.b - d.a) / max(d.width, 1e-9)
+        dist = float(norm(d.midpoint - c.midpoint))
+        if dist <= best_d and abs(float(np.dot(u, du))) >= math.cos(_PARALLEL_RAD):
+            best, best_d = d, dist
+    return best
+
+
+def blend_posts(d: Door, c: ExitCandidate, w: float) -> None:
+    """Move door ``d``'s posts towards opening ``c``'s (paired by distance) with weight ``w``."""
+    ca, cb = c.a, c.b
+    if norm(d.a - cb) + norm(d.b - ca) < norm(d.a - ca) + norm(d.b - cb):
+        ca, cb = cb, ca
+    d.a = (1 - w) * d.a + w * ca
+    d.b = (1 - w) * d.b + w * cb
+    # the normal keeps its side (from room_from), re-squared to the new door line
+    t = (d.b - d.a) / max(d.width, 1e-9)
+    n = np.array([-t[1], t[0]])
+    d.normal = n if float(np.dot(n, d.normal)) >= 0.0 else -n
+
+
+def hallway_refuses(hm: HospitalModel, c: ExitCandidate, cfg: HospitalConfig) -> bool:
+    """In the hallway (with ``hallway_door_two_posts``), an opening not confirmed by its sightings with a
+    post on both sides is no door to be: with ``room_door_one_post`` one-post openings are tracked while the
+    robot is in a room, and seen from there through its door the bend of an L hallway is one."""
+    return hm.current_room == HALLWAY and cfg.hallway_door_two_posts and not c.two_posts_confirmed
+
+
+def opening_barriers(hm: HospitalModel, openings: list[ExitCandidate], cfg: HospitalConfig) -> np.ndarray:
+    """Every tracked opening of door width that is not a door (yet), as a barrier line (B, 4) [m], stretched
+    ``door_barrier_extend_m`` past its posts: space behind one may be another room (not in the hallway for
+    an opening it refuses, :func:`hallway_refuses`)."""
+    known = {d.opening for d in hm.doors}
+    rows = []
+    for c in openings:
+        if c.ident in known or c.rejected or not cfg.door_min_width_m <= c.width <= cfg.door_max_width_m:
+            continue
+        if hallway_refuses(hm, c, cfg):
+            continue
+        u = (c.b - c.a) / max(c.width, 1e-9)
+        rows.append(np.concatenate([c.a - cfg.door_barrier_extend_m * u, c.b + cfg.door_barrier_extend_m * u]))
+    return np.array(rows).reshape(-1, 4)
+
+
+def reattribute_doors(hm: HospitalModel, region: Region, grid: OccupancyGrid, cfg: HospitalConfig,
+                      barriers: np.ndarray) -> list[Door]:
+    """Doors not passed yet whose entry point lies in the current room's region, and not in the region of the
+    room they are booked to, belong to the current room: a door first seen through another opening, before
+    that one was known, was taken for a door of the wrong room. A door whose entry point lies in both regions
+    stays where it is (the two regions are one through an opening no scan has shown: nothing tells which
+    room it is). Regions are bounded by ``barriers``. Returns the doors moved."""
+    moved = []
+    here = hm.current_room
+    owners: dict[int, Region | None] = {}
+    for d in hm.doors:
+        if d.door_in or d.room_to is not None or d.room_from == here:
+            continue
+        entry = d.entry(cfg.entry_offset_m)[None]
+        if not region.contains(grid, entry)[0]:
+            continue
+        if d.room_from not in owners:
+            owners[d.room_from] = room_region(grid, hm.room(d.room_from).seed, barriers)
+        own = owners[d.room_from]
+        if own is not None and own.contains(grid, entry)[0]:
+            continue
+        hm.rooms[d.room_from].doors.remove(d.ident)
+        hm.rooms[here].doors.append(d.ident)
+        d.room_from = here
+        moved.append(d)
+    return moved
+
+
+def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Region | None, grid: OccupancyGrid,
+                 cfg: HospitalConfig, seen: dict[int, int]) -> list[Door]:
+    """Doors after this tick's openings (see the module docstring); the doors created this tick.
+
+    ``seen`` maps an opening's ident to its sightings when last looked at, so
+    that a sighting counts once (the caller keeps it between ticks).
+    """
+    created = []
+    for c in openings:
+        if not c.confirmed or c.rejected or not cfg.door_min_width_m <= c.width <= cfg.door_max_width_m:
+            continue
+        new_sightings = c.hits - seen.get(c.ident, 0)
+        seen[c.ident] = c.hits
+        d = find_door(hm.doors, c, cfg)
+        if d is not None:
+            if new_sightings > 0:
+                d.opening = c.ident
+                blend_posts(d, c, cfg.door_smoothing)
+                d.sightings += new_sightings
+            continue
+        if region is None or hallway_refuses(hm, c, cfg):
+            continue
+        probe = c.midpoint - cfg.door_side_probe_m * c.inward
+        if not region.contains(grid, probe[None])[0]:
+            continue
+        created.append(hm.add_door(c.a, c.b, c.inward, hm.current_room, c.ident))
+        created[-1].sightings = c.hits
+    return created

@@ -1,0 +1,148 @@
+"""The hospital's monitoring step, once per tick after perception: map, nodes, doors, rooms.
+
+On good scans (placed with the pose they were taken from, the EKF's):
+
+1. mapping: the occupancy grid takes every scan, the wall map (until the map
+   is saved) every other one
+   (:class:`pico_bt.mapping.grid.OccupancyGrid`, :class:`pico_bt.mapping.walls.WallMap`);
+2. the current room's region and frontiers (:mod:`pico_bt.tasks.hospital.monitoring.rooms`),
+   and in the hallway its end point (the seed's: its free point farthest
+   from the start);
+3. the scan's corner nodes inside that region join the room's nodes;
+4. confirmed openings become doors of the room their near side lies in
+   (:mod:`pico_bt.tasks.hospital.monitoring.doors`);
+5. the room's explored flag;
+6. once the map is saved and the search is on: object sightings against it
+   (:mod:`pico_bt.tasks.hospital.search.objects`).
+
+The planning machine reads the result from the :class:`~pico_bt.tasks.hospital.model.HospitalModel`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from pico_bt.common.frames import robot_to_odom
+from pico_bt.mapping.config import MappingConfig
+from pico_bt.tasks.hospital.config import HospitalConfig, SearchConfig
+from pico_bt.tasks.hospital.model import HALLWAY, HospitalModel
+from pico_bt.tasks.hospital.monitoring.doors import opening_barriers, reattribute_doors, update_doors
+from pico_bt.tasks.hospital.monitoring.rooms import (
+    Region,
+    drop_given_up,
+    farthest_cell,
+    frontiers,
+    room_explored,
+    room_region,
+    update_nodes,
+)
+from pico_bt.tasks.hospital.search.objects import ObjectConfigView, object_sightings
+from pico_bt.worldmodel.core import WorldModel
+
+
+class HospitalMonitor:
+    """Turns the world model's scans and openings into the hospital model's map, rooms and doors."""
+
+    #: scans one round of the work takes (:meth:`update`): walls and nodes, the room, the doors
+    PHASES = 3
+
+    def __init__(self, hm: HospitalModel, cfg: HospitalConfig, mapping: MappingConfig, search: SearchConfig,
+                 fov_half_rad: float) -> None:
+        self.hm = hm
+        self.cfg = cfg
+        self.mapping = mapping
+        self.object_view = ObjectConfigView(search.tolerance_m, search.gap_m, search.min_points, search.min_size_m,
+                                            search.max_size_m, search.door_clearance_m)
+        self.fov_half_rad = fov_half_rad
+        self.region: Region | None = None      # the current room's, bounded by the doors, at the last good scan
+        self.strict_region: Region | None = None   # ... bounded by the openings not yet doors too
+        self.frozen = False                     # once the map is saved: walls, nodes and doors stay as saved
+                                                # (the object must not join them); the grid goes on, for driving
+        self._last_scan = 0
+        self._opening_hits: dict[int, int] = {}
+        self._turn = 0
+
+    def update(self, wm: WorldModel) -> None:
+        """One tick: does nothing until a new good scan arrived.
+
+        The grid takes every scan (the planner drives on it); the rest takes turns, scan by scan, so that no
+        tick does all of it: the walls and nodes, then the room's region and frontiers, then the doors (at
+        20 Hz, each about seven times a second).
+        """
+        if wm.features is None or wm.scans == self._last_scan:
+            return
+        self._last_scan = wm.scans
+        self._turn = (self._turn + 1) % self.PHASES
+        hm, f, pose = self.hm, wm.features, wm.scan_pose
+        seg = f.segments
+        good = seg.rms <= self.mapping.wall_max_rms_m
+        hm.grid.update(pose, f.points, seg.as_rows()[good])
+        if self._turn == 0 or not hm.rooms:
+            if not self.frozen:
+                hm.walls.add_scan(robot_to_odom(seg.p0[good], pose), robot_to_odom(seg.p1[good], pose))
+                self._nodes(f, pose)
+        elif self._turn == 1:
+            self._room()
+        else:
+            self._doors(wm)
+        if hm.rooms and self.region is not None:
+            room = hm.room(hm.current_room)
+            room.explored = room.explored or room_explored(room)
+        if hm.reference is not None and hm.objects is not None:
+            pts = robot_to_odom(f.points.xy[f.points.valid], pose)
+            fov = wm.scan_fov_half_rad()
+            hm.objects.update(object_sightings(pts, hm.reference, self.object_view), pose,
+                              self.fov_half_rad if fov is None else min(fov, self.fov_half_rad))
+
+    def _nodes(self, f, pose: np.ndarray) -> None:
+        """The scan's corner nodes inside the current room's region join its nodes."""
+        hm = self.hm
+        if not hm.rooms or self.region is None or not len(f.nodes):
+            return
+        room = hm.room(hm.current_room)
+        nxy = robot_to_odom(f.nodes.xy, pose)
+        inside = self.region.contains(hm.grid, nxy, grow_cells=3)
+        room.nodes = update_nodes(room.nodes, nxy[inside], np.asarray(f.nodes.kind)[inside], self.mapping)
+
+    def _room_barriers(self) -> np.ndarray:
+        """What bounds a room's region (B, 4) [m]: every door and, with ``seal_regions_with_walls``, every
+        merged wall. The walls seal what the grid alone may not: a thin wall seen at grazing angles is worn
+        to free cells by the beams' free polygons (where two rooms' walls meet at a corner, say), and one
+        such hole joins the room with the one beyond (the saved map's outlines are sealed so too,
+        :func:`pico_bt.tasks.hospital.mapfile.save.room_outline`)."""
+        doors = self.hm.barriers(self.cfg.door_barrier_extend_m)
+        if not self.cfg.seal_regions_with_walls:
+            return doors
+        return np.vstack([doors, self.hm.walls.walls()])
+
+    def _room(self) -> None:
+        """The current room's region and frontiers, the hallway's end."""
+        hm = self.hm
+        room = hm.room(hm.current_room)
+        # the room the planning is in, from its own seed: while the robot crosses a door it may already
+        # stand in the next room, whose doors must not become this room's
+        self.region = room_region(hm.grid, room.seed, self._room_barriers())
+        if self.region is not None:
+            xy, sizes = frontiers(hm.grid, self.region, self.cfg.frontier_min_cells)
+            xy, sizes = drop_given_up(xy, sizes, room.given_up, self.cfg.frontier_blacklist_m)
+            room.frontiers, room.frontier_sizes = list(xy), list(sizes)
+            room.region_cells = int(self.region.mask.sum())
+            if room.ident == HALLWAY:
+                hm.hallway_end = farthest_cell(hm.grid, self.region, hm.parking.pose[:2])
+
+    def _doors(self, wm: WorldModel) -> None:
+        """Doors from the openings, attributed to the room their near side lies in."""
+        hm = self.hm
+        if self.frozen:
+            return
+        room = hm.room(hm.current_room)
+        # doors belong to the room their near side lies in: bounded by the openings not yet doors too
+        barriers = np.vstack([self._room_barriers(), opening_barriers(hm, wm.candidates, self.cfg)])
+        self.strict_region = room_region(hm.grid, room.seed, barriers)
+        if self.strict_region is None:
+            return
+        for d in reattribute_doors(hm, self.strict_region, hm.grid, self.cfg, barriers):
+            hm.note(wm.now_s, f"door {d.ident} belongs to {room.name}: its entry point lies there")
+        update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits)
+        for d in hm.doors_of(hm.current_room):
+            if d.room_from == hm.current_room:
+                d.entry_here = bool(self.strict_region.contains(hm.grid, d.entry(self.cfg.entry_offset_m)[None])[0])

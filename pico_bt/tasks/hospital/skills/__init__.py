@@ -1,0 +1,39 @@
+"""Skills: what the robot can do for a task, one drive request per tick until done.
+
+A skill is a small object with ``step(ctx) -> Status``: it reads the world
+models in ``ctx``, writes this tick's drive request (``ctx.wm.drive``, which
+the tree's Drive behaviour turns into a command) and says whether it is
+still running, has succeeded or has failed (``why`` says why). Skills decide
+nothing about the task: the planning machine chooses which to run.
+
+* :mod:`pico_bt.tasks.hospital.skills.basic`: look around, turn to a heading;
+* :mod:`pico_bt.tasks.hospital.skills.goto`: drive to a point along a planned path;
+* :mod:`pico_bt.tasks.hospital.skills.door`: pass a door, through its entry and exit points;
+* :mod:`pico_bt.tasks.hospital.skills.explore`: see every wall of the room (look, visit frontiers);
+* :mod:`pico_bt.tasks.hospital.skills.park`: reverse into the parking wall until the touch.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+from pico_bt.config import ControllerConfig
+from pico_bt.navigation.planner import Planner
+from pico_bt.tasks.hospital.model import HospitalModel
+from pico_bt.worldmodel.core import WorldModel
+
+
+class Status(str, Enum):
+    RUNNING = "running"
+    SUCCESS = "success"
+    FAILURE = "failure"
+
+
+@dataclass
+class SkillContext:
+    """What a skill works with: the core world model, the hospital model, the planner and the configuration."""
+
+    wm: WorldModel
+    hm: HospitalModel
+    planner: Planner
+    cfg: ControllerConfig

@@ -1,0 +1,97 @@
+"""Pass a door: drive to the point before it, face through it, cross along its axis to the point past it.
+
+With the door's midpoint ``m`` and the unit direction of travel ``u`` (its
+normal, or the reverse to go back), the points are::
+
+    before = m - entry_offset u,     after = m + exit_offset u
+
+(the seed's entry and exit points). Crossing, the set-point is on the door's
+axis ``cross_lookahead_m`` ahead of the robot's projection on it,
+``target = m + min(s + lookahead, exit_offset) u`` with ``s = (p - m) . u``,
+so a robot off the axis is pulled onto it; the holonomic base also centres
+sideways between the posts the laser sees (the Drive behaviour's centring).
+The speed is capped at ``cross_speed_m_s``. The door's posts are the
+monitoring's latest estimate, so a door seen better on the way in is passed
+where it is, not where it was first seen.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pico_bt.control.request import DriveRequest, DriveState
+from pico_bt.tasks.hospital.model import Door
+from pico_bt.tasks.hospital.skills import SkillContext, Status
+from pico_bt.tasks.hospital.skills.basic import TurnTo
+from pico_bt.tasks.hospital.skills.goto import GoTo
+
+
+def travel_direction(door: Door, forward: bool) -> np.ndarray:
+    """The unit direction of travel through ``door``: its normal (``room_from`` -> ``room_to``) or the reverse."""
+    return door.normal if forward else -door.normal
+
+
+class PassDoor:
+    """Pass door ``door_id`` forwards (from its ``room_from``) or back; SUCCESS once past its far point."""
+
+    name = "pass door"
+
+    def __init__(self, door_id: int, forward: bool) -> None:
+        self.door_id, self.forward = door_id, forward
+        self.phase = "approach"
+        self.sub: GoTo | TurnTo | None = None
+        self.cross_since: float | None = None
+        self.why = ""
+
+    def points(self, ctx: SkillContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(before, after, u) for the door as it is estimated now [m]."""
+        hc = ctx.cfg.hospital
+        d = ctx.hm.door(self.door_id)
+        u = travel_direction(d, self.forward)
+        return d.midpoint - hc.entry_offset_m * u, d.midpoint + hc.exit_offset_m * u, u
+
+    def step(self, ctx: SkillContext) -> Status:
+        wm, hc = ctx.wm, ctx.cfg.hospital
+        before, after, u = self.points(ctx)
+        door = ctx.hm.door(self.door_id)
+        m = door.midpoint
+        s = float(np.dot(wm.pose[:2] - m, u))                        # along the way through
+        r = wm.pose[:2] - m
+        lateral = abs(float(u[0] * r[1] - u[1] * r[0]))             # off the door's axis
+        in_doorway = lateral < 0.5 * door.width and -hc.entry_offset_m < s < hc.exit_offset_m
+        if self.phase == "approach":
+            if in_doorway and s > -0.5 * hc.entry_offset_m:   # already at the door (or in it): cross from here
+                self.phase = "align"
+            else:
+                if self.sub is None:
+                    self.sub = GoTo(before, skip_door=None)
+                status = self.sub.step(ctx)
+                self.why = f"to the door: {self.sub.why}"
+                if status is Status.FAILURE:
+                    return Status.FAILURE
+                if status is Status.RUNNING:
+                    return Status.RUNNING
+                self.phase, self.sub = "align", None
+        if self.phase == "align":
+            if self.sub is None:
+                self.sub = TurnTo(math.atan2(u[1], u[0]), hc.cross_align_rad)
+            status = self.sub.step(ctx)
+            self.why = f"facing the door: {self.sub.why}"
+            if status is Status.RUNNING:
+                return Status.RUNNING
+            self.phase, self.sub = "cross", None
+            self.cross_since = wm.now_s
+        # cross
+        if s >= hc.exit_offset_m - ctx.cfg.navigation.goal_reached_m and lateral < door.width:
+            wm.drive = DriveRequest(DriveState.STOP)
+            self.why = "through the door"
+            return Status.SUCCESS
+        if wm.now_s - self.cross_since > hc.cross_timeout_s:
+            wm.drive = DriveRequest(DriveState.STOP)
+            self.why = f"still in the door after {hc.cross_timeout_s:.0f} s"
+            return Status.FAILURE
+        target = m + min(s + hc.cross_lookahead_m, hc.exit_offset_m) * u
+        wm.drive = DriveRequest(DriveState.DRIVE, target=target, centre=True, max_speed_m_s=hc.cross_speed_m_s)
+        self.why = f"crossing, {s:+.2f} m past the door line"
+        return Status.RUNNING
