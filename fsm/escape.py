@@ -24,7 +24,7 @@ States (what the robot is doing about the task):
   track is expected: the planner keeps the last estimate it held. There is
   no distance to drive: the robot cannot see the finish line, and the rules
   say only that it is more than 3 m in. It drives on until it is out of the
-  corridor by evidence (:meth:`EscapePlanner.out_of_corridor`).
+  corridor by evidence (:meth:`EscapePlanning.out_of_corridor`).
 * ``Go_To_Vantage_Point``: a full turn found no exit: drive to a new vantage
   point (the centre of what was seen, or a step towards the farthest point
   seen), then ``Scan`` again.
@@ -47,11 +47,11 @@ States (what the robot is doing about the task):
   ahead, for ``out_hold_s``): stop.
 
 Every condition about the exit being driven to uses the chosen exit
-(:meth:`EscapePlanner.current_exit`); only ``exit_confirmed`` (any exit
+(:meth:`EscapePlanning.current_exit`); only ``exit_confirmed`` (any exit
 known, to leave ``Scan``, ``Go_To_Vantage_Point`` or ``Follow_Wall``) asks
 the world model for its best one.
 
-Every condition is a named method of :class:`EscapePlanner` that reads the
+Every condition is a named method of :class:`EscapePlanning` that reads the
 world model; each state's ``plan_<State>`` writes the world model's drive
 request, which the tree's ``Drive`` behaviour turns into a command.
 All positions are in the odometry frame [m].
@@ -66,6 +66,7 @@ from transitions import Machine
 
 from fsm.declare import make_machine
 from pico_bt.common.frames import bounds, norm, norms
+from pico_bt.control.request import DriveRequest, DriveState, PlanOutput
 from pico_bt.tasks.escape.config import EscapeConfig
 from pico_bt.tasks.escape.wallfollow import (
     SIDE_SIGN,
@@ -74,7 +75,7 @@ from pico_bt.tasks.escape.wallfollow import (
     follow_corridor_setpoint,
     follow_wall_setpoint,
 )
-from pico_bt.worldmodel import DriveRequest, DriveState, ExitCandidate, WorldModel, odom_to_robot, robot_to_odom
+from pico_bt.worldmodel import ExitCandidate, WorldModel, odom_to_robot, robot_to_odom
 from pico_bt.worldmodel import rotation as rotation_matrix
 from pico_bt.worldmodel.config import WorldModelConfig
 
@@ -182,13 +183,15 @@ def vantage_point(points_odom: np.ndarray, pose: np.ndarray, cfg: EscapeConfig) 
     return here + u * max(0.0, min(cfg.vantage_step_m, float(d.max()) - cfg.vantage_wall_m))
 
 
-class EscapePlanner:
+class EscapePlanning:
     """The machine's model: conditions and per-state plans over a :class:`WorldModel`."""
 
     state: str
 
-    def __init__(self, world_model: WorldModel, cfg: EscapeConfig, wm_cfg: WorldModelConfig) -> None:
+    def __init__(self, world_model: WorldModel, cfg: EscapeConfig, wm_cfg: WorldModelConfig,
+                 out: PlanOutput | None = None) -> None:
         self.wm = world_model
+        self.out = out if out is not None else PlanOutput()     # the drive request and the state, for control
         self.cfg = cfg
         self.wm_cfg = wm_cfg
         self.scan_start_heading = 0.0
@@ -381,17 +384,17 @@ class EscapePlanner:
         """Fire the first transition whose conditions hold, then write this state's drive request."""
         self.step()
         getattr(self, f"plan_{self.state}")()
-        self.wm.planning_state = self.state
+        self.out.state = self.state
 
     def plan_Scan(self) -> None:
         pts = self.wm.points_odom
         if len(pts):
             self.scan_seen.append(pts[:: max(1, len(pts) // self.cfg.scan_memory_points)])
-        self.wm.drive = DriveRequest(DriveState.ROTATE, rotate_rad_s=self.cfg.scan_rotate_rad_s)
+        self.out.drive = DriveRequest(DriveState.ROTATE, rotate_rad_s=self.cfg.scan_rotate_rad_s)
 
     def plan_Go_To_Exit(self) -> None:
         c = self.current_exit()          # tracked: otherwise this tick's step went back to Scan
-        self.wm.drive = DriveRequest(DriveState.DRIVE, target=entry_point(c, self.cfg))
+        self.out.drive = DriveRequest(DriveState.DRIVE, target=entry_point(c, self.cfg))
 
     def plan_Traverse_Corridor(self) -> None:
         """The set-point ahead on the centre line of the side walls seen now (:func:`follow_corridor_setpoint`);
@@ -404,10 +407,10 @@ class EscapePlanner:
         if plan.left >= 0 and plan.right >= 0:
             self.corridor_width_m = plan.width_m
         self.corridor_seen = self.corridor_seen or plan.beside
-        self.wm.drive = DriveRequest(DriveState.DRIVE, target=robot_to_odom(plan.target, self.wm.pose), centre=True)
+        self.out.drive = DriveRequest(DriveState.DRIVE, target=robot_to_odom(plan.target, self.wm.pose), centre=True)
 
     def plan_Go_To_Vantage_Point(self) -> None:
-        self.wm.drive = DriveRequest(DriveState.DRIVE, target=self.vantage)
+        self.out.drive = DriveRequest(DriveState.DRIVE, target=self.vantage)
 
     def plan_Follow_Wall(self) -> None:
         """Set-point along the wall (:func:`follow_wall_setpoint`); no wall in view: rotate in place to find one
@@ -420,16 +423,16 @@ class EscapePlanner:
         previous = None if self.follow_direction is None else rot.T @ self.follow_direction
         self.follow = follow_wall_setpoint(*self.walls_robot(), self.cfg, previous)
         if self.follow.target is None:
-            self.wm.drive = DriveRequest(DriveState.ROTATE,
+            self.out.drive = DriveRequest(DriveState.ROTATE,
                                          rotate_rad_s=SIDE_SIGN[self.cfg.follow_side] * self.cfg.scan_rotate_rad_s)
             return
         self.follow_direction = rot @ self.follow.direction
-        self.wm.drive = DriveRequest(DriveState.DRIVE, target=robot_to_odom(self.follow.target, self.wm.pose))
+        self.out.drive = DriveRequest(DriveState.DRIVE, target=robot_to_odom(self.follow.target, self.wm.pose))
 
     def plan_Finished(self) -> None:
-        self.wm.drive = DriveRequest(DriveState.STOP)
+        self.out.drive = DriveRequest(DriveState.STOP)
 
 
-def build_machine(model: EscapePlanner, graph: bool = False) -> Machine:
+def build_machine(model: EscapePlanning, graph: bool = False) -> Machine:
     """The escape planning machine on ``model``; ``graph=True``: a GraphMachine from the same data."""
     return make_machine(model, STATES, TRANSITIONS, INITIAL, "escape room planning", graph)

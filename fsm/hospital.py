@@ -53,13 +53,11 @@ either side.
 A safety net: when exploring has used ``explore_budget_s``, the machine
 parks with the map it has (a partial map beats none).
 
-Every condition is a named method of :class:`HospitalPlanner` reading the
+Every condition is a named method of :class:`HospitalPlanning` reading the
 world models; each state's ``plan_<State>`` runs a skill that writes the
 drive request. Positions in the start frame [m].
 """
 from __future__ import annotations
-
-from typing import Callable
 
 import numpy as np
 from transitions import Machine
@@ -67,18 +65,18 @@ from transitions import Machine
 from fsm.declare import make_machine
 from pico_bt.common.frames import norm
 from pico_bt.config import ControllerConfig
-from pico_bt.control.request import DriveRequest, DriveState
-from pico_bt.navigation.planner import Planner
+from pico_bt.control.request import MAP_FINAL, DriveRequest, DriveState, PlanOutput
+from pico_bt.navigation.planner import PathPlanner
 from pico_bt.tasks.hospital.model import HALLWAY, Door, HospitalModel
 from pico_bt.tasks.hospital.search.objects import ObjectTracker
 from pico_bt.tasks.hospital.search.order import parse_hint, search_order
 from pico_bt.tasks.hospital.search.skill import Search
-from pico_bt.tasks.hospital.skills import SkillContext, Status
+from pico_bt.tasks.hospital.skills import SkillContext, SkillStatus
 from pico_bt.tasks.hospital.skills.basic import LookAround
 from pico_bt.tasks.hospital.skills.door import PassDoor
 from pico_bt.tasks.hospital.skills.explore import Explore
 from pico_bt.tasks.hospital.skills.park import Park
-from pico_bt.tasks.hospital.skills.route import Route, mark_passed
+from pico_bt.tasks.hospital.skills.route import Route
 from pico_bt.worldmodel.core import WorldModel
 
 STATES: list[str] = ["Initialize", "Explore_Hallway", "Go_To_Room", "Explore_Room", "Check_Explored", "Parking",
@@ -118,24 +116,25 @@ TRANSITIONS: list[dict] = [
 PARKED_PHRASE = "I am parked!"
 
 
-class HospitalPlanner:
+class HospitalPlanning:
     """The machine's model: conditions and per-state plans over the world models.
 
-    ``on_map_done`` (optional) is called once the map is final: when the robot
-    has parked, or has given up parking; the controller saves the map there. ``hint``: what the search is told (the
+    It writes the planning's output ``out`` (the drive request, the state, what to say) and announces
+    :data:`~pico_bt.control.request.MAP_FINAL` there once the map is final (the robot has parked, or has given
+    up parking): its task saves the map after the tick's decision. ``hint``: what the search is told (the
     command line's, else the configuration's ``search.hint``).
     """
 
     state: str
 
-    def __init__(self, wm: WorldModel, hm: HospitalModel, planner: Planner, cfg: ControllerConfig,
-                 on_map_done: Callable[[], None] | None = None, hint: str | dict | None = None) -> None:
+    def __init__(self, wm: WorldModel, hm: HospitalModel, planner: PathPlanner, cfg: ControllerConfig,
+                 hint: str | dict | None = None, out: PlanOutput | None = None) -> None:
         self.wm, self.hm, self.cfg = wm, hm, cfg
         self.hint = cfg.search.hint if hint is None else hint
-        self.ctx = SkillContext(wm, hm, planner, cfg)
-        self.on_map_done = on_map_done
+        self.out = out if out is not None else PlanOutput()     # the drive request, state, speech and events
+        self.ctx = SkillContext(wm, hm, planner, cfg, self.out)
         self.skill = None                       # the skill the current state runs
-        self.skill_status = Status.RUNNING
+        self.skill_status = SkillStatus.RUNNING
         self.door_id: int | None = None         # Go_To_Room: the door being passed
         self.door_forward = True
         self.parking_failures = 0
@@ -148,7 +147,7 @@ class HospitalPlanner:
     # ----------------------------------------------------------------- conditions
     def initialized(self) -> bool:
         """The hallway exists, the parking pose is kept and the first look all round is done."""
-        return len(self.hm.rooms) > 0 and self.skill_status is Status.SUCCESS
+        return len(self.hm.rooms) > 0 and self.skill_status is SkillStatus.SUCCESS
 
     def exploring_too_long(self) -> bool:
         """Exploring has used ``explore_budget_s``: park with the map there is."""
@@ -170,15 +169,15 @@ class HospitalPlanner:
 
     def room_done(self) -> bool:
         """The room scan of the current room has ended: no frontier left (explored), or nothing left to try."""
-        return self.skill_status is not Status.RUNNING
+        return self.skill_status is not SkillStatus.RUNNING
 
     def door_passed(self) -> bool:
         """Go_To_Room's door is passed."""
-        return self.skill_status is Status.SUCCESS
+        return self.skill_status is SkillStatus.SUCCESS
 
     def door_failed(self) -> bool:
         """Go_To_Room could not pass its door (no path to it, or it took too long)."""
-        return self.skill_status is Status.FAILURE
+        return self.skill_status is SkillStatus.FAILURE
 
     def in_a_room(self) -> bool:
         """The robot is in a room, not the hallway."""
@@ -201,19 +200,19 @@ class HospitalPlanner:
         """Still on the way back (not reversing yet), within the exploring budget, a door of the room the robot
         is in turns out to be still to pass: one seen through another room's door is moved to its room only
         once the robot is back where its entry point lies."""
-        return isinstance(self.skill, Route) and self.skill_status is Status.RUNNING and \
+        return isinstance(self.skill, Route) and self.skill_status is SkillStatus.RUNNING and \
             not self.exploring_too_long() and self.door_to_explore()
 
     def parking_failed(self) -> bool:
         """Parking failed ``parking_attempts`` times (no way back to the hallway, or no touch)."""
-        return self.state == "Parking" and self.skill_status is Status.FAILURE
+        return self.state == "Parking" and self.skill_status is SkillStatus.FAILURE
 
     def object_found(self) -> bool:
         return self.hm.object_found
 
     def search_ended(self) -> bool:
         """The search has visited every room its rounds allow without finding the object."""
-        return self.skill_status is Status.FAILURE
+        return self.skill_status is SkillStatus.FAILURE
 
     # ----------------------------------------------------------------- helpers
     def _given_up(self, d: Door) -> bool:
@@ -244,16 +243,16 @@ class HospitalPlanner:
     def _run(self) -> None:
         """Step the current skill; STOP when there is none."""
         if self.skill is None:
-            self.wm.drive = DriveRequest(DriveState.STOP)
+            self.ctx.out.drive = DriveRequest(DriveState.STOP)
             return
-        if self.skill_status is Status.RUNNING:
+        if self.skill_status is SkillStatus.RUNNING:
             self.skill_status = self.skill.step(self.ctx)
         else:
-            self.wm.drive = DriveRequest(DriveState.STOP)
+            self.ctx.out.drive = DriveRequest(DriveState.STOP)
         self.hm.skill = f"{self.skill.name}: {self.skill.why}"
 
     def _start(self, skill) -> None:
-        self.skill, self.skill_status = skill, Status.RUNNING
+        self.skill, self.skill_status = skill, SkillStatus.RUNNING
 
     # ----------------------------------------------------------------- state entry
     def on_enter_Initialize(self) -> None:
@@ -319,7 +318,7 @@ class HospitalPlanner:
 
     def plan_Object_Detection(self) -> None:
         self._run()
-        if self.skill_status is Status.SUCCESS:
+        if self.skill_status is SkillStatus.SUCCESS:
             self.hm.object_found = True
 
     def note_not_found(self) -> None:
@@ -344,11 +343,11 @@ class HospitalPlanner:
         """Pass the door; the moment it is passed (or fails), book it: flags, the new room, the current room."""
         before = self.skill_status
         self._run()
-        if before is not Status.RUNNING:
+        if before is not SkillStatus.RUNNING:
             return
-        if self.skill_status is Status.SUCCESS:
+        if self.skill_status is SkillStatus.SUCCESS:
             self._passed(self.door_id, self.door_forward)
-        elif self.skill_status is Status.FAILURE:
+        elif self.skill_status is SkillStatus.FAILURE:
             d = self.door_id
             if self.skill.phase == "approach":       # no way to it from here, yet: try again later
                 self.no_path[d] = self.no_path.get(d, 0) + 1
@@ -359,14 +358,14 @@ class HospitalPlanner:
 
     def _passed(self, door_id: int, forward: bool) -> None:
         """Go_To_Room passed its door: the room beyond is created the first time (the seed's Go_To_Room does
-        this), then the door's flag and the current room (:func:`pico_bt.tasks.hospital.skills.route.mark_passed`)."""
+        this), then the door's flag and the current room (:meth:`~pico_bt.tasks.hospital.model.HospitalModel.pass_door`)."""
         hm = self.hm
         d = hm.door(door_id)
         if forward and d.room_to is None:
             room = hm.add_room(d.exit(self.cfg.hospital.exit_offset_m), d.ident)
             d.room_to = room.ident
             self.note(f"through door {d.ident}: new room {room.name} ({room.depth} door(s) from the hallway)")
-        here = mark_passed(self.ctx, door_id, forward)
+        here = hm.pass_door(door_id, forward)
         if not forward:
             self.note(f"back through door {d.ident} into {hm.room(here).name}")
 
@@ -375,43 +374,41 @@ class HospitalPlanner:
         """Fire the first transition whose conditions hold, then run this state's skill."""
         self.step()
         getattr(self, f"plan_{self.state}", self._run)()
-        self.wm.planning_state = self.state
+        self.out.state = self.state
 
     def plan_Parking(self) -> None:
         """Back to the hallway through the door tree, then the parking manoeuvre; a failed try starts again from
         where the robot is, up to ``parking_attempts`` times."""
         hm = self.hm
-        if hm.parking.parked or self.skill_status is not Status.RUNNING:
-            self.wm.drive = DriveRequest(DriveState.STOP)
+        if hm.parking.parked or self.skill_status is not SkillStatus.RUNNING:
+            self.ctx.out.drive = DriveRequest(DriveState.STOP)
             return
         status = self.skill.step(self.ctx)
         hm.skill = f"{self.skill.name}: {self.skill.why}"
         if isinstance(self.skill, Park) and self.skill.touched and hm.parking.parked_pose is None:
             hm.parking.parked_pose = self.wm.pose.copy()     # said against the wall; Park then leaves it
-            self.wm.say.append(PARKED_PHRASE)
+            self.ctx.out.say.append(PARKED_PHRASE)
             self.note("parked against the wall behind the start")
-            if self.on_map_done is not None:
-                self.on_map_done()
-        if status is Status.RUNNING:
+            self.out.events.append(MAP_FINAL)
+        if status is SkillStatus.RUNNING:
             return
-        if isinstance(self.skill, Route) and status is Status.SUCCESS:
+        if isinstance(self.skill, Route) and status is SkillStatus.SUCCESS:
             self._start(Park())
             return
-        if status is Status.SUCCESS:
+        if status is SkillStatus.SUCCESS:
             hm.parking.parked = True
             self.note(f"parking done: {self.skill.why}")
             return
         self.parking_failures += 1
         if self.parking_failures >= self.cfg.hospital.parking_attempts:
             self.note(f"parking failed {self.parking_failures} times ({self.skill.why}): giving up; the map is saved")
-            self.skill_status = Status.FAILURE
-            if self.on_map_done is not None:
-                self.on_map_done()
+            self.skill_status = SkillStatus.FAILURE
+            self.out.events.append(MAP_FINAL)
             return
         self.note(f"parking failed ({self.skill.why}): trying again")
         self._start(Route(HALLWAY))
 
 
-def build_machine(model: HospitalPlanner, graph: bool = False) -> Machine:
+def build_machine(model: HospitalPlanning, graph: bool = False) -> Machine:
     """The hospital planning machine on ``model``; ``graph=True``: a GraphMachine from the same data."""
     return make_machine(model, STATES, TRANSITIONS, INITIAL, "hospital planning", graph)

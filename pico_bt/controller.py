@@ -1,31 +1,39 @@
-"""A generic tree controller: perception -> world model -> tree -> motion limits.
+"""The tick, in one direction: IO -> perception -> world model -> monitoring -> decision -> control -> IO.
 
 Each tick (:meth:`TreeController.tick`):
 
-1. odometry updates the pose; a new scan goes through perception into the
-   world model, placed at the pose of its own timestamp (the odometry
-   history in the world model), when it has at least ``min_informative_beams`` informative
-   beams: readings, and no-returns (the 2018 simulator's 0.0 for nothing
-   within range: open space is information). NaN and -inf are no
-   information: a scan with too few informative beams is a sensor fault,
-   recorded, not used. No scan at all this tick (None, e.g. a dropped scan)
-   is no fault: nothing new. Either way the world model keeps the age of
-   the last good scan, and the tree's sensor watchdog slows and then stops
-   the robot as it grows stale;
-2. the task's monitoring (if any) turns the world model's features into the
-   task's own model (the hospital's map, rooms and doors);
-3. the py_trees root ticks once and leaves its command in the world model
-   (no command: stop); the tree's safety guard, last in the tree, has the
-   last word on it and cuts translation towards directions the last good
-   scan knows nothing about;
-4. the command passes the motion limits (velocity caps, acceleration
-   limiter) and is returned. The limiter only ever brakes at ``decel_m_s2``,
-   the braking the guard's speed bound ``sqrt(2 a d)`` assumes, so a stop the
-   guard orders is reached within the free distance it measured.
+1. **world model**: odometry updates the pose; a new scan goes through
+   perception into the world model, placed at the pose of its own
+   timestamp (the odometry history in the world model), when it has at
+   least ``min_informative_beams`` informative beams: readings, and
+   no-returns (the 2018 simulator's 0.0 for nothing within range: open space
+   is information). NaN and -inf are no information: a scan with too few
+   informative beams is a sensor fault, recorded, not used. No scan at all
+   this tick (None, e.g. a dropped scan) is no fault: nothing new. Either
+   way the world model keeps the age of the last good scan, and the tree's
+   sensor watchdog slows and then stops the robot as it grows stale. The
+   task may say which gaps count as openings at all (:meth:`Task.opening_mask`);
+2. **monitoring**: the task's monitoring (if any) turns the world model's
+   features into the task's own model (the hospital's map, rooms and doors);
+3. **decision**: the py_trees root ticks once: the planning (machine and
+   skills) writes its drive request, state and speech into a
+   :class:`~pico_bt.control.request.PlanOutput`, and the tree's branches
+   choose this tick's :class:`~pico_bt.control.request.MotionOrder` (stop,
+   a velocity of their own, or the planning's request); then the task acts
+   on what the planning announced (:meth:`Task.after_decision`: the
+   hospital saves its map);
+4. **control**: :class:`~pico_bt.control.pipeline.ControlPipeline`, drive
+   law -> guard -> limiter, makes the command; the planning's speech goes
+   with it.
 
-The tree is built by a strategy's ``build_tree(config, world_model)``; the
-escape-room tree runs in this controller (the 2018 seed wall follower has a
-small controller of its own, as its group built it).
+Nothing flows back: the world model holds beliefs only, the decision's
+outputs are the two records above, the guard's state is the pipeline's own,
+and the tick returns the command it made.
+
+The tree is built by a strategy's ``build_tree(config, world_model, plan,
+order)``; the escape-room tree runs in this controller with no task hooks
+(the 2018 seed wall follower has a small controller of its own, as its group
+built it).
 """
 from __future__ import annotations
 
@@ -37,16 +45,19 @@ import numpy as np
 import py_trees
 
 from pico_bt.config import ControllerConfig
-from pico_bt.control import drive, limiter
+from pico_bt.control.pipeline import ControlPipeline
+from pico_bt.control.request import MotionOrder, PlanOutput
 from pico_bt.localisation.ekf import CornerLocaliser
 from pico_bt.perception.scan import classify_ranges, geometry_problem
-from pico_bt.perception.types import Features
+from pico_bt.perception.types import Features, Gaps
 from pico_bt.robot.io import Beliefs, Command, LaserData, OdometryData
 from pico_bt.worldmodel import WorldModel, robot_to_odom
 
-TreeBuilder = Callable[[ControllerConfig, WorldModel], py_trees.behaviour.Behaviour]
+TreeBuilder = Callable[[ControllerConfig, WorldModel, PlanOutput, MotionOrder], py_trees.behaviour.Behaviour]
 Perceive = Callable[[LaserData, object], Features]
-Monitor = Callable[[WorldModel], None]
+
+#: the stages of a tick, in the order they run (their thread CPU time is kept per stage when asked)
+STAGES = ("world model", "perception", "monitoring", "decision", "control")
 
 
 def count_beams(laser: LaserData) -> tuple[int, int]:
@@ -72,25 +83,58 @@ def _default_perceive(laser: LaserData, cfg: object) -> Features:
     return extract_features(laser, cfg)
 
 
-class TreeController:
-    """Implements :class:`pico_bt.robot.loop.Controller` around a py_trees tree and a :class:`WorldModel`."""
+class Task:
+    """What a task adds to the generic tick; every hook is optional (the escape room needs none).
 
-    def __init__(self, config: ControllerConfig, build_tree: TreeBuilder,
-                 perceive: Perceive | None = None, monitor: Monitor | None = None,
-                 world_model: WorldModel | None = None) -> None:
+    A task's hooks see the beliefs and the planning's output, in the tick's
+    order: :meth:`opening_mask` while a scan enters the world model,
+    :meth:`monitor` after it, :meth:`after_decision` after the tree, and
+    :meth:`beliefs` when a picture is drawn.
+    """
+
+    def opening_mask(self, gaps: Gaps) -> np.ndarray | None:
+        """Which of a scan's gaps count as openings at all (one bool per gap); None: every gap."""
+        return None
+
+    def monitor(self, wm: WorldModel) -> None:
+        """The task's monitoring: features over time into the task's own model."""
+
+    def after_decision(self, wm: WorldModel, plan: PlanOutput) -> None:
+        """Act on what the planning announced this tick (``plan.events``)."""
+
+    def beliefs(self, b: Beliefs, wm: WorldModel) -> Beliefs:
+        """The task's own beliefs added to the picture's."""
+        return b
+
+
+class TreeController:
+    """Implements :class:`pico_bt.robot.loop.Controller`: the tick above around a py_trees tree.
+
+    ``task``: the task's hooks (None: none). ``origin``: a second program's working frame, the pose of the
+    odometry's origin in it (None: they are one). ``seed_localiser``: called with the fresh localiser before the
+    first tick (a second program seeds it with the saved map's landmarks).
+    """
+
+    def __init__(self, config: ControllerConfig, build_tree: TreeBuilder, perceive: Perceive | None = None,
+                 task: Task | None = None, origin: np.ndarray | None = None,
+                 seed_localiser: Callable[[CornerLocaliser], None] | None = None) -> None:
         self.config = config
-        if world_model is None:
-            localiser = CornerLocaliser(config.estimation) if config.estimation.enabled else None
-            world_model = WorldModel(cfg=config.worldmodel, watchdog=config.watchdog, localiser=localiser)
-        self.world_model = world_model
-        self.monitor = monitor
-        self.root = build_tree(config, self.world_model)
+        localiser = CornerLocaliser(config.estimation) if config.estimation.enabled else None
+        if localiser is not None and seed_localiser is not None:
+            seed_localiser(localiser)
+        self.world_model = WorldModel(cfg=config.worldmodel, watchdog=config.watchdog, localiser=localiser)
+        if origin is not None:
+            self.world_model.origin = np.asarray(origin, float)
+        self.task = task if task is not None else Task()
+        self.plan = PlanOutput()
+        self.order = MotionOrder()
+        self.control = ControlPipeline(config.motion, config.safety, 1.0 / config.loop.rate_hz)
+        self.root = build_tree(config, self.world_model, self.plan, self.order)
         self.tree = py_trees.trees.BehaviourTree(self.root)
         self.tree.setup()
         self._perceive = perceive or _default_perceive
-        self._last_tick_s: float | None = None
-        #: set to a dict to have each tick add the thread CPU time [ms] of its stages to it (for benchmarks):
-        #: perception, world model, monitoring, tree, motion limits
+        #: set to a dict to have each tick add the thread CPU time [ms] of its stages (:data:`STAGES`) to it
+        #: (for benchmarks)
         self.stage_cpu_ms: dict[str, float] | None = None
         self._lap_s = 0.0
 
@@ -102,10 +146,10 @@ class TreeController:
             self._lap_s = t
 
     def tick(self, laser: LaserData | None, odom: OdometryData | None, now: float) -> Command:
-        """One loop period: sense, decide, limit (robot-frame command)."""
+        """One loop period: sense, decide, control (robot-frame command)."""
         self._lap_s = time.thread_time() if self.stage_cpu_ms is not None else 0.0
         wm = self.world_model
-        wm.begin_tick(now)
+        wm.begin_tick(now, self.control.last_sent)
         if odom is not None:
             wm.update_odometry(odom.x, odom.y, odom.a, _stamp(odom.timestamp, now))
             self._lap("world model")
@@ -117,29 +161,21 @@ class TreeController:
             elif n_info >= self.config.watchdog.min_informative_beams:
                 features = self._perceive(laser, self.config.perception)
                 self._lap("perception")
-                wm.update_scan(features, n_read, _stamp(laser.timestamp, now))
+                wm.update_scan(features, n_read, _stamp(laser.timestamp, now), self.task.opening_mask(features.gaps))
             else:
                 wm.note_sensor_fault(f"scan has {n_info} informative beams "
                                      f"(< {self.config.watchdog.min_informative_beams})", n_read)
         self._lap("world model")
-        if self.monitor is not None:
-            self.monitor(wm)
-            self._lap("monitoring")
+        self.task.monitor(wm)
+        self._lap("monitoring")
+        self.order.reset()
         self.tree.tick()
-        self._lap("tree")
-        wanted = wm.command if wm.command is not None else Command()
-        if wm.say:
-            wanted = Command(wanted.vx, wanted.vy, wanted.va, say=[*wanted.say, *wm.say])
-            wm.say = []
-        # A clock that did not advance (or went back) must not freeze the last command:
-        # the limiter then works over one nominal period.
-        period = 1.0 / self.config.loop.rate_hz
-        dt = period if self._last_tick_s is None or now <= self._last_tick_s else now - self._last_tick_s
-        self._last_tick_s = now
-        sent = limiter.limit(wanted, wm.previous_command, dt, self.config.motion)
-        wm.previous_command = Command(sent.vx, sent.vy, sent.va)
-        self._lap("motion limits")
-        return sent
+        self.task.after_decision(wm, self.plan)
+        self._lap("decision")
+        sent = self.control.step(self.order, self.plan.drive, wm, now)
+        said, self.plan.say, self.plan.events = self.plan.say, [], []
+        self._lap("control")
+        return Command(sent.vx, sent.vy, sent.va, say=said)
 
     def close(self) -> None:
         """Shut the tree down and take this controller's keys off py_trees' (process-wide) blackboard."""
@@ -154,7 +190,7 @@ class TreeController:
         ``estimation.enabled``, raw odometry otherwise.
         """
         wm = self.world_model
-        b = Beliefs(pose=tuple(float(v) for v in wm.pose), state=wm.planning_state)
+        b = Beliefs(pose=tuple(float(v) for v in wm.pose), state=self.plan.state)
         f = wm.features
         if f is not None:
             b.segments = wm.segments_odom()
@@ -167,6 +203,7 @@ class TreeController:
         if loc is not None:
             b.landmarks = loc.landmarks.xy[loc.landmarks.confirmed].copy()
             b.odometry_pose = tuple(float(v) for v in wm.odom_pose)
-        if wm.drive.target is not None:
-            b.target = (float(wm.drive.target[0]), float(wm.drive.target[1]))
-        return b
+        target = self.plan.drive.target
+        if target is not None:
+            b.target = (float(target[0]), float(target[1]))
+        return self.task.beliefs(b, wm)

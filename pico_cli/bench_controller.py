@@ -6,10 +6,10 @@ fed, tick by tick, into fresh controllers built as the run built its own,
 ``--rounds`` times. Each replayed tick is timed with the thread's CPU time
 (:func:`time.thread_time`: the controller's work, not the simulator's nor
 other processes') and by the wall clock, and the time goes to its stages
-(:attr:`pico_bt.controller.TreeController.stage_cpu_ms`): perception, the
-world model (odometry and the EKF, the scan placed in the model, the
-openings tracked), the task's monitoring, the tree (planning machine,
-skills, guard) and the motion limits.
+(:attr:`pico_bt.controller.TreeController.stage_cpu_ms`): the world model
+(odometry and the EKF, the scan placed in the model, the openings tracked),
+perception, the task's monitoring, the decision (tree, planning machine,
+skills) and control (drive law, guard, limiter).
 
 The controller decides from its inputs alone, so every replay must send the
 commands the run sent, tick for tick: the benchmark checks that and says
@@ -40,12 +40,10 @@ import numpy as np
 
 import trees
 from pico_bt.common.errors import UserError
+from pico_bt.controller import STAGES
 from pico_bt.robot.io import Command, LaserData, OdometryData
 from pico_bt.robot.loop import percentiles
 from pico_cli.configs import Configs, load_configs
-
-#: the controller's stages in the order a tick runs them (pico_bt.controller.TreeController.tick)
-STAGES = ("perception", "world model", "monitoring", "tree", "motion limits")
 
 
 @dataclass

@@ -80,14 +80,13 @@ def _normalise(text: str) -> str:
 def tree_root(module: ModuleType, config: ControllerConfig) -> Any:
     """The root behaviour a strategy module builds, with the world model it runs on.
 
-    The world model comes from the module's ``build_world_model(config)`` if it
-    has one, else from the controller its ``build_controller(config)`` returns.
+    The seed's wall follower builds its own world model (``build_world_model(config)``); every other
+    strategy's tree is the one its ``build_controller(config)`` runs.
     """
     if hasattr(module, "build_world_model"):
-        world_model = module.build_world_model(config)
+        root = module.build_tree(config, module.build_world_model(config))
     else:
-        world_model = getattr(module.build_controller(config), "world_model", None)
-    root = module.build_tree(config, world_model)
+        root = module.build_controller(config).root
     return getattr(root, "root", root)  # a py_trees.trees.BehaviourTree: its root
 
 

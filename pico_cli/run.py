@@ -308,9 +308,9 @@ def hospital_fields(controller, world: World, start: Pose, out: Path | None) -> 
         precision, recall = score_map(walls, world, start)
         fields["map_precision"] = None if precision is None else round(precision, 4)
         fields["map_recall"] = None if recall is None else round(recall, 4)
-    planner = getattr(controller, "planner", None)
-    if planner is not None:
-        fields["planning_log"] = [[t, text] for t, text in planner.log]
+    log = getattr(controller, "planning_log", None)
+    if log is not None:
+        fields["planning_log"] = [[t, text] for t, text in log]
     return fields
 
 

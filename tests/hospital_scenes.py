@@ -20,7 +20,7 @@ from pico_bt.tasks.hospital.monitoring.monitor import HospitalMonitor
 from pico_bt.worldmodel.core import WorldModel
 from sim.generate import DoorSpec, RectRoom, build_hospital
 from sim.world import Pose, World
-from trees.hospital import new_hospital_model, two_post_gaps
+from trees.hospital import new_hospital_model
 
 
 def tiny_hospital(object_xy: tuple[float, float] = (3.0, -2.0)) -> World:
@@ -62,7 +62,6 @@ class Harness:
         self.cfg = config or ControllerConfig()
         loc = CornerLocaliser(self.cfg.estimation) if localise else None
         self.wm = WorldModel(cfg=self.cfg.worldmodel, watchdog=self.cfg.watchdog, localiser=loc)
-        self.wm.gap_filter = two_post_gaps
         self.hm = new_hospital_model(self.cfg)
         self.hm.add_room(np.zeros(2), None)
         self.monitor = HospitalMonitor(self.hm, self.cfg.hospital, self.cfg.mapping, self.cfg.search,
@@ -92,7 +91,8 @@ class Harness:
         wm.begin_tick(self.t)
         wm.update_odometry(*odom)
         walls = self.world.segments if segments is None else segments
-        wm.update_scan(extract_features(laser_from(walls, pose, self.rng), self.cfg.perception), 1000)
+        features = extract_features(laser_from(walls, pose, self.rng), self.cfg.perception)
+        wm.update_scan(features, 1000, openings=features.gaps.two_posts())   # the hallway's rule: two posts
         self.monitor.update(wm)
 
     def turn(self, xy: tuple[float, float], a0: float = 0.0, turn_rad: float = 2 * math.pi, steps: int = 60,

@@ -44,18 +44,35 @@ def test_simulator_uses_only_the_robot_interface():
     assert not offenders, "\n".join(offenders)
 
 
-#: the controller's layers, lowest first: a module may import its own layer and the ones below, never above
+#: the controller's stages, lowest first: a module may import its own stage and the ones below, never above.
+#: Every module of pico_bt, trees and fsm is in exactly one (the longest prefix that matches).
 LAYERS = [
+    ("common", ["pico_bt.common"]),
+    ("configuration", ["pico_bt.config"]),     # and every stage's own ``config`` module (see config_module)
+    ("robot", ["pico_bt.robot"]),
     ("perception", ["pico_bt.perception"]),
-    ("world model", ["pico_bt.worldmodel", "pico_bt.mapping.grid", "pico_bt.mapping.walls", "pico_bt.mapping.config",
-                     "pico_bt.localisation.ekf", "pico_bt.localisation.corners", "pico_bt.localisation.lines"]),
-    ("monitoring", ["pico_bt.tasks.hospital.monitoring", "pico_bt.mapping"]),
-    ("skills", ["pico_bt.tasks.hospital.skills", "pico_bt.navigation"]),
+    ("localisation", ["pico_bt.localisation"]),
+    ("world model", ["pico_bt.worldmodel", "pico_bt.mapping"]),
+    ("navigation", ["pico_bt.navigation"]),
+    ("control", ["pico_bt.control"]),
+    ("task models", ["pico_bt.tasks.escape", "pico_bt.tasks.hospital.model", "pico_bt.tasks.hospital.barriers",
+                     "pico_bt.tasks.hospital.search.objects", "pico_bt.tasks.hospital", "pico_bt.tasks"]),
+    ("monitoring", ["pico_bt.tasks.hospital.monitoring"]),
+    ("saved map", ["pico_bt.tasks.hospital.mapfile"]),
+    ("skills", ["pico_bt.tasks.hospital.skills", "pico_bt.tasks.hospital.search"]),
+    ("the tick", ["pico_bt.controller"]),
     ("decision", ["fsm", "trees"]),
 ]
 
 
+def config_module(module: str) -> bool:
+    """A stage's own configuration section (``pico_bt.<stage>.config``) or their assembly (``pico_bt.config``)."""
+    return module == "pico_bt.config" or (module.startswith("pico_bt.") and module.endswith(".config"))
+
+
 def layer_of(module: str) -> int | None:
+    if config_module(module):
+        return 1
     best = None
     for k, (_name, prefixes) in enumerate(LAYERS):
         for p in prefixes:
@@ -65,16 +82,59 @@ def layer_of(module: str) -> int | None:
     return None if best is None else best[0]
 
 
-def test_data_flows_one_way_perception_world_model_monitoring_skills_decision():
-    offenders = []
+def controller_modules() -> list[tuple[str, Path]]:
+    out = []
     for package in ("pico_bt", "fsm", "trees"):
         for p in sources(package):
-            mod = ".".join(p.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__")
-            own = layer_of(mod)
-            if own is None:
-                continue
-            for m in imported_modules(p):
-                other = layer_of(m)
-                if other is not None and other > own:
-                    offenders.append(f"{mod} ({LAYERS[own][0]}) imports {m} ({LAYERS[other][0]})")
+            out.append((".".join(p.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__"), p))
+    return out
+
+
+def test_every_module_of_the_controller_is_in_a_stage():
+    unplaced = [mod for mod, _ in controller_modules() if mod not in ("pico_bt", "fsm", "trees")
+                and layer_of(mod) is None]
+    assert not unplaced, "modules in no stage: " + ", ".join(unplaced)
+
+
+def test_no_loose_modules_at_the_top_of_pico_bt():
+    """The top of ``pico_bt`` holds only its stages' folders, the tick and the configuration's assembly."""
+    loose = sorted(p.name for p in (ROOT / "pico_bt").glob("*.py") if p.name not in
+                   ("__init__.py", "controller.py", "config.py"))
+    assert not loose, f"loose modules at the top of pico_bt: {loose}"
+
+
+def test_configuration_imports_only_configuration_and_common():
+    """Every stage owns its section; the sections and their assembly import nothing but each other and
+    the common helpers, so any stage may read its configuration without reaching up."""
+    offenders = []
+    for mod, p in controller_modules():
+        if not config_module(mod):
+            continue
+        for m in imported_modules(p):
+            if m.split(".")[0] == "pico_bt" and not (config_module(m) or m.startswith("pico_bt.common")):
+                offenders.append(f"{mod} imports {m}")
     assert not offenders, "\n".join(offenders)
+
+
+def test_data_flows_one_way_through_the_stages():
+    offenders = []
+    for mod, p in controller_modules():
+        own = layer_of(mod)
+        if own is None:
+            continue
+        for m in imported_modules(p):
+            other = layer_of(m)
+            if other is not None and other > own:
+                offenders.append(f"{mod} ({LAYERS[own][0]}) imports {m} ({LAYERS[other][0]})")
+    assert not offenders, "\n".join(offenders)
+
+
+def test_the_world_model_holds_beliefs_only():
+    """No tick output and no guard state on the beliefs: the decision's outputs are control's records, the
+    guard's state is the pipeline's own."""
+    from pico_bt.worldmodel.core import WorldModel
+
+    fields = set(WorldModel.__dataclass_fields__)
+    outputs = {"drive", "command", "say", "planning_state", "speed_scale", "safety_verdict", "blind_travel_m",
+               "blind_rate_m_s", "previous_command", "gap_filter"}
+    assert not fields & outputs, f"tick outputs or guard state on the world model: {sorted(fields & outputs)}"

@@ -24,7 +24,7 @@ def test_a_replay_sends_the_runs_commands_tick_for_tick_and_times_every_tick_and
     r = replay(ticks, "escape-room", configs, None)
     assert r.first_difference is None
     assert len(r.cpu_ms) == len(ticks) and min(r.cpu_ms) >= 0.0
-    assert set(r.stage_cpu_ms) <= set(STAGES) and {"perception", "world model", "tree"} <= set(r.stage_cpu_ms)
+    assert set(r.stage_cpu_ms) <= set(STAGES) and {"perception", "world model", "decision", "control"} <= set(r.stage_cpu_ms)
     total, staged = sum(r.cpu_ms), sum(r.stage_cpu_ms.values())
     assert staged <= total * 1.001 + 1.0 and staged >= 0.9 * total     # the stages are the tick, nearly all of it
 

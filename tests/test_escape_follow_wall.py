@@ -8,11 +8,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fsm.escape import EscapePlanner, build_machine, entry_point
+from fsm.escape import EscapePlanning, build_machine, entry_point
+from pico_bt.common.geometry import segment_distances
 from pico_bt.config import ControllerConfig
+from pico_bt.control.request import DriveState
 from pico_bt.perception.types import Features, Gaps, Nodes, ScanPoints, Segments
-from pico_bt.tasks.escape.wallfollow import follow_wall_setpoint, ray_hits, segment_distances, wall_lines
-from pico_bt.worldmodel import DriveState, ExitCandidate, WorldModel, odom_to_robot, robot_to_odom
+from pico_bt.tasks.escape.wallfollow import follow_wall_setpoint, ray_hits, wall_lines
+from pico_bt.worldmodel import ExitCandidate, WorldModel, odom_to_robot, robot_to_odom
 
 CFG = ControllerConfig()
 ESC = CFG.escape
@@ -40,13 +42,13 @@ def wall_features(walls_odom: list, pose: np.ndarray, spacing_m: float = 0.05) -
     return Features(points=sp, segments=seg, nodes=Nodes.empty(), gaps=Gaps.empty())
 
 
-def follower(walls_odom: list, pose: np.ndarray = POSE, cfg: ControllerConfig = CFG) -> EscapePlanner:
+def follower(walls_odom: list, pose: np.ndarray = POSE, cfg: ControllerConfig = CFG) -> EscapePlanning:
     """A planner in Follow_Wall at ``pose`` with one scan of ``walls_odom``."""
     wm = WorldModel(cfg=cfg.worldmodel)
     wm.begin_tick(0.0)
     wm.update_odometry(*pose)
     wm.update_scan(wall_features(walls_odom, pose), 1000)
-    p = EscapePlanner(wm, cfg.escape, cfg.worldmodel)
+    p = EscapePlanning(wm, cfg.escape, cfg.worldmodel)
     build_machine(p).set_state("Follow_Wall", model=p)
     p.on_enter_Follow_Wall()
     return p
@@ -66,8 +68,8 @@ def test_wall_lines_point_away_from_the_robot_and_give_the_distance():
 def test_following_the_right_wall_the_set_point_is_ahead_at_the_set_distance():
     p = follower([along_robot([(-3.0, -0.8), (4.0, -0.8)])])           # a wall 0.8 m to the right
     p.plan()
-    assert p.state == "Follow_Wall" and p.follow.case == "along" and p.wm.drive.state is DriveState.DRIVE
-    assert np.allclose(p.wm.to_robot(p.wm.drive.target), [L, -0.8 + D], atol=1e-9)   # corrected sideways
+    assert p.state == "Follow_Wall" and p.follow.case == "along" and p.out.drive.state is DriveState.DRIVE
+    assert np.allclose(p.wm.to_robot(p.out.drive.target), [L, -0.8 + D], atol=1e-9)   # corrected sideways
 
 
 def test_following_the_right_wall_with_a_wall_ahead_the_set_point_turns_left_along_the_next_wall():
@@ -75,7 +77,7 @@ def test_following_the_right_wall_with_a_wall_ahead_the_set_point_turns_left_alo
     ahead = along_robot([(1.0, -0.5), (1.0, 3.0)])                      # 1.0 m ahead: an inward corner
     p = follower([right, ahead])
     p.plan()
-    target = p.wm.to_robot(p.wm.drive.target)
+    target = p.wm.to_robot(p.out.drive.target)
     assert p.follow.case == "inward corner"
     assert np.allclose(target, [1.0 - D, L], atol=1e-9)                 # left, at the set distance from it
     assert np.allclose(p.follow.direction, [0.0, 1.0])
@@ -86,14 +88,14 @@ def test_a_wall_beyond_the_corner_distance_is_not_a_corner():
     far = ESC.follow_corner_m + 1.0
     p = follower([along_robot([(-3.0, -0.5), (far, -0.5)]), along_robot([(far, -0.5), (far, 3.0)])])
     p.plan()
-    assert p.follow.case == "along" and np.allclose(p.wm.to_robot(p.wm.drive.target), [L, 0.0], atol=1e-9)
+    assert p.follow.case == "along" and np.allclose(p.wm.to_robot(p.out.drive.target), [L, 0.0], atol=1e-9)
 
 
 def test_past_the_end_of_the_right_wall_it_goes_around_the_end_at_the_set_distance():
     end = np.array([-0.3, -D])                                           # the wall ended just behind
     p = follower([along_robot([(-4.0, -D), tuple(end)])])
     p.plan()
-    target = p.wm.to_robot(p.wm.drive.target)
+    target = p.wm.to_robot(p.out.drive.target)
     assert p.follow.case == "outward corner"
     assert np.isclose(np.linalg.norm(target - end), D)                   # on the circle about the end
     assert target[1] < -0.05 and target[0] > end[0]                      # ahead and turning right, round it
@@ -159,8 +161,8 @@ def test_left_side_follows_with_the_wall_on_the_left():
 def test_no_wall_in_view_rotates_in_place_to_look():
     p = follower([along_robot([(2.0, 2.0), (2.1, 2.0)])])               # too short to be a wall
     p.plan()
-    assert p.follow.case == "no wall" and p.wm.drive.state is DriveState.ROTATE
-    assert p.wm.drive.rotate_rad_s != 0.0
+    assert p.follow.case == "no wall" and p.out.drive.state is DriveState.ROTATE
+    assert p.out.drive.rotate_rad_s != 0.0
 
 
 def test_following_an_exit_is_confirmed_goes_to_the_exit():
@@ -171,7 +173,7 @@ def test_following_an_exit_is_confirmed_goes_to_the_exit():
                       hits=CFG.worldmodel.confirm_hits, confirmed=True)
     p.wm.candidates = [c]
     p.plan()
-    assert p.state == "Go_To_Exit" and np.allclose(p.wm.drive.target, entry_point(c, ESC))
+    assert p.state == "Go_To_Exit" and np.allclose(p.out.drive.target, entry_point(c, ESC))
 
 
 def test_following_past_its_budget_scans_again_then_follows_on():
@@ -180,7 +182,7 @@ def test_following_past_its_budget_scans_again_then_follows_on():
     p.plan()
     p.wm.begin_tick(ESC.follow_budget_s + 0.1)
     p.plan()
-    assert p.state == "Scan" and p.wm.drive.state is DriveState.ROTATE
+    assert p.state == "Scan" and p.out.drive.state is DriveState.ROTATE
     t = p.wm.now_s                                                      # turning at PICO's 1.2 rad/s
     p.wm.update_odometry(POSE[0], POSE[1], POSE[2] + 2.0, t + 2.0 / 1.2)
     p.wm.update_odometry(POSE[0], POSE[1], POSE[2] + 4.0 + 0.1, t + 4.1 / 1.2)   # a full scan, nothing found
@@ -208,8 +210,8 @@ def recording_states(build, states: list[str]):
 
         def tick_and_record(*a, **k):
             cmd = tick(*a, **k)
-            if not states or states[-1] != ctl.world_model.planning_state:
-                states.append(ctl.world_model.planning_state)
+            if not states or states[-1] != ctl.plan.state:
+                states.append(ctl.plan.state)
             return cmd
         ctl.tick = tick_and_record
         return ctl

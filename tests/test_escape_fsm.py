@@ -3,19 +3,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from fsm.escape import INITIAL, STATES, TRANSITIONS, EscapePlanner, build_machine, entry_point
-from pico_bt.config import ControllerConfig
-from pico_bt.worldmodel import DriveState, ExitCandidate, WorldModel, odom_to_robot
 from test_escape_follow_wall import wall_features
 from test_worldmodel import EXIT_AHEAD_LEFT, features, scan
+
+from fsm.escape import INITIAL, STATES, TRANSITIONS, EscapePlanning, build_machine, entry_point
+from pico_bt.config import ControllerConfig
+from pico_bt.control.request import DriveState
+from pico_bt.worldmodel import ExitCandidate, WorldModel, odom_to_robot
 
 CFG = ControllerConfig()
 
 
-def planner(wm: WorldModel | None = None) -> EscapePlanner:
+def planner(wm: WorldModel | None = None) -> EscapePlanning:
     wm = wm or WorldModel(cfg=CFG.worldmodel)
-    p = EscapePlanner(wm, CFG.escape, CFG.worldmodel)
+    p = EscapePlanning(wm, CFG.escape, CFG.worldmodel)
     build_machine(p)
     p.on_enter_Scan()
     return p
@@ -32,13 +33,13 @@ def test_declaration_is_data_and_every_condition_is_a_method():
     assert INITIAL in STATES
     for t in TRANSITIONS:
         for name in t.get("conditions", []) + t.get("unless", []):
-            assert callable(getattr(EscapePlanner, name)), name
+            assert callable(getattr(EscapePlanning, name)), name
 
 
 def test_starts_scanning_by_rotating_in_place():
     p = planner()
     p.plan()
-    assert p.state == "Scan" and p.wm.drive.state is DriveState.ROTATE and p.wm.drive.rotate_rad_s > 0
+    assert p.state == "Scan" and p.out.drive.state is DriveState.ROTATE and p.out.drive.rotate_rad_s > 0
 
 
 def test_exit_confirmed_ahead_left_goes_to_the_entry_point_in_front_of_the_gap():
@@ -47,8 +48,8 @@ def test_exit_confirmed_ahead_left_goes_to_the_entry_point_in_front_of_the_gap()
         scan(p.wm, features([EXIT_AHEAD_LEFT]), 0.05 * k)
         p.plan()
     assert p.state == "Go_To_Exit"
-    assert p.wm.drive.state is DriveState.DRIVE
-    assert np.allclose(p.wm.drive.target, [2.0 - CFG.escape.entry_offset_m, 1.0], atol=1e-6)
+    assert p.out.drive.state is DriveState.DRIVE
+    assert np.allclose(p.out.drive.target, [2.0 - CFG.escape.entry_offset_m, 1.0], atol=1e-6)
 
 
 def test_gap_seen_once_does_not_start_the_drive():
@@ -75,10 +76,10 @@ def test_at_the_entry_point_traverses_along_the_exits_axis_while_no_side_wall_is
     wm.pose = np.array([*entry_point(c, CFG.escape), 0.0])
     p.plan()
     assert p.state == "Traverse_Corridor"
-    assert wm.drive.centre and np.allclose(wm.drive.target, ahead(wm, c.inward))
+    assert p.out.drive.centre and np.allclose(p.out.drive.target, ahead(wm, c.inward))
 
 
-def scan_the_room(p: EscapePlanner, room: np.ndarray, walls: list, xy=(0.0, 0.0), t0: float = 0.0) -> float:
+def scan_the_room(p: EscapePlanning, room: np.ndarray, walls: list, xy=(0.0, 0.0), t0: float = 0.0) -> float:
     """Turn in place at ``xy`` (odometry frame) seeing ``room`` points and ``walls``, until Scan ends."""
     wm, t, a = p.wm, t0, wm_heading(p)
     while p.state == "Scan" and t < t0 + 10.0:
@@ -92,7 +93,7 @@ def scan_the_room(p: EscapePlanner, room: np.ndarray, walls: list, xy=(0.0, 0.0)
     return t
 
 
-def wm_heading(p: EscapePlanner) -> float:
+def wm_heading(p: EscapePlanning) -> float:
     return float(p.wm.pose[2])
 
 
@@ -105,13 +106,13 @@ def test_no_gap_after_a_full_turn_goes_to_a_new_vantage_point():
     scan_the_room(p, ROOM, [])
     assert p.state == "Go_To_Vantage_Point"
     assert wm.heading_unwrapped >= CFG.escape.scan_turn_rad - 0.06
-    assert wm.drive.state is DriveState.DRIVE
-    assert np.allclose(wm.drive.target, [1.0, 0.0], atol=0.3)          # the middle of what it saw
+    assert p.out.drive.state is DriveState.DRIVE
+    assert np.allclose(p.out.drive.target, [1.0, 0.0], atol=0.3)          # the middle of what it saw
 
 
 def test_vantage_reached_scans_again():
     wm = WorldModel(cfg=CFG.worldmodel)
-    p = EscapePlanner(wm, CFG.escape, CFG.worldmodel)
+    p = EscapePlanning(wm, CFG.escape, CFG.worldmodel)
     build_machine(p).set_state("Go_To_Vantage_Point", model=p)
     p.vantage = np.array([0.05, 0.0])
     p.plan()
@@ -136,10 +137,10 @@ def test_two_scans_from_two_vantage_points_found_nothing_follows_the_nearest_wal
     p.plan()
     assert p.state == "Scan"
     scan_the_room(p, room, walls, xy=vantage, t0=t)
-    assert p.state == "Follow_Wall" and wm.drive.state is DriveState.DRIVE
+    assert p.state == "Follow_Wall" and p.out.drive.state is DriveState.DRIVE
     # nearest wall y = -1.5 (2 m away); kept on the right, the robot follows it along +x
     d, look = CFG.escape.follow_distance_m, CFG.escape.follow_lookahead_m
-    assert np.allclose(wm.drive.target, [vantage[0] + look, -1.5 + d], atol=1e-6)
+    assert np.allclose(p.out.drive.target, [vantage[0] + look, -1.5 + d], atol=1e-6)
 
 
 def in_corridor(wm: WorldModel, walls_odom: list, t: float) -> None:
@@ -194,11 +195,11 @@ def test_in_the_corridor_the_set_point_follows_the_side_walls_seen_now():
     in_corridor(wm, walls, 0.0)
     p.plan()
     assert p.state == "Traverse_Corridor"
-    aim = wm.drive.target - wm.pose[:2]
+    aim = p.out.drive.target - wm.pose[:2]
     assert np.allclose(aim / np.linalg.norm(aim), t, atol=0.02)
     in_corridor(wm, [], 0.05)                                   # no walls in view: the axis they showed last
     p.plan()
-    assert np.allclose(wm.drive.target, ahead(wm, t), atol=1e-6)
+    assert np.allclose(p.out.drive.target, ahead(wm, t), atol=1e-6)
 
 
 def test_a_corridor_that_turns_is_followed_as_it_turns():
@@ -216,7 +217,7 @@ def test_a_corridor_that_turns_is_followed_as_it_turns():
         p.plan()
     assert p.state == "Traverse_Corridor"
     assert np.allclose(p.corridor_axis, t, atol=0.02)
-    assert abs(float(np.dot(wm.drive.target - bend, nrm))) < 0.05          # on the centre line after the bend
+    assert abs(float(np.dot(p.out.drive.target - bend, nrm))) < 0.05          # on the centre line after the bend
 
 
 def in_the_open(wm: WorldModel, walls_odom: list, t: float, pose=(8.0, 1.0, 0.0)) -> None:
@@ -257,7 +258,7 @@ def test_out_of_the_corridor_by_what_it_sees_is_finished_and_stops():
         p.plan()
         if p.state == "Finished":
             break
-    assert p.state == "Finished" and wm.drive.state is DriveState.STOP
+    assert p.state == "Finished" and p.out.drive.state is DriveState.STOP
     assert t >= t0 + CFG.escape.out_hold_s
 
 
@@ -272,16 +273,16 @@ def test_open_space_before_any_corridor_wall_was_seen_is_not_the_end():
     for k in range(40):
         in_the_open(wm, [], 0.05 * k, (2.5 + 0.05 * k, 1.0, 0.0))
         p.plan()
-    assert p.state == "Traverse_Corridor" and wm.drive.state is DriveState.DRIVE
+    assert p.state == "Traverse_Corridor" and p.out.drive.state is DriveState.DRIVE
 
 
 def test_graph_machine_builds_from_the_same_declaration():
     pytest.importorskip("pygraphviz")
-    m = build_machine(EscapePlanner(WorldModel(), CFG.escape, CFG.worldmodel), graph=True)
+    m = build_machine(EscapePlanning(WorldModel(), CFG.escape, CFG.worldmodel), graph=True)
     assert set(m.states) == set(STATES)
 
 
-def drive_tick(p: EscapePlanner, xy, t: float, f=None) -> None:
+def drive_tick(p: EscapePlanning, xy, t: float, f=None) -> None:
     """One tick at ``xy`` heading +x (odometry frame) with the scan ``f`` (default: no gap seen), then plan."""
     p.wm.pose = np.array([xy[0], xy[1], 0.0])
     scan(p.wm, features() if f is None else f, t)
@@ -313,8 +314,8 @@ def test_in_the_corridor_the_exits_track_is_dropped_the_robot_keeps_driving_down
     for x in np.linspace(mouth[0], mouth[0] + 12.0, 40):
         drive_tick(p, (x, mouth[1]), t)
         t += 0.05
-        assert p.state == "Traverse_Corridor" and wm.drive.centre
-        assert np.allclose(wm.drive.target, ahead(wm, c.inward))
+        assert p.state == "Traverse_Corridor" and p.out.drive.centre
+        assert np.allclose(p.out.drive.target, ahead(wm, c.inward))
 
 
 def two_exits(wm: WorldModel) -> tuple[ExitCandidate, ExitCandidate]:
@@ -334,16 +335,16 @@ def test_two_exits_the_second_gains_more_sightings_the_target_and_the_corridor_s
     a, b = two_exits(wm)
     p = planner(wm)
     p.plan()
-    assert p.state == "Go_To_Exit" and np.allclose(wm.drive.target, entry_point(a, CFG.escape))
+    assert p.state == "Go_To_Exit" and np.allclose(p.out.drive.target, entry_point(a, CFG.escape))
     b.hits += 10
     assert wm.exit() is b
     wm.pose = np.array([*entry_point(b, CFG.escape), 0.0])               # at B's entry point
     p.plan()
     assert np.linalg.norm(entry_point(a, CFG.escape) - wm.pose[:2]) > 3.0
-    assert p.state == "Go_To_Exit" and np.allclose(wm.drive.target, entry_point(a, CFG.escape))
+    assert p.state == "Go_To_Exit" and np.allclose(p.out.drive.target, entry_point(a, CFG.escape))
     wm.pose = np.array([*entry_point(a, CFG.escape), 0.0])
     p.plan()
-    assert p.state == "Traverse_Corridor" and np.allclose(wm.drive.target, ahead(wm, a.inward))
+    assert p.state == "Traverse_Corridor" and np.allclose(p.out.drive.target, ahead(wm, a.inward))
 
 
 def test_the_chosen_exit_is_dropped_while_still_in_the_room_back_to_scan():

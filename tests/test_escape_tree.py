@@ -36,7 +36,7 @@ def test_stale_scan_stops_the_robot_that_was_scanning():
         t += DT
         cmd = ctl.tick(None, odom(-1.0, 0.0, np.pi, t), t)
     assert (cmd.vx, cmd.vy, cmd.va) == (0.0, 0.0, 0.0)
-    assert "stale" in ctl.root.children[0].children[0].feedback_message
+    assert "stale" in ctl.root.children[0].feedback_message
 
 
 def test_sparse_scan_is_a_sensor_fault_and_stops():
@@ -69,10 +69,10 @@ def test_robot_in_the_room_sees_the_exit_ahead_and_drives_to_its_entry_point():
     scene = room_with_exit(width_m=1.0, exit_side="east")             # exit at x = 2.5, y in [-0.5, 0.5]
     ctl, cmd = drive_in(scene, (0.0, 0.6, 0.0), 20)
     wm = ctl.world_model
-    assert wm.planning_state == "Go_To_Exit"
+    assert ctl.plan.state == "Go_To_Exit"
     ex = wm.exit()
     assert np.allclose(ex.midpoint, [2.5, 0.0], atol=0.1) and ex.inward[0] > 0.95
-    assert np.allclose(wm.drive.target, [2.5 - ctl.config.escape.entry_offset_m, 0.0], atol=0.1)
+    assert np.allclose(ctl.plan.drive.target, [2.5 - ctl.config.escape.entry_offset_m, 0.0], atol=0.1)
     assert cmd.vx > 0.2 and cmd.vy < 0                                 # forward, and to the right
 
 
@@ -87,7 +87,7 @@ def test_in_the_corridor_drives_forward_and_centres_sideways():
     rng = np.random.default_rng(0)
     for k in range(30):
         cmd = ctl.tick(stamped(laser_from(scene.segments, pose, rng), k * DT), odom(*pose, k * DT), k * DT)
-    assert wm.planning_state == "Traverse_Corridor"
+    assert ctl.plan.state == "Traverse_Corridor"
     assert cmd.vx > 0.4                                                 # mostly forward, near the cap
     assert 0.05 < cmd.vy <= ctl.config.motion.max_centring_m_s + 0.05   # centring to the left
     assert 0.0 <= cmd.va < 0.3          # at most a gentle turn towards the centre line ahead (left)
@@ -108,7 +108,7 @@ def test_safety_guard_has_the_last_word_against_a_wall_ahead():
         wm.candidates[0].misses = -cfg_drop                              # keep the wrong belief alive
         cmd = ctl.tick(stamped(laser_from(scene.segments, pose, rng), k * DT), odom(*pose, k * DT), k * DT)
         assert cmd.vx < 0.1
-    assert wm.safety_verdict.action in ("stopped", "slowed", "back off")
+    assert ctl.control.verdict.action in ("stopped", "slowed", "back off")
 
 
 def test_standing_still_triggers_the_backup_recovery():
@@ -120,6 +120,5 @@ def test_standing_still_triggers_the_backup_recovery():
     seen = set()
     for k in range(60):                                                # odometry says: not moving at all
         ctl.tick(stamped(laser_from(scene.segments, pose, rng), k * DT), odom(*pose, k * DT), k * DT)
-        seen.add(ctl.root.children[0].children[1].current_child.name
-                 if ctl.root.children[0].children[1].current_child else "")
+        seen.add(ctl.root.children[1].current_child.name if ctl.root.children[1].current_child else "")
     assert "BackUp" in seen

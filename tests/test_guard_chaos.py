@@ -23,10 +23,11 @@ import py_trees
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from py_trees.common import Access, Status
+from py_trees.common import Status
 
 from pico_bt.common.params import apply_overrides
 from pico_bt.config import ControllerConfig
+from pico_bt.control.request import MotionOrder, PlanOutput
 from pico_bt.controller import TreeController
 from pico_bt.robot.io import Command
 from pico_bt.robot.loop import run_loop
@@ -34,7 +35,14 @@ from pico_bt.worldmodel import WorldModel
 from sim.config import SimConfig
 from sim.generate import generate_escape_room, generate_hospital
 from sim.simulator import Simulator
-from trees.behaviours import WORLD_MODEL_KEY, SafetyGuard, SensorWatchdog, WorldModelBehaviour
+from trees.behaviours import (
+    ORDER_KEY,
+    PLAN_KEY,
+    WORLD_MODEL_KEY,
+    SensorWatchdog,
+    WorldModelBehaviour,
+    put_on_blackboard,
+)
 
 MODES = ("random", "at nearest wall", "sideways into a wall", "reverse blind", "turn away then reverse",
          "forward")
@@ -46,7 +54,7 @@ _namespaces = itertools.count()
 
 
 class ChaosDrive(WorldModelBehaviour):
-    """Write ``world_model.command`` from a chaos policy instead of a planner; always RUNNING.
+    """Order a velocity from a chaos policy instead of the planning's request; always RUNNING.
 
     Every few seconds (random) it picks a mode from :data:`MODES`; the
     adversarial modes aim at what the last scan shows (robot frame), at the
@@ -69,7 +77,7 @@ class ChaosDrive(WorldModelBehaviour):
             self.turn_ticks = int(self.rng.integers(10, 40))            # turn 1 to 4 rad first
         self.ticks_left -= 1
         self.counts[self.mode] += 1
-        self.wm.command = self.command()
+        self.order.move(self.command())
         self.feedback_message = self.mode
         return Status.RUNNING
 
@@ -99,20 +107,17 @@ class ChaosDrive(WorldModelBehaviour):
         return Command(vx=0.1 * float(self.fixed.vx), vy=0.5 * side)
 
 
-def chaos_tree(config: ControllerConfig, wm: WorldModel, rng: np.random.Generator,
-               modes: tuple[str, ...]) -> py_trees.behaviour.Behaviour:
-    """The escape tree's guarding with the chaos policy in the planner's place."""
+def chaos_tree(config: ControllerConfig, wm: WorldModel, plan: PlanOutput, order: MotionOrder,
+               rng: np.random.Generator, modes: tuple[str, ...]) -> py_trees.behaviour.Behaviour:
+    """The escape tree's sensor watchdog with the chaos policy in the planning's place (control, with the guard,
+    runs after the tree as in every controller)."""
     ns = f"/chaos_{next(_namespaces)}"
-    writer = py_trees.blackboard.Client(name="Chaos", namespace=ns)
-    writer.register_key(key=WORLD_MODEL_KEY, access=Access.WRITE)
-    writer.world_model = wm
-    decide = py_trees.composites.Selector("Decide", memory=False, children=[
+    keys = {WORLD_MODEL_KEY: wm, PLAN_KEY: plan, ORDER_KEY: order}
+    writer = put_on_blackboard("Chaos", ns, **keys)
+    root = py_trees.composites.Selector("Chaos", memory=False, children=[
         SensorWatchdog("Sensor Watchdog", ns, config), ChaosDrive("Chaos Drive", ns, config, rng, modes)])
-    root = py_trees.composites.Parallel(
-        "Chaos", policy=py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=False),
-        children=[decide, SafetyGuard("Safety Guard", ns, config)])
     root.blackboard_writer = writer
-    root.blackboard_keys = [f"{ns}/{WORLD_MODEL_KEY}"]
+    root.blackboard_keys = [f"{ns}/{k}" for k in keys]
     return root
 
 
@@ -134,9 +139,9 @@ def chaos_run(world, seed: int, seconds: float, modes: tuple[str, ...] = MODES,
     rng = np.random.default_rng(seed)
     holder = {}
 
-    def build(config, wm):
-        root = chaos_tree(config, wm, rng, modes)
-        holder["drive"] = root.children[0].children[1]
+    def build(config, wm, plan, order):
+        root = chaos_tree(config, wm, plan, order, rng, modes)
+        holder["drive"] = root.children[1]
         return root
 
     controller = TreeController(cfg, build)

@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 from hospital_scenes import Harness, nested_hospital, tiny_hospital
 
-from fsm.hospital import PARKED_PHRASE, HospitalPlanner, build_machine
+from fsm.hospital import PARKED_PHRASE, HospitalPlanning, build_machine
 from pico_bt.common.frames import rotation
 from pico_bt.config import ControllerConfig
-from pico_bt.control.request import DriveState
-from pico_bt.navigation.planner import Planner
+from pico_bt.control.request import MAP_FINAL, DriveState
+from pico_bt.navigation.planner import PathPlanner
 from pico_bt.robot.io import Command
 from pico_bt.tasks.hospital.model import HALLWAY
 from sim.generate import DoorSpec, RectRoom, build_hospital
@@ -36,22 +36,18 @@ class Scenario:
         s = world.start
         self.pose = np.array(pose if pose is not None else (s.x, s.y, s.a), float)
         self.map_done_calls = 0
-        self.p = HospitalPlanner(self.h.wm, self.h.hm, Planner(self.h.hm.grid, self.h.cfg.navigation), self.h.cfg,
-                                 on_map_done=self._on_map_done)
+        self.p = HospitalPlanning(self.h.wm, self.h.hm, PathPlanner(self.h.hm.grid, self.h.cfg.navigation), self.h.cfg)
         self.machine = build_machine(self.p)
         self.h.see(tuple(self.pose))
         self.p.on_enter_Initialize()
         self.said: list[str] = []
         self.blocked_behind: float | None = None          # a wall behind the start: the touch (x in the world)
 
-    def _on_map_done(self) -> None:
-        self.map_done_calls += 1
-
     def move(self) -> None:
-        req = self.h.wm.drive
+        req = self.p.out.drive
         v = min(req.max_speed_m_s or 0.4, 0.4)
-        # what the base was told (the controller keeps it as the previous command)
-        self.h.wm.previous_command = Command(
+        # what the base was told (the world model reads it as the last command sent)
+        self.h.wm.sent = Command(
             vx=-v if req.state is DriveState.PARK else (v if req.state is DriveState.DRIVE else 0.0),
             va=req.rotate_rad_s if req.state is DriveState.ROTATE else 0.0)
         x, y, a = self.pose
@@ -79,8 +75,10 @@ class Scenario:
         """Plan and move until ``until()`` holds; the ticks it took (fails the test after ``ticks``)."""
         for k in range(ticks):
             self.p.plan()
-            self.said += self.h.wm.say
-            self.h.wm.say = []
+            out = self.p.out
+            self.said += out.say
+            self.map_done_calls += out.events.count(MAP_FINAL)
+            out.say, out.events = [], []
             if until():
                 return k
             self.move()
@@ -95,7 +93,7 @@ class Scenario:
 def test_initialize_keeps_the_start_as_the_parking_pose_and_looks_all_round_before_exploring():
     sc = Scenario(tiny_hospital())
     sc.p.plan()
-    assert sc.state == "Initialize" and sc.h.wm.drive.state is DriveState.ROTATE
+    assert sc.state == "Initialize" and sc.p.out.drive.state is DriveState.ROTATE
     assert len(sc.h.hm.rooms) == 1 and sc.h.hm.rooms[0].name == "hallway"
     assert np.allclose(sc.h.hm.parking.pose, [0.0, 0.0, 0.0], atol=1e-6)
     sc.run(lambda: sc.state != "Initialize", ticks=200)
@@ -161,14 +159,14 @@ def test_check_explored_parks_once_every_door_is_passed_and_every_room_explored(
 def test_parking_reverses_blind_only_as_far_as_the_map_says_the_wall_is_then_says_parked_on_the_touch(explored_tiny):
     sc = explored_tiny
     sc.blocked_behind = 0.2                                # the parking wall at x = 0, footprint 0.2 m
-    sc.run(lambda: sc.h.wm.drive.state is DriveState.PARK, ticks=1500)
-    req = sc.h.wm.drive
+    sc.run(lambda: sc.p.out.drive.state is DriveState.PARK, ticks=1500)
+    req = sc.p.out.drive
     wall = sc.h.hm.parking.wall_distance_m
     assert wall == pytest.approx(0.5, abs=0.06)             # the start is 0.5 m from the parking wall
     assert req.max_speed_m_s <= 0.25                         # a slow touch
     # blind travel allowed from here: to the mapped wall and parking_extra_m past it, no more
     to_wall = float(sc.h.wm.pose[0]) + wall
-    allowed = req.blind_allowance_m - sc.h.wm.blind_travel_m
+    allowed = req.blind_extra_m
     assert to_wall < allowed <= to_wall + sc.h.cfg.hospital.parking_extra_m + 0.06
     sc.run(lambda: PARKED_PHRASE in sc.said, ticks=600)
     assert sc.map_done_calls == 1 and sc.h.hm.parking.parked_pose is not None

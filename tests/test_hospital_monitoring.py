@@ -121,7 +121,7 @@ def test_an_opening_confirmed_with_one_post_from_a_room_is_no_door_nor_barrier_o
     # with room_door_one_post, one-post openings are tracked while the robot is in a room; seen from there
     # through its door, the bend of an L hallway is one. Back in the hallway it must not become a door of
     # the hallway, nor cut the hallway's region as an opening not yet a door
-    from pico_bt.tasks.hospital.monitoring.doors import opening_barriers
+    from pico_bt.tasks.hospital.barriers import opening_barriers
     from pico_bt.worldmodel.config import WorldModelConfig
     from pico_bt.worldmodel.openings import track_gaps
 

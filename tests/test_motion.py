@@ -72,28 +72,19 @@ def test_a_steady_drive_keeps_its_speed_to_the_target_as_parking_does():
 
 
 def test_the_park_drive_reverses_at_the_parking_speed_right_up_to_its_target():
-    import py_trees
-    from py_trees.common import Access
-
     from pico_bt.config import ControllerConfig
-    from pico_bt.control.request import DriveRequest, DriveState
+    from pico_bt.control.pipeline import drive_command
+    from pico_bt.control.request import DriveRequest, DriveState, MotionOrder
     from pico_bt.worldmodel import WorldModel
-    from trees.behaviours import WORLD_MODEL_KEY, Drive
     cfg = ControllerConfig()
     wm = WorldModel(cfg=cfg.worldmodel, watchdog=cfg.watchdog)
     wm.update_odometry(0.0, 0.0, 0.0)
-    ns = "/test_park_drive"
-    writer = py_trees.blackboard.Client(name="test", namespace=ns)
-    writer.register_key(key=WORLD_MODEL_KEY, access=Access.WRITE)
-    writer.world_model = wm
-    try:
-        drive = Drive("Drive", ns, cfg)
-        for behind_m in (0.5, 0.15):          # the park target is a limit: no slowing down before it
-            wm.drive = DriveRequest(DriveState.PARK, target=np.array([-behind_m, 0.0]), max_speed_m_s=0.1)
-            drive.update()
-            assert wm.command.vx == pytest.approx(-0.1) and abs(wm.command.vy) < 1e-9
-    finally:
-        py_trees.blackboard.Blackboard.unset(f"{ns}/{WORLD_MODEL_KEY}")
+    order = MotionOrder()
+    order.follow_plan()
+    for behind_m in (0.5, 0.15):          # the park target is a limit: no slowing down before it
+        req = DriveRequest(DriveState.PARK, target=np.array([-behind_m, 0.0]), max_speed_m_s=0.1)
+        cmd = drive_command(order, req, wm, cfg.motion)
+        assert cmd.vx == pytest.approx(-0.1) and abs(cmd.vy) < 1e-9
 
 
 def test_translation_keeps_its_direction_under_the_axis_caps():

@@ -6,7 +6,7 @@ import numpy as np
 from pico_bt.mapping.config import MappingConfig
 from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.navigation.config import NavigationConfig
-from pico_bt.navigation.planner import Planner
+from pico_bt.navigation.planner import PathPlanner
 
 NAV = NavigationConfig()
 
@@ -27,7 +27,7 @@ def outline(poly: np.ndarray) -> np.ndarray:
 
 def plan(grid: OccupancyGrid, start, goal, barriers=None):
     """Plan over everything the grid knows (as GoTo does when the window round start and goal has no path)."""
-    p = Planner(grid, NAV)
+    p = PathPlanner(grid, NAV)
     w = grid.known_window()
     pg = p.window(grid.centre(np.array([w.i0, w.i1 - 1]), np.array([w.j0, w.j1 - 1])), barriers)
     field = p.distances(pg, np.asarray(start, float))

@@ -179,9 +179,9 @@ def test_a_second_program_starts_from_the_saved_map_alone_and_goes_straight_to_t
         from pico_bt.robot.io import OdometryData
         world_pose = (0.5 + 0.3, 0.7, 0.0)                       # the parked pose, in the world
         cmd = ctl.tick(scan_of(h.world.segments, world_pose), OdometryData(0.0, 0.0, 0.0, 0.0), 0.0)
-        assert ctl.world_model.planning_state == "Object_Detection"
+        assert ctl.plan.state == "Object_Detection"
         assert np.allclose(ctl.world_model.pose, [0.3, 0.0, 0.0], atol=0.05)
-        assert any("hint most-doors-from-hallway" in text for _t, text in ctl.planner.log)
+        assert any("hint most-doors-from-hallway" in text for _t, text in ctl.planning_log)
         assert math.isfinite(cmd.vx)
     finally:
         ctl.close()

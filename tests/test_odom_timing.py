@@ -17,6 +17,7 @@ from test_escape_follow_wall import wall_features
 
 from pico_bt.common.params import apply_overrides
 from pico_bt.config import ControllerConfig
+from pico_bt.control.request import MotionOrder
 from pico_bt.controller import TreeController
 from pico_bt.localisation.ekf import CornerLocaliser, motion_model
 from pico_bt.robot.io import Command
@@ -134,14 +135,14 @@ def corridor() -> World:
 
 
 class DriveAlong(py_trees.behaviour.Behaviour):
-    """Always 0.3 m/s forward, turning 0.3 rad/s (no planner, no guard): the robot moves between scans."""
+    """Always 0.3 m/s forward, turning 0.3 rad/s (no planner): the robot moves between scans."""
 
-    def __init__(self, wm: WorldModel) -> None:
+    def __init__(self, order: MotionOrder) -> None:
         super().__init__("Drive along")
-        self.wm = wm
+        self.order = order
 
     def update(self) -> Status:
-        self.wm.command = Command(vx=0.3, va=0.3)
+        self.order.move(Command(vx=0.3, va=0.3))
         return Status.RUNNING
 
 
@@ -153,7 +154,7 @@ def test_with_scan_latency_the_controller_places_each_scan_at_the_odometry_of_it
                               "sim")
     ctrl_cfg = apply_overrides(ControllerConfig(), {"estimation": {"enabled": False}}, "controller")
     sim = Simulator(corridor(), sim_cfg, 0, "escape-room")
-    ctl = TreeController(ctrl_cfg, lambda _cfg, wm: DriveAlong(wm))
+    ctl = TreeController(ctrl_cfg, lambda _cfg, _wm, _plan, order: DriveAlong(order))
     odom_at: dict[float, tuple] = {}
     errors, moved = [], []
     try:

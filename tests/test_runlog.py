@@ -78,7 +78,7 @@ def test_planning_states_tree_status_and_the_outcome_are_log_lines(logged_run):
     _summary, messages, metadata = _messages(out / "run.mcap")
     logs = [(m[3]["name"], m[3]["message"]) for m in messages if m[0] == "/log"]
     assert logs[0] == ("planning", "(none) -> Scan")
-    assert ("tree", "RUNNING: Decide -> Escape") in logs
+    assert ("tree", "RUNNING: Escape Room -> Escape") in logs
     assert logs[-1] == ("run", "run ended: timeout")
     assert json.loads(metadata[REPORT_METADATA]["json"]) == json.loads((out / "report.json").read_text())
 

@@ -162,21 +162,21 @@ def _reverse_in_ticks(period_s: float, pattern) -> tuple[float, float]:
     """Guard ``pattern(k)`` commands, ticks ``period_s`` apart, the space behind taken as recently looked at
     and nothing near: only the blind-travel rule can stop a reverse. The net distance reversed [m] (each
     command held until the next tick) and the safety config's blind distance."""
-    from trees.behaviours import SafetyGuard
+    from pico_bt.control.pipeline import guard_command
+    from pico_bt.control.request import DriveRequest
     cfg = ControllerConfig()
     ctl = build_controller(cfg)
     t, _ = drive_towards_exit(ctl, 5)
-    wm = ctl.world_model
-    guard_node = next(b for b in ctl.root.iterate() if isinstance(b, SafetyGuard))
+    wm, state = ctl.world_model, ctl.control.guard_state
     wm.points_odom = np.zeros((0, 2))
     wm.looked_towards = lambda *_: True
     net_back = 0.0
     for k in range(200):
         t += period_s
         wm.begin_tick(t)
-        wm.command = pattern(k)
-        guard_node.update()
-        net_back -= wm.command.vx * period_s
+        state.charge(t)
+        safe = guard_command(pattern(k), DriveRequest(), wm, cfg.safety, cfg.motion.decel_m_s2, state)
+        net_back -= safe.vx * period_s
     return net_back, cfg.safety.blind_distance_m
 
 
@@ -201,7 +201,7 @@ def test_open_space_is_no_fault_and_the_robot_keeps_looking_around():
     for k in range(20):
         cmd = ctl.tick(stamped(open_space, k * DT), odom(t=k * DT), k * DT)
     wm = ctl.world_model
-    assert wm.sensor_fault == "" and wm.scan_age_s() == 0.0 and wm.speed_scale == 1.0
+    assert wm.sensor_fault == "" and wm.scan_age_s() == 0.0 and ctl.order.speed_scale == 1.0
     assert abs(cmd.va) > 0.3                                        # Scan: rotating, not held by the watchdog
 
 
@@ -239,7 +239,7 @@ def test_nan_and_spikes_in_every_scan_do_not_stop_the_drive_to_the_exit():
         cmd = ctl.tick(stamped(scan, k * DT), odom(t=k * DT), k * DT)
     wm = ctl.world_model
     assert wm.sensor_fault == "" and wm.exit() is not None
-    assert wm.planning_state == "Go_To_Exit" and cmd.vx > 0.05
+    assert ctl.plan.state == "Go_To_Exit" and cmd.vx > 0.05
 
 
 # --- whole runs with the faults preset ------------------------------------------------------------

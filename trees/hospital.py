@@ -2,66 +2,67 @@
 
 ::
 
-    Hospital (Parallel: every child every tick, in order)
-    +-- Decide (Selector: the first branch that holds the robot wins)
-    |   +-- Sensor Watchdog         stale or sparse scan -> stop
-    |   +-- Recover From Standstill (Sequence, memory)
-    |   |   +-- Is Standing Still?  no sensible motion for standstill_window_s
-    |   |   +-- BackUp              move away from the nearest wall
-    |   |   +-- Spin                rotate in place
-    |   +-- Hospital (Selector)
-    |       +-- Find Object (Sequence)
-    |       |   +-- Is Parked?      the map is saved: the object search is the task
-    |       |   +-- Plan Search     step the planning machine (fsm.hospital: Object_Detection)
-    |       |   +-- Drive           drive request -> command (pico_bt.control.drive)
-    |       +-- Explore, Map And Park (Sequence)
-    |           +-- Plan Exploration  step the planning machine (Initialize ... Parking)
-    |           +-- Drive
-    +-- Safety Guard                filters whatever command was chosen
+    Hospital (Selector: the first branch that holds the robot wins)
+    +-- Sensor Watchdog         stale or sparse scan -> stop
+    +-- Recover From Standstill (Sequence, memory)
+    |   +-- Is Standing Still?  no sensible motion for standstill_window_s
+    |   +-- BackUp              move away from the nearest wall
+    |   +-- Spin                rotate in place
+    +-- Hospital Task (Selector)
+        +-- Find Object (Sequence)
+        |   +-- Is Parked?      the map is saved: the object search is the task
+        |   +-- Plan Search     step the planning machine (fsm.hospital: Object_Detection)
+        |   +-- Drive           drive the planning's request
+        +-- Explore, Map And Park (Sequence)
+            +-- Plan Exploration  step the planning machine (Initialize ... Parking)
+            +-- Drive
 
-Both task branches step the one planning machine (only one runs in a tick):
-the tree decides which task it is, the machine what to do about it.
+Both task branches step the one planning machine, built with the tree (only
+one of them runs in a tick): the tree decides which task it is, the machine
+what to do about it. Control runs after the tree on what it chose (drive law
+-> safety guard -> limiter, :class:`~pico_bt.control.pipeline.ControlPipeline`).
 
-The safety guard is last, so it always has the final word on the command.
-Each tick, before the tree, the controller's monitoring step
-(:class:`pico_bt.tasks.hospital.monitoring.monitor.HospitalMonitor`) turns the newest scan
-into the map, the rooms and the doors the machine reads.
+The hospital's hooks on the tick (:class:`HospitalTask`): before the tree,
+the monitoring step (:class:`~pico_bt.tasks.hospital.monitoring.monitor.HospitalMonitor`)
+turns the newest scan into the map, the rooms and the doors the machine
+reads; after it, a map the planning announced final is saved.
 """
 from __future__ import annotations
 
 import itertools
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import py_trees
-from py_trees.common import Access
 
-from fsm.hospital import HospitalPlanner
+from fsm.hospital import HospitalPlanning, build_machine
 from pico_bt.config import ControllerConfig
-from pico_bt.controller import TreeController
+from pico_bt.control.request import MAP_FINAL, MotionOrder, PlanOutput
+from pico_bt.controller import Task, TreeController
 from pico_bt.localisation.ekf import CornerLocaliser
 from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.mapping.walls import WallMap
-from pico_bt.navigation.planner import Planner
+from pico_bt.navigation.planner import PathPlanner
 from pico_bt.perception.types import Gaps
 from pico_bt.robot.io import Beliefs
 from pico_bt.tasks.hospital.mapfile.restore import model_from_saved, seed_landmarks
-from pico_bt.tasks.hospital.mapfile.save import SavedMap, reference_of
+from pico_bt.tasks.hospital.mapfile.save import SavedMap, map_dict, reference_of, save_map, saved_map_from_dict
 from pico_bt.tasks.hospital.model import HALLWAY, HospitalModel
 from pico_bt.tasks.hospital.monitoring.monitor import HospitalMonitor
 from pico_bt.worldmodel.core import WorldModel
 from trees.behaviours import (
     HOSPITAL_KEY,
+    ORDER_KEY,
+    PLAN_KEY,
     WORLD_MODEL_KEY,
     BackUp,
     Drive,
     IsParked,
     IsStandingStill,
     PlanHospital,
-    SafetyGuard,
     SensorWatchdog,
     Spin,
+    put_on_blackboard,
 )
 
 _instances = itertools.count()
@@ -70,40 +71,23 @@ _instances = itertools.count()
 DONE_STATES = ("Finished",)
 
 
-def two_post_gaps(gaps: Gaps) -> np.ndarray:
-    """Which gaps have a post on both sides (:meth:`Gaps.two_posts`): in the hallway only these are openings,
-    in rooms too unless ``room_door_one_post`` (see ``HospitalConfig``)."""
-    return gaps.two_posts()
-
-
 def new_hospital_model(config: ControllerConfig) -> HospitalModel:
     """An empty hospital model: an unknown map of the size the configuration gives."""
     return HospitalModel(OccupancyGrid(config.mapping), WallMap(config.mapping))
 
 
-def build_tree(config: ControllerConfig, world_model: WorldModel, hospital: HospitalModel | None = None,
-               on_map_done: Callable[[], None] | None = None, planners: list | None = None,
-               hint: str | dict | None = None) -> py_trees.behaviour.Behaviour:
-    """The hospital tree over ``world_model`` and ``hospital`` (a fresh one if None), on the blackboard in a
-    namespace of its own. ``planners`` (optional) receives the planning machine's model once it is set up."""
+def build_tree(config: ControllerConfig, world_model: WorldModel, plan: PlanOutput, order: MotionOrder,
+               hospital: HospitalModel | None = None, hint: str | dict | None = None) -> py_trees.behaviour.Behaviour:
+    """The hospital tree over the beliefs (``world_model``, ``hospital``: a fresh one if None), writing ``plan``
+    and ``order``, on the blackboard in a namespace of its own. The planning machine's model is
+    ``root.planning``."""
     hospital = hospital if hospital is not None else new_hospital_model(config)
     ns = f"/hospital_{next(_instances)}"
-    writer = py_trees.blackboard.Client(name="Hospital", namespace=ns)
-    writer.register_key(key=WORLD_MODEL_KEY, access=Access.WRITE)
-    writer.register_key(key=HOSPITAL_KEY, access=Access.WRITE)
-    writer.world_model = world_model
-    writer.hospital = hospital
-    path_planner = Planner(hospital.grid, config.navigation)
-
-    made: list[HospitalPlanner] = []
-
-    def make_planner(wm: WorldModel, hm: HospitalModel) -> HospitalPlanner:
-        """The one planning machine of this tree (made at the first call, shared by both branches)."""
-        if not made:
-            made.append(HospitalPlanner(wm, hm, path_planner, config, on_map_done, hint))
-            if planners is not None:
-                planners.append(made[0])
-        return made[0]
+    keys = {WORLD_MODEL_KEY: world_model, PLAN_KEY: plan, ORDER_KEY: order, HOSPITAL_KEY: hospital}
+    writer = put_on_blackboard("Hospital", ns, **keys)
+    planning = HospitalPlanning(world_model, hospital, PathPlanner(hospital.grid, config.navigation), config, hint, plan)
+    build_machine(planning)
+    planning.on_enter_Initialize()
 
     recover = py_trees.composites.Sequence("Recover From Standstill", memory=True, children=[
         IsStandingStill("Is Standing Still?", ns, config, done_states=DONE_STATES),
@@ -113,84 +97,77 @@ def build_tree(config: ControllerConfig, world_model: WorldModel, hospital: Hosp
     # both task branches step the one planning machine; only one of them runs in a tick
     find = py_trees.composites.Sequence("Find Object", memory=False, children=[
         IsParked("Is Parked?", ns, config),
-        PlanHospital("Plan Search", ns, config, make_planner),
+        PlanHospital("Plan Search", ns, config, planning),
         Drive("Drive", ns, config),
     ])
     explore = py_trees.composites.Sequence("Explore, Map And Park", memory=False, children=[
-        PlanHospital("Plan Exploration", ns, config, make_planner),
+        PlanHospital("Plan Exploration", ns, config, planning),
         Drive("Drive", ns, config),
     ])
-    task = py_trees.composites.Selector("Hospital", memory=False, children=[find, explore])
-    decide = py_trees.composites.Selector("Decide", memory=False, children=[
+    task = py_trees.composites.Selector("Hospital Task", memory=False, children=[find, explore])
+    root = py_trees.composites.Selector("Hospital", memory=False, children=[
         SensorWatchdog("Sensor Watchdog", ns, config),
         recover,
         task,
     ])
-    root = py_trees.composites.Parallel(
-        "Hospital Task", policy=py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=False),
-        children=[decide, SafetyGuard("Safety Guard", ns, config)])
     root.blackboard_writer = writer
-    root.blackboard_keys = [f"{ns}/{WORLD_MODEL_KEY}", f"{ns}/{HOSPITAL_KEY}"]
+    root.blackboard_keys = [f"{ns}/{k}" for k in keys]
+    root.planning = planning
     return root
 
 
-class HospitalController(TreeController):
-    """The hospital controller: the tree above, with the monitoring step and the map it builds.
+class HospitalTask(Task):
+    """The hospital's hooks on the tick (:class:`pico_bt.controller.Task`).
 
-    ``map_dir`` (optional): where the map is saved when the robot has parked
-    (``HospitalRoom.json`` and ``map.png``). ``hint``: what the object search
-    is told (None: the configuration's ``search.hint``). ``prior_map``: a
-    second program: a saved map as the only memory, the robot starting at
-    ``start_pose`` in its frame (the parked pose, or its origin), the search
-    all that is left to do.
+    * which gaps are openings: in the hallway only gaps with a post on both
+      sides (an L's bend has one), in rooms every gap too when
+      ``room_door_one_post`` (see ``HospitalConfig``);
+    * the monitoring step, once per tick, until the map is final;
+    * the map saved when the planning announces it final (``MAP_FINAL``:
+      parked, or parking given up): kept as ``saved_map`` (HospitalRoom.json's
+      content), written into ``map_dir`` if there is one, the monitoring
+      frozen and the saved map made the object search's reference;
+    * the map's beliefs for pictures.
     """
 
-    def __init__(self, config: ControllerConfig, map_dir: str | Path | None = None, hint: str | dict | None = None,
-                 prior_map: SavedMap | None = None, start_pose: np.ndarray | None = None) -> None:
-        localiser = CornerLocaliser(config.estimation) if config.estimation.enabled else None
-        wm = WorldModel(cfg=config.worldmodel, watchdog=config.watchdog, localiser=localiser)
-        if prior_map is not None:
-            self.hospital = model_from_saved(prior_map, config)
-            self.hospital.reference = reference_of(prior_map, config.mapping.cell_m)
-            self.hospital.current_room = self.hospital.nearest_room(np.zeros(2) if start_pose is None else start_pose[:2])
-            wm.origin = np.zeros(3) if start_pose is None else np.asarray(start_pose, float)
-            if localiser is not None:
-                seed_landmarks(localiser, prior_map, config)
-        else:
-            self.hospital = new_hospital_model(config)
-        hc = config.hospital
-        if hc.hallway_door_two_posts and hc.room_door_one_post:
-            hm = self.hospital
-            wm.gap_filter = lambda gaps: two_post_gaps(gaps) | (hm.current_room != HALLWAY)
-        elif hc.hallway_door_two_posts:
-            wm.gap_filter = two_post_gaps
-        self.hospital_monitor = HospitalMonitor(self.hospital, config.hospital, config.mapping, config.search,
+    def __init__(self, config: ControllerConfig, hospital: HospitalModel, map_dir: Path | None,
+                 frozen: bool) -> None:
+        self.config = config
+        self.hospital = hospital
+        self.map_dir = map_dir
+        self.hospital_monitor = HospitalMonitor(hospital, config.hospital, config.mapping, config.search,
                                                 config.safety.fov_half_rad)
-        self.hospital_monitor.frozen = prior_map is not None
-        self.map_dir = Path(map_dir) if map_dir is not None else None
-        self.planners: list[HospitalPlanner] = []
+        self.hospital_monitor.frozen = frozen
         self.saved_map: dict | None = None       # the map as saved on parking (HospitalRoom.json's content)
-        super().__init__(config, lambda cfg, w: build_tree(cfg, w, self.hospital, self._map_done, self.planners, hint),
-                         monitor=self.hospital_monitor.update, world_model=wm)
+        self.planning: HospitalPlanning | None = None
 
-    @property
-    def planner(self) -> HospitalPlanner | None:
-        return self.planners[0] if self.planners else None
+    def opening_mask(self, gaps: Gaps) -> np.ndarray | None:
+        hc = self.config.hospital
+        if not hc.hallway_door_two_posts:
+            return None
+        two = gaps.two_posts()
+        if hc.room_door_one_post:
+            return two | (self.hospital.current_room != HALLWAY)
+        return two
 
-    def _map_done(self) -> None:
-        """Parked (or parking given up): the map is final; keep it as saved (and write it, if there is a place)."""
-        from pico_bt.tasks.hospital.mapfile.save import map_dict, save_map, saved_map_from_dict
+    def monitor(self, wm: WorldModel) -> None:
+        self.hospital_monitor.update(wm)
 
+    def after_decision(self, wm: WorldModel, plan: PlanOutput) -> None:
+        for _ in range(plan.events.count(MAP_FINAL)):
+            self._save_map(wm)
+
+    def _save_map(self, wm: WorldModel) -> None:
+        """The map is final: keep it as saved (and write it, if there is a place)."""
         self.hospital_monitor.frozen = True
-        self.saved_map = map_dict(self.hospital, self.world_model, self.config)
+        self.saved_map = map_dict(self.hospital, wm, self.config)
         self.hospital.reference = reference_of(saved_map_from_dict(self.saved_map), self.config.mapping.cell_m)
         if self.map_dir is not None:
-            self.hospital.map_file = str(save_map(self.hospital, self.world_model, self.config, self.map_dir))
+            self.hospital.map_file = str(save_map(self.hospital, wm, self.config, self.map_dir))
 
-    def beliefs(self) -> Beliefs:
-        """The tree controller's beliefs plus the map: merged walls, doors with their entry and exit points,
-        rooms and the frontiers of the current room (start frame)."""
-        b = super().beliefs()
+    def beliefs(self, b: Beliefs, wm: WorldModel) -> Beliefs:
+        """Plus the map: merged walls, doors with their entry and exit points, rooms and the frontiers of the
+        current room (start frame), the object once tracked, and the skill running."""
         hm, hc = self.hospital, self.config.hospital
         b.map_walls = hm.walls.walls()
         if hm.doors:
@@ -204,13 +181,60 @@ class HospitalController(TreeController):
         if best is not None:
             b.object_xy = (float(best.xy[0]), float(best.xy[1]))
         b.gaps = np.zeros((0, 4))
-        if self.planner is not None and self.planner.skill is not None:
-            b.state = f"{b.state} / {self.planner.skill.name} ({hm.room(hm.current_room).name})"
+        if self.planning is not None and self.planning.skill is not None:
+            b.state = f"{b.state} / {self.planning.skill.name} ({hm.room(hm.current_room).name})"
         return b
+
+
+class HospitalController(TreeController):
+    """The hospital controller: the tree above in the generic tree controller, with the hospital's hooks.
+
+    ``map_dir`` (optional): where the map is saved when the robot has parked
+    (``HospitalRoom.json`` and ``map.png``). ``hint``: what the object search
+    is told (None: the configuration's ``search.hint``). ``prior_map``: a
+    second program: a saved map as the only memory, the robot starting at
+    ``start_pose`` in its frame (the parked pose, or its origin), the search
+    all that is left to do.
+    """
+
+    def __init__(self, config: ControllerConfig, map_dir: str | Path | None = None, hint: str | dict | None = None,
+                 prior_map: SavedMap | None = None, start_pose: np.ndarray | None = None) -> None:
+        origin = seed = None
+        if prior_map is not None:
+            hospital = model_from_saved(prior_map, config)
+            hospital.reference = reference_of(prior_map, config.mapping.cell_m)
+            here = np.zeros(2) if start_pose is None else start_pose[:2]
+            hospital.current_room = hospital.nearest_room(here)
+            origin = np.zeros(3) if start_pose is None else np.asarray(start_pose, float)
+
+            def seed(localiser: CornerLocaliser) -> None:
+                seed_landmarks(localiser, prior_map, config)
+        else:
+            hospital = new_hospital_model(config)
+        self.hospital = hospital
+        self.hospital_task = HospitalTask(config, hospital, Path(map_dir) if map_dir is not None else None,
+                                          frozen=prior_map is not None)
+        super().__init__(config, lambda cfg, wm, plan, order: build_tree(cfg, wm, plan, order, hospital, hint),
+                         task=self.hospital_task, origin=origin, seed_localiser=seed)
+        self.planning: HospitalPlanning = self.root.planning
+        self.hospital_task.planning = self.planning
+
+    @property
+    def saved_map(self) -> dict | None:
+        """The map as saved on parking (HospitalRoom.json's content), None before."""
+        return self.hospital_task.saved_map
+
+    @property
+    def hospital_monitor(self) -> HospitalMonitor:
+        return self.hospital_task.hospital_monitor
+
+    @property
+    def planning_log(self) -> list[tuple[float, str]]:
+        """(time [s], what was decided and why): the planning's and the monitoring's log."""
+        return self.hospital.log
 
 
 def build_controller(config: ControllerConfig, map_dir: str | Path | None = None, hint: str | dict | None = None,
                      prior_map: SavedMap | None = None, start_pose: np.ndarray | None = None) -> HospitalController:
     """The hospital controller (see :class:`HospitalController`)."""
     return HospitalController(config, map_dir=map_dir, hint=hint, prior_map=prior_map, start_pose=start_pose)
-

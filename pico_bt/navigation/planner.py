@@ -1,6 +1,6 @@
 """Shortest paths on the robot's own occupancy grid, kept clear of walls and of what it has not seen.
 
-Planning happens in a window of the map (:meth:`Planner.window`), at a
+Planning happens in a window of the map (:meth:`PathPlanner.window`), at a
 coarser cell (``cell_m``, a whole number ``k`` of map cells):
 
 1. *clearance*: ``d(p)``, the distance [m] from each map cell to the nearest
@@ -108,7 +108,7 @@ class DistanceField:
         return np.isfinite(self.cost)
 
 
-class Planner:
+class PathPlanner:
     """Grid planning on an :class:`~pico_bt.mapping.grid.OccupancyGrid` (see the module docstring)."""
 
     def __init__(self, grid: OccupancyGrid, cfg: NavigationConfig) -> None:

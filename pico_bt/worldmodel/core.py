@@ -4,8 +4,9 @@ Perception writes the newest features into it; the opening tracker
 (:mod:`pico_bt.worldmodel.openings`) turns gaps seen scan after scan into
 exit and door hypotheses with hysteresis; task monitoring (:mod:`pico_bt.tasks.hospital.monitoring`)
 gives them meaning;
-the planning machine writes the drive request (target and drive state); the
-tree's behaviours write the command of this tick.
+nothing else writes it: the decision layer's outputs (drive request, the tick's
+order, speech, planning state) and the guard's state live in
+:mod:`pico_bt.control`, not here.
 
 Frames: ``pose`` and everything named ``*_odom`` are in the odometry frame
 (origin at the start pose); ``features`` is in the robot frame at scan time.
@@ -27,14 +28,12 @@ no interpolation at all.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
 from pico_bt.common.frames import odom_to_robot, robot_to_odom, wrap_angle
-from pico_bt.control.request import DriveRequest
 from pico_bt.localisation.ekf import CornerLocaliser, motion_model, odometry_increment
-from pico_bt.perception.types import Features, Gaps
+from pico_bt.perception.types import Features
 from pico_bt.robot.io import Command
 from pico_bt.worldmodel.config import WatchdogConfig, WorldModelConfig
 from pico_bt.worldmodel.odomhistory import OdometryHistory, PoseLog, pose_before
@@ -97,22 +96,13 @@ class WorldModel:
     sensor_fault: str = ""          # why the last scan that arrived was not used ("" if it was)
     faulty_scans: int = 0           # scans that arrived but were unusable (too few informative beams)
     candidates: list[ExitCandidate] = field(default_factory=list)
-    gap_filter: Callable[[Gaps], np.ndarray] | None = None   # the task's own test of which gaps are openings
     origin: np.ndarray | None = None   # pose of the odometry's origin in the working frame (None: they are one)
     next_candidate_id: int = 0
-    drive: DriveRequest = field(default_factory=DriveRequest)
-    planning_state: str = ""
-    command: Command | None = None
-    say: list[str] = field(default_factory=list)   # what to say this tick (the controller sends it, then clears it)
-    previous_command: Command = field(default_factory=Command)
-    speed_scale: float = 1.0        # sensor watchdog's slow-down factor (0..1)
-    safety_verdict: object = None   # the safety guard's last verdict (pico_bt.control.guard.Verdict)
-    blind_travel_m: float = 0.0     # net distance driven into the unseen zone [m] (the safety guard's)
-    blind_rate_m_s: float = 0.0     # how fast the last command adds to it (< 0: pays it back) [m/s]
+    sent: Command = field(default_factory=Command)   # what the last tick sent the base [m/s, m/s, rad/s]
     scans: int = 0
     # (t, x, y, unwrapped a) of odometry; trimmed to twice the standstill window by time, the
     # length cap only bounds memory should the clock stall
-    history: PoseLog = field(default_factory=lambda: PoseLog(4000))
+    progress_log: PoseLog = field(default_factory=lambda: PoseLog(4000))
     _a_unwrapped: float = 0.0
     _points_t: float = 0.0                                                # when points_odom was seen [s]
     faulty_odometry: int = 0                                              # odometry messages ignored or dropped
@@ -128,19 +118,12 @@ class WorldModel:
             self.odom_history = OdometryHistory(self.cfg.odom_history_s, self.cfg.odom_extrapolation_s)
 
     # ----------------------------------------------------------------- updates
-    def begin_tick(self, now_s: float) -> None:
-        """A new tick: no command yet (the tree must write one, else the robot stops).
-
-        The last command held from the last tick until now: its travel into the unseen zone
-        (``blind_rate_m_s``, set by the safety guard) is counted over the time that really passed,
-        which is longer than the loop's period when a tick ran late. The rate is then spent: a tick whose
-        command the guard did not see adds nothing and pays nothing back."""
-        if self.blind_rate_m_s:
-            held = max(now_s - self.now_s, 0.0)
-            self.blind_travel_m = max(0.0, self.blind_travel_m + self.blind_rate_m_s * held)
-            self.blind_rate_m_s = 0.0
+    def begin_tick(self, now_s: float, sent: Command | None = None) -> None:
+        """A new tick at ``now_s`` [s] (the interface's clock); ``sent``: the command the last tick sent the base
+        (the controller's own memory of what it asked, read like a sensor)."""
         self.now_s = now_s
-        self.command = None
+        if sent is not None:
+            self.sent = sent
 
     def update_odometry(self, x: float, y: float, a: float, stamp_s: float | None = None) -> None:
         """New odometry [m, m, rad] measured at ``stamp_s`` (None: now); keeps the odometry histories,
@@ -200,8 +183,8 @@ class WorldModel:
         self.have_odometry = True
         self.odom_stamp_s = stamp
         self.odom_history.add(stamp, float(odom[0]), float(odom[1]), self._a_unwrapped)
-        self.history.append(stamp, float(odom[0]), float(odom[1]), self._a_unwrapped)
-        self.history.forget_before(stamp - 2 * self.watchdog.standstill_window_s)
+        self.progress_log.append(stamp, float(odom[0]), float(odom[1]), self._a_unwrapped)
+        self.progress_log.forget_before(stamp - 2 * self.watchdog.standstill_window_s)
 
     def _odom_dt(self, stamp_s: float) -> float:
         """Time [s] since the last odometry used, at least ``odom_gate_min_dt_s``."""
@@ -218,8 +201,12 @@ class WorldModel:
             return f"{turn:.3f} rad in {dt:.3f} s"
         return ""
 
-    def update_scan(self, features: Features, valid_beams: int, stamp_s: float | None = None) -> None:
+    def update_scan(self, features: Features, valid_beams: int, stamp_s: float | None = None,
+                    openings: np.ndarray | None = None) -> None:
         """A good scan's features (robot frame, seen from the pose at ``stamp_s``; None: now): track the exit.
+
+        ``openings`` (optional, one bool per gap): which of the scan's gaps the task counts as openings at
+        all (the hospital's hallway: only gaps with a post on both sides); the width window applies to all.
 
         With a localiser, the scan's corner nodes first correct the estimate:
         the estimate is carried back by the odometry increment ``u`` from the
@@ -260,8 +247,8 @@ class WorldModel:
         self._points_t = self.now_s
         g = features.gaps
         width_ok = (g.width >= self.cfg.min_gap_width_m) & (g.width <= self.cfg.max_gap_width_m)
-        if self.gap_filter is not None:
-            width_ok &= self.gap_filter(g)
+        if openings is not None:
+            width_ok &= openings
         ga, gb, gn = gap_arrays_to_odom(g.a[width_ok], g.b[width_ok], g.inward[width_ok], self.scan_pose)
         self.candidates, self.next_candidate_id = track_gaps(
             self.candidates, ga, gb, gn, self.scan_pose, self.cfg, self.next_candidate_id, self.scan_fov_half_rad(),
@@ -376,9 +363,9 @@ class WorldModel:
     def progress(self, window_s: float) -> tuple[float, float, float]:
         """(largest distance moved [m], net turn [rad], span covered [s]) over the last ``window_s``
         of odometry time (the window ends at the newest odometry's timestamp)."""
-        if not len(self.history):
+        if not len(self.progress_log):
             return 0.0, 0.0, 0.0
-        h = self.history.array()
+        h = self.progress_log.array()
         end = h[-1, 0]
         h = h[h[:, 0] >= end - window_s]
         if len(h) == 0:
@@ -389,6 +376,6 @@ class WorldModel:
 
     def reset_progress(self) -> None:
         """Forget the pose history (after a recovery, so it is judged afresh)."""
-        self.history.clear()
+        self.progress_log.clear()
         stamp = self.now_s if self.odom_stamp_s is None else self.odom_stamp_s
-        self.history.append(stamp, float(self.odom_pose[0]), float(self.odom_pose[1]), self._a_unwrapped)
+        self.progress_log.append(stamp, float(self.odom_pose[0]), float(self.odom_pose[1]), self._a_unwrapped)

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pico_bt.common.frames import columns, norm, norms
+from pico_bt.common.geometry import segment_distances
 from pico_bt.tasks.escape.config import EscapeConfig
 
 #: which way the travel direction lies from a wall's normal: t = side * R(+90 deg) n
@@ -67,15 +68,6 @@ def wall_lines(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     c = np.einsum("ij,ij->i", n, p0)
     flip = np.where(c < 0, -1.0, 1.0)
     return n * flip[:, None], c * flip
-
-
-def segment_distances(p0: np.ndarray, p1: np.ndarray, point: np.ndarray | None = None) -> np.ndarray:
-    """Distance from ``point`` (default: the robot, the origin) to each segment [m]:
-    ``|p0' + clip(w, 0, 1) q|`` with ``p0' = p0 - point``, ``w = -p0' . q / |q|^2``, ``q = p1 - p0``."""
-    q = p1 - p0
-    a = p0 if point is None else p0 - np.asarray(point, float)
-    w = np.clip(-np.einsum("ij,ij->i", a, q) / np.maximum(np.einsum("ij,ij->i", q, q), 1e-12), 0.0, 1.0)
-    return norms(a + w[:, None] * q)
 
 
 def ray_hits(direction: np.ndarray, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:

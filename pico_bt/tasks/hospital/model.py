@@ -18,9 +18,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pico_bt.common.frames import norm
+from pico_bt.common.geometry import segment_distances
 from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.mapping.walls import WallMap
-from pico_bt.tasks.escape.wallfollow import segment_distances
+from pico_bt.tasks.hospital.search.objects import ObjectTracker, ReferenceMap
 
 HALLWAY = 0
 
@@ -171,8 +172,8 @@ class HospitalModel:
     skill: str = ""                  # the skill running now (the seed's drive-skill flag)
     next_door_id: int = 0
     map_file: str | None = None      # where the map was saved, once it was
-    reference: object = None         # the saved map as the object search's reference (monitoring.objects)
-    objects: object = None           # the object tracks of the search (monitoring.objects.ObjectTracker)
+    reference: ReferenceMap | None = None    # the saved map as the object search's reference
+    objects: ObjectTracker | None = None     # the object tracks of the search
     object_found: bool = False
     log: list[tuple[float, str]] = field(default_factory=list)   # (time [s], what was decided and why)
 
@@ -181,6 +182,22 @@ class HospitalModel:
 
     def room(self, ident: int) -> Room:
         return self.rooms[ident]
+
+    def pass_door(self, door_id: int, forward: bool) -> int:
+        """The planning books a door it passed: forwards (into ``room_to``) or back (into ``room_from``).
+
+        ``current_room`` is the planning's record of where the doors it passed led, not a perception:
+        the door's flag (``door_in`` / ``door_out``) and the current room change together, here only.
+        Returns the room the robot is now in.
+        """
+        d = self.door(door_id)
+        if forward:
+            d.door_in = True
+            self.current_room = d.room_to
+        else:
+            d.door_out = True
+            self.current_room = d.room_from
+        return self.current_room
 
     def door(self, ident: int) -> Door:
         return next(d for d in self.doors if d.ident == ident)

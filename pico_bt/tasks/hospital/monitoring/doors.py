@@ -31,6 +31,7 @@ import numpy as np
 
 from pico_bt.common.frames import norm
 from pico_bt.mapping.grid import OccupancyGrid
+from pico_bt.tasks.hospital.barriers import hallway_refuses
 from pico_bt.tasks.hospital.config import HospitalConfig
 from pico_bt.tasks.hospital.model import HALLWAY, Door, HospitalModel
 from pico_bt.tasks.hospital.monitoring.rooms import Region, room_region
@@ -66,29 +67,6 @@ def blend_posts(d: Door, c: ExitCandidate, w: float) -> None:
     t = (d.b - d.a) / max(d.width, 1e-9)
     n = np.array([-t[1], t[0]])
     d.normal = n if float(np.dot(n, d.normal)) >= 0.0 else -n
-
-
-def hallway_refuses(hm: HospitalModel, c: ExitCandidate, cfg: HospitalConfig) -> bool:
-    """In the hallway (with ``hallway_door_two_posts``), an opening not confirmed by its sightings with a
-    post on both sides is no door to be: with ``room_door_one_post`` one-post openings are tracked while the
-    robot is in a room, and seen from there through its door the bend of an L hallway is one."""
-    return hm.current_room == HALLWAY and cfg.hallway_door_two_posts and not c.two_posts_confirmed
-
-
-def opening_barriers(hm: HospitalModel, openings: list[ExitCandidate], cfg: HospitalConfig) -> np.ndarray:
-    """Every tracked opening of door width that is not a door (yet), as a barrier line (B, 4) [m], stretched
-    ``door_barrier_extend_m`` past its posts: space behind one may be another room (not in the hallway for
-    an opening it refuses, :func:`hallway_refuses`)."""
-    known = {d.opening for d in hm.doors}
-    rows = []
-    for c in openings:
-        if c.ident in known or c.rejected or not cfg.door_min_width_m <= c.width <= cfg.door_max_width_m:
-            continue
-        if hallway_refuses(hm, c, cfg):
-            continue
-        u = (c.b - c.a) / max(c.width, 1e-9)
-        rows.append(np.concatenate([c.a - cfg.door_barrier_extend_m * u, c.b + cfg.door_barrier_extend_m * u]))
-    return np.array(rows).reshape(-1, 4)
 
 
 def reattribute_doors(hm: HospitalModel, region: Region, grid: OccupancyGrid, cfg: HospitalConfig,

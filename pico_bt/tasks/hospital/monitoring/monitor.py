@@ -23,9 +23,10 @@ import numpy as np
 
 from pico_bt.common.frames import robot_to_odom
 from pico_bt.mapping.config import MappingConfig
+from pico_bt.tasks.hospital.barriers import opening_barriers
 from pico_bt.tasks.hospital.config import HospitalConfig, SearchConfig
 from pico_bt.tasks.hospital.model import HALLWAY, HospitalModel
-from pico_bt.tasks.hospital.monitoring.doors import opening_barriers, reattribute_doors, update_doors
+from pico_bt.tasks.hospital.monitoring.doors import reattribute_doors, update_doors
 from pico_bt.tasks.hospital.monitoring.rooms import (
     Region,
     drop_given_up,

@@ -21,7 +21,7 @@ from pico_bt.common.frames import norm
 from pico_bt.control.request import DriveRequest, DriveState
 from pico_bt.tasks.hospital.model import HALLWAY
 from pico_bt.tasks.hospital.search.objects import ObjectTrack
-from pico_bt.tasks.hospital.skills import SkillContext, Status
+from pico_bt.tasks.hospital.skills import SkillContext, SkillStatus
 from pico_bt.tasks.hospital.skills.basic import LookAround, Wait
 from pico_bt.tasks.hospital.skills.goto import GoTo
 from pico_bt.tasks.hospital.skills.route import Route
@@ -66,7 +66,7 @@ class Search:
         self.route_failures = 0
         return True
 
-    def step(self, ctx: SkillContext) -> Status:
+    def step(self, ctx: SkillContext) -> SkillStatus:
         sc, hm, wm = ctx.cfg.search, ctx.hm, ctx.wm
         best = hm.objects.best() if hm.objects is not None else None
         if best is not None and self.phase not in ("to object room", "approach", "still", "said"):
@@ -78,72 +78,72 @@ class Search:
         if self.phase == "to object room":
             status = self.sub.step(ctx)
             self.why = f"to the object's room: {self.sub.why}"
-            if status is Status.RUNNING:
+            if status is SkillStatus.RUNNING:
                 return status
-            if status is Status.FAILURE:
+            if status is SkillStatus.FAILURE:
                 self.note(f"cannot get to the object's room ({self.sub.why}): searching on")
                 hm.objects.tracks = [t for t in hm.objects.tracks if t is not self.target]
                 self.phase, self.sub = "route", None
-                return Status.RUNNING
+                return SkillStatus.RUNNING
             self.phase = "approach"
             self.sub = GoTo(stand_off_point(self.target, wm.pose[:2], sc.stand_off_m), tolerance_m=0.1,
                             nearest_within_m=0.4)
         if self.phase == "approach":
             status = self.sub.step(ctx)
             self.why = f"to the object: {self.sub.why}"
-            if status is Status.RUNNING:
+            if status is SkillStatus.RUNNING:
                 return status
-            if status is Status.FAILURE:
+            if status is SkillStatus.FAILURE:
                 self.note(f"could not get to the object ({self.sub.why}): looking again")
                 hm.objects.tracks = [t for t in hm.objects.tracks if t is not self.target]
                 self.phase, self.sub = "look", None
-                return Status.RUNNING
+                return SkillStatus.RUNNING
             self.phase, self.sub = "still", Wait(sc.still_s)
         if self.phase == "still":
             status = self.sub.step(ctx)
             self.why = "standing still by the object"
-            if status is Status.RUNNING:
+            if status is SkillStatus.RUNNING:
                 return status
-            wm.say.append(FOUND_PHRASE)
+            ctx.out.say.append(FOUND_PHRASE)
             self.note("stood still by the object and said so")
             self.phase = "said"
         if self.phase == "said":
-            wm.drive = DriveRequest(DriveState.STOP)
+            ctx.out.drive = DriveRequest(DriveState.STOP)
             self.why = "found the object"
-            return Status.SUCCESS
+            return SkillStatus.SUCCESS
         if not self.order:
             self.why = "no room to search"
-            return Status.FAILURE
+            return SkillStatus.FAILURE
         room = self.order[self.index]
         if self.phase == "route":
             if self.sub is None:
                 self.sub = Route(room)
             status = self.sub.step(ctx)
             self.why = f"searching {hm.room(room).name}: {self.sub.why}"
-            if status is Status.RUNNING:
+            if status is SkillStatus.RUNNING:
                 return status
-            if status is Status.FAILURE:
+            if status is SkillStatus.FAILURE:
                 self.route_failures += 1
                 if self.route_failures == 1:             # look round once (the view, the map, the pose) and retry
                     self.note(f"cannot get into {hm.room(room).name} ({self.sub.why}): looking round, then again")
                     self.phase = "recover"
                     self.sub = LookAround(ctx.cfg.hospital.look_turn_rad, ctx.cfg.hospital.look_rate_rad_s)
-                    return Status.RUNNING
+                    return SkillStatus.RUNNING
                 self.note(f"cannot get into {hm.room(room).name} ({self.sub.why}): skipping it")
-                return Status.RUNNING if self._next_room(ctx) else Status.FAILURE
+                return SkillStatus.RUNNING if self._next_room(ctx) else SkillStatus.FAILURE
             middle = hm.hallway_end if room == HALLWAY and hm.hallway_end is not None else hm.room(room).centre
             self.phase, self.sub = "middle", GoTo(middle, tolerance_m=0.3, nearest_within_m=1.5)
         if self.phase == "recover":
             status = self.sub.step(ctx)
             self.why = f"looking round before trying {hm.room(room).name} again: {self.sub.why}"
-            if status is Status.RUNNING:
+            if status is SkillStatus.RUNNING:
                 return status
             self.phase, self.sub = "route", None
-            return Status.RUNNING
+            return SkillStatus.RUNNING
         if self.phase == "middle":
             status = self.sub.step(ctx)
             self.why = f"searching {hm.room(room).name}: to its middle: {self.sub.why}"
-            if status is Status.RUNNING:
+            if status is SkillStatus.RUNNING:
                 return status
             self.phase, self.sub = "look", LookAround(ctx.cfg.hospital.look_turn_rad, ctx.cfg.hospital.look_rate_rad_s)
         if self.phase == "look":
@@ -151,8 +151,8 @@ class Search:
                 self.sub = LookAround(ctx.cfg.hospital.look_turn_rad, ctx.cfg.hospital.look_rate_rad_s)
             status = self.sub.step(ctx)
             self.why = f"searching {hm.room(room).name}: {self.sub.why}"
-            if status is Status.RUNNING:
+            if status is SkillStatus.RUNNING:
                 return status
             self.note(f"{hm.room(room).name} searched: no object")
-            return Status.RUNNING if self._next_room(ctx) else Status.FAILURE
-        return Status.RUNNING
+            return SkillStatus.RUNNING if self._next_room(ctx) else SkillStatus.FAILURE
+        return SkillStatus.RUNNING

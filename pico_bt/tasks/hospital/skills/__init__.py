@@ -1,8 +1,8 @@
 """Skills: what the robot can do for a task, one drive request per tick until done.
 
-A skill is a small object with ``step(ctx) -> Status``: it reads the world
-models in ``ctx``, writes this tick's drive request (``ctx.wm.drive``, which
-the tree's Drive behaviour turns into a command) and says whether it is
+A skill is a small object with ``step(ctx) -> SkillStatus``: it reads the world
+models in ``ctx``, writes this tick's drive request (``ctx.out.drive``, which
+control's drive law turns into a command) and says whether it is
 still running, has succeeded or has failed (``why`` says why). Skills decide
 nothing about the task: the planning machine chooses which to run.
 
@@ -14,16 +14,19 @@ nothing about the task: the planning machine chooses which to run.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 from pico_bt.config import ControllerConfig
-from pico_bt.navigation.planner import Planner
+from pico_bt.control.request import PlanOutput
+from pico_bt.navigation.planner import PathPlanner
 from pico_bt.tasks.hospital.model import HospitalModel
 from pico_bt.worldmodel.core import WorldModel
 
 
-class Status(str, Enum):
+class SkillStatus(str, Enum):
+    """How a skill's step went: still running, done, or failed (``why`` says why)."""
+
     RUNNING = "running"
     SUCCESS = "success"
     FAILURE = "failure"
@@ -35,5 +38,6 @@ class SkillContext:
 
     wm: WorldModel
     hm: HospitalModel
-    planner: Planner
+    planner: PathPlanner
     cfg: ControllerConfig
+    out: PlanOutput = field(default_factory=PlanOutput)    # where a skill writes its drive request and speech

@@ -6,7 +6,7 @@ import math
 from pico_bt.common.frames import wrap_angle
 from pico_bt.control import drive, limiter
 from pico_bt.control.request import DriveRequest, DriveState
-from pico_bt.tasks.hospital.skills import SkillContext, Status
+from pico_bt.tasks.hospital.skills import SkillContext, SkillStatus
 
 
 class LookAround:
@@ -23,18 +23,18 @@ class LookAround:
         self.start: float | None = None
         self.why = ""
 
-    def step(self, ctx: SkillContext) -> Status:
+    def step(self, ctx: SkillContext) -> SkillStatus:
         wm = ctx.wm
         if self.start is None:
             self.start = wm.heading_unwrapped
         turned = abs(wm.heading_unwrapped - self.start)
         if turned >= self.turn_rad:
-            wm.drive = DriveRequest(DriveState.STOP)
+            ctx.out.drive = DriveRequest(DriveState.STOP)
             self.why = f"turned {turned:.2f} rad"
-            return Status.SUCCESS
-        wm.drive = DriveRequest(DriveState.ROTATE, rotate_rad_s=self.rate_rad_s)
+            return SkillStatus.SUCCESS
+        ctx.out.drive = DriveRequest(DriveState.ROTATE, rotate_rad_s=self.rate_rad_s)
         self.why = f"turned {turned:.2f} of {self.turn_rad:.2f} rad"
-        return Status.RUNNING
+        return SkillStatus.RUNNING
 
 
 class TurnTo:
@@ -51,21 +51,21 @@ class TurnTo:
         self.since: float | None = None
         self.why = ""
 
-    def step(self, ctx: SkillContext) -> Status:
+    def step(self, ctx: SkillContext) -> SkillStatus:
         wm = ctx.wm
         if self.since is None:
             self.since = wm.now_s
         err = float(wrap_angle(self.heading - wm.pose[2]))
         if abs(err) <= self.tolerance_rad:
-            wm.drive = DriveRequest(DriveState.STOP)
+            ctx.out.drive = DriveRequest(DriveState.STOP)
             self.why = f"heading within {abs(err):.3f} rad"
-            return Status.SUCCESS
+            return SkillStatus.SUCCESS
         if wm.now_s - self.since > self.timeout_s:
             self.why = f"heading still {err:.2f} rad off after {self.timeout_s:.0f} s"
-            return Status.FAILURE
-        wm.drive = DriveRequest(DriveState.ROTATE, rotate_rad_s=drive.turn_rate(err, ctx.cfg.motion))
+            return SkillStatus.FAILURE
+        ctx.out.drive = DriveRequest(DriveState.ROTATE, rotate_rad_s=drive.turn_rate(err, ctx.cfg.motion))
         self.why = f"turning, {err:.2f} rad to go"
-        return Status.RUNNING
+        return SkillStatus.RUNNING
 
 
 class Wait:
@@ -78,14 +78,14 @@ class Wait:
         self.since: float | None = None
         self.why = ""
 
-    def step(self, ctx: SkillContext) -> Status:
+    def step(self, ctx: SkillContext) -> SkillStatus:
         wm = ctx.wm
         if self.since is None:
             self.since = wm.now_s
-        wm.drive = DriveRequest(DriveState.STOP)
+        ctx.out.drive = DriveRequest(DriveState.STOP)
         left = self.seconds - (wm.now_s - self.since)
         self.why = f"waiting {max(left, 0.0):.1f} s"
-        return Status.SUCCESS if left <= 0 else Status.RUNNING
+        return SkillStatus.SUCCESS if left <= 0 else SkillStatus.RUNNING
 
 
 def heading_to(frm, to) -> float:

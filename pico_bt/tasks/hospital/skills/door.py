@@ -22,7 +22,7 @@ import numpy as np
 
 from pico_bt.control.request import DriveRequest, DriveState
 from pico_bt.tasks.hospital.model import Door
-from pico_bt.tasks.hospital.skills import SkillContext, Status
+from pico_bt.tasks.hospital.skills import SkillContext, SkillStatus
 from pico_bt.tasks.hospital.skills.basic import TurnTo
 from pico_bt.tasks.hospital.skills.goto import GoTo
 
@@ -51,7 +51,7 @@ class PassDoor:
         u = travel_direction(d, self.forward)
         return d.midpoint - hc.entry_offset_m * u, d.midpoint + hc.exit_offset_m * u, u
 
-    def step(self, ctx: SkillContext) -> Status:
+    def step(self, ctx: SkillContext) -> SkillStatus:
         wm, hc = ctx.wm, ctx.cfg.hospital
         before, after, u = self.points(ctx)
         door = ctx.hm.door(self.door_id)
@@ -68,30 +68,30 @@ class PassDoor:
                     self.sub = GoTo(before, skip_door=None)
                 status = self.sub.step(ctx)
                 self.why = f"to the door: {self.sub.why}"
-                if status is Status.FAILURE:
-                    return Status.FAILURE
-                if status is Status.RUNNING:
-                    return Status.RUNNING
+                if status is SkillStatus.FAILURE:
+                    return SkillStatus.FAILURE
+                if status is SkillStatus.RUNNING:
+                    return SkillStatus.RUNNING
                 self.phase, self.sub = "align", None
         if self.phase == "align":
             if self.sub is None:
                 self.sub = TurnTo(math.atan2(u[1], u[0]), hc.cross_align_rad)
             status = self.sub.step(ctx)
             self.why = f"facing the door: {self.sub.why}"
-            if status is Status.RUNNING:
-                return Status.RUNNING
+            if status is SkillStatus.RUNNING:
+                return SkillStatus.RUNNING
             self.phase, self.sub = "cross", None
             self.cross_since = wm.now_s
         # cross
         if s >= hc.exit_offset_m - ctx.cfg.navigation.goal_reached_m and lateral < door.width:
-            wm.drive = DriveRequest(DriveState.STOP)
+            ctx.out.drive = DriveRequest(DriveState.STOP)
             self.why = "through the door"
-            return Status.SUCCESS
+            return SkillStatus.SUCCESS
         if wm.now_s - self.cross_since > hc.cross_timeout_s:
-            wm.drive = DriveRequest(DriveState.STOP)
+            ctx.out.drive = DriveRequest(DriveState.STOP)
             self.why = f"still in the door after {hc.cross_timeout_s:.0f} s"
-            return Status.FAILURE
+            return SkillStatus.FAILURE
         target = m + min(s + hc.cross_lookahead_m, hc.exit_offset_m) * u
-        wm.drive = DriveRequest(DriveState.DRIVE, target=target, centre=True, max_speed_m_s=hc.cross_speed_m_s)
+        ctx.out.drive = DriveRequest(DriveState.DRIVE, target=target, centre=True, max_speed_m_s=hc.cross_speed_m_s)
         self.why = f"crossing, {s:+.2f} m past the door line"
-        return Status.RUNNING
+        return SkillStatus.RUNNING

@@ -27,7 +27,7 @@ import numpy as np
 from pico_bt.common.frames import norm, norms
 from pico_bt.control.request import DriveRequest, DriveState
 from pico_bt.navigation.planner import DistanceField
-from pico_bt.tasks.hospital.skills import SkillContext, Status
+from pico_bt.tasks.hospital.skills import SkillContext, SkillStatus
 from pico_bt.tasks.hospital.skills.basic import LookAround, TurnTo, Wait, heading_to
 from pico_bt.tasks.hospital.skills.goto import GoTo, planning_barriers
 
@@ -95,7 +95,7 @@ class Explore:
         """The planning log's line on the frontier under way."""
         ctx.hm.note(ctx.wm.now_s, f"{room.name}: frontier at ({self.frontier[0]:.1f}, {self.frontier[1]:.1f}) {what}")
 
-    def step(self, ctx: SkillContext) -> Status:
+    def step(self, ctx: SkillContext) -> SkillStatus:
         hc = ctx.cfg.hospital
         room = ctx.hm.room(ctx.hm.current_room)
         if self.phase == "look" and room.looked:          # looked all round before (back from another room)
@@ -105,7 +105,7 @@ class Explore:
                 self.sub = LookAround(hc.look_turn_rad, hc.look_rate_rad_s)
             status = self.sub.step(ctx)
             self.why = f"looking around: {self.sub.why}"
-            if status is Status.RUNNING:
+            if status is SkillStatus.RUNNING:
                 return status
             room.looked = True
             self.phase, self.sub = "choose", None
@@ -117,34 +117,34 @@ class Explore:
                 room.frontiers = []
             pick = self._choose(ctx)
             if pick is None:
-                ctx.wm.drive = DriveRequest(DriveState.STOP)
+                ctx.out.drive = DriveRequest(DriveState.STOP)
                 self.why = "every wall seen"
-                return Status.SUCCESS
+                return SkillStatus.SUCCESS
             self.frontier, goal = pick
             self.phase, self.sub = "go", GoTo(goal, tolerance_m=0.2)
         if self.phase == "go":
             status = self.sub.step(ctx)
             self.why = f"to look at ({self.frontier[0]:.1f}, {self.frontier[1]:.1f}): {self.sub.why}"
-            if status is Status.RUNNING:
+            if status is SkillStatus.RUNNING:
                 return status
-            if status is Status.FAILURE:
+            if status is SkillStatus.FAILURE:
                 room.given_up.append(self.frontier.copy())
                 self._note(ctx, room, "given up: the drive to a place to look from failed")
                 room.looks += 1
                 self.phase, self.sub = "choose", None
-                return Status.RUNNING
+                return SkillStatus.RUNNING
             self.phase = "face"
             self.sub = TurnTo(heading_to(ctx.wm.pose[:2], self.frontier), 0.2)
         if self.phase == "face":
             status = self.sub.step(ctx)
             self.why = f"facing the frontier: {self.sub.why}"
-            if status is Status.RUNNING:
+            if status is SkillStatus.RUNNING:
                 return status
             self.phase, self.sub = "settle", Wait(_SETTLE_S)
         if self.phase == "settle":
-            if self.sub.step(ctx) is Status.RUNNING:
+            if self.sub.step(ctx) is SkillStatus.RUNNING:
                 self.why = "looking"
-                return Status.RUNNING
+                return SkillStatus.RUNNING
             near = [f for f in room.frontiers
                     if norm(np.asarray(f) - self.frontier) <= hc.frontier_blacklist_m]
             if near and not self.close and hc.frontier_close_view_m < hc.frontier_view_m:
@@ -155,4 +155,4 @@ class Explore:
                 self._note(ctx, room, "given up: still there after a look at it")
             room.looks += 1
             self.phase, self.sub = "choose", None
-        return Status.RUNNING
+        return SkillStatus.RUNNING

@@ -1,6 +1,6 @@
 """Drive to a point of the start frame along a path planned on the robot's own map.
 
-The path (:class:`pico_bt.navigation.planner.Planner`) keeps clear of walls,
+The path (:class:`pico_bt.navigation.planner.PathPlanner`) keeps clear of walls,
 of unknown space and of every door but none: doors, and openings not yet
 confirmed as doors, are barriers, so a drive never slips into another room
 by accident (passing a door is :mod:`pico_bt.tasks.hospital.skills.door`'s job). The robot
@@ -15,8 +15,8 @@ import numpy as np
 from pico_bt.common.frames import norm, norms
 from pico_bt.control.request import DriveRequest, DriveState
 from pico_bt.navigation.planner import PlanGrid
-from pico_bt.tasks.hospital.monitoring.doors import opening_barriers
-from pico_bt.tasks.hospital.skills import SkillContext, Status
+from pico_bt.tasks.hospital.barriers import opening_barriers
+from pico_bt.tasks.hospital.skills import SkillContext, SkillStatus
 
 
 def planning_barriers(ctx: SkillContext, skip_door: int | None = None, openings: bool = True) -> np.ndarray:
@@ -84,14 +84,14 @@ class GoTo:
         self.planned_at = ctx.wm.now_s
         return False
 
-    def step(self, ctx: SkillContext) -> Status:
+    def step(self, ctx: SkillContext) -> SkillStatus:
         wm, nav = ctx.wm, ctx.cfg.navigation
         here = wm.pose[:2]
         tol = nav.goal_reached_m if self.tolerance_m is None else self.tolerance_m
         if norm(self.goal - here) <= tol:
-            wm.drive = DriveRequest(DriveState.STOP)
+            ctx.out.drive = DriveRequest(DriveState.STOP)
             self.why = "at the goal"
-            return Status.SUCCESS
+            return SkillStatus.SUCCESS
         if self.since is None:
             self.since = wm.now_s
         stale = wm.now_s - self.planned_at >= nav.replan_s
@@ -100,18 +100,18 @@ class GoTo:
         if self.path is None or stale or blocked:
             first = self.path is None and self.deadline == np.inf
             if not self.plan(ctx):
-                wm.drive = DriveRequest(DriveState.STOP)
+                ctx.out.drive = DriveRequest(DriveState.STOP)
                 self.why = f"no path to ({self.goal[0]:.2f}, {self.goal[1]:.2f})"
-                return Status.FAILURE
+                return SkillStatus.FAILURE
             if first:
                 length = float(norms(np.diff(self.path, axis=0)).sum())
                 self.deadline = wm.now_s + nav.timeout_min_s + nav.timeout_per_m_s * length
         if wm.now_s > self.deadline:
-            wm.drive = DriveRequest(DriveState.STOP)
+            ctx.out.drive = DriveRequest(DriveState.STOP)
             self.why = "took too long"
-            return Status.FAILURE
+            return SkillStatus.FAILURE
         while self.next < len(self.path) - 1 and norm(self.path[self.next] - here) <= nav.waypoint_reached_m:
             self.next += 1
-        wm.drive = DriveRequest(DriveState.DRIVE, target=self.path[self.next].copy(), max_speed_m_s=self.max_speed_m_s)
+        ctx.out.drive = DriveRequest(DriveState.DRIVE, target=self.path[self.next].copy(), max_speed_m_s=self.max_speed_m_s)
         self.why = f"to ({self.goal[0]:.2f}, {self.goal[1]:.2f}), waypoint {self.next} of {len(self.path) - 1}"
-        return Status.RUNNING
+        return SkillStatus.RUNNING

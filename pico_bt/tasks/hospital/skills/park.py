@@ -33,7 +33,7 @@ import numpy as np
 from pico_bt.common.frames import norm
 from pico_bt.control.request import DriveRequest, DriveState
 from pico_bt.mapping.grid import OccupancyGrid
-from pico_bt.tasks.hospital.skills import SkillContext, Status
+from pico_bt.tasks.hospital.skills import SkillContext, SkillStatus
 from pico_bt.tasks.hospital.skills.basic import TurnTo
 from pico_bt.tasks.hospital.skills.goto import GoTo
 
@@ -67,7 +67,7 @@ class Park:
         self.leave_since = 0.0
         self.why = ""
 
-    def step(self, ctx: SkillContext) -> Status:
+    def step(self, ctx: SkillContext) -> SkillStatus:
         wm, hc = ctx.wm, ctx.cfg.hospital
         start = ctx.hm.parking.pose
         h = np.array([math.cos(start[2]), math.sin(start[2])])
@@ -77,16 +77,16 @@ class Park:
             ctx.hm.parking.wall_distance_m = self.wall_m
         wall = self.wall_m
         if wall is None:                 # nothing behind the start in the map: reversing there would be blind
-            wm.drive = DriveRequest(DriveState.STOP)
+            ctx.out.drive = DriveRequest(DriveState.STOP)
             self.why = f"no wall mapped within {hc.parking_search_m:.1f} m behind the start"
-            return Status.FAILURE
+            return SkillStatus.FAILURE
         if self.phase == "approach":
             stand_off = start[:2] - (wall - hc.parking_stand_off_m) * h
             if self.sub is None:
                 self.sub = GoTo(stand_off, nearest_within_m=hc.parking_stand_off_m)
             status = self.sub.step(ctx)
             self.why = f"to the parking spot: {self.sub.why}"
-            if status is not Status.SUCCESS:
+            if status is not SkillStatus.SUCCESS:
                 return status
             self.phase, self.sub = "align", None
         if self.phase == "align":
@@ -94,7 +94,7 @@ class Park:
                 self.sub = TurnTo(float(start[2]), hc.parking_align_rad)
             status = self.sub.step(ctx)
             self.why = f"facing away from the wall: {self.sub.why}"
-            if status is Status.RUNNING:
+            if status is SkillStatus.RUNNING:
                 return status
             self.phase, self.sub = "reverse", None
             self.reverse_since = wm.now_s
@@ -107,44 +107,44 @@ class Park:
         moved, _turn, span = wm.progress(hc.touch_window_s)
         reversing = wm.now_s - self.reverse_since
         # the base was told to reverse (the guard let it through) and did not move: it is against something
-        pushing = wm.previous_command.vx <= -0.5 * hc.parking_speed_m_s
+        pushing = wm.sent.vx <= -0.5 * hc.parking_speed_m_s
         self.pushing_since = (self.pushing_since or wm.now_s) if pushing else None
         pushed = self.pushing_since is not None and wm.now_s - self.pushing_since >= hc.touch_window_s
         if pushed and reversing > 2.0 * hc.touch_window_s and span >= 0.9 * hc.touch_window_s \
                 and moved < hc.touch_progress_m:
             self.touched, self.phase = True, "leave"
             self.leave_from, self.leave_since = wm.pose.copy(), wm.now_s
-            wm.drive = DriveRequest(DriveState.STOP)
+            ctx.out.drive = DriveRequest(DriveState.STOP)
             self.why = f"touched the wall after {reversing:.1f} s of reversing"
-            return Status.RUNNING
+            return SkillStatus.RUNNING
         behind = float(np.dot(wm.pose[:2] - target, -h))     # > 0: past the target without a touch
         if behind > 0.0:
-            wm.drive = DriveRequest(DriveState.STOP)
+            ctx.out.drive = DriveRequest(DriveState.STOP)
             self.why = "reversed past the mapped wall without touching it"
-            return Status.FAILURE
+            return SkillStatus.FAILURE
         allowance = float(norm(wm.pose[:2] - target)) + 0.05
-        wm.drive = DriveRequest(DriveState.PARK, target=target, max_speed_m_s=hc.parking_speed_m_s,
-                                blind_allowance_m=wm.blind_travel_m + allowance)
+        ctx.out.drive = DriveRequest(DriveState.PARK, target=target, max_speed_m_s=hc.parking_speed_m_s,
+                                blind_extra_m=allowance)
         self.why = f"reversing, {reversing:.1f} s"
-        return Status.RUNNING
+        return SkillStatus.RUNNING
 
-    def _leave(self, ctx: SkillContext) -> Status:
+    def _leave(self, ctx: SkillContext) -> SkillStatus:
         """Straight ahead, off the wall touched (step 3 of the module docstring)."""
         wm, hc, mc = ctx.wm, ctx.cfg.hospital, ctx.cfg.motion
         a0 = float(self.leave_from[2])
         ahead = float(np.dot(wm.pose[:2] - self.leave_from[:2], [math.cos(a0), math.sin(a0)]))
         if ahead >= hc.parking_leave_m:
-            wm.drive = DriveRequest(DriveState.STOP)
+            ctx.out.drive = DriveRequest(DriveState.STOP)
             self.why = f"off the wall by {ahead:.2f} m"
-            return Status.SUCCESS
+            return SkillStatus.SUCCESS
         allowed = 3.0 * hc.parking_leave_m / max(mc.min_speed_m_s, 1e-3)
         if wm.now_s - self.leave_since > allowed:
-            wm.drive = DriveRequest(DriveState.STOP)
+            ctx.out.drive = DriveRequest(DriveState.STOP)
             self.why = f"left the wall by only {ahead:.2f} m in {allowed:.1f} s (blocked ahead)"
-            return Status.SUCCESS
+            return SkillStatus.SUCCESS
         # a target on the robot's own heading every tick: bearing 0, so the drive is a pure vx
         h = np.array([math.cos(wm.pose[2]), math.sin(wm.pose[2])])
         target = wm.pose[:2] + (hc.parking_leave_m - ahead + mc.close_m) * h
-        wm.drive = DriveRequest(DriveState.DRIVE, target=target, max_speed_m_s=hc.parking_speed_m_s)
+        ctx.out.drive = DriveRequest(DriveState.DRIVE, target=target, max_speed_m_s=hc.parking_speed_m_s)
         self.why = f"leaving the wall, {ahead:.2f} of {hc.parking_leave_m:.2f} m"
-        return Status.RUNNING
+        return SkillStatus.RUNNING
