@@ -1,15 +1,19 @@
-"""Foxglove's message types as JSON: the schemas (``jsonschema`` encoding) and builders for the messages.
+"""Foxglove's message types, built with the Foxglove SDK (``foxglove.messages``, protobuf on the wire).
 
-Foxglove recognises a channel by its schema *name* (``foxglove.LaserScan``,
-...) and reads JSON messages by field name; the schemas here are written out
-for the fields this project sends, with Foxglove's names, types and enum
-numbers (Log levels 1-5, line type 2 = LINE_LIST). Times are
-``{"sec", "nsec"}``; lengths in metres, angles in radians; poses lie in the
-x-y plane (z = 0), headings are rotations about z as unit quaternions
-``(0, 0, sin(a/2), cos(a/2))``.
+The SDK carries the schemas (``foxglove.LaserScan``, ``foxglove.SceneUpdate``,
+...) and encodes the messages; this module only turns this project's numbers
+and arrays into them. Lengths are in metres, angles in radians, times in
+whole nanoseconds; poses lie in the x-y plane (z = 0), a heading ``a`` is the
+rotation about z, the unit quaternion ``(0, 0, sin(a/2), cos(a/2))``.
 
-Nothing here knows the simulator or the controller: the builders take
-numbers and arrays.
+The one channel the SDK has no type for is the velocity command with its
+speech (:data:`COMMAND_SCHEMA`, JSON): Foxglove has no twist message.
+
+Reading a log back (:mod:`pico_cli.replay`) goes through plain dicts, the
+shape of Foxglove's JSON encoding, so logs written before the SDK (JSON
+messages) read the same way: :func:`as_dict`.
+
+Nothing here knows the simulator or the controller.
 """
 from __future__ import annotations
 
@@ -17,153 +21,130 @@ import math
 from typing import Any, Iterable
 
 import numpy as np
+from foxglove.messages import (Color, Duration, FrameTransform, FrameTransforms, KeyValuePair, LaserScan,
+                               LinePrimitive, LinePrimitiveLineType, Log, LogLevel, Point3, Pose, Quaternion,
+                               SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3)
 
-# Log levels (foxglove.LogLevel).
-DEBUG, INFO, WARNING, ERROR = 1, 2, 3, 4
-# LinePrimitive types (foxglove.LineType).
-LINE_STRIP, LINE_LOOP, LINE_LIST = 0, 1, 2
+DEBUG, INFO, WARNING, ERROR = LogLevel.Debug, LogLevel.Info, LogLevel.Warning, LogLevel.Error
+LINE_STRIP, LINE_LOOP, LINE_LIST = (LinePrimitiveLineType.LineStrip, LinePrimitiveLineType.LineLoop,
+                                    LinePrimitiveLineType.LineList)
 
-
-# --- schemas ---------------------------------------------------------------------------------------------------
-
-def _obj(title: str, description: str = "", **props: dict) -> dict:
-    return {"title": title, "description": description, "type": "object", "properties": props}
-
-
-def _num(description: str = "") -> dict:
-    return {"type": "number", "description": description}
-
-
-def _str(description: str = "") -> dict:
-    return {"type": "string", "description": description}
-
-
-def _arr(items: dict, description: str = "") -> dict:
-    return {"type": "array", "items": items, "description": description}
-
-
-TIME = _obj("time", "seconds and nanoseconds", sec={"type": "integer", "minimum": 0},
-            nsec={"type": "integer", "minimum": 0, "maximum": 999_999_999})
-VECTOR3 = _obj("foxglove.Vector3", "a vector [m]", x=_num(), y=_num(), z=_num())
-QUATERNION = _obj("foxglove.Quaternion", "a rotation", x=_num(), y=_num(), z=_num(), w=_num())
-POSE = _obj("foxglove.Pose", "a position and orientation", position=VECTOR3, orientation=QUATERNION)
-COLOR = _obj("foxglove.Color", "RGBA, each 0 to 1", r=_num(), g=_num(), b=_num(), a=_num())
-POINT3 = _obj("foxglove.Point3", "a point [m]", x=_num(), y=_num(), z=_num())
-LINE = _obj("foxglove.LinePrimitive", "lines through points", type={"type": "integer", "enum": [0, 1, 2]},
-            pose=POSE, thickness=_num("[m], or px when scale_invariant"), scale_invariant={"type": "boolean"},
-            points=_arr(POINT3), color=COLOR, colors=_arr(COLOR), indices=_arr({"type": "integer"}))
-SPHERE = _obj("foxglove.SpherePrimitive", "a sphere", pose=POSE, size=VECTOR3, color=COLOR)
-TEXT = _obj("foxglove.TextPrimitive", "a label", pose=POSE, billboard={"type": "boolean"},
-            font_size=_num(), scale_invariant={"type": "boolean"}, color=COLOR, text=_str())
-KEY_VALUE = _obj("foxglove.KeyValuePair", "", key=_str(), value=_str())
-ENTITY = _obj("foxglove.SceneEntity", "primitives in one frame", timestamp=TIME, frame_id=_str(), id=_str(),
-              lifetime=TIME, frame_locked={"type": "boolean"}, metadata=_arr(KEY_VALUE),
-              arrows=_arr({"type": "object"}), cubes=_arr({"type": "object"}), spheres=_arr(SPHERE),
-              cylinders=_arr({"type": "object"}), lines=_arr(LINE), triangles=_arr({"type": "object"}),
-              texts=_arr(TEXT), models=_arr({"type": "object"}))
-DELETION = _obj("foxglove.SceneEntityDeletion", "", timestamp=TIME, type={"type": "integer", "enum": [0, 1]},
-                id=_str())
-TRANSFORM = _obj("foxglove.FrameTransform", "the pose of child_frame_id in parent_frame_id", timestamp=TIME,
-                 parent_frame_id=_str(), child_frame_id=_str(), translation=VECTOR3, rotation=QUATERNION)
-
-SCHEMAS: dict[str, dict] = {
-    "foxglove.LaserScan": _obj("foxglove.LaserScan", "a planar laser scan", timestamp=TIME, frame_id=_str(),
-                               pose=POSE, start_angle=_num("[rad]"), end_angle=_num("[rad]"),
-                               ranges=_arr({"type": ["number", "null"]}, "[m]; null: no information"),
-                               intensities=_arr({"type": "number"})),
-    "foxglove.FrameTransforms": _obj("foxglove.FrameTransforms", "transforms", transforms=_arr(TRANSFORM)),
-    "foxglove.SceneUpdate": _obj("foxglove.SceneUpdate", "entities to show and to delete",
-                                 deletions=_arr(DELETION), entities=_arr(ENTITY)),
-    "foxglove.Log": _obj("foxglove.Log", "a log line", timestamp=TIME,
-                         level={"type": "integer", "enum": [0, 1, 2, 3, 4, 5]}, message=_str(), name=_str(),
-                         file=_str(), line={"type": "integer", "minimum": 0}),
-    "pico.Command": _obj("pico.Command", "the velocity command of one controller tick (robot frame)",
-                         timestamp=TIME, vx=_num("[m/s] forward"), vy=_num("[m/s] left"),
-                         va=_num("[rad/s] counter-clockwise"), say=_arr({"type": "string"})),
+#: The JSON schema of ``/cmd`` (Foxglove has no type for a velocity command and what was said with it).
+COMMAND_SCHEMA: dict = {
+    "title": "pico.Command", "type": "object",
+    "description": "the velocity command of one controller tick (robot frame)",
+    "properties": {
+        "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}},
+        "vx": {"type": "number", "description": "[m/s] forward"},
+        "vy": {"type": "number", "description": "[m/s] left"},
+        "va": {"type": "number", "description": "[rad/s] counter-clockwise"},
+        "say": {"type": "array", "items": {"type": "string"}},
+    },
 }
 
 
-# --- messages --------------------------------------------------------------------------------------------------
-
-def stamp(t_s: float) -> dict:
-    """``{"sec", "nsec"}`` of a time [s] >= 0."""
-    ns = to_ns(t_s)
-    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
-
+# --- times -------------------------------------------------------------------------------------------------------
 
 def to_ns(t_s: float) -> int:
-    """Seconds to whole nanoseconds (rounded)."""
+    """Seconds >= 0 to whole nanoseconds (rounded)."""
     return int(round(max(t_s, 0.0) * 1e9))
 
 
-def from_stamp(t: dict) -> float:
-    return t["sec"] + t["nsec"] * 1e-9
+def timestamp(t_ns: int) -> Timestamp:
+    return Timestamp(t_ns // 1_000_000_000, t_ns % 1_000_000_000)
 
 
-def rotation_z(a: float) -> dict:
+def stamp_dict(t_ns: int) -> dict:
+    """``{"sec", "nsec"}`` of a time [ns] (the JSON command's stamp)."""
+    return {"sec": t_ns // 1_000_000_000, "nsec": t_ns % 1_000_000_000}
+
+
+# --- geometry ----------------------------------------------------------------------------------------------------
+
+def rotation_z(a: float) -> Quaternion:
     """The unit quaternion of a rotation by ``a`` [rad] about z."""
-    return {"x": 0.0, "y": 0.0, "z": math.sin(a / 2), "w": math.cos(a / 2)}
+    return Quaternion(x=0.0, y=0.0, z=math.sin(a / 2), w=math.cos(a / 2))
 
 
 def heading(q: dict) -> float:
-    """The rotation about z [rad] of a quaternion with x = y = 0: ``a = 2 atan2(z, w)``."""
-    return 2.0 * math.atan2(q["z"], q["w"])
+    """The rotation about z [rad] of a quaternion (a dict) with x = y = 0: ``a = 2 atan2(z, w)``."""
+    return 2.0 * math.atan2(q.get("z", 0.0), q.get("w", 1.0))
 
 
-def pose(x: float = 0.0, y: float = 0.0, a: float = 0.0) -> dict:
-    return {"position": {"x": float(x), "y": float(y), "z": 0.0}, "orientation": rotation_z(float(a))}
+def pose(x: float = 0.0, y: float = 0.0, a: float = 0.0) -> Pose:
+    return Pose(position=Vector3(x=float(x), y=float(y), z=0.0), orientation=rotation_z(float(a)))
 
 
-def color(rgb: tuple[int, int, int], alpha: float = 1.0) -> dict:
+def color(bgr: tuple[int, int, int], alpha: float = 1.0) -> Color:
     """An OpenCV BGR colour (0-255) as Foxglove RGBA (0-1)."""
-    b, g, r = rgb
-    return {"r": r / 255, "g": g / 255, "b": b / 255, "a": alpha}
+    b, g, r = bgr
+    return Color(r=r / 255, g=g / 255, b=b / 255, a=alpha)
 
 
-def frame_transform(t_s: float, parent: str, child: str, x: float, y: float, a: float) -> dict:
-    return {"timestamp": stamp(t_s), "parent_frame_id": parent, "child_frame_id": child,
-            "translation": {"x": float(x), "y": float(y), "z": 0.0}, "rotation": rotation_z(float(a))}
+def points(xy: Iterable) -> list[Point3]:
+    return [Point3(x=float(x), y=float(y), z=0.0) for x, y in np.asarray(xy, float).reshape(-1, 2)]
 
 
-def laser_scan(t_s: float, frame: str, ranges: np.ndarray, start_angle: float, end_angle: float) -> dict:
-    """A scan; ranges that are not finite (no information) become null."""
-    r = np.asarray(ranges, dtype=float)
-    return {"timestamp": stamp(t_s), "frame_id": frame, "pose": pose(), "start_angle": float(start_angle),
-            "end_angle": float(end_angle),
-            "ranges": [round(v, 4) if math.isfinite(v) else None for v in r.tolist()], "intensities": []}
+# --- messages ----------------------------------------------------------------------------------------------------
+
+def frame_transform(t_ns: int, parent: str, child: str, x: float, y: float, a: float) -> FrameTransform:
+    return FrameTransform(timestamp=timestamp(t_ns), parent_frame_id=parent, child_frame_id=child,
+                          translation=Vector3(x=float(x), y=float(y), z=0.0), rotation=rotation_z(float(a)))
 
 
-def log(t_s: float, level: int, message: str, name: str) -> dict:
-    return {"timestamp": stamp(t_s), "level": level, "message": message, "name": name, "file": "", "line": 0}
+def frame_transforms(transforms: list[FrameTransform]) -> FrameTransforms:
+    return FrameTransforms(transforms=transforms)
 
 
-def points(xy: Iterable) -> list[dict]:
-    return [{"x": float(x), "y": float(y), "z": 0.0} for x, y in np.asarray(xy, float).reshape(-1, 2)]
+def laser_scan(t_ns: int, frame: str, ranges: np.ndarray, start_angle: float, end_angle: float) -> LaserScan:
+    """A scan whose beams spread evenly from ``start_angle`` to ``end_angle`` [rad]; a range that is not finite
+    (NaN: no information) goes as it is, Foxglove draws no point for it."""
+    return LaserScan(timestamp=timestamp(t_ns), frame_id=frame, pose=pose(), start_angle=float(start_angle),
+                     end_angle=float(end_angle), ranges=np.asarray(ranges, float).tolist())
 
 
-def line_list(segments: np.ndarray, rgb: tuple[int, int, int], thickness_m: float, kind: int = LINE_LIST) -> dict:
+def log(t_ns: int, level: LogLevel, message: str, name: str) -> Log:
+    return Log(timestamp=timestamp(t_ns), level=level, message=message, name=name)
+
+
+def line_list(segments: np.ndarray, bgr: tuple[int, int, int], thickness_m: float,
+              kind: LinePrimitiveLineType = LINE_LIST) -> LinePrimitive:
     """Segments (N, 4) as one line list (or one strip / loop through the points (N, 2) with ``kind``)."""
-    return {"type": kind, "pose": pose(), "thickness": thickness_m, "scale_invariant": False,
-            "points": points(segments), "color": color(rgb), "colors": [], "indices": []}
+    return LinePrimitive(type=kind, pose=pose(), thickness=thickness_m, scale_invariant=False,
+                         points=points(segments), color=color(bgr))
 
 
-def sphere(x: float, y: float, diameter_m: float, rgb: tuple[int, int, int]) -> dict:
-    return {"pose": pose(x, y), "size": {"x": diameter_m, "y": diameter_m, "z": diameter_m}, "color": color(rgb)}
+def sphere(x: float, y: float, diameter_m: float, bgr: tuple[int, int, int]) -> SpherePrimitive:
+    return SpherePrimitive(pose=pose(x, y), size=Vector3(x=diameter_m, y=diameter_m, z=diameter_m),
+                           color=color(bgr))
 
 
-def text(x: float, y: float, label: str, rgb: tuple[int, int, int], font_px: float = 14.0) -> dict:
-    return {"pose": pose(x, y), "billboard": True, "font_size": font_px, "scale_invariant": True,
-            "color": color(rgb), "text": label}
+def text(x: float, y: float, label: str, bgr: tuple[int, int, int], font_px: float = 14.0) -> TextPrimitive:
+    return TextPrimitive(pose=pose(x, y), billboard=True, font_size=font_px, scale_invariant=True,
+                         color=color(bgr), text=label)
 
 
-def entity(t_s: float, frame: str, ident: str, lines: list | None = None, spheres: list | None = None,
-           texts: list | None = None, metadata: dict[str, str] | None = None) -> dict:
-    return {"timestamp": stamp(t_s), "frame_id": frame, "id": ident, "lifetime": {"sec": 0, "nsec": 0},
-            "frame_locked": False, "metadata": [{"key": k, "value": v} for k, v in (metadata or {}).items()],
-            "arrows": [], "cubes": [], "spheres": spheres or [], "cylinders": [], "lines": lines or [],
-            "triangles": [], "texts": texts or [], "models": []}
+def entity(t_ns: int, frame: str, ident: str, lines: list | None = None, spheres: list | None = None,
+           texts: list | None = None, metadata: dict[str, str] | None = None) -> SceneEntity:
+    """One entity of a scene; it replaces the entity of the same ``ident`` and lives until replaced."""
+    return SceneEntity(timestamp=timestamp(t_ns), frame_id=frame, id=ident, lifetime=Duration(0, 0),
+                       frame_locked=False,
+                       metadata=[KeyValuePair(key=k, value=v) for k, v in (metadata or {}).items()],
+                       spheres=spheres or [], lines=lines or [], texts=texts or [])
 
 
-def scene_update(entities: list[dict], deletions: list[dict] | None = None) -> dict[str, Any]:
-    return {"deletions": deletions or [], "entities": entities}
+def scene_update(entities: list[SceneEntity]) -> SceneUpdate:
+    return SceneUpdate(entities=entities)
 
+
+# --- reading back ------------------------------------------------------------------------------------------------
+
+def as_dict(decoded: Any) -> dict:
+    """A decoded log message as a dict in the shape of Foxglove's JSON encoding (field names as in the
+    schema, enums as numbers, every field present): a protobuf message through ``json_format``, a JSON
+    message (an old log's) as it is."""
+    if isinstance(decoded, dict):
+        return decoded
+    from google.protobuf.json_format import MessageToDict
+    return MessageToDict(decoded, preserving_proto_field_name=True, always_print_fields_with_no_presence=True,
+                         use_integers_for_enums=True)

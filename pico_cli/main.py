@@ -71,6 +71,13 @@ def _pos_int(text: str) -> int:
     return v
 
 
+def _port(text: str) -> int:
+    v = _nonneg_int(text)
+    if v > 65535:
+        raise argparse.ArgumentTypeError(f"a port is at most 65535, got {v}")
+    return v
+
+
 def _version() -> str:
     """The installed package's version (``pico --version``)."""
     from importlib.metadata import PackageNotFoundError, version
@@ -98,8 +105,16 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--start", type=_pose, metavar="X,Y,A",
                    help="start pose overriding the world's: x [m], y [m], heading [rad] in the world frame")
     r.add_argument("--video", action="store_true", help="also write run.mp4 (frames at sim.render.video_fps [Hz])")
-    r.add_argument("--log", action="store_true", help="also write run.mcap: scans, frames, beliefs, states and "
-                   "commands in Foxglove's JSON schemas, stamped in simulated time [ns]")
+    r.add_argument("--log", action="store_true", help="also write run.mcap (scans, frames, beliefs, states and "
+                   "commands in Foxglove's schemas, through its SDK) and run.bag/ (a ROS 2 bag: every scan and "
+                   "odometry message, the commands, speech, states and frames in standard ROS 2 types), both "
+                   "stamped in simulated time [ns]")
+    r.add_argument("--live", action="store_true", help="serve the run to the Foxglove app over its WebSocket "
+                   "protocol (ws://HOST:PORT, the run.mcap channels) and pace it to the wall clock")
+    r.add_argument("--port", type=_port, default=8765, metavar="P", help="with --live: the port (default 8765; "
+                   "0: any free one, printed)")
+    r.add_argument("--host", default="127.0.0.1", metavar="HOST", help="with --live: the address to listen on "
+                   "(default 127.0.0.1; 0.0.0.0: every interface)")
     r.add_argument("--realtime", action="store_true",
                    help="pace the simulation to the wall clock (1 s simulated per 1 s of wall time)")
     r.add_argument("--json", action="store_true", help="print the report as JSON instead of a summary")
@@ -182,13 +197,31 @@ def build_parser() -> argparse.ArgumentParser:
                     "x [m], y [m], heading [rad] (default: the world's)")
     ms.add_argument("--json", action="store_true", help="print the scores as JSON")
 
-    rp = sub.add_parser("replay", help="redraw a run from its run.mcap log alone",
-                        description="Redraw a run from its run.mcap log alone (the channels pico run --log "
-                        "writes): the walls, the true path and the last beliefs as run.png, and optionally a video.")
-    rp.add_argument("log", type=Path, help="the run.mcap to read")
-    rp.add_argument("--png", type=Path, metavar="PNG", help="picture to write (default: beside LOG, run.mcap -> run-replay.png)")
-    rp.add_argument("--video", type=Path, metavar="MP4", help="also write a video, one frame per scene update "
-                    "(at most sim.render.video_fps [Hz] of simulated time)")
+    rp = sub.add_parser("replay", help="a recording (ROS 1 or ROS 2 bag) through the controller open loop, or "
+                        "a run redrawn from its run.mcap", description="A ROS 1 .bag or a ROS 2 bag folder (MCAP or "
+                        "sqlite3 storage) goes through a fresh controller open loop, at the loop's rate on the bag's "
+                        "clock, each tick getting the newest scan and odometry recorded since the last; its "
+                        "commands are computed and logged, not sent. Writes replay.png (what the robot believed), "
+                        "timeline.png (planning state, commands, tick time), ticks.csv and replay.json into --out. "
+                        "A run.mcap (pico run --log) is redrawn from the log alone as run.png was.")
+    rp.add_argument("log", type=Path, metavar="LOG_OR_BAG", help="a bag (.bag file, ROS 2 bag folder or a file in "
+                    "one) or a run.mcap")
+    rp.add_argument("--png", type=Path, metavar="PNG", help="picture to write (default: a bag's in --out as "
+                    "replay.png; a log's beside it, run.mcap -> run-replay.png)")
+    rp.add_argument("--video", type=Path, metavar="MP4", help="also write a video (a log: one frame per scene "
+                    "update; a bag: 10 frames per second of the bag's clock)")
+    rp.add_argument("--out", type=Path, metavar="DIR", help="bag: the folder for the replay's files (default: "
+                    "BAG-replay beside the bag)")
+    rp.add_argument("--laser", metavar="TOPIC", help="bag: the LaserScan topic (default: the only one)")
+    rp.add_argument("--odom", metavar="TOPIC", help="bag: the Odometry topic (default: the only one; none: the "
+                    "pose is held still)")
+    rp.add_argument("--cmd", metavar="TOPIC", help="bag: the Twist topic of the commands recorded, to compare "
+                    "with (default: the only one)")
+    rp.add_argument("--task", choices=TASK_NAMES, help="bag: the controller's task (default: the one the bag "
+                    "names, else escape-room)")
+    rp.add_argument("--strategy", help="bag: the controller strategy (default: the bag's, else default)")
+    rp.add_argument("--config", metavar="TOML", help="bag: TOML file of [controller] settings (default: the ones "
+                    "the bag was recorded with, if it says, else the defaults)")
 
     c = sub.add_parser("config", help="print every setting with its unit and default",
                        description="Print every setting, its value, its unit and what it means.")
@@ -258,11 +291,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for flag, given in (("--start-parked", args.start_parked), ("--stand-at", args.stand_at is not None)):
         if given and args.map is None:
             raise UserError(f"pico run: {flag} needs --map")
+    for flag, default, value in (("--port", 8765, args.port), ("--host", "127.0.0.1", args.host)):
+        if value != default and not args.live:
+            raise UserError(f"pico run: {flag} needs --live")
     out = args.out if args.out is not None else fresh_run_dir(args.task)
     req = RunRequest(task=args.task, configs=configs, world=args.world, seed=args.seed,
                      strategy=args.strategy, out_dir=out, video=args.video, log=args.log,
-                     realtime=args.realtime, start=args.start, hint=args.hint, map_file=args.map,
-                     start_parked=args.start_parked, stand_at=args.stand_at)
+                     realtime=args.realtime or args.live, start=args.start, hint=args.hint, map_file=args.map,
+                     start_parked=args.start_parked, stand_at=args.stand_at,
+                     live=(args.host, args.port) if args.live else None)
     report = run_task(req)
     if args.json:
         print(json.dumps(report, indent=2))

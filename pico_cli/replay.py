@@ -1,6 +1,10 @@
-"""``pico replay run.mcap``: redraw a run from its log alone (the channels of :mod:`pico_cli.runlog`).
+"""``pico replay LOG_OR_BAG``: a bag goes through a fresh controller (:mod:`pico_cli.openloop`); a run's
+``run.mcap`` is redrawn from the log alone (the channels of :mod:`pico_cli.runlog`).
 
-Read back: the world from ``/world`` (walls, cabinets, object, finish,
+A run log's messages are protobuf in the Foxglove SDK's schemas (decoded with
+the schema the file carries, ``mcap_protobuf``), or JSON in logs written
+before the SDK; both are read as dicts of the same shape
+(:func:`pico_cli.foxglove.as_dict`), so old logs replay as new ones do. Read back: the world from ``/world`` (walls, cabinets, object, finish,
 parking wall, rooms, start, footprint), the true path from ``/tf``
 (``world -> truth``), the beliefs from ``/beliefs`` (entity by entity), the
 scans from ``/scan``, and the caption from the ``pico.report`` metadata
@@ -16,8 +20,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from google.protobuf.message import DecodeError
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
 
 from pico_bt.errors import UserError
 from pico_bt.io import Beliefs
@@ -129,9 +135,10 @@ def read_log(path: str | Path) -> Replay:
     try:
         with open(path, "rb") as f:
             reader = make_reader(f)
-            for _schema, channel, message in reader.iter_messages(log_time_order=True):
+            decode = _Decoders()
+            for schema, channel, message in reader.iter_messages(log_time_order=True):
                 t = message.log_time * 1e-9
-                data = json.loads(message.data)
+                data = decode(schema, channel, message)
                 if channel.topic == "/world":
                     world_ents.update({e["id"]: e for e in data["entities"]})
                 elif channel.topic == "/beliefs":
@@ -144,7 +151,7 @@ def read_log(path: str | Path) -> Replay:
                             truth_t.append(t)
                             truth.append((tr["x"], tr["y"], fg.heading(tf["rotation"])))
                 elif channel.topic == "/scan":
-                    ranges = np.array([np.nan if r is None else r for r in data["ranges"]], float)
+                    ranges = np.array([np.nan if r is None else float(r) for r in data["ranges"]], float)
                     scans.append((t, ranges, data["start_angle"], data["end_angle"]))
                 elif channel.topic == "/log" and data.get("name") == "run":
                     ended = data["message"]
@@ -153,7 +160,7 @@ def read_log(path: str | Path) -> Replay:
                     report = json.loads(record.metadata["json"])
     except FileNotFoundError:
         raise UserError(f"{path}: no such file") from None
-    except (McapError, ValueError, KeyError, TypeError) as exc:
+    except (McapError, DecodeError, ValueError, KeyError, TypeError) as exc:
         raise UserError(f"{path}: not a pico run log ({type(exc).__name__}: {exc})") from None
     if not world_ents:
         raise UserError(f"{path}: no /world scene in the log: nothing to draw the run in")
@@ -162,6 +169,26 @@ def read_log(path: str | Path) -> Replay:
     world, start, footprint = world_from_entities(world_ents)
     return Replay(world, start, footprint, truth_t, truth, beliefs, scans,
                   caption(report) if report is not None else ended)
+
+
+class _Decoders:
+    """Messages as dicts: JSON as it is, protobuf through the schema the file holds (one decoder per channel)."""
+
+    def __init__(self) -> None:
+        self._factory = DecoderFactory()
+        self._by_channel: dict[int, object] = {}
+
+    def __call__(self, schema, channel, message) -> dict:
+        if channel.message_encoding == "json":
+            return json.loads(message.data)
+        decoder = self._by_channel.get(channel.id)
+        if decoder is None:
+            decoder = self._factory.decoder_for(channel.message_encoding, schema)
+            if decoder is None:
+                raise ValueError(f"{channel.topic}: messages in {channel.message_encoding!r}, which this reader "
+                                 "cannot decode")
+            self._by_channel[channel.id] = decoder
+        return fg.as_dict(decoder(message.data))
 
 
 def replay_png(rp: Replay, out_png: str | Path) -> Path:
@@ -191,6 +218,17 @@ def replay_video(rp: Replay, out_mp4: str | Path) -> Path:
 
 
 def main(args) -> int:
+    """A bag (``.bag``, a ROS 2 bag folder or a file in one) open loop; anything else as a run log."""
+    from pico_cli.bags import bag_path
+    if args.log.exists() and bag_path(args.log) is not None:
+        from pico_cli import openloop
+        return openloop.main(args)
+    given = [flag for flag, value in (("--laser", args.laser), ("--odom", args.odom), ("--cmd", args.cmd),
+                                      ("--task", args.task), ("--strategy", args.strategy),
+                                      ("--config", args.config), ("--out", args.out)) if value is not None]
+    if given:
+        raise UserError(f"pico replay: {', '.join(given)}: only for a bag (.bag, or a ROS 2 bag folder); "
+                        f"{args.log} is read as a run log")
     rp = read_log(args.log)
     out = args.png if args.png is not None else args.log.with_name(f"{args.log.stem}-replay.png")
     print(replay_png(rp, out))

@@ -17,7 +17,7 @@ import numpy as np
 
 import trees
 from pico_bt.errors import UserError
-from pico_bt.loop import Command, LoopStats, run_loop
+from pico_bt.loop import Command, LoopStats, RunEnd, run_loop
 from pico_bt.worldmodel import WorldModel
 from pico_cli.configs import Configs
 from sim.builtin import builtin_world_path
@@ -38,7 +38,8 @@ class RunRequest:
     strategy: str = "default"
     out_dir: Path | None = None
     video: bool = False
-    log: bool = False                        # also write run.mcap (pico_cli.runlog)
+    log: bool = False                        # also write run.mcap and run.bag/ (pico_cli.attach)
+    live: tuple[str, int] | None = None      # serve the run to Foxglove on (host, port) (pico_cli.live)
     realtime: bool = False
     start: Pose | None = None
     hint: str | dict | None = None           # hospital: what the search is told (None: the world's hint)
@@ -174,35 +175,25 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
     if req.video and out is not None:
         recorder = VideoRecorder(out / "run.mp4", world, req.configs.sim.render.video_fps,
                                  req.configs.sim.footprint, origin)
-    runlog = None
-    io = sim
-    if req.log and out is not None:
-        from pico_cli.runlog import LoggedIO, RunLog
-        from sim.laser import beam_angles
-        runlog = RunLog(out / "run.mcap", world, origin, beam_angles(req.configs.sim.laser),
-                        req.configs.sim.render.log_scene_hz, req.configs.sim.footprint)
-        io = LoggedIO(sim, runlog)
+    from pico_cli.attach import attach
+    attached = attach(req, sim, controller, origin, out)
     next_frame_s = 0.0
 
     def after_tick(cmd: Command) -> None:
-        """The log's messages of this tick; a video frame whenever 1 / fps of simulated time has passed."""
+        """A video frame whenever 1 / fps of simulated time has passed."""
         nonlocal next_frame_s
-        beliefs = None
-        if runlog is not None:
-            from pico_cli.runlog import tree_status
-            beliefs = controller.beliefs()
-            runlog.tick(sim.time_s, sim.true_pose, sim.segments, beliefs, cmd, tree_status(controller))
-        if recorder is None or sim.time_s + 1e-9 < next_frame_s:
+        if sim.time_s + 1e-9 < next_frame_s:
             return
         next_frame_s = sim.time_s + 1.0 / recorder.fps
-        beliefs = beliefs or controller.beliefs()
+        beliefs = controller.beliefs()
         recorder.frame_from_sim(sim, beliefs, f"t = {sim.time_s:6.1f} s  {beliefs.state}")
 
     wall0 = time.perf_counter()
     stats = LoopStats()
     try:
         rate_hz = getattr(controller, "rate_hz", req.configs.controller.loop.rate_hz)
-        run_loop(io, controller, rate_hz, after_tick if recorder is not None or runlog is not None else None, stats)
+        run_loop(attached.io, controller, rate_hz, after_tick if recorder is not None else None, stats,
+                 attached.observers)
     except Exception:  # a controller bug: keep its traceback, score the run as an error
         traceback.print_exc()
         sim.end("error")
@@ -243,9 +234,9 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
             report["picture"] = str(out / "run.png")
         if recorder is not None:
             report["video"] = str(out / "run.mp4")
-        if runlog is not None:
-            report["log"] = str(out / "run.mcap")
-            runlog.close(sim.time_s, sim.true_pose, beliefs, report)
+        report.update({k: v for k, v in attached.files.items() if k != "live"})
+    attached.end(RunEnd(sim.time_s, beliefs, report))
+    if out is not None:
         (out / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
     if keep_ticks:
         report["_tick_ms"] = list(stats.tick_ms)
@@ -407,4 +398,5 @@ def print_summary(report: dict, out_dir: Path | None, stream=None) -> None:
     if out_dir is not None:
         print(f"wrote {out_dir / 'report.json'}" + (f", {report['picture']}" if "picture" in report else "")
               + (f", {report['video']}" if "video" in report else "")
-              + (f", {report['log']}" if "log" in report else ""), file=stream)
+              + (f", {report['log']}" if "log" in report else "")
+              + (f", {report['bag']}" if "bag" in report else ""), file=stream)

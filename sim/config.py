@@ -51,7 +51,10 @@ class FaultConfig:
     nan_prob: float = param(0.0, "-", "probability, per beam, of a NaN range", lo=0.0, hi=1.0)
     spike_prob: float = param(0.0, "-", "probability, per beam, of a random range in [range_min, range_max]",
                               lo=0.0, hi=1.0)
-    self_hit_beams: int = param(0, "-", "beams at EACH end of the scan that see the robot itself", lo=0, hi=500)
+    self_hit_beams: int = param(0, "-", "beams at the end(s) of the scan (self_hit_ends) that see the robot itself",
+                                lo=0, hi=500)
+    self_hit_ends: str = param("both", "-", "which ends of the scan see the robot: both, first (from beam 0) or "
+                               "last", choices=("both", "first", "last"))
     self_hit_min_m: float = param(0.05, "m", "shortest self-hit reading", lo=0.0, hi=1.0)
     self_hit_max_m: float = param(0.15, "m", "longest self-hit reading", lo=0.0, hi=1.0)
     burst_rate_hz: float = param(0.0, "1/s", "scan bursts dropped: bursts start at this mean rate (a Poisson "

@@ -171,7 +171,7 @@ def draw_scan(rng: np.random.Generator, laser: LaserConfig, faults: FaultConfig)
     self_hit = np.full(n, np.nan)
     k = min(faults.self_hit_beams, n // 2)
     if k > 0:
-        ends = np.r_[0:k, n - k:n]
+        ends = {"both": np.r_[0:k, n - k:n], "first": np.arange(k), "last": np.arange(n - k, n)}[faults.self_hit_ends]
         self_hit[ends] = rng.uniform(faults.self_hit_min_m, faults.self_hit_max_m, len(ends))
     return ScanDraws(noise, nan, spike, spike_value, self_hit)
 

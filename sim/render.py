@@ -353,3 +353,86 @@ class VideoRecorder:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+# --- a recording without ground truth (pico replay BAG) ----------------------------------------------------------
+
+def _recording_bounds(poses: np.ndarray, scans: list[np.ndarray], beliefs: Beliefs | None,
+                      margin_m: float = 0.5) -> tuple[float, float, float, float]:
+    """Bounds [m] of the believed path, the scans drawn and the mapped walls, in the odometry frame."""
+    pts = [np.asarray(poses, float).reshape(-1, 3)[:, :2], *[np.asarray(s, float).reshape(-1, 2) for s in scans]]
+    if beliefs is not None:
+        pts += [np.asarray(beliefs.map_walls, float).reshape(-1, 2), np.asarray(beliefs.segments, float).reshape(-1, 2)]
+    p = np.vstack([q for q in pts if len(q)] or [np.zeros((1, 2))])
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if not len(p):
+        p = np.zeros((1, 2))
+    lo, hi = p.min(axis=0) - margin_m, p.max(axis=0) + margin_m
+    return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+
+def _scans_layer(img: np.ndarray, view: View, scans: list[np.ndarray], colour=(200, 200, 200)) -> None:
+    for pts in scans:
+        pts = np.asarray(pts, float).reshape(-1, 2)
+        uv = view.px(pts[np.all(np.isfinite(pts), axis=1)])
+        inside = (uv[:, 0] >= 0) & (uv[:, 0] < view.width) & (uv[:, 1] >= 0) & (uv[:, 1] < view.height)
+        img[uv[inside, 1], uv[inside, 0]] = colour
+
+
+def render_recording(poses: np.ndarray, beliefs: Beliefs | None, scans: list[np.ndarray], out_png: str | Path,
+                     caption: str = "", footprint: FootprintConfig | None = None) -> Path:
+    """What a robot believed over a recording, with no ground truth: in the odometry frame (the start at the
+    origin), the scans placed at the poses believed when they came (grey), the last beliefs, the believed
+    path (K, 3) [m, m, rad] and the footprint where it ended."""
+    footprint = footprint or FootprintConfig()
+    poses = np.asarray(poses, float).reshape(-1, 3)
+    view = View.fit(_recording_bounds(poses, scans, beliefs))
+    img = view.blank()
+    _scans_layer(img, view, scans)
+    origin = Pose(0.0, 0.0, 0.0)
+    _arrow(img, view, origin, 0.4, START, 2)
+    if beliefs is not None:
+        draw_beliefs(img, view, beliefs, origin)
+    if len(poses) > 1:
+        cv2.polylines(img, [view.px(poses[:, :2])], False, PATH, 2, cv2.LINE_AA)
+    if len(poses):
+        draw_footprint(img, view, Pose(*poses[-1]), footprint)
+    _text(img, caption, (8, 18))
+    return _write_png(img, out_png)
+
+
+def recording_video(frames: list, poses: np.ndarray, scans: list[np.ndarray], out_mp4: str | Path, fps: float,
+                    footprint: FootprintConfig | None = None) -> Path:
+    """A video of a recording's ``frames`` (time [s], beliefs, the newest scan or None): the beliefs, the robot
+    where it believed it stood and that scan's points from there, over the scans drawn in the picture."""
+    footprint = footprint or FootprintConfig()
+    last = frames[-1][1] if frames else None
+    view = View.fit(_recording_bounds(poses, scans, last))
+    background = view.blank()
+    _scans_layer(background, view, scans, (225, 225, 225))
+    origin = Pose(0.0, 0.0, 0.0)
+    _arrow(background, view, origin, 0.4, START, 2)
+    out = Path(out_mp4)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), float(fps), (view.width, view.height))
+    if not writer.isOpened():
+        raise OSError(0, "could not open a video writer", str(out))
+    scan = None
+    try:
+        for t, beliefs, laser in frames:
+            img = background.copy()
+            draw_beliefs(img, view, beliefs, origin)
+            pose = Pose(*beliefs.pose)
+            scan = laser if laser is not None else scan
+            if scan is not None:
+                r = np.asarray(scan.ranges, float)
+                ok = np.isfinite(r) & (r >= scan.range_min) & (r <= scan.range_max)
+                a = pose.a + scan.angles()[ok]
+                _scans_layer(img, view, [np.column_stack([pose.x + r[ok] * np.cos(a), pose.y + r[ok] * np.sin(a)])],
+                             LASER)
+            draw_footprint(img, view, pose, footprint)
+            _text(img, f"t = {t:6.1f} s  {beliefs.state}", (8, 18))
+            writer.write(img)
+    finally:
+        writer.release()
+    return out

@@ -250,6 +250,13 @@ class Simulator:
         """The true pose at which the newest scan was taken."""
         return Pose(*self._pending[1]) if self._pending is not None else None
 
+    def sync_wall_clock(self) -> int:
+        """A realtime run's pacing starts over now: sim time ``t`` is reached at wall time ``now + (t - time_s)``
+        (whatever the set-up took is not caught up in a burst). Returns the wall clock's epoch [ns] of sim
+        time 0 on that pacing, to stamp messages in wall time."""
+        self._wall_start = time.monotonic() - self.time_s
+        return time.time_ns() - int(round(self.time_s * 1e9))
+
     def end(self, outcome: str) -> None:
         """End the run with ``outcome`` (e.g. the runner's "error") unless it has ended already."""
         self._end(outcome)
