@@ -86,7 +86,7 @@ class _Truth(Protocol):
 
 class BagWriter:
     """Writes a run as a ROS bag (see the module): a ROS 2 folder (named as you like: ``run.bag``), or with
-    ``ros1`` a ROS 1 ``.bag`` file.
+    ``ros1`` a ROS 1 ``.bag`` file; a ROS 2 bag's ``storage`` is ``mcap`` (the default) or ``sqlite3``.
 
     A loop observer: :meth:`on_tick` writes the command, speech, state changes and frames of each tick and,
     with ``record_reads`` (the default), the scan and odometry the tick read; :meth:`write_laser` and
@@ -95,7 +95,8 @@ class BagWriter:
     """
 
     def __init__(self, path: str | Path, record_reads: bool = True, truth: _Truth | None = None,
-                 scan_time_s: float = 0.0, custom: dict[str, str] | None = None, ros1: bool = False) -> None:
+                 scan_time_s: float = 0.0, custom: dict[str, str] | None = None, ros1: bool = False,
+                 storage: str = "mcap") -> None:
         from rosbags.typesys import Stores, get_typestore
 
         self.path = Path(path)
@@ -105,13 +106,17 @@ class BagWriter:
             _remove_bag(self.path)
         if self.ros1:
             from rosbags.rosbag1 import Writer as Writer1
+            from rosbags.typesys import get_types_from_msg
             self._store = get_typestore(Stores.ROS1_NOETIC)
+            # Noetic's store in rosbags has no tf2_msgs; its one message, as tf2_msgs/msg/TFMessage.msg defines it
+            self._store.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", TF_TYPE))
             self._writer = Writer1(self.path)
             self._serialize = self._store.serialize_ros1
         else:
             from rosbags.rosbag2 import StoragePlugin, Writer as Writer2
             self._store = get_typestore(Stores.ROS2_JAZZY)
-            self._writer = Writer2(self.path, version=Writer2.VERSION_LATEST, storage_plugin=StoragePlugin.MCAP)
+            plugin = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}[storage]
+            self._writer = Writer2(self.path, version=Writer2.VERSION_LATEST, storage_plugin=plugin)
             self._serialize = self._store.serialize_cdr
             for key, value in (custom or {}).items():
                 self._writer.set_custom_data(key, value)
@@ -275,7 +280,8 @@ class _SteppingClock:
         target = io.clock.now() + seconds - 1e-9
         while io.clock.now() < target and io.ok():
             io.clock.sleep(self._step_s)
-            self._owner.poll()
+            if io.ok():          # what comes in the step the run ends in, no tick will read: not recorded
+                self._owner.poll()
 
 
 class PublishedMessages:
@@ -286,7 +292,8 @@ class PublishedMessages:
     This keeps both: after every ``step_s`` of the robot's clock (the
     simulator's physics step) it takes what arrived, hands it to each sink with
     its arrival time, and keeps the newest for the loop's next read. The loop
-    reads exactly what it would read from the robot itself.
+    reads exactly what it would read from the robot itself. Messages of the
+    step in which the run ends are not taken: no tick reads them.
     """
 
     def __init__(self, io: RobotIO, step_s: float, sinks: list[MessageSink]) -> None:
@@ -470,8 +477,8 @@ def read_bag(path: str | Path, laser_topic: str | None = None, odom_topic: str |
             odom = _pick(bag, topics, odom_topic, ODOM_TYPE, "Odometry", "--odom", False)
             cmd = _pick(bag, topics, cmd_topic, TWIST_TYPE, "Twist", "--cmd", False)
             start = reader.start_time
-            kind = "ROS 1 bag" if not reader.is2 else (f"ROS 2 bag ({_storage(bag)})" if bag.is_dir()
-                                                        else f"ROS 2 storage file ({bag.suffix[1:]})")
+            kind = "ROS 1 bag" if not reader.is2 else (f"ROS 2 bag, {_storage(bag)} storage" if bag.is_dir()
+                                                        else f"ROS 2 {bag.suffix[1:]} file")
             meta = getattr(getattr(reader.readers[0], "storage", None), "metadata", None) if reader.is2 else None
             custom = dict(getattr(meta, "custom", None) or {})
             rec = Recording(bag, kind, start, reader.end_time, topics, laser, odom, cmd, custom=custom)

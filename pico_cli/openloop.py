@@ -99,13 +99,15 @@ def paced(rec: Recording, rate_hz: float) -> Iterator[tuple[int, LaserData | Non
         yield int(t), laser, odom
 
 
-def run_open_loop(rec: Recording, controller, rate_hz: float, frame_hz: float | None = None) -> OpenLoopRun:
-    """Every tick of ``rec`` through ``controller`` (see the module); video frames at ``frame_hz`` if given."""
+def run_open_loop(rec: Recording, controller, rate_hz: float, frame_hz: float | None = None,
+                  pace=paced) -> OpenLoopRun:
+    """Every tick of ``rec`` through ``controller`` (see the module); video frames at ``frame_hz`` if given.
+    ``pace`` hands out each tick's messages (:func:`paced`)."""
     out = OpenLoopRun()
     every = max(1, len(rec.lasers) // PICTURE_SCANS)
     n_scans = 0
     next_frame = 0.0
-    for t_ns, laser, odom in paced(rec, rate_hz):
+    for t_ns, laser, odom in pace(rec, rate_hz):
         t = t_ns * 1e-9
         if rec.odom_topic is None:                   # scans only: the pose held where it started
             odom = OdometryData(0.0, 0.0, 0.0, t)

@@ -227,8 +227,8 @@ def main(args) -> int:
                                       ("--task", args.task), ("--strategy", args.strategy),
                                       ("--config", args.config), ("--out", args.out)) if value is not None]
     if given:
-        raise UserError(f"pico replay: {', '.join(given)}: only for a bag (.bag, or a ROS 2 bag folder); "
-                        f"{args.log} is read as a run log")
+        raise UserError(f"pico replay: {args.log} is not a bag (a ROS 1 .bag, a ROS 2 bag folder or storage file), "
+                        f"and {', '.join(given)} only go with a bag")
     rp = read_log(args.log)
     out = args.png if args.png is not None else args.log.with_name(f"{args.log.stem}-replay.png")
     print(replay_png(rp, out))

@@ -1,13 +1,16 @@
-"""A run's MCAP log, read back with mcap's reader: the channels, the counts, the times, and a replay from it."""
+"""A run's MCAP log, read back with mcap's reader and the schemas it carries: the channels, the counts, the times,
+and a replay from it (and from a log of the JSON schemas written before the Foxglove SDK)."""
 from __future__ import annotations
 
 import json
 from dataclasses import replace
+from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
 
 from pico_cli.configs import load_configs
 from pico_cli.main import main
@@ -27,25 +30,49 @@ def logged_run(tmp_path_factory):
 
 
 def _messages(path):
+    """(summary, [(topic, schema name, log time, decoded message)] in file order, metadata): protobuf decoded with
+    the schema in the file, JSON parsed."""
+    factory = DecoderFactory()
     with open(path, "rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
-        messages = [(ch.topic, schema.name, m.log_time, json.loads(m.data))
-                    for schema, ch, m in reader.iter_messages(log_time_order=False)]   # in file order
+        messages = []
+        for schema, ch, m in reader.iter_messages(log_time_order=False):
+            data = json.loads(m.data) if ch.message_encoding == "json" else \
+                factory.decoder_for(ch.message_encoding, schema)(m.data)
+            messages.append((ch.topic, schema.name, m.log_time, data))
         metadata = {r.name: dict(r.metadata) for r in reader.iter_metadata()}
     return summary, messages, metadata
 
 
-def test_the_log_has_every_channel_with_its_foxglove_schema(logged_run):
+def _stamp_ns(data) -> int:
+    """A message's own stamp [ns]: the command's JSON stamp, or a protobuf Timestamp."""
+    if isinstance(data, dict):
+        return data["timestamp"]["sec"] * 1_000_000_000 + data["timestamp"]["nsec"]
+    for name in ("transforms", "entities"):
+        if hasattr(data, name) and len(getattr(data, name)):
+            return getattr(data, name)[0].timestamp.ToNanoseconds()
+    return data.timestamp.ToNanoseconds()
+
+
+def test_the_log_has_every_channel_with_the_sdk_schema_of_foxglove(logged_run):
+    """Protobuf in the SDK's own schemas; only the command, which Foxglove has no type for, is JSON."""
+    import foxglove.messages as fm
+
     out, _report = logged_run
     summary, _messages_, _meta = _messages(out / "run.mcap")
     channels = {c.topic: c for c in summary.channels.values()}
     assert set(channels) == set(TOPICS)
     for topic, schema_name in TOPICS.items():
         schema = summary.schemas[channels[topic].schema_id]
-        assert schema.name == schema_name and schema.encoding == "jsonschema"
-        assert channels[topic].message_encoding == "json"
-        assert json.loads(schema.data)["type"] == "object"
+        assert schema.name == schema_name
+        if topic == "/cmd":
+            assert schema.encoding == "jsonschema" and channels[topic].message_encoding == "json"
+            assert json.loads(schema.data)["type"] == "object"
+        else:
+            sdk = getattr(fm, schema_name.split(".")[1]).get_schema()
+            assert (schema.encoding, channels[topic].message_encoding) == ("protobuf", "protobuf")
+            assert schema.data == sdk.data                        # the SDK's schema, not one written here
 
 
 def test_counts_match_the_ticks_and_the_scans(logged_run):
@@ -58,7 +85,7 @@ def test_counts_match_the_ticks_and_the_scans(logged_run):
     # the laser (30 Hz) is faster than the loop (20 Hz) and no scan is dropped: a new scan every tick
     assert count["/scan"] == report["ticks"]
     scans = [m for m in messages if m[0] == "/scan"]
-    assert all(len(m[3]["ranges"]) == 1000 and m[3]["frame_id"] == "base_link" for m in scans)
+    assert all(len(m[3].ranges) == 1000 and m[3].frame_id == "base_link" for m in scans)
     assert count["/world"] == 1 and count["/beliefs"] >= 4 * 10 // 2   # 10 Hz over 4 s, and the end
 
 
@@ -69,14 +96,13 @@ def test_log_times_never_go_back_and_are_the_messages_own_stamps(logged_run):
     assert all(b >= a for a, b in zip(times, times[1:]))
     assert times[-1] == round(report["sim_time_s"] * 1e9)
     for topic, _schema, t, data in messages:
-        stamp = data["timestamp"] if "timestamp" in data else (data.get("transforms") or data["entities"])[0]["timestamp"]
-        assert stamp["sec"] * 1_000_000_000 + stamp["nsec"] == t, topic
+        assert _stamp_ns(data) == t, topic
 
 
 def test_planning_states_tree_status_and_the_outcome_are_log_lines(logged_run):
     out, report = logged_run
     _summary, messages, metadata = _messages(out / "run.mcap")
-    logs = [(m[3]["name"], m[3]["message"]) for m in messages if m[0] == "/log"]
+    logs = [(m[3].name, m[3].message) for m in messages if m[0] == "/log"]
     assert logs[0] == ("planning", "(none) -> Scan")
     assert ("tree", "RUNNING: Decide -> Escape") in logs
     assert logs[-1] == ("run", "run ended: timeout")
@@ -97,6 +123,22 @@ def test_replay_redraws_run_png_from_the_log_alone(logged_run, tmp_path):
     assert int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == len(rp.beliefs)
 
 
+def test_a_log_of_the_json_schemas_before_the_sdk_still_replays(tmp_path):
+    """tests/data/run-json-2026-12.mcap: the built-in escape room, 1 s, written by pico run --log at cff3f85."""
+    from sim.builtin import builtin_world_path
+    from sim.world import load_world
+
+    old = Path(__file__).parent / "data" / "run-json-2026-12.mcap"
+    summary, _m, _meta = _messages(old)
+    assert {c.message_encoding for c in summary.channels.values()} == {"json"}
+    rp = read_log(old)
+    world = load_world(builtin_world_path("escape-room"))
+    assert rp.world.n_walls == world.n_walls and rp.caption.startswith("timeout, after 1.0 s")
+    assert len(rp.truth) == 21 and len(rp.scans) == 20 and len(rp.beliefs) >= 10
+    assert rp.beliefs[-1][1].state and len(rp.beliefs[-1][1].segments) > 0
+    assert replay_png(rp, tmp_path / "old.png").stat().st_size > 0
+
+
 def test_replay_of_a_file_that_is_not_a_log_is_one_line_and_status_2(tmp_path, capsys):
     bad = tmp_path / "run.mcap"
     bad.write_text("not an mcap file")
@@ -108,7 +150,6 @@ def test_replay_of_a_file_that_is_not_a_log_is_one_line_and_status_2(tmp_path, c
 
 def test_the_foxglove_layout_names_only_channels_the_log_has():
     import re
-    from pathlib import Path
 
     layout = json.loads((Path(__file__).parent.parent / "docs" / "foxglove-layout.json").read_text())
     panels = layout["configById"]
