@@ -33,12 +33,6 @@ class LiveView(FoxgloveLog):
     def port(self) -> int:
         return self.server.port
 
-    def url(self) -> str:
-        return f"ws://{self._host_shown()}:{self.port}"
-
-    def _host_shown(self) -> str:
-        return "localhost"
-
     def on_end(self, end: RunEnd) -> None:
         super().on_end(end)
         self.server.stop()
