@@ -32,14 +32,12 @@ class Attached:
             observer.on_end(end)
 
     def abandon(self) -> None:
-        """Close what is open without the end (the run failed to write its report)."""
+        """Close what is open without the end (the run was interrupted, or could not write its report): the
+        files are finished as far as they go, the server stops."""
         for observer in self.observers:
             close = getattr(observer, "close", None)
             if callable(close):
                 close()
-        server = [o for o in self.observers if hasattr(o, "server")]
-        for o in server:
-            o.server.stop()
 
 
 def attach(req, sim, controller, origin, out: Path | None, stream=None) -> Attached:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import foxglove
 
 from pico_bt.errors import UserError
-from pico_bt.loop import RunEnd
 from pico_cli.runlog import FoxgloveLog
 
 
@@ -27,12 +26,16 @@ class LiveView(FoxgloveLog):
             self.server = foxglove.start_server(name="pico-bt", host=host, port=port, context=context)
         except Exception as exc:  # the SDK raises its own errors for a port taken or an address not ours
             raise UserError(f"--live: cannot serve on {host}:{port} ({' '.join(str(exc).split())})") from None
+        self._port = self.server.port
         super().__init__(context, scene_hz, **kwargs)
 
     @property
     def port(self) -> int:
-        return self.server.port
+        return self._port
 
-    def on_end(self, end: RunEnd) -> None:
-        super().on_end(end)
-        self.server.stop()
+    def close(self) -> None:
+        """Stop serving (idempotent)."""
+        super().close()
+        if self.server is not None:
+            self.server.stop()
+            self.server = None

@@ -209,6 +209,7 @@ def default_out_dir(bag: Path) -> Path:
 
 def main(args) -> int:
     """``pico replay BAG``: read, replay, write the pictures and the summary; print where they are."""
+    from pico_cli.configs import load_configs
     from sim.render import render_recording
 
     rec = read_bag(args.log, args.laser, args.odom, args.cmd)
@@ -223,7 +224,7 @@ def main(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     controller = trees.build_controller(task, strategy, config, **options)
     rate_hz = getattr(controller, "rate_hz", config.loop.rate_hz)
-    frame_hz = 10.0 if args.video is not None else None
+    frame_hz = load_configs(args.config).sim.render.video_fps if args.video is not None else None
     try:
         run = run_open_loop(rec, controller, rate_hz, frame_hz)
     finally:

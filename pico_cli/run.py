@@ -188,60 +188,64 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
         beliefs = controller.beliefs()
         recorder.frame_from_sim(sim, beliefs, f"t = {sim.time_s:6.1f} s  {beliefs.state}")
 
-    wall0 = time.perf_counter()
-    stats = LoopStats()
-    try:
-        rate_hz = getattr(controller, "rate_hz", req.configs.controller.loop.rate_hz)
-        run_loop(attached.io, controller, rate_hz, after_tick if recorder is not None else None, stats,
-                 attached.observers)
-    except Exception:  # a controller bug: keep its traceback, score the run as an error
-        traceback.print_exc()
-        sim.end("error")
-    finally:
-        close = getattr(controller, "close", None)
-        if callable(close):
-            _after_loop(close, sim, notes, "the controller's close()")
-    wall = time.perf_counter() - wall0
-    beliefs = _after_loop(controller.beliefs, sim, notes, "the controller's beliefs()")
-    hospital = {}
-    if req.task == "hospital":
-        hospital = _after_loop(lambda: hospital_fields(controller, world, origin, out), sim, notes,
-                               "scoring the controller's saved map") or dict(NO_MAP)
-        hospital["second_program"] = prior is not None
-    if recorder is not None:
-        recorder.close()
-
-    report = {"task": req.task, "world": world.name, "seed": req.seed, "strategy": req.strategy}
-    report.update(sim.report_fields())
-    report["ticks"] = len(stats.tick_ms)
-    report["tick_ms"] = stats.summary()
-    report["tick_cpu_ms"] = stats.cpu_summary()
-    report["wall_time_s"] = round(wall, 3)
-    report["realtime_factor"] = round(report["sim_time_s"] / wall, 1) if wall > 0 else None
-    report.update(pose_errors(sim, beliefs, origin))
-    wm = getattr(controller, "world_model", None)
-    if isinstance(wm, WorldModel):     # what the controller refused of its sensors (the seed's has no such count)
-        report["sensor_faults"] = {"scans_unusable": wm.faulty_scans, "odometry_ignored": wm.faulty_odometry,
-                                   "odometry_jumps": wm.odom_jumps}
-    report.update(hospital)
-    if notes:
-        report["notes"] = notes
-    report = json_safe(report)
-    if out is not None:
-        if req.pictures:
-            render_run(world, sim.path, sim.true_pose, beliefs, out / "run.png", caption(report),
-                       start=origin, footprint=req.configs.sim.footprint)
-            report["picture"] = str(out / "run.png")
+    try:             # however the run ends (an interrupt, a file that cannot be written), its logs are closed
+        wall0 = time.perf_counter()
+        stats = LoopStats()
+        try:
+            rate_hz = getattr(controller, "rate_hz", req.configs.controller.loop.rate_hz)
+            run_loop(attached.io, controller, rate_hz, after_tick if recorder is not None else None, stats,
+                     attached.observers)
+        except Exception:  # a controller bug: keep its traceback, score the run as an error
+            traceback.print_exc()
+            sim.end("error")
+        finally:
+            close = getattr(controller, "close", None)
+            if callable(close):
+                _after_loop(close, sim, notes, "the controller's close()")
+        wall = time.perf_counter() - wall0
+        beliefs = _after_loop(controller.beliefs, sim, notes, "the controller's beliefs()")
+        hospital = {}
+        if req.task == "hospital":
+            hospital = _after_loop(lambda: hospital_fields(controller, world, origin, out), sim, notes,
+                                   "scoring the controller's saved map") or dict(NO_MAP)
+            hospital["second_program"] = prior is not None
         if recorder is not None:
-            report["video"] = str(out / "run.mp4")
-        report.update({k: v for k, v in attached.files.items() if k != "live"})
-    attached.end(RunEnd(sim.time_s, beliefs, report))
-    if out is not None:
-        (out / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
-    if keep_ticks:
-        report["_tick_ms"] = list(stats.tick_ms)
-        report["_tick_cpu_ms"] = list(stats.tick_cpu_ms)
-    return report
+            recorder.close()
+
+        report = {"task": req.task, "world": world.name, "seed": req.seed, "strategy": req.strategy}
+        report.update(sim.report_fields())
+        report["ticks"] = len(stats.tick_ms)
+        report["tick_ms"] = stats.summary()
+        report["tick_cpu_ms"] = stats.cpu_summary()
+        report["wall_time_s"] = round(wall, 3)
+        report["realtime_factor"] = round(report["sim_time_s"] / wall, 1) if wall > 0 else None
+        report.update(pose_errors(sim, beliefs, origin))
+        wm = getattr(controller, "world_model", None)
+        if isinstance(wm, WorldModel):     # what the controller refused of its sensors (the seed's has no such count)
+            report["sensor_faults"] = {"scans_unusable": wm.faulty_scans, "odometry_ignored": wm.faulty_odometry,
+                                       "odometry_jumps": wm.odom_jumps}
+        report.update(hospital)
+        if notes:
+            report["notes"] = notes
+        report = json_safe(report)
+        if out is not None:
+            if req.pictures:
+                render_run(world, sim.path, sim.true_pose, beliefs, out / "run.png", caption(report),
+                           start=origin, footprint=req.configs.sim.footprint)
+                report["picture"] = str(out / "run.png")
+            if recorder is not None:
+                report["video"] = str(out / "run.mp4")
+            report.update({k: v for k, v in attached.files.items() if k != "live"})
+        attached.end(RunEnd(sim.time_s, beliefs, report))
+        if out is not None:
+            (out / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
+        if keep_ticks:
+            report["_tick_ms"] = list(stats.tick_ms)
+            report["_tick_cpu_ms"] = list(stats.tick_cpu_ms)
+        return report
+    except BaseException:
+        attached.abandon()
+        raise
 
 
 def _after_loop(call, sim: Simulator, notes: list[str], what: str):

@@ -86,7 +86,7 @@ def test_run_bag_holds_every_scan_of_the_2019_laser_in_standard_ros2_types(run_2
 
 def test_replaying_run_bag_sends_the_runs_commands_tick_for_tick(run_2019, tmp_path, capsys):
     out, report = run_2019
-    code = main(["replay", str(out / "run.bag"), "--out", str(tmp_path / "replay")])
+    code = main(["replay", str(out / "run.bag"), "--out", str(tmp_path / "replay"), "--video", str(tmp_path / "r.mp4")])
     printed = capsys.readouterr().out
     assert code == 0, printed
     summary = json.loads((tmp_path / "replay" / "replay.json").read_text())
@@ -109,6 +109,9 @@ def test_replaying_run_bag_sends_the_runs_commands_tick_for_tick(run_2019, tmp_p
         assert (tmp_path / "replay" / name).stat().st_size > 10_000
     states = [s for _t, s in summary["states"]]
     assert states[:2] == ["Scan", "Go_To_Exit"]
+    import cv2
+    video = cv2.VideoCapture(str(tmp_path / "r.mp4"))
+    assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == math.ceil(report["ticks"] / 2)   # 10 frames/s, 20 ticks/s
 
 
 def test_a_replay_that_skipped_to_the_oldest_scan_would_be_caught(run_2019):
