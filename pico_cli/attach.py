@@ -54,7 +54,8 @@ def attach(req, sim, controller, origin, out: Path | None, stream=None) -> Attac
         from pico_cli.bags import BagWriter, PublishedMessages, custom_data
         attached.observers.append(open_run_log(out / "run.mcap", cfg.render.log_scene_hz, beam_angles=beams,
                                                truth=truth, tree_status=status))
-        hint = req.hint if req.task == "hospital" else None
+        # the hint the controller was handed: the option, else the world's (pico_cli.run.run_task)
+        hint = (req.hint if req.hint is not None else sim.world.hint) if req.task == "hospital" else None
         bag = BagWriter(out / BAG_DIR, record_reads=False, truth=truth, scan_time_s=1.0 / cfg.laser.rate_hz,
                         custom=custom_data(req.task, req.strategy, req.configs.controller, hint))
         attached.io = PublishedMessages(sim, cfg.base.physics_step_s, [bag])

@@ -45,9 +45,10 @@ from pico_bt.loop import percentiles
 from pico_cli import bags
 from pico_cli.bags import Recording, read_bag
 
-#: a replayed command equals a recorded one within this much [m/s, rad/s] (a bag's float32 angles, a
-#: clock in whole nanoseconds)
-SAME_COMMAND_TOL = 1e-6
+#: a replayed command equals a recorded one within this much [m/s, rad/s]: a bag holds a scan's angles as
+#: float32 and times in whole nanoseconds, which moves a command by up to about 1e-6 (the built-in hospital's
+#: 3595 ticks: 1.4e-6 at most)
+SAME_COMMAND_TOL = 1e-5
 #: scans drawn in the picture, at most (evenly through the recording)
 PICTURE_SCANS = 200
 
@@ -318,8 +319,10 @@ def print_summary(s: dict, stream=None) -> None:
           f"{s['odom_topic'] or '-'}; {s['ticks']} ticks at {s['rate_hz']:g} Hz over {s['duration_s']:.1f} s, "
           f"{s['ticks_with_scan']} with a new scan", file=stream)
     t = s["tick_ms"]
+    states = [st for _t, st in s["states"]]
+    shown = " -> ".join(states if len(states) <= 6 else [*states[:3], f"... ({len(states) - 5} more)", *states[-2:]])
     print(f"{s['task']} controller, open loop: tick p50 {t['p50']:.2f} ms, p99 {t['p99']:.2f} ms, max {t['max']:.2f} ms; "
-          f"states: {' -> '.join(st for _t, st in s['states'])}", file=stream)
+          f"states: {shown}", file=stream)
     c = s["recorded_commands"]
     if c:
         print(f"commands against {s['cmd_topic']}: {c['same']} of {c['compared']} ticks the same "

@@ -290,3 +290,11 @@ def test_a_bag_with_scans_only_runs_with_the_pose_held_and_says_so(tmp_path, cap
     assert all(float(r["odom_stamp_s"]) == float(r["t_s"]) for r in rows)    # still odometry, every tick
     assert all(math.hypot(float(r["x_m"]), float(r["y_m"])) < 0.01 for r in rows)   # only the filter's nudges
     assert "escape-room controller" in summary["notes"][0]
+
+
+def test_writing_the_bag_leaves_the_run_as_it_was(run_2019):
+    """Seeing every published message on the way to the loop changes nothing the robot does."""
+    _out, logged = run_2019
+    plain = run_task(RunRequest(task="escape-room", configs=_configs(8.0), out_dir=None, pictures=False))
+    clock = {"tick_ms", "tick_cpu_ms", "wall_time_s", "realtime_factor", "log", "bag"}
+    assert {k: v for k, v in plain.items() if k not in clock} == {k: v for k, v in logged.items() if k not in clock}
