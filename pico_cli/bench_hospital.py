@@ -22,13 +22,16 @@ odometry drift are on, as by default. The worlds run on Dask
 mission only (no second program); per class the missions done, the runs
 with a bump, the other outcomes and the median mission time, with its ratio
 to the median of the class without faults.
+
+``--out DIR`` keeps both runs' files of every world under ``DIR/seedNNNN``
+(``mission/``, ``second/``: report.json, run.png, the saved map and its
+picture), brought back from the workers; ``--report DIR`` writes a page to
+look at (:mod:`pico_cli.sweep_report`).
 """
 from __future__ import annotations
 
 import json
-import shutil
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,8 +39,12 @@ from pathlib import Path
 import numpy as np
 
 from pico_bt.errors import UserError
+from pico_cli.bench import OUTCOMES
 from pico_cli.configs import Configs, load_configs
-from pico_cli.sweep import pooled_ticks, run_sweep, workers_of
+from pico_cli.sweep import (FILES_KEY, RunFiles, check_outputs, landing, pooled_ticks, run_sweep, scratch_folder,
+                            workers_of)
+from pico_cli.sweep_report import (Page, ReportConfig, ShownRun, Table, box_figure, histogram_figure,
+                                   outcome_figure, slowest, write_report)
 
 #: the seed number standing for the built-in hospital in job lists and tables
 BUILTIN = -1
@@ -48,9 +55,16 @@ class HospitalJob:
     """One task of the sweep: both runs in one world."""
 
     seed: int                 # generated world's seed, or BUILTIN
-    out: str | None = None    # folder for the runs' files, on the worker's disk
+    files: str | None = None  # where both runs' files go, relative to the sweep's output folder on the machine
+    #                           running the sweep (None: the runs keep no file)
     second: bool = True
     fault: str = ""           # fault campaign: the class this run is in ("" outside a campaign)
+
+
+def world_folder(seed: int, fault: str = "") -> str:
+    """The folder of a world's runs under the sweep's output: ``[CLASS/]seedNNNN`` or ``[CLASS/]builtin``."""
+    name = "builtin" if seed == BUILTIN else f"seed{seed:04d}"
+    return f"{fault}/{name}" if fault else name
 
 
 def _spoken_at(report: dict, phrase: str) -> float | None:
@@ -61,17 +75,17 @@ def _spoken_at(report: dict, phrase: str) -> float | None:
 
 
 def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
-    """Both runs of one world; a compact record of what they achieved."""
+    """Both runs of one world; a compact record of what they achieved, and, when the job keeps files, both
+    runs' files (:class:`RunFiles`: written in a scratch folder here, where the second run reads the map)."""
     from pico_cli.run import RunRequest, run_task
     from sim.generate import generate_hospital
     from sim.world import Pose
 
     world = None if job.seed == BUILTIN else generate_hospital(job.seed)
-    root = Path(job.out) if job.out else Path(tempfile.mkdtemp(prefix="pico-bench-"))
-    name = "builtin" if job.seed == BUILTIN else f"seed{job.seed:04d}"
-    try:
+    pictures = job.files is not None
+    with scratch_folder() as root:
         first = run_task(RunRequest(task="hospital", configs=configs, world=world, seed=max(job.seed, 0),
-                                    out_dir=root / name / "mission", pictures=job.out is not None), keep_ticks=True)
+                                    out_dir=root / "mission", pictures=pictures), keep_ticks=True)
         rec = {"seed": job.seed, "world": first["world"], "outcome": first["outcome"], "bumps": first["bumps"],
                "explored": first["explored"], "parked": first["parked"], "object_found": first["object_found"],
                "mission": first["outcome"] == "finished", "sim_time_s": first["sim_time_s"],
@@ -79,25 +93,26 @@ def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
                "map_precision": first.get("map_precision"), "map_recall": first.get("map_recall"),
                "rooms": len(first.get("rooms_visited", [])), "_tick_ms": first.pop("_tick_ms", []),
                "_tick_cpu_ms": first.pop("_tick_cpu_ms", [])}
-        map_file = root / name / "mission" / "HospitalRoom.json"
+        map_file = root / "mission" / "HospitalRoom.json"
         rec["second"] = None
         if job.second and first["parked"] and map_file.exists():     # a map saved without parking has no
             # parked pose for the second program to start from: the mission failed, nothing to search from
             try:
                 second = run_task(RunRequest(task="hospital", configs=configs, world=world, seed=max(job.seed, 0),
-                                             out_dir=root / name / "second", pictures=job.out is not None,
+                                             out_dir=root / "second", pictures=pictures,
                                              map_file=map_file, start_parked=True,
                                              stand_at=Pose(*first["parked_pose"])))
             except UserError as exc:     # the saved parked pose lies in a wall: the first run's map is off
-                rec["second"] = {"outcome": f"not started: {exc}", "bumps": 0, "found": False, "found_s": None}
+                rec["second"] = {"outcome": f"not started: {exc}", "bumps": 0, "found": False, "found_s": None,
+                                 "sim_time_s": None}
             else:
                 rec["second"] = {"outcome": second["outcome"], "bumps": second["bumps"],
                                  "found": second["object_found"],
-                                 "found_s": _spoken_at(second, "I found the object!")}
+                                 "found_s": _spoken_at(second, "I found the object!"),
+                                 "sim_time_s": second["sim_time_s"]}
+        if job.files is not None:
+            rec[FILES_KEY] = RunFiles.gather(job.files, root)
         return rec
-    finally:
-        if not job.out:
-            shutil.rmtree(root, ignore_errors=True)
 
 
 def run_hospital_fault_job(job: HospitalJob, configs_by_fault: dict[str, Configs]) -> dict:
@@ -150,11 +165,10 @@ def _seeds_text(seeds: list[int]) -> str:
     return ", ".join(shown) + (f", ... ({len(seeds)} in all)" if len(seeds) > 15 else "")
 
 
-def print_summary(s: dict, label: str, stream=None) -> None:
-    stream = stream if stream is not None else sys.stdout
+def summary_rows(s: dict) -> list[tuple[str, object]]:
+    """The summary's lines (what, value), printed and on the report page."""
     n = s["worlds"]
-    print(f"hospital, {label}: {n} worlds", file=stream)
-    rows = [
+    return [
         ("explored every room and parked", f"{s['explored_and_parked']}/{n}"),
         ("runs with a bump", s["bumped_runs"]), ("stalled", s["stalled"]), ("timeout", s["timeout"]),
         ("controller errors", s["error"]),
@@ -169,75 +183,199 @@ def print_summary(s: dict, label: str, stream=None) -> None:
         ("tick p50 / p99 [ms], wall clock", f"{s['tick_p50_ms']} / {s['tick_p99_ms']}"),
         ("tick p50 / p99 [ms], thread CPU", f"{s['tick_cpu_p50_ms']} / {s['tick_cpu_p99_ms']}"),
     ]
+
+
+#: the seed lists of a summary, in words
+FAILED_LISTS = (("not_explored_parked", "not explored and parked"), ("mission_failed", "mission not done"),
+                ("second_failed", "second program did not find it"))
+
+
+def print_summary(s: dict, label: str, stream=None) -> None:
+    stream = stream if stream is not None else sys.stdout
+    print(f"hospital, {label}: {s['worlds']} worlds", file=stream)
+    rows = summary_rows(s)
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"  {k:{width}s}  {v}", file=stream)
-    for key, what in (("not_explored_parked", "not explored and parked"), ("mission_failed", "mission not done"),
-                      ("second_failed", "second program did not find it")):
+    for key, what in FAILED_LISTS:
         if s[key]:
             print(f"  {what}: {_seeds_text(s[key])}", file=stream)
 
 
 def bench_hospital(seeds: range, jobs: int, config: str | None, out: Path | None, builtin: bool = True,
-                   second: bool = True, scheduler: str | None = None) -> dict:
-    """Run every world on Dask (``jobs`` local workers, or the cluster at ``scheduler``); the summary."""
+                   second: bool = True, scheduler: str | None = None, report: Path | None = None,
+                   report_config: ReportConfig = ReportConfig()) -> dict:
+    """Run every world on Dask (``jobs`` local workers, or the cluster at ``scheduler``); the summary.
+    The runs' files land under ``out``; ``report`` gets the page."""
     configs = load_configs(config)
     ids = ([BUILTIN] if builtin else []) + list(seeds)
-    work = [HospitalJob(s, str(out) if out else None, second) for s in ids]
+    keep = out is not None or report is not None
+    work = [HospitalJob(s, world_folder(s) if keep else None, second) for s in ids]
+    check_outputs(out, report, [j.files for j in work])
     t0 = time.perf_counter()
-    records = sorted(run_sweep(run_hospital_job, configs, work, jobs, scheduler), key=lambda r: r["seed"])
-    summary = summarise(records)
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "summary.json").write_text(json.dumps(
-            {"seeds": [seeds.start, seeds.stop], "builtin": builtin, "workers": workers_of(jobs, scheduler),
-             "wall_time_s": round(time.perf_counter() - t0, 1), "summary": summary, "worlds": records},
-            indent=2) + "\n")
+    with landing(out, report) as land:
+        records = sorted(run_sweep(run_hospital_job, configs, work, jobs, scheduler, land_in=land),
+                         key=lambda r: r["seed"])
+        summary = summarise(records)
+        whole = {"seeds": [seeds.start, seeds.stop], "builtin": builtin, "workers": workers_of(jobs, scheduler),
+                 "wall_time_s": round(time.perf_counter() - t0, 1), "summary": summary, "worlds": records}
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+            (out / "summary.json").write_text(json.dumps(whole, indent=2) + "\n")
+        if report is not None:
+            write_report(hospital_page(whole, land, report_config), report, report_config)
     return summary
 
 
 def bench_hospital_faults(seeds: range, jobs: int, config: str | None, out: Path | None, builtin: bool = True,
-                          scheduler: str | None = None) -> tuple[list, dict[str, dict]]:
-    """The fault campaign in hospitals on Dask (the mission only); the classes and each class's summary."""
+                          scheduler: str | None = None, report: Path | None = None,
+                          report_config: ReportConfig = ReportConfig()) -> tuple[list, dict[str, dict]]:
+    """The fault campaign in hospitals on Dask (the mission only); the classes and each class's summary.
+    The runs' files land under ``out/CLASS``; ``report`` gets the page."""
     from pico_cli.faults import configs_for, load_fault_classes
     base = load_configs(config)
     classes = load_fault_classes()
     configs = {c.name: configs_for(base, c) for c in classes}
     ids = ([BUILTIN] if builtin else []) + list(seeds)
+    keep = out is not None or report is not None
     # world by world, every class of a world together: a campaign cut short has all classes on the same worlds
-    work = [HospitalJob(s, str(Path(out) / c.name) if out else None, False, c.name) for s in ids for c in classes]
+    work = [HospitalJob(s, world_folder(s, c.name) if keep else None, False, c.name) for s in ids for c in classes]
+    check_outputs(out, report, [j.files for j in work])
     records: dict[str, list[dict]] = {c.name: [] for c in classes}
     t0 = time.perf_counter()
-    for rec in run_sweep(run_hospital_fault_job, configs, work, jobs, scheduler):
-        records[rec["fault"]].append(rec)
-    summaries = {name: summarise(sorted(recs, key=lambda r: r["seed"])) for name, recs in records.items()}
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "summary.json").write_text(json.dumps(
-            {"seeds": [seeds.start, seeds.stop], "builtin": builtin, "workers": workers_of(jobs, scheduler),
-             "wall_time_s": round(time.perf_counter() - t0, 1),
-             "classes": [{"name": c.name, "what": c.what, "sim": c.sim, "summary": summaries[c.name]}
-                         for c in classes]}, indent=2) + "\n")
+    with landing(out, report) as land:
+        for rec in run_sweep(run_hospital_fault_job, configs, work, jobs, scheduler, land_in=land):
+            records[rec["fault"]].append(rec)
+        for recs in records.values():
+            recs.sort(key=lambda r: r["seed"])
+        summaries = {name: summarise(recs) for name, recs in records.items()}
+        whole = {"seeds": [seeds.start, seeds.stop], "builtin": builtin, "workers": workers_of(jobs, scheduler),
+                 "wall_time_s": round(time.perf_counter() - t0, 1),
+                 "classes": [{"name": c.name, "what": c.what, "sim": c.sim, "summary": summaries[c.name]}
+                             for c in classes]}
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+            (out / "summary.json").write_text(json.dumps(whole, indent=2) + "\n")
+        if report is not None:
+            write_report(hospital_fault_page(whole, classes, records, land, report_config), report, report_config)
     return classes, summaries
 
 
-def print_fault_table(classes: list, summaries: dict[str, dict], label: str, stream=None) -> None:
-    """One row per class: mission done without a bump, runs with a bump, other outcomes, median mission time
-    and its ratio to the first class's (the reference without faults); then each class in words."""
-    stream = stream if stream is not None else sys.stdout
+def _world_label(seed: int) -> str:
+    return "built-in" if seed == BUILTIN else f"seed {seed}"
+
+
+def _mission_failed(rec: dict) -> bool:
+    return not (rec["mission"] and rec["bumps"] == 0)
+
+
+def _folder(land: Path | None, rec: dict, run: str) -> Path | None:
+    return land / rec["folder"] / run if land is not None and rec.get("folder") else None
+
+
+def _shown(group: str, r: dict, run: str, why: str, land: Path | None) -> ShownRun:
+    """The page's entry for one of a world's runs (``run``: mission or second)."""
+    if run == "mission":
+        outcome, time_s = r["outcome"], r["sim_time_s"]
+    else:
+        outcome, time_s = r["second"]["outcome"], r["second"].get("sim_time_s")
+    return ShownRun(group, _world_label(r["seed"]), outcome, time_s, why, _folder(land, r, run),
+                    f"{r['folder']}/{run}" if r.get("folder") else "")
+
+
+def _runs_to_show(groups: dict[str, list[dict]], land: Path | None, n_slowest: int) -> list[ShownRun]:
+    """Every mission not done (or done with a bump) and every second program that did not find the object,
+    by group; then the ``n_slowest`` missions done over all groups."""
+    shown = []
+    for group, recs in groups.items():
+        shown += [_shown(group, r, "mission", "mission failed", land) for r in recs if _mission_failed(r)]
+        shown += [_shown(group, r, "second", "second program did not find it", land)
+                  for r in recs if r["second"] is not None and not r["second"]["found"]]
+    done = [(g, r) for g, recs in groups.items() for r in recs if not _mission_failed(r)]
+    group_of = {id(r): g for g, r in done}
+    shown += [_shown(group_of[id(r)], r, "mission", "slowest mission", land)
+              for r in slowest([r for _, r in done], n_slowest)]
+    return shown
+
+
+def _about(whole: dict, what: str) -> list[str]:
+    seeds = f"generated seeds {whole['seeds'][0]}:{whole['seeds'][1]}" + (" and the built-in world"
+                                                                          if whole["builtin"] else "")
+    return [f"{what}, {seeds} (sensor noise and odometry drift on); workers: {whole['workers']}; "
+            f"{whole['wall_time_s']} s wall time.",
+            "Times are simulated seconds from the start; the mission is explore, map, park ('I am parked!'), "
+            "then find the object ('I found the object!')."]
+
+
+def hospital_page(whole: dict, land: Path | None, cfg: ReportConfig) -> Page:
+    """The report page of a hospital sweep: the summary, the times and map scores, the runs to see."""
+    s, records = whole["summary"], whole["worlds"]
+    seconds = [r["second"] for r in records if r["second"] is not None]
+    figures = [("times", "Times of the mission's milestones",
+                histogram_figure({"time to parked": [r["parked_s"] for r in records if r["parked_s"] is not None],
+                                  "whole mission (done)": [r["sim_time_s"] for r in records if r["mission"]],
+                                  "second program, time to found": [x["found_s"] for x in seconds
+                                                                    if x["found_s"] is not None]},
+                                 "simulated time [s]", cfg)),
+               ("map-scores", "The saved maps' precision and recall",
+                histogram_figure({k: [r[f"map_{k}"] for r in records if r[f"map_{k}"] is not None]
+                                  for k in ("precision", "recall")}, "share of wall length within 0.15 m", cfg))]
+    failed = [f"{what}: {', '.join(map(_world_label, s[key]))}" for key, what in FAILED_LISTS if s[key]]
+    return Page(
+        title=f"pico bench hospital, seeds {whole['seeds'][0]}:{whole['seeds'][1]}",
+        about=_about(whole, f"{s['worlds']} worlds, the mission and the second program in each"),
+        tables=[Table("The mission and the second program", ["", "value"], [[k, v] for k, v in summary_rows(s)])],
+        figures=[(stem, title, fig) for stem, title, fig in figures if fig is not None],
+        runs=_runs_to_show({"hospital": records}, land, cfg.slowest_runs), notes=failed, summary=whole)
+
+
+def hospital_fault_page(whole: dict, classes: list, records: dict[str, list[dict]], land: Path | None,
+                        cfg: ReportConfig) -> Page:
+    """The report page of the hospital fault campaign: per class the table row, the outcomes, the mission
+    times; the runs to see."""
+    summaries = {c["name"]: c["summary"] for c in whole["classes"]}
+    counts = {name: {k: sum(r["outcome"] == k for r in recs) for k in OUTCOMES} for name, recs in records.items()}
+    figures = [("outcomes", "Outcomes per fault class", outcome_figure(counts, OUTCOMES, cfg,
+                                                                       {"finished": "mission done"})),
+               ("times", "Mission time per fault class (missions done)",
+                box_figure({name: [r["sim_time_s"] for r in recs if not _mission_failed(r)]
+                            for name, recs in records.items()}, "simulated time [s]", cfg))]
+    return Page(
+        title=f"pico bench hospital --faults, seeds {whole['seeds'][0]}:{whole['seeds'][1]}",
+        about=_about(whole, f"{len(classes)} fault classes, the mission only (no second program)"),
+        tables=[Table("Per fault class", FAULT_HEADS, fault_rows(classes, summaries))],
+        figures=[(stem, title, fig) for stem, title, fig in figures if fig is not None],
+        runs=_runs_to_show(records, land, cfg.slowest_runs),
+        notes=[f"{c.name}: {c.what}" for c in classes], summary=whole)
+
+
+#: the heads of the campaign's table, the class's name first
+FAULT_HEADS = ["class", "worlds", "mission", "bumped", "stalled", "timeout", "error", "explored", "parked",
+               "median s", "ratio"]
+
+
+def fault_rows(classes: list, summaries: dict[str, dict]) -> list[list]:
+    """One row per class under :data:`FAULT_HEADS`: mission done without a bump, runs with a bump, other
+    outcomes, median mission time and its ratio to the first class's (the reference without faults)."""
     ref = summaries[classes[0].name]["median_mission_s"]
-    heads = ["worlds", "mission", "bumped", "stalled", "timeout", "error", "explored", "parked", "median s",
-             "ratio"]
-    width = max(len(c.name) for c in classes)
-    print(f"hospital fault campaign, {label} (the mission; no second program)", file=stream)
-    print(f"{'class':{width}s} " + " ".join(f"{h:>9s}" for h in heads), file=stream)
+    rows = []
     for c in classes:
         s = summaries[c.name]
         med = s["median_mission_s"]
         ratio = round(med / ref, 2) if med is not None and ref else None
-        cells = [s["worlds"], s["mission_no_bumps"], s["bumped_runs"], s["stalled"], s["timeout"], s["error"],
-                 s["explored"], s["parked"], None if med is None else round(med, 1), ratio]
-        print(f"{c.name:{width}s} " + " ".join(f"{'-' if x is None else str(x):>9s}" for x in cells), file=stream)
+        rows.append([c.name, s["worlds"], s["mission_no_bumps"], s["bumped_runs"], s["stalled"], s["timeout"],
+                     s["error"], s["explored"], s["parked"], None if med is None else round(med, 1), ratio])
+    return rows
+
+
+def print_fault_table(classes: list, summaries: dict[str, dict], label: str, stream=None) -> None:
+    """The rows of :func:`fault_rows`, then each class in words and the worlds whose mission was not done."""
+    stream = stream if stream is not None else sys.stdout
+    width = max(len(c.name) for c in classes)
+    print(f"hospital fault campaign, {label} (the mission; no second program)", file=stream)
+    print(f"{'class':{width}s} " + " ".join(f"{h:>9s}" for h in FAULT_HEADS[1:]), file=stream)
+    for name, *cells in fault_rows(classes, summaries):
+        print(f"{name:{width}s} " + " ".join(f"{'-' if x is None else str(x):>9s}" for x in cells), file=stream)
     print("classes:", file=stream)
     for c in classes:
         print(f"  {c.name}: {c.what}", file=stream)
@@ -251,12 +389,12 @@ def main(args) -> int:
     label = f"generated seeds {args.seeds.start}:{args.seeds.stop} and the built-in world"
     if getattr(args, "faults", False):
         classes, summaries = bench_hospital_faults(args.seeds, args.jobs, args.config, args.out,
-                                                   scheduler=args.scheduler)
+                                                   scheduler=args.scheduler, report=args.report)
         print_fault_table(classes, summaries, label)
         print(f"{sum(s['worlds'] for s in summaries.values())} missions in {time.perf_counter() - t0:.0f} s "
               "wall time")
         return 0
-    s = bench_hospital(args.seeds, args.jobs, args.config, args.out, scheduler=args.scheduler)
+    s = bench_hospital(args.seeds, args.jobs, args.config, args.out, scheduler=args.scheduler, report=args.report)
     print_summary(s, label)
     print(f"{s['worlds']} worlds in {time.perf_counter() - t0:.0f} s wall time")
     return 0

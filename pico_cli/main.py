@@ -155,7 +155,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="escape-room, hospital: the fault campaign: every fault class of "
                         "sim/presets/fault_classes.toml on the same seeds (escape-room: the default strategy "
                         "unless --strategy is given); per class finished, bumps, median time ratio")
-    b.add_argument("--out", type=Path, metavar="DIR", help="folder for per-run reports and the summary JSON")
+    b.add_argument("--out", type=Path, metavar="DIR", help="escape-room, hospital: folder for every run's report "
+                   "and picture and the summary JSON, on this machine (a cluster's workers send them back)")
+    b.add_argument("--report", type=Path, metavar="DIR", help="escape-room, hospital: write DIR/index.html, a page "
+                   "to look at: the summary table, plots of the times (and time ratios, outcomes per fault class) "
+                   "and the pictures of every failed run and of the slowest, each linked to its report; "
+                   "self-contained (relative links), so DIR can be zipped or served")
     b.add_argument("--task", choices=("escape-room", "hospital"), default="hospital",
                    help="controller: the task whose run is recorded and replayed (default hospital)")
     b.add_argument("--world", metavar="FILE", help="controller: the world of that run (default: the task's "

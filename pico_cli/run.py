@@ -163,7 +163,9 @@ def check_out_dir(out: Path, names: list[str]) -> None:
     parent = out
     while not parent.exists():
         parent = parent.parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+    if not parent.is_dir():
+        raise UserError(f"--out: {parent} is a file, not a folder: cannot make {out} in it")
+    if not os.access(parent, os.W_OK | os.X_OK):
         raise UserError(f"--out: cannot write into {parent}")
 
 

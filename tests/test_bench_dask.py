@@ -88,8 +88,7 @@ def test_the_progress_bar_shows_on_a_terminal_and_is_quiet_on_a_pipe():
         assert ("2/2" in stream.getvalue()) is shown, stream.getvalue()
 
 
-def test_a_hospital_mission_that_saved_its_map_without_parking_is_counted_and_the_sweep_goes_on(
-        tmp_path, monkeypatch):
+def test_a_hospital_mission_that_saved_its_map_without_parking_is_counted_and_the_sweep_goes_on(monkeypatch):
     """The map of a mission that gave up parking has no parked pose: there is nothing for a second
     program to start from, so it is not run (it used to end the whole benchmark with a user error)."""
     import pico_cli.run
@@ -105,14 +104,13 @@ def test_a_hospital_mission_that_saved_its_map_without_parking_is_counted_and_th
                 "object_found": False, "sim_time_s": 131.2, "spoken_at": [], "rooms_visited": ["hallway"]}
 
     monkeypatch.setattr(pico_cli.run, "run_task", fake_run_task)
-    rec = bench_hospital.run_hospital_job(bench_hospital.HospitalJob(0, out=str(tmp_path)), load_configs(None))
+    rec = bench_hospital.run_hospital_job(bench_hospital.HospitalJob(0, files="seed0000"), load_configs(None))
     assert len(calls) == 1 and rec["second"] is None
     summary = bench_hospital.summarise([rec])
     assert summary["explored_and_parked"] == 0 and summary["stalled"] == 1 and summary["second_runs"] == 0
 
 
-def test_a_second_program_whose_parked_pose_is_not_free_is_counted_as_not_found_and_the_sweep_goes_on(
-        tmp_path, monkeypatch):
+def test_a_second_program_whose_parked_pose_is_not_free_is_counted_as_not_found_and_the_sweep_goes_on(monkeypatch):
     """The second program stands where the first run truly parked; should that not be free (the robot
     parked in contact), that one world records it and the sweep goes on."""
     import pico_cli.run
@@ -132,7 +130,7 @@ def test_a_second_program_whose_parked_pose_is_not_free_is_counted_as_not_found_
                 "spoken_at": [[150.0, "I am parked!"], [190.0, "I found the object!"]], "rooms_visited": ["hallway"]}
 
     monkeypatch.setattr(pico_cli.run, "run_task", fake_run_task)
-    rec = bench_hospital.run_hospital_job(bench_hospital.HospitalJob(3, out=str(tmp_path)), load_configs(None))
+    rec = bench_hospital.run_hospital_job(bench_hospital.HospitalJob(3, files="seed0003"), load_configs(None))
     assert len(calls) == 2 and calls[1].start_parked and (calls[1].stand_at.x, calls[1].stand_at.y) == (0.1, 1.0)
     assert rec["second"]["outcome"] == "not started: --stand-at (0.10, 1.00) is not free in this world"
     assert not rec["second"]["found"]
