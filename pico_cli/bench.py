@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pico_bt.errors import UserError
 from pico_cli.configs import Configs, load_configs
 from pico_cli.sweep import (FILES_KEY, RunFiles, check_outputs, landing, pooled_ticks, run_sweep, scratch_folder,
                             workers_of)
@@ -330,6 +331,8 @@ def print_fault_table(classes: list, summaries: dict[tuple[str, str], dict], see
 
 
 def main(args) -> int:
+    if args.report is not None and args.what not in ("escape-room", "hospital"):
+        raise UserError(f"pico bench {args.what}: --report is an option of the escape-room and hospital sweeps")
     if args.what == "sim":
         from sim import bench as sim_bench
         sim_bench.main()
@@ -340,7 +343,9 @@ def main(args) -> int:
         return 0
     if args.what == "hospital":
         from pico_cli import bench_hospital
-        return bench_hospital.main(args)
+        code = bench_hospital.main(args)
+        report_written(args)
+        return code
     if args.what == "controller":
         from pico_cli import bench_controller
         return bench_controller.main(args)
@@ -350,10 +355,20 @@ def main(args) -> int:
                                           args.out, args.scheduler, args.report)
         print_fault_table(classes, summaries, args.seeds)
         print(f"{sum(s['runs'] for s in summaries.values())} runs in {time.perf_counter() - t0:.0f} s wall time")
+        report_written(args)
         return 0
     strategies = args.strategy or ["default", "seed"]
     summaries = bench_escape_room(args.seeds, strategies, args.jobs, args.config, args.out, args.scheduler,
                                   args.report)
     print_table(summaries, args.seeds)
     print(f"{sum(s['runs'] for s in summaries.values())} runs in {time.perf_counter() - t0:.0f} s wall time")
+    report_written(args)
     return 0
+
+
+def report_written(args) -> None:
+    """Say where the sweep's files are, when it kept any."""
+    if args.out is not None:
+        print(f"runs and summary: {args.out}")
+    if args.report is not None:
+        print(f"report: {args.report / 'index.html'}")

@@ -99,7 +99,10 @@ def histogram_figure(groups: Mapping[str, Sequence[float]], xlabel: str, cfg: Re
         return None
     every = np.concatenate(list(data.values()))
     lo, hi = float(every.min()), float(every.max())
-    bins = np.linspace(lo, hi if hi > lo else lo + 1.0, cfg.histogram_bins + 1)
+    if hi <= lo:                      # every value the same (all maps perfect): one bin around it, not [v, v + 1]
+        pad = max(abs(lo) * 0.05, 1e-3)
+        lo, hi = lo - pad, hi + pad
+    bins = np.linspace(lo, hi, cfg.histogram_bins + 1)
     fig = _figure(cfg, cfg.plot_height_in)
     ax = fig.add_subplot()
     for name, v in data.items():
@@ -107,7 +110,7 @@ def histogram_figure(groups: Mapping[str, Sequence[float]], xlabel: str, cfg: Re
     ax.set_xlabel(xlabel)
     ax.set_ylabel("runs")
     ax.yaxis.get_major_locator().set_params(integer=True)
-    fig.legend(loc="outside lower center", ncols=min(len(data), 3), fontsize="small", frameon=False)
+    fig.legend(loc="outside lower center", ncols=min(len(data), 2), fontsize="small", frameon=False)
     ax.grid(alpha=0.3)
     return fig
 
