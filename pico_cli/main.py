@@ -120,6 +120,8 @@ def build_parser() -> argparse.ArgumentParser:
                         description="A seeded world following the 2018 rules (lengths in metres).")
     g.add_argument("task", choices=TASK_NAMES, help="the task the world is for")
     g.add_argument("--seed", type=_nonneg_int, default=0, help="the generator's seed (default 0)")
+    g.add_argument("--furnished", action="store_true", help="hospital: the furnished style: furniture in the "
+                   "rooms and the hallway, doors at the hallway's corners (a furnished seed is its own building)")
     g.add_argument("--out", type=Path, metavar="FILE", help="JSON file to write (default: print it)")
     d = wsub.add_parser("render", help="draw a world file to PNG", description="Draw a world file to PNG "
                         "(scale chosen from the world's extent, at most 120 px per metre).")
@@ -281,8 +283,10 @@ def _cmd_worlds(args: argparse.Namespace) -> int:
         return 0
     if args.worlds_command == "generate":
         from sim.generate import generate_escape_room, generate_hospital
-        gen = generate_escape_room if args.task == "escape-room" else generate_hospital
-        world = gen(args.seed)
+        if args.furnished and args.task != "hospital":
+            raise UserError("pico worlds generate: --furnished is for the hospital")
+        world = generate_escape_room(args.seed) if args.task == "escape-room" else \
+            generate_hospital(args.seed, furnished=args.furnished)
         if args.out is None:
             import json
             print(json.dumps(world_to_dict(world), indent=1))

@@ -201,8 +201,16 @@ def test_a_door_too_narrow_is_reported_and_the_robot_cannot_pass_it():
     assert not any("wide" in p for p in loose) and any("cannot pass" in p for p in loose)
 
 
-def test_a_door_too_close_to_a_corner_is_reported():
-    assert any("from a corner" in p for p in check_hospital(_hospital(door_at_m=0.1), config=FAST))
+def test_a_door_post_between_flush_and_a_jamb_from_a_corner_is_reported():
+    # the hallway-room 1 door's first post is door_at_m from the corner the parking wall makes with room 1's wall
+    assert any("a post 0.20 m from a corner" in p for p in check_hospital(_hospital(door_at_m=0.2), config=FAST))
+    assert any("a post 0.15 m from a corner" in p for p in check_hospital(_hospital(door_at_m=0.15), config=FAST))
+
+
+@pytest.mark.parametrize("door_at_m", [0.0, 0.05, 0.1])
+def test_a_door_flush_with_a_corner_or_a_tenth_from_it_is_legal_on_both_grids(door_at_m):
+    assert check_hospital(_hospital(door_at_m=door_at_m), config=FAST) == []
+    assert check_hospital(_hospital(door_at_m=door_at_m)) == []
 
 
 def test_a_loop_of_doors_is_reported():

@@ -31,6 +31,7 @@ class CheckConfig:
     door_margin_m: float = 0.02            # hospital: a door leaves the disc this much each side (a 0.5 m door: 0.05)
     door_approach_m: float = 0.5           # hospital: the disc sweeps through a door from this far before to after
     join_cells: int = 3                    # a point joins the grid through a free cell at most this many cells away
+    pocket_max_m2: float = 0.05            # hospital: free area of a room the disc is not proven to reach, tolerated
     tolerance_m: float = 1e-6              # lengths this close count as equal, points this close to a line lie on it
     frame_margin_m: float = 0.5            # grid border outside the world's bounds
 

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.generate.checks import CheckConfig, Grid, linked, uncovered_lengths
+from sim.generate.furniture import HALLWAY_KIND, KINDS as FURNITURE_KINDS, FurnitureRules, Piece, Space, furnish
 from sim.geometry import clearance, point_segment_distance, points_in_polygon, polygon_edges, segment_segment_distance
 from sim.laser import cast_rays
 from sim.world import Door, Pose, Room, World
@@ -39,6 +40,7 @@ HALLWAY = "hallway"
 HINT_RULE = "most-doors-from-hallway"
 PLAN_EPS_M = 1e-9               # plan coordinates this close are the same (they are copied, not recomputed)
 OBJECT_BATCH = 64               # object centres drawn at a time
+DOOR_INSET_M = 1e-3             # a door's opening is checked this far inside its posts
 
 
 @dataclass(frozen=True)
@@ -76,6 +78,24 @@ class HospitalRules:
     object_reach_m: float = 0.8                              # the robot gets this close (object_found_distance_m)
     tree_draws: int = 25                                     # door trees tried per layout and target depth
     max_draws: int = 200                                     # layouts (and object spots) tried before giving up: a bug
+    # Doors at the hallway's corners (the furnished style; the check accepts them in any hospital). A door post
+    # is either door_jamb_m or more from every corner, or this close to one (0: flush, the wall runs on).
+    corner_door_offset_m: tuple[float, float] = (0.0, 0.1)
+    corner_door_flush_probability: float = 0.5               # a corner door flush with its corner (offset 0)
+    corner_row_probability: float = 0.6                      # per hallway corner: a row of rooms starts at it
+    corner_door_probability: float = 0.8                     # a corner room's hallway door goes to that corner
+    # Furniture (the furnished style): solid boxes, in the plan axis-parallel, standing in a room.
+    furniture_side_m: tuple[float, float] = (0.3, 1.2)       # each side of a piece
+    furniture_per_room: tuple[int, int] = (0, 4)             # pieces in each room
+    furniture_in_hallway: tuple[int, int] = (1, 2)           # pieces against the hallway's long walls
+    furniture_kinds: tuple[float, float, float, float] = (0.3, 0.3, 0.2, 0.2)   # corner, wall, door side, free
+    furniture_gap_m: float = 0.7                             # a piece to every wall it does not stand against,
+                                                             # to other pieces and to the object: the disc passes
+    furniture_door_clear_m: float = 1.0                      # kept free in front of each door, both sides
+    furniture_door_side_m: float = 0.2                       # a piece beside a door: this far from its post at most
+    hallway_passage_m: float = 0.8                           # left free beside a hallway piece (and its gaps)
+    furniture_parking_clear_m: float = 2.0                   # hallway pieces this far from the parking wall
+    furniture_tries: int = 40                                # spots tried per piece before it is left out
 
 
 # --------------------------------------------------------------------------- the plan
@@ -175,14 +195,29 @@ def _plan_lines(polygon: np.ndarray) -> list[tuple[bool, float, float, float]]:
 
 def build_hospital(rooms: list[RectRoom | PlanPolygon], doors: list[DoorSpec], start: Pose, parking_wall: np.ndarray,
                    object_polygon: np.ndarray, name: str = "hospital", description: str = "",
-                   warp: Warp = Warp()) -> World:
+                   warp: Warp = Warp(), cabinets: list[np.ndarray] = ()) -> World:
     """A hospital from its plan: axis-parallel rooms (the first is the hallway) and the doors between them.
 
     Walls are the union of the rooms' edges, line by line (collinear edges on
-    the same line merge), minus the door openings, in the plan; every point of
-    the walls, rooms, doors and ``parking_wall`` (plan) then goes through
-    ``warp``. ``start`` and ``object_polygon`` are in the world frame.
+    the same line merge), minus the door openings, in the plan
+    (:func:`plan_walls`); every point of the walls, rooms, doors,
+    ``parking_wall`` and ``cabinets`` (plan polygons (K, 2), furniture) then
+    goes through ``warp``. ``start`` and ``object_polygon`` are in the world frame.
     """
+    rows = plan_walls(rooms, doors)
+    segments = warp.apply(rows.reshape(-1, 2, 2)).reshape(-1, 4)
+    furniture = [warp.apply(np.asarray(c, dtype=np.float64)) for c in cabinets]
+    edges = [polygon_edges(c) for c in furniture]
+    return World(name=name, segments=np.vstack([segments, *edges]), n_walls=len(rows), task="hospital",
+                 start=start, rooms=[Room(r.name, warp.apply(r.polygon())) for r in rooms],
+                 doors=[Door(d.rooms, warp.apply(d.segment())) for d in doors],
+                 parking_wall=warp.apply(np.asarray(parking_wall, dtype=np.float64)),
+                 object_polygon=np.asarray(object_polygon, dtype=np.float64),
+                 hint={"rule": HINT_RULE}, description=description, cabinets=furniture)
+
+
+def plan_walls(rooms: list[RectRoom | PlanPolygon], doors: list[DoorSpec]) -> np.ndarray:
+    """The walls (W, 4) of a plan: per plan line the union of the rooms' edges on it minus the doors on it."""
     lines: dict[tuple[bool, float], list[tuple[float, float]]] = {}
     for r in rooms:
         for vertical, at, lo, hi in _plan_lines(r.polygon()):
@@ -194,13 +229,7 @@ def build_hospital(rooms: list[RectRoom | PlanPolygon], doors: list[DoorSpec], s
     for (vertical, at), spans in sorted(lines.items()):
         for lo, hi in _subtract(_union(spans), sorted(gaps.get((vertical, at), []))):
             rows.append([at, lo, at, hi] if vertical else [lo, at, hi, at])
-    segments = warp.apply(np.array(rows, dtype=np.float64).reshape(-1, 2, 2)).reshape(-1, 4)
-    return World(name=name, segments=segments, n_walls=len(rows), task="hospital",
-                 start=start, rooms=[Room(r.name, warp.apply(r.polygon())) for r in rooms],
-                 doors=[Door(d.rooms, warp.apply(d.segment())) for d in doors],
-                 parking_wall=warp.apply(np.asarray(parking_wall, dtype=np.float64)),
-                 object_polygon=np.asarray(object_polygon, dtype=np.float64),
-                 hint={"rule": HINT_RULE}, description=description)
+    return np.array(rows, dtype=np.float64).reshape(-1, 4)
 
 
 def _union(spans: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -242,6 +271,7 @@ class _Side:
     length: float
     hand: str                   # "left" / "right", walking away from the parking wall
     leg: int
+    ends: tuple[str, str] = ("", "")   # the hallway corner at t = 0 and at t = length: "parking", "inner", "far"
 
 
 @dataclass(frozen=True)
@@ -262,10 +292,12 @@ class _Placed:
     rect: tuple[float, float, float, float]
     axis: int
     outward: int
+    corner: tuple[str, tuple[float, float]] | None = None    # furnished: (kind, plan point) of the hallway corner
+                                                             # the room's edge meets
 
 
-def generate_hospital(seed: int, rules: HospitalRules = HospitalRules()) -> World:
-    """A random 2018 hospital (see :class:`HospitalRules`), a pure function of ``seed``.
+def generate_hospital(seed: int, rules: HospitalRules = HospitalRules(), furnished: bool = False) -> World:
+    """A random 2018 hospital (see :class:`HospitalRules`), a pure function of ``seed`` (and ``furnished``).
 
     The hallway is straight or an L; rooms sit side by side along its long
     walls on both sides (and off both legs of an L), some behind another room.
@@ -273,23 +305,33 @@ def generate_hospital(seed: int, rules: HospitalRules = HospitalRules()) -> Worl
     to the deepest room, every other room fewer doors deep, so one room alone
     takes the most doors to reach; the object goes there. Layouts that admit
     no such tree are drawn again.
+
+    ``furnished`` (the furnished style; the default draws exactly the worlds
+    it always drew, seed for seed): a row of rooms may start at a corner of
+    the hallway (``corner_row_probability`` per corner: the parking wall's,
+    the L's inner one, the far end's), and the hallway door of the room there
+    then goes to that corner (``corner_door_probability``), flush with it or
+    up to ``corner_door_offset_m[1]`` from it; and after the start, furniture
+    (:mod:`sim.generate.furniture`): ``furniture_per_room`` pieces in each
+    room, ``furniture_in_hallway`` against the hallway's walls, every side
+    ``furniture_side_m``. A furnished seed is its own building (the corner
+    draws come in between), not the empty seed's with furniture added.
     """
     rng = np.random.default_rng(seed)
     n = int(rng.integers(rules.n_rooms[0], rules.n_rooms[1] + 1))
     for _ in range(rules.max_draws):
         hallway = _draw_hallway(rng, rules)
-        placed = _draw_layout(rng, rules, hallway, n)
+        placed = _draw_layout(rng, rules, hallway, n, corner_rows=furnished)
         if placed is None:
             continue
         mirrored = bool(rng.random() < rules.mirror_probability)
-        plan, legs = _plan(hallway, placed, mirrored)
+        plan, legs, corners = _plan(hallway, placed, mirrored)
         warp = _draw_warp(rng, rules)
         walls = _door_walls(plan, warp, rules)
         tree = _draw_door_tree(rng, rules, walls, n)
         if tree is None:
             continue
-        doors = [_draw_door(rng, rules, (plan[p].name, plan[c].name), walls[min(p, c), max(p, c)], warp)
-                 for c, p in sorted(tree.items())]
+        doors, corner_doors = _draw_doors(rng, rules, plan, tree, walls, warp, corners)
         if _doors_off_every_leg(doors, legs):
             break
     else:
@@ -303,8 +345,85 @@ def generate_hospital(seed: int, rules: HospitalRules = HospitalRules()) -> Worl
     start = _draw_start(rng, rules, warp.apply(parking))
     text = (f"generated hospital (seed {seed}): {hallway.shape} hallway, {n} rooms, "
             f"object in {plan[target].name}, {depth[target]} doors deep")
-    return build_hospital(plan, doors, start, parking, obj, name=f"hospital-seed{seed}", description=text,
-                          warp=warp)
+    pieces: list[Piece] = []
+    if furnished:
+        pieces = furnish(rng, furniture_rules(rules), _spaces(plan, legs, doors), plan_walls(plan, doors),
+                         [(d.vertical, d.at, d.lo, d.hi) for d in doors], warp.invert(obj), parking)
+        kinds = [p.kind for p in pieces]
+        text += (f"; furnished: {len(pieces)} pieces ("
+                 + ", ".join(f"{kinds.count(k)} {k}" for k in (*FURNITURE_KINDS, HALLWAY_KIND)) + ")"
+                 + "; corner doors: " + (", ".join(corner_doors) if corner_doors else "none"))
+    name = f"hospital-furnished-seed{seed}" if furnished else f"hospital-seed{seed}"
+    return build_hospital(plan, doors, start, parking, obj, name=name, description=text, warp=warp,
+                          cabinets=[p.polygon() for p in pieces])
+
+
+def furniture_rules(rules: HospitalRules) -> FurnitureRules:
+    """The furniture part of the hospital rules, for :func:`sim.generate.furniture.furnish`."""
+    return FurnitureRules(side_m=rules.furniture_side_m, per_room=rules.furniture_per_room,
+                          in_hallway=rules.furniture_in_hallway, kind_weights=rules.furniture_kinds,
+                          gap_m=rules.furniture_gap_m, door_clear_m=rules.furniture_door_clear_m,
+                          door_side_m=rules.furniture_door_side_m, hallway_passage_m=rules.hallway_passage_m,
+                          parking_clear_m=rules.furniture_parking_clear_m, tries=rules.furniture_tries)
+
+
+def _spaces(plan: list[RectRoom | PlanPolygon], legs: list[tuple[float, float, float, float]],
+            doors: list[DoorSpec]) -> list[Space]:
+    """Where furniture may stand (plan frame): each room with its doors; the hallway covered by its legs."""
+    out = []
+    for k, room in enumerate(plan):
+        cover = tuple(legs) if k == 0 else ((room.x0, room.y0, room.x1, room.y1),)
+        own = tuple((d.vertical, d.at, d.lo, d.hi) for d in doors if room.name in d.rooms)
+        out.append(Space(room.name, room.polygon(), cover, own, hallway=k == 0))
+    return out
+
+
+def _draw_doors(rng: np.random.Generator, rules: HospitalRules, plan: list[RectRoom | PlanPolygon],
+                tree: dict[int, int], walls: dict[tuple[int, int], list], warp: Warp,
+                corners: dict[int, tuple[str, tuple[float, float]]]) -> tuple[list[DoorSpec], list[str]]:
+    """The tree's doors, child by child, and the kinds of the corners that got one (furnished: a room at a
+    hallway corner opens onto the hallway there with ``corner_door_probability``; no corner rooms, no draw)."""
+    doors, at_corners = [], []
+    for c, p in sorted(tree.items()):
+        names, shared = (plan[p].name, plan[c].name), walls[min(p, c), max(p, c)]
+        door = None
+        if p == 0 and c in corners and rng.random() < rules.corner_door_probability:
+            door = _draw_corner_door(rng, rules, names, shared, corners[c][1], warp)
+            if door is not None:
+                at_corners.append(corners[c][0])
+        doors.append(door if door is not None else _draw_door(rng, rules, names, shared, warp))
+    return doors, at_corners
+
+
+def _draw_corner_door(rng: np.random.Generator, rules: HospitalRules, rooms: tuple[str, str],
+                      walls: list[tuple[bool, float, float, float]], corner: tuple[float, float],
+                      warp: Warp) -> DoorSpec | None:
+    """A door in a shared wall that ends at the hallway ``corner`` (plan), its near post ``o`` from the corner
+    (world frame: 0 with ``corner_door_flush_probability``, else uniform in ``corner_door_offset_m``); None when
+    no shared wall ends there.
+
+    On the wall's world image ``C + s e`` (``C`` the corner) the door is ``s`` in
+    ``[o, o + w]``, ``w`` up to the wall's length less ``o`` and a jamb.
+    """
+    ends = [wall for wall in walls
+            if any(np.all(np.abs(end - np.asarray(corner)) <= PLAN_EPS_M) for end in _line_points(wall))]
+    if not ends:
+        return None
+    wall = ends[int(rng.integers(len(ends)))]
+    a, b = warp.apply(_line_points(wall))
+    if not np.all(np.abs(_line_points(wall)[0] - np.asarray(corner)) <= PLAN_EPS_M):
+        a, b = b, a
+    length = float(np.linalg.norm(b - a))
+    e = (b - a) / length
+    flush = bool(rng.random() < rules.corner_door_flush_probability)
+    o = 0.0 if flush else float(rng.uniform(*rules.corner_door_offset_m))
+    w = float(rng.uniform(rules.door_width_m[0], min(rules.door_width_m[1], length - o - rules.door_jamb_m)))
+    posts = warp.invert(np.vstack([a + o * e, a + (o + w) * e]))
+    vertical, at = wall[0], wall[1]
+    along = posts[:, 1] if vertical else posts[:, 0]
+    if flush:                 # the post on the corner itself, not a rounding error beside it
+        along[0] = corner[1] if vertical else corner[0]
+    return DoorSpec(rooms, vertical, at, float(along.min()), float(along.max()))
 
 
 def _draw_hallway(rng: np.random.Generator, rules: HospitalRules) -> _Hallway:
@@ -313,14 +432,17 @@ def _draw_hallway(rng: np.random.Generator, rules: HospitalRules) -> _Hallway:
     total = float(rng.uniform(*rules.hallway_length_m))
     if rng.random() >= rules.l_hallway_probability:
         return _Hallway(((0.0, 0.0), (total, 0.0), (total, w), (0.0, w)), ((0.0, 0.0, total, w),),
-                        (_Side((0.0, 0.0), 0, -1, total, "right", 0), _Side((0.0, w), 0, +1, total, "left", 0)),
+                        (_Side((0.0, 0.0), 0, -1, total, "right", 0, ("parking", "far")),
+                         _Side((0.0, w), 0, +1, total, "left", 0, ("parking", "far"))),
                         w, "straight")
     # Centre line: leg 1 is L1 - W/2 long, leg 2 is L2 + W/2, together L1 + L2 = total.
     l1 = float(rng.uniform(rules.leg_length_min_m + w / 2.0, total - rules.leg_length_min_m + w / 2.0))
     l2 = total - l1
-    inner = [_Side((0.0, w), 0, +1, l1 - w, "left", 0), _Side((l1 - w, w), 1, -1, l2, "left", 1)]
+    inner = [_Side((0.0, w), 0, +1, l1 - w, "left", 0, ("parking", "inner")),
+             _Side((l1 - w, w), 1, -1, l2, "left", 1, ("inner", "far"))]
     inner = [s for s in inner if _capacity(s, rules) > 0]
-    sides = (_Side((0.0, 0.0), 0, -1, l1, "right", 0), _Side((l1, 0.0), 1, +1, w + l2, "right", 1),
+    sides = (_Side((0.0, 0.0), 0, -1, l1, "right", 0, ("parking", "")),
+             _Side((l1, 0.0), 1, +1, w + l2, "right", 1, ("", "far")),
              inner[int(rng.integers(len(inner)))])
     polygon = ((0.0, 0.0), (l1, 0.0), (l1, w + l2), (l1 - w, w + l2), (l1 - w, w), (0.0, w))
     return _Hallway(polygon, ((0.0, 0.0, l1, w), (l1 - w, w, l1, w + l2)), sides, w, "L")
@@ -331,11 +453,13 @@ def _capacity(side: _Side, rules: HospitalRules) -> int:
     return int(math.floor(side.length / rules.room_side_m[0] + PLAN_EPS_M))
 
 
-def _draw_layout(rng: np.random.Generator, rules: HospitalRules, hallway: _Hallway, n: int) -> list[_Placed] | None:
+def _draw_layout(rng: np.random.Generator, rules: HospitalRules, hallway: _Hallway, n: int,
+                 corner_rows: bool = False) -> list[_Placed] | None:
     """``n`` rooms that do not overlap: rows along the hallway's sides, then rooms behind rooms.
 
     None when the draw misses a side that must have a room (both hands, both
-    legs of an L) or a room behind finds no place.
+    legs of an L) or a room behind finds no place. ``corner_rows`` (furnished):
+    a row may start at one of its side's hallway corners (:func:`_draw_align`).
     """
     room_for = sum(_capacity(s, rules) for s in hallway.sides)
     n_back = int(rng.integers(max(0, n - room_for), min(rules.back_rooms_max, n - 2) + 1))
@@ -351,7 +475,7 @@ def _draw_layout(rng: np.random.Generator, rules: HospitalRules, hallway: _Hallw
     placed: list[_Placed] = []
     for side, k in zip(hallway.sides, counts):
         if k:
-            placed += _row(rng, rules, side, k)
+            placed += _row(rng, rules, side, k, _draw_align(rng, rules, side) if corner_rows else None)
     for _ in range(n_back):
         back = _back_room(rng, rules, placed, hallway)
         if back is None:
@@ -369,17 +493,41 @@ def _rect(axis: int, outward: int, along: tuple[float, float], base: float, dept
     return across[0], along[0], across[1], along[1]
 
 
-def _row(rng: np.random.Generator, rules: HospitalRules, side: _Side, k: int) -> list[_Placed]:
-    """``k`` rooms side by side along ``side``, of random widths and depths, at a random offset."""
+def _row(rng: np.random.Generator, rules: HospitalRules, side: _Side, k: int, align: int | None = None
+         ) -> list[_Placed]:
+    """``k`` rooms side by side along ``side``, of random widths and depths, at a random offset; or, with
+    ``align`` 0 (1), the first (last) room's edge on the side's corner at ``t = 0`` (``t = length``), exactly."""
     widths = _room_widths(rng, rules, k, side.length)
-    t = side.origin[side.axis] + float(rng.uniform(0.0, max(0.0, side.length - widths.sum())))
     base = side.origin[1 - side.axis]
-    out = []
-    for w in widths:
+    if align is None:
+        t = side.origin[side.axis] + float(rng.uniform(0.0, max(0.0, side.length - widths.sum())))
+        out = []
+        for w in widths:
+            depth = float(rng.uniform(*rules.room_side_m))
+            out.append(_Placed(_rect(side.axis, side.outward, (t, t + float(w)), base, depth), side.axis,
+                               side.outward))
+            t += float(w)
+        return out
+    widths = widths * min(1.0, (side.length - PLAN_EPS_M) / float(widths.sum()))   # stays within the side
+    ends = (side.origin[side.axis], side.origin[side.axis] + side.length)
+    point = tuple(ends[align] if i == side.axis else base for i in (0, 1))
+    out, t = [], ends[align]
+    for i, w in enumerate(widths):
         depth = float(rng.uniform(*rules.room_side_m))
-        out.append(_Placed(_rect(side.axis, side.outward, (t, t + float(w)), base, depth), side.axis, side.outward))
-        t += float(w)
+        span = (t, t + float(w)) if align == 0 else (t - float(w), t)
+        corner = (side.ends[align], point) if i == 0 else None
+        out.append(_Placed(_rect(side.axis, side.outward, span, base, depth), side.axis, side.outward, corner))
+        t = span[1] if align == 0 else span[0]
     return out
+
+
+def _draw_align(rng: np.random.Generator, rules: HospitalRules, side: _Side) -> int | None:
+    """Which end of ``side`` its row starts at (0: t = 0, 1: t = length), with ``corner_row_probability`` when
+    a corner of interest is there (the parking wall's, the L's inner one, the far end's); else None."""
+    ends = [i for i, kind in enumerate(side.ends) if kind]
+    if not ends or rng.random() >= rules.corner_row_probability:
+        return None
+    return ends[int(rng.integers(len(ends)))]
 
 
 def _room_widths(rng: np.random.Generator, rules: HospitalRules, k: int, length_m: float) -> np.ndarray:
@@ -416,17 +564,22 @@ def _overlaps(r: tuple[float, float, float, float], others: list[tuple[float, fl
 
 
 def _plan(hallway: _Hallway, placed: list[_Placed], mirrored: bool
-          ) -> tuple[list[RectRoom | PlanPolygon], list[tuple[float, float, float, float]]]:
+          ) -> tuple[list[RectRoom | PlanPolygon], list[tuple[float, float, float, float]],
+                     dict[int, tuple[str, tuple[float, float]]]]:
     """The hallway, then "room 1", "room 2", ... by the distance of their centres from the parking wall's
-    middle; and the hallway's legs. Mirrored in ``y = W / 2`` if asked."""
+    middle; the hallway's legs; and the rooms at a hallway corner (plan index: the corner's kind and point).
+    Mirrored in ``y = W / 2`` if asked."""
     w = hallway.width
     rects, legs, corners = [p.rect for p in placed], list(hallway.legs), hallway.polygon
+    at = [p.corner for p in placed]
     if mirrored:
         rects, legs = [_mirror(r, w) for r in rects], [_mirror(r, w) for r in legs]
         corners = tuple((x, w - y) for x, y in reversed(corners))      # reversed: still counter-clockwise
-    rects.sort(key=lambda r: math.hypot((r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0 - w / 2.0))
-    rooms = [RectRoom(f"room {i + 1}", *r) for i, r in enumerate(rects)]
-    return [PlanPolygon(HALLWAY, corners)] + rooms, legs
+        at = [None if c is None else (c[0], (c[1][0], w - c[1][1])) for c in at]
+    order = sorted(range(len(rects)), key=lambda i: math.hypot((rects[i][0] + rects[i][2]) / 2.0,
+                                                               (rects[i][1] + rects[i][3]) / 2.0 - w / 2.0))
+    rooms = [RectRoom(f"room {k + 1}", *rects[i]) for k, i in enumerate(order)]
+    return [PlanPolygon(HALLWAY, corners)] + rooms, legs, {k + 1: at[i] for k, i in enumerate(order) if at[i]}
 
 
 def _mirror(r: tuple[float, float, float, float], w: float) -> tuple[float, float, float, float]:
@@ -630,8 +783,9 @@ def check_hospital(world: World, rules: HospitalRules = HospitalRules(),
     * walls: every wall lies on room edges and every room edge is wall or
       door, so the building is closed (and the grid finds no way out);
     * doors: ``door_width_m`` wide, on an edge of both their rooms, open (no
-      wall within half the width of the middle), ``door_jamb_m`` from every
-      corner; the robot's disc (radius + ``door_margin_m``) swept straight
+      wall or cabinet between its posts), each post ``door_jamb_m`` or more
+      from every corner or at most ``corner_door_offset_m[1]`` from one (a
+      door at a corner); the robot's disc (radius + ``door_margin_m``) swept straight
       through from ``door_approach_m`` before to after keeps off the walls and
       the object and ends inside the two rooms;
     * the doors form a tree over the rooms (no loops, all connected), some room
@@ -641,10 +795,18 @@ def check_hospital(world: World, rules: HospitalRules = HospitalRules(),
       ``start_from_parking_m[1]`` from the parking wall (a wall of the hallway),
       which is behind it (the ray backwards meets it) and outside the laser's
       ``laser_half_fov_rad``;
+    * furniture (``cabinets``): each stands inside one room (rooms stay the
+      building's rooms), and the object neither stands in nor touches one;
+      cabinets count as solid in every door and grid test (a door with a
+      cabinet in its way is blocked);
     * on a grid of ``cell_m`` with the object in place: no two rooms overlap,
       the disc reaches every room from the start (through grid cells it
-      provably moves between and the doors' swept paths) and gets within
-      ``object_reach_m`` of the object.
+      provably moves between and the doors' swept paths), and in every room
+      (the hallway too) all but ``pocket_max_m2`` of the cells where it fits,
+      so no furniture cuts off a part of a room or the hallway's far end; it
+      gets to the parking wall (to ``door_margin_m`` of touching it, from a
+      reached cell in a straight line) and within ``object_reach_m`` of the
+      object.
     """
     if world.task != "hospital" or world.start is None or world.parking_wall is None:
         return ["task, start and parking_wall are required"]
@@ -659,6 +821,7 @@ def check_hospital(world: World, rules: HospitalRules = HospitalRules(),
     problems += door_problems
     problems += _check_tree(world, rooms, rules)
     problems += _check_start(world, rooms, rules, config)
+    problems += _check_cabinets(world, rooms, config)
     problems += _check_reach(world, rooms, obj, passable, rules, config)
     return problems
 
@@ -723,7 +886,12 @@ def _check_doors(world: World, rooms: dict[str, np.ndarray], solid: np.ndarray, 
     u = (seg[:, 1] - seg[:, 0]) / width[:, None]
     n = np.column_stack([-u[:, 1], u[:, 0]])
     a, b = mid - config.door_approach_m * n, mid + config.door_approach_m * n
-    opening = world.clearance(mid)
+    # the opening between the posts, a millimetre short of each: a wall or cabinet there blocks the door (a wall
+    # running on from a post, as at a door flush with a corner, stays a millimetre off, whatever its angle)
+    inset = np.minimum(DOOR_INSET_M, width / 4.0)[:, None] * u
+    inner0, inner1 = seg[:, 0] + inset, seg[:, 1] - inset
+    opening = _apart(inner0[:, None], inner1[:, None], world.segments[None, :, :2], world.segments[None, :, 2:],
+                     tol).min(axis=1)
     swept = segment_segment_distance(a[:, None], b[:, None], solid[None, :, :2], solid[None, :, 2:]).min(axis=1)
     jamb = np.hypot(*(seg[:, :, None] - corners[None, None]).reshape(-1, 2).T).reshape(len(seg), -1).min(axis=1)
     paths = []
@@ -731,10 +899,11 @@ def _check_doors(world: World, rooms: dict[str, np.ndarray], solid: np.ndarray, 
         label = f"door {d.rooms[0]}-{d.rooms[1]}"
         if not rules.door_width_m[0] - tol <= width[k] <= rules.door_width_m[1] + tol:
             problems.append(f"{label} {width[k]:.3f} m wide, not {rules.door_width_m[0]} to {rules.door_width_m[1]}")
-        if opening[k] < width[k] / 2.0 - tol:
-            problems.append(f"{label} is blocked by a wall")
-        if jamb[k] < rules.door_jamb_m - tol:
-            problems.append(f"{label}: a post {jamb[k]:.2f} m from a corner (at least {rules.door_jamb_m})")
+        if opening[k] <= tol:
+            problems.append(f"{label} is blocked by a wall or cabinet")
+        if rules.corner_door_offset_m[1] + tol < jamb[k] < rules.door_jamb_m - tol:
+            problems.append(f"{label}: a post {jamb[k]:.2f} m from a corner (at most "
+                            f"{rules.corner_door_offset_m[1]} or at least {rules.door_jamb_m})")
         if any(r not in rooms for r in d.rooms):
             problems.append(f"{label} names an unknown room")
             continue
@@ -749,6 +918,27 @@ def _check_doors(world: World, rooms: dict[str, np.ndarray], solid: np.ndarray, 
         else:
             paths.append((a[k], b[k]))
     return problems, paths
+
+
+def _apart(p0: np.ndarray, p1: np.ndarray, a0: np.ndarray, a1: np.ndarray, tol_m: float) -> np.ndarray:
+    """:func:`sim.geometry.segment_segment_distance` that counts a crossing only when every end point lies more
+    than ``tol_m`` off the other segment's line; otherwise the distance is the end points' (the other case of
+    that function). Two collinear segments (a wall running on from a door post) have orientations of rounding
+    noise, whose signs would read as a crossing."""
+    p0, p1, a0, a1 = np.broadcast_arrays(p0, p1, a0, a1)
+
+    def off_line(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:      # |cross(y - x, z - x)| / |y - x|
+        e, q = y - x, z - x
+        return np.abs(e[..., 0] * q[..., 1] - e[..., 1] * q[..., 0]) / np.hypot(e[..., 0], e[..., 1])
+
+    def to_segment(z: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return point_segment_distance(z[..., 0], z[..., 1], x[..., 0], x[..., 1], y[..., 0], y[..., 1])
+
+    near = np.minimum.reduce([off_line(p0, p1, a0), off_line(p0, p1, a1), off_line(a0, a1, p0),
+                              off_line(a0, a1, p1)]) <= tol_m
+    ends = np.minimum.reduce([to_segment(p0, a0, a1), to_segment(p1, a0, a1), to_segment(a0, p0, p1),
+                              to_segment(a1, p0, p1)])
+    return np.where(near, ends, segment_segment_distance(p0, p1, a0, a1))
 
 
 def _check_tree(world: World, rooms: dict[str, np.ndarray], rules: HospitalRules) -> list[str]:
@@ -820,30 +1010,66 @@ def _check_start(world: World, rooms: dict[str, np.ndarray], rules: HospitalRule
     return problems
 
 
+def _check_cabinets(world: World, rooms: dict[str, np.ndarray], config: CheckConfig) -> list[str]:
+    """Every cabinet inside one room (its centroid in the room, no corner further than the tolerance outside),
+    and the object clear of them (no edge of one within the tolerance of the other's, neither inside the other)."""
+    problems = []
+    tol = config.tolerance_m
+    edges = {name: polygon_edges(p) for name, p in rooms.items()}
+    for k, cab in enumerate(world.cabinets):
+        cab = np.asarray(cab, dtype=np.float64)
+        homes = [name for name, poly in rooms.items() if points_in_polygon(cab.mean(axis=0), poly)[0]]
+        if len(homes) != 1:
+            problems.append(f"cabinet {k} stands in {len(homes)} rooms, not one")
+            continue
+        poly = rooms[homes[0]]
+        out = ~points_in_polygon(cab, poly) & (clearance(cab, edges[homes[0]]) > tol)
+        if np.any(out):
+            problems.append(f"cabinet {k} reaches out of {homes[0]}")
+        if world.object_polygon is not None:
+            obj = np.asarray(world.object_polygon, dtype=np.float64)
+            apart = float(clearance(obj, polygon_edges(cab)).min())
+            apart = min(apart, float(clearance(cab, polygon_edges(obj)).min()))
+            if apart <= tol or points_in_polygon(obj, cab).any() or points_in_polygon(cab, obj).any():
+                problems.append(f"the object stands in or touches cabinet {k}")
+    return problems
+
+
 def _check_reach(world: World, rooms: dict[str, np.ndarray], obj: np.ndarray | None,
                  paths: list[tuple[np.ndarray, np.ndarray]], rules: HospitalRules, config: CheckConfig) -> list[str]:
-    """Rooms apart, the building closed, every room and the object reached by the disc (the object in place)."""
+    """Rooms apart, the building closed, every room and the object reached by the disc (the object in place);
+    before the object appears, no part of a room cut off and the parking wall reached."""
     problems = []
     disc = config.robot_radius_m + config.door_margin_m
     # capped above every threshold used here (the disc's cell threshold, the leak clearance): exact below it
-    grid = Grid(world, config, cap_m=max(disc + config.cell_m, config.leak_clearance_m) + config.cell_m)
-    if obj is not None:
-        grid = grid.with_segments(obj)
+    empty = Grid(world, config, cap_m=max(disc + config.cell_m, config.leak_clearance_m) + config.cell_m)
+    grid = empty if obj is None else empty.with_segments(obj)
     inside = np.column_stack([grid.inside(p) for p in rooms.values()])
     if np.any(inside.sum(axis=1) > 1):
         problems.append("rooms overlap")
     s = np.array([world.start.x, world.start.y])
     if grid.reaches_frame(s, config.leak_clearance_m):
         problems.append("the building is not closed: the grid leads from the start outside")
-    joined = grid.join(np.vstack([s[None]] + [np.vstack(p) for p in paths]), disc)
-    if joined[0] == 0:
+    ok, _ = _reached(grid, s, paths, disc)
+    if ok is None:
         return problems + ["the robot cannot move from the start"]
-    reached = linked(int(joined[0]), [tuple(pair) for pair in joined[1:].reshape(-1, 2).tolist()])
-    cells = grid.disc_labels(disc).ravel()
-    ok = np.isin(cells, list(reached))
     for k, name in enumerate(rooms):
         if not np.any(ok & inside[:, k]):
             problems.append(f"{name} cannot be reached by the robot")
+    # exploring and parking, before the object appears
+    explore, labels = _reached(empty, s, paths, disc)
+    if explore is None:
+        return problems + ["the robot cannot move from the start"]
+    solid = np.zeros(len(explore), dtype=bool)     # inside a cabinet: clear of its edges, yet not free
+    for poly in world.cabinets:
+        solid |= empty.inside(poly)
+    cut_off = (empty.disc_labels(disc).ravel() > 0) & ~explore & ~solid    # the disc fits, no proven way leads
+    for k, name in enumerate(rooms):
+        pocket_m2 = float(np.count_nonzero(cut_off & inside[:, k])) * config.cell_m ** 2
+        if np.any(explore & inside[:, k]) and pocket_m2 > config.pocket_max_m2:
+            problems.append(f"{pocket_m2:.2f} m2 of {name} cannot be reached by the robot (cut off)")
+    if not np.any(np.isin(empty.join(_parking_spots(world, disc, config), disc), list(labels))):
+        problems.append("the robot cannot get to the parking wall")
     if obj is not None:
         lo, hi = world.object_polygon.min(axis=0), world.object_polygon.max(axis=0)
         reach = rules.object_reach_m
@@ -851,3 +1077,27 @@ def _check_reach(world: World, rooms: dict[str, np.ndarray], obj: np.ndarray | N
         if not np.any(clearance(grid.points[near], obj) <= reach):
             problems.append(f"the robot cannot get within {rules.object_reach_m} m of the object")
     return problems
+
+
+def _reached(grid: Grid, start: np.ndarray, paths: list[tuple[np.ndarray, np.ndarray]],
+             disc: float) -> tuple[np.ndarray | None, set[int]]:
+    """Which cells (N,) the disc provably reaches from ``start`` and their labels: the grid's components it
+    moves between, joined by the doors' swept paths; (None, {}) when it cannot leave the start."""
+    joined = grid.join(np.vstack([start[None]] + [np.vstack(p) for p in paths]), disc)
+    if joined[0] == 0:
+        return None, set()
+    reached = linked(int(joined[0]), [tuple(pair) for pair in joined[1:].reshape(-1, 2).tolist()])
+    return np.isin(grid.disc_labels(disc).ravel(), list(reached)), reached
+
+
+def _parking_spots(world: World, disc: float, config: CheckConfig) -> np.ndarray:
+    """Where the disc's centre stands touching the parking wall (``disc`` from it, on the start's side), one
+    spot a cell apart along it: ``p0 + t u + disc n``."""
+    p0, p1 = np.asarray(world.parking_wall, dtype=np.float64)
+    length = float(np.linalg.norm(p1 - p0))
+    u = (p1 - p0) / length
+    n = np.array([-u[1], u[0]])
+    if float(np.dot([world.start.x - p0[0], world.start.y - p0[1]], n)) < 0.0:
+        n = -n
+    t = np.arange(config.cell_m / 2.0, length, config.cell_m)
+    return p0 + t[:, None] * u + (disc + config.tolerance_m) * n
