@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pico_bt.errors import UserError
 from pico_cli.configs import Configs, load_configs
 from pico_cli.sweep import pooled_ticks, run_sweep, workers_of
 
@@ -196,6 +197,8 @@ def print_fault_table(classes: list, summaries: dict[tuple[str, str], dict], see
 
 
 def main(args) -> int:
+    if getattr(args, "furnished", False) and args.what != "hospital":
+        raise UserError("pico bench: --furnished is for the hospital")
     if args.what == "sim":
         from sim import bench as sim_bench
         sim_bench.main()

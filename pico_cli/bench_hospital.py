@@ -12,8 +12,12 @@ Per world, two runs:
 
 Printed: explored every room and parked, bumps, stalls, timeouts, the time
 to parked (median, worst), the map's precision and recall (medians), object
-found and the time to it, the whole mission, the second program, and the
-controller's tick time (pooled over the first runs). Sensor noise and
+found and the time to it, the whole mission, its time as a ratio to the
+world's lower bound (``lower_bound_s`` per world: the shortest tour of the
+footprint into every room, to the parking wall and within reach of the
+object at full speed, :func:`sim.lowerbound.hospital_lower_bound`; the
+median over the missions done of ``sim_time_s / lower_bound_s``), the second
+program, and the controller's tick time (pooled over the first runs). Sensor noise and
 odometry drift are on, as by default. The worlds run on Dask
 (:mod:`pico_cli.sweep`): one task per world, the configurations shipped once.
 
@@ -51,6 +55,7 @@ class HospitalJob:
     out: str | None = None    # folder for the runs' files, on the worker's disk
     second: bool = True
     fault: str = ""           # fault campaign: the class this run is in ("" outside a campaign)
+    furnished: bool = False   # the generated world in the furnished style (furniture, doors at corners)
 
 
 def _spoken_at(report: dict, phrase: str) -> float | None:
@@ -60,15 +65,31 @@ def _spoken_at(report: dict, phrase: str) -> float | None:
     return None
 
 
+def lower_bound_s(world, configs: Configs) -> float | None:
+    """The world's hospital lower bound [s] for this robot (footprint radius, top speed, the scorer's reach);
+    None when the world has none (no tour, or no object to reach)."""
+    from pico_bt.errors import WorldError
+    from sim.lowerbound import hospital_lower_bound
+    sim = configs.sim
+    try:
+        bound = hospital_lower_bound(world, sim.footprint.radius_m, sim.base.max_v_m_s,
+                                     sim.rules.object_found_distance_m)
+    except WorldError:
+        return None
+    return round(bound, 3) if np.isfinite(bound) else None
+
+
 def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
     """Both runs of one world; a compact record of what they achieved."""
     from pico_cli.run import RunRequest, run_task
+    from sim.builtin import builtin_world_path
     from sim.generate import generate_hospital
-    from sim.world import Pose
+    from sim.world import Pose, load_world
 
-    world = None if job.seed == BUILTIN else generate_hospital(job.seed)
+    world = None if job.seed == BUILTIN else generate_hospital(job.seed, furnished=job.furnished)
+    bound = lower_bound_s(world if world is not None else load_world(builtin_world_path("hospital")), configs)
     root = Path(job.out) if job.out else Path(tempfile.mkdtemp(prefix="pico-bench-"))
-    name = "builtin" if job.seed == BUILTIN else f"seed{job.seed:04d}"
+    name = "builtin" if job.seed == BUILTIN else f"{'furnished-' if job.furnished else ''}seed{job.seed:04d}"
     try:
         first = run_task(RunRequest(task="hospital", configs=configs, world=world, seed=max(job.seed, 0),
                                     out_dir=root / name / "mission", pictures=job.out is not None), keep_ticks=True)
@@ -77,8 +98,8 @@ def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
                "mission": first["outcome"] == "finished", "sim_time_s": first["sim_time_s"],
                "parked_s": _spoken_at(first, "I am parked!"), "found_s": _spoken_at(first, "I found the object!"),
                "map_precision": first.get("map_precision"), "map_recall": first.get("map_recall"),
-               "rooms": len(first.get("rooms_visited", [])), "_tick_ms": first.pop("_tick_ms", []),
-               "_tick_cpu_ms": first.pop("_tick_cpu_ms", [])}
+               "rooms": len(first.get("rooms_visited", [])), "lower_bound_s": bound,
+               "_tick_ms": first.pop("_tick_ms", []), "_tick_cpu_ms": first.pop("_tick_cpu_ms", [])}
         map_file = root / name / "mission" / "HospitalRoom.json"
         rec["second"] = None
         if job.second and first["parked"] and map_file.exists():     # a map saved without parking has no
@@ -134,6 +155,9 @@ def summarise(records: list[dict]) -> dict:
         "median_found_s": _median([r["found_s"] for r in records]),
         "mission_no_bumps": sum(r["mission"] and r["bumps"] == 0 for r in records),
         "median_mission_s": _median([r["sim_time_s"] for r in records if r["mission"]]),
+        "median_lower_bound_s": _median([r.get("lower_bound_s") for r in records]),
+        "median_ratio": _median([r["sim_time_s"] / r["lower_bound_s"] for r in records
+                                 if r["mission"] and r.get("lower_bound_s")]),
         "second_runs": len(seconds),
         "second_found": sum(s["found"] for s in seconds),
         "second_bumped": sum(s["bumps"] > 0 for s in seconds),
@@ -164,6 +188,8 @@ def print_summary(s: dict, label: str, stream=None) -> None:
         ("time to found, median [s]", s["median_found_s"]),
         ("whole mission, no bump", f"{s['mission_no_bumps']}/{n}"),
         ("whole mission time, median [s]", s["median_mission_s"]),
+        ("lower bound, median [s]", s["median_lower_bound_s"]),
+        ("whole mission / lower bound, median ratio", s["median_ratio"]),
         ("second program (--map, parked start): found", f"{s['second_found']}/{s['second_runs']}"),
         ("second program: time to found, median [s]", s["median_second_found_s"]),
         ("tick p50 / p99 [ms], wall clock", f"{s['tick_p50_ms']} / {s['tick_p99_ms']}"),
@@ -179,25 +205,27 @@ def print_summary(s: dict, label: str, stream=None) -> None:
 
 
 def bench_hospital(seeds: range, jobs: int, config: str | None, out: Path | None, builtin: bool = True,
-                   second: bool = True, scheduler: str | None = None) -> dict:
-    """Run every world on Dask (``jobs`` local workers, or the cluster at ``scheduler``); the summary."""
+                   second: bool = True, scheduler: str | None = None, furnished: bool = False) -> dict:
+    """Run every world on Dask (``jobs`` local workers, or the cluster at ``scheduler``); the summary.
+    ``furnished``: the generated worlds in the furnished style (the built-in one stays as it is)."""
     configs = load_configs(config)
     ids = ([BUILTIN] if builtin else []) + list(seeds)
-    work = [HospitalJob(s, str(out) if out else None, second) for s in ids]
+    work = [HospitalJob(s, str(out) if out else None, second, furnished=furnished) for s in ids]
     t0 = time.perf_counter()
     records = sorted(run_sweep(run_hospital_job, configs, work, jobs, scheduler), key=lambda r: r["seed"])
     summary = summarise(records)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "summary.json").write_text(json.dumps(
-            {"seeds": [seeds.start, seeds.stop], "builtin": builtin, "workers": workers_of(jobs, scheduler),
-             "wall_time_s": round(time.perf_counter() - t0, 1), "summary": summary, "worlds": records},
+            {"seeds": [seeds.start, seeds.stop], "builtin": builtin, "furnished": furnished,
+             "workers": workers_of(jobs, scheduler), "wall_time_s": round(time.perf_counter() - t0, 1),
+             "summary": summary, "worlds": records},
             indent=2) + "\n")
     return summary
 
 
 def bench_hospital_faults(seeds: range, jobs: int, config: str | None, out: Path | None, builtin: bool = True,
-                          scheduler: str | None = None) -> tuple[list, dict[str, dict]]:
+                          scheduler: str | None = None, furnished: bool = False) -> tuple[list, dict[str, dict]]:
     """The fault campaign in hospitals on Dask (the mission only); the classes and each class's summary."""
     from pico_cli.faults import configs_for, load_fault_classes
     base = load_configs(config)
@@ -205,7 +233,8 @@ def bench_hospital_faults(seeds: range, jobs: int, config: str | None, out: Path
     configs = {c.name: configs_for(base, c) for c in classes}
     ids = ([BUILTIN] if builtin else []) + list(seeds)
     # world by world, every class of a world together: a campaign cut short has all classes on the same worlds
-    work = [HospitalJob(s, str(Path(out) / c.name) if out else None, False, c.name) for s in ids for c in classes]
+    work = [HospitalJob(s, str(Path(out) / c.name) if out else None, False, c.name, furnished)
+            for s in ids for c in classes]
     records: dict[str, list[dict]] = {c.name: [] for c in classes}
     t0 = time.perf_counter()
     for rec in run_sweep(run_hospital_fault_job, configs, work, jobs, scheduler):
@@ -248,15 +277,17 @@ def print_fault_table(classes: list, summaries: dict[str, dict], label: str, str
 
 def main(args) -> int:
     t0 = time.perf_counter()
-    label = f"generated seeds {args.seeds.start}:{args.seeds.stop} and the built-in world"
+    furnished = getattr(args, "furnished", False)
+    label = (f"generated{' furnished' if furnished else ''} seeds {args.seeds.start}:{args.seeds.stop} "
+             "and the built-in world")
     if getattr(args, "faults", False):
         classes, summaries = bench_hospital_faults(args.seeds, args.jobs, args.config, args.out,
-                                                   scheduler=args.scheduler)
+                                                   scheduler=args.scheduler, furnished=furnished)
         print_fault_table(classes, summaries, label)
         print(f"{sum(s['worlds'] for s in summaries.values())} missions in {time.perf_counter() - t0:.0f} s "
               "wall time")
         return 0
-    s = bench_hospital(args.seeds, args.jobs, args.config, args.out, scheduler=args.scheduler)
+    s = bench_hospital(args.seeds, args.jobs, args.config, args.out, scheduler=args.scheduler, furnished=furnished)
     print_summary(s, label)
     print(f"{s['worlds']} worlds in {time.perf_counter() - t0:.0f} s wall time")
     return 0

@@ -157,6 +157,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="escape-room, hospital: the fault campaign: every fault class of "
                         "sim/presets/fault_classes.toml on the same seeds (escape-room: the default strategy "
                         "unless --strategy is given); per class finished, bumps, median time ratio")
+    b.add_argument("--furnished", action="store_true", help="hospital: generated worlds in the furnished style "
+                   "(pico worlds generate hospital --furnished); the built-in world stays as it is")
     b.add_argument("--out", type=Path, metavar="DIR", help="folder for per-run reports and the summary JSON")
     b.add_argument("--task", choices=("escape-room", "hospital"), default="hospital",
                    help="controller: the task whose run is recorded and replayed (default hospital)")

@@ -247,3 +247,33 @@ def test_pico_worlds_generate_furnished_writes_the_furnished_world(tmp_path, cap
     assert main(["worlds", "generate", "escape-room", "--furnished"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "--furnished" in err
+
+
+def test_pico_bench_hospital_furnished_hands_the_furnished_world_to_each_worker(tmp_path, monkeypatch, capsys):
+    import pico_cli.run
+    from pico_cli import bench_hospital
+    from pico_cli.configs import load_configs
+    from pico_cli.main import main
+
+    worlds = []
+
+    def fake_run_task(req, keep_ticks=False):
+        worlds.append(req.world)
+        return {"world": req.world.name, "outcome": "stalled", "bumps": 0, "explored": False, "parked": False,
+                "object_found": False, "sim_time_s": 30.0, "spoken_at": [], "rooms_visited": ["hallway"]}
+
+    monkeypatch.setattr(pico_cli.run, "run_task", fake_run_task)
+    rec = bench_hospital.run_hospital_job(bench_hospital.HospitalJob(2, second=False, furnished=True),
+                                          load_configs(None))
+    assert rec["world"] == "hospital-furnished-seed2"
+    assert world_to_dict(worlds[0]) == world_to_dict(generate_hospital(2, furnished=True))
+    jobs = []
+    monkeypatch.setattr(bench_hospital, "run_sweep", lambda fn, configs, work, jobs_, scheduler: jobs.extend(work)
+                        or [])
+    monkeypatch.setattr(bench_hospital, "summarise", lambda records: {"worlds": len(records)})
+    monkeypatch.setattr(bench_hospital, "print_summary", lambda s, label: print(label))
+    assert main(["bench", "hospital", "--seeds", "3:5", "--furnished", "--jobs", "1"]) == 0
+    assert [(j.seed, j.furnished) for j in jobs] == [(-1, True), (3, True), (4, True)]
+    assert "generated furnished seeds 3:5" in capsys.readouterr().out
+    assert main(["bench", "escape-room", "--seeds", "0:1", "--furnished"]) == 2
+    assert "--furnished is for the hospital" in capsys.readouterr().err
