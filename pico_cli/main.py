@@ -127,6 +127,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "(scale chosen from the world's extent, at most 120 px per metre).")
     d.add_argument("file", help="the world file")
     d.add_argument("--out", type=Path, metavar="PNG", help="PNG to write (default: FILE with .png)")
+    d.add_argument("--tour", action="store_true", help="hospital: also draw the lower bound's shortest tour (into "
+                   "every room, to the parking wall, within reach of the object; PICO's 0.2 m disc at 0.5 m/s) "
+                   "and give its length and time")
 
     dg = sub.add_parser("diagrams", help="write the task trees and planning machines as SVG/PNG/Mermaid",
                         description="Write the task trees and planning machines as SVG, PNG, dot and Mermaid.")
@@ -300,7 +303,19 @@ def _cmd_worlds(args: argparse.Namespace) -> int:
         from sim.render import render_world_png
         world = load_world(args.file)
         out = args.out if args.out is not None else Path(args.file).with_suffix(".png")
-        render_world_png(world, out)
+        tour, caption = None, ""
+        if args.tour:
+            from sim.config import SimConfig
+            from sim.lowerbound import shortest_hospital_tour
+            sim = SimConfig()
+            if world.task != "hospital":
+                raise UserError(f"pico worlds render: --tour is for a hospital; {args.file} is not one")
+            found = shortest_hospital_tour(world, sim.footprint.radius_m, sim.rules.object_found_distance_m)
+            tour = found.path
+            caption = (f"lower bound: {found.length_m:.2f} m, {found.length_m / sim.base.max_v_m_s:.1f} s at "
+                       f"{sim.base.max_v_m_s} m/s; rooms {', '.join(found.rooms)}")
+            print(caption)
+        render_world_png(world, out, tour, caption)
         print(out)
         return 0
     raise AssertionError(args.worlds_command)

@@ -43,6 +43,7 @@ DOOR = (40, 170, 40)
 ENTRY = (200, 80, 0)
 EXIT = (0, 0, 210)
 FRONTIER = (200, 0, 200)
+TOUR = (0, 0, 230)
 # Corner-node kinds as pico_bt.perception.types.NodeKind numbers them: open, inward, outward.
 NODE_COLOURS = {0: (0, 200, 230), 1: (0, 160, 0), 2: (0, 0, 220)}
 ROOM_FILLS = [(235, 225, 245), (225, 245, 230), (245, 235, 220), (220, 235, 250), (240, 240, 215), (230, 230, 230)]
@@ -206,10 +207,15 @@ def draw_beliefs(img: np.ndarray, view: View, beliefs: Beliefs, start: Pose) -> 
         _text(img, beliefs.state, (8, view.height - 10))
 
 
-def render_world_png(world: World, out_png: str | Path) -> Path:
-    """Write a picture of ``world`` (for ``pico worlds render``)."""
-    img, _view = draw_world(world)
+def render_world_png(world: World, out_png: str | Path, tour: np.ndarray | None = None, caption: str = "") -> Path:
+    """Write a picture of ``world`` (for ``pico worlds render``); ``tour``, a polyline (K, 2) [m] in the world
+    frame (the lower bound's shortest tour), drawn over it, and ``caption`` at the bottom."""
+    img, view = draw_world(world)
+    if tour is not None and len(tour) > 1:
+        cv2.polylines(img, [view.px(np.asarray(tour, dtype=float))], False, TOUR, 2, cv2.LINE_AA)
     _text(img, world.name, (8, 18))
+    if caption:
+        _text(img, caption, (8, img.shape[0] - 10))
     return _write_png(img, out_png)
 
 

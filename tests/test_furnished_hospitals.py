@@ -277,3 +277,12 @@ def test_pico_bench_hospital_furnished_hands_the_furnished_world_to_each_worker(
     assert "generated furnished seeds 3:5" in capsys.readouterr().out
     assert main(["bench", "escape-room", "--seeds", "0:1", "--furnished"]) == 2
     assert "--furnished is for the hospital" in capsys.readouterr().err
+
+
+def test_the_survey_counts_legal_worlds_and_the_furniture_of_both_styles():
+    from sim.generate.survey import FAST as SURVEY_FAST, survey
+    empty, furnished = survey(range(0, 4), False, SURVEY_FAST), survey(range(0, 4), True, SURVEY_FAST)
+    assert empty == {"worlds": 4, "legal": 4, "problems": {}}
+    assert furnished["legal"] == 4 and sum(furnished["pieces"].values()) == sum(
+        len(generate_hospital(s, furnished=True).cabinets) for s in range(4))
+    assert sum(furnished["pieces_per_room"].values()) == sum(len(generate_hospital(s).rooms) - 1 for s in range(4))

@@ -149,3 +149,22 @@ def test_the_bound_is_below_every_finished_mission_and_the_bench_reports_the_rat
     summary = summarise(records)
     ratios = sorted(r["sim_time_s"] / r["lower_bound_s"] for r in finished)
     assert summary["median_ratio"] == pytest.approx(float(np.median(ratios)), abs=1e-3) and summary["median_ratio"] > 1.0
+
+
+def test_pico_worlds_render_tour_draws_the_shortest_tour_and_prints_its_time(tmp_path, capsys):
+    from pico_cli.main import main
+    from sim.world import save_world
+    world_file = save_world(rooms_in_a_line(), tmp_path / "line.json")
+    plain, toured = tmp_path / "plain.png", tmp_path / "tour.png"
+    assert main(["worlds", "render", str(world_file), "--out", str(plain)]) == 0
+    assert main(["worlds", "render", str(world_file), "--tour", "--out", str(toured)]) == 0
+    out = capsys.readouterr().out
+    assert "lower bound: 35.25 m, 70.5 s at 0.5 m/s; rooms room A, room C" in out
+    import cv2
+    a, b = cv2.imread(str(plain)), cv2.imread(str(toured))
+    assert a.shape == b.shape and np.count_nonzero(np.any(a != b, axis=2)) > 1000       # the tour is drawn
+    escape = tmp_path / "escape.json"
+    escape.write_text('{"task": "escape-room", "points": [{"x": 0, "y": 0}, {"x": 4, "y": 0}, {"x": 4, "y": 3}], '
+                      '"walls": [[0, 1], [1, 2], [2, 0]], "start": {"x": 2.5, "y": 0.8, "a": 0}}')
+    assert main(["worlds", "render", str(escape), "--tour"]) == 2
+    assert "--tour is for a hospital" in capsys.readouterr().err

@@ -18,10 +18,15 @@ Two frames, both in metres and radians:
   degrees, by amounts that vary across the building. Door widths and jambs,
   the start and the object are drawn in the world frame, where they are measured.
 
+Two styles: the empty one (the default), and ``furnished=True``, which puts
+rooms at the hallway's corners with their doors there and adds furniture
+(:mod:`sim.generate.furniture`, the ranges in :class:`HospitalRules`). The
+empty style draws exactly what it drew before the furnished one existed.
+
 :func:`check_hospital` knows nothing of the plan: it proves a world legal from
-its walls and ground truth alone (exact line and segment geometry, plus a grid
-whose claims hold at any resolution; see its docstring), so it also checks the
-built-in and hand-written hospitals.
+its walls, cabinets and ground truth alone (exact line and segment geometry,
+plus a grid whose claims hold at any resolution; see its docstring), so it
+also checks the built-in and hand-written hospitals.
 """
 from __future__ import annotations
 
