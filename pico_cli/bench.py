@@ -333,6 +333,8 @@ def print_fault_table(classes: list, summaries: dict[tuple[str, str], dict], see
 def main(args) -> int:
     if args.report is not None and args.what not in ("escape-room", "hospital"):
         raise UserError(f"pico bench {args.what}: --report is an option of the escape-room and hospital sweeps")
+    if getattr(args, "furnished", False) and args.what != "hospital":
+        raise UserError("pico bench: --furnished is for the hospital")
     if args.what == "sim":
         from sim import bench as sim_bench
         sim_bench.main()

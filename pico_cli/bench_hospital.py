@@ -12,8 +12,12 @@ Per world, two runs:
 
 Printed: explored every room and parked, bumps, stalls, timeouts, the time
 to parked (median, worst), the map's precision and recall (medians), object
-found and the time to it, the whole mission, the second program, and the
-controller's tick time (pooled over the first runs). Sensor noise and
+found and the time to it, the whole mission, its time as a ratio to the
+world's lower bound (``lower_bound_s`` per world: the shortest tour of the
+footprint into every room, to the parking wall and within reach of the
+object at full speed, :func:`sim.lowerbound.hospital_lower_bound`; the
+median over the missions done of ``sim_time_s / lower_bound_s``), the second
+program, and the controller's tick time (pooled over the first runs). Sensor noise and
 odometry drift are on, as by default. The worlds run on Dask
 (:mod:`pico_cli.sweep`): one task per world, the configurations shipped once.
 
@@ -59,6 +63,7 @@ class HospitalJob:
     #                           running the sweep (None: the runs keep no file)
     second: bool = True
     fault: str = ""           # fault campaign: the class this run is in ("" outside a campaign)
+    furnished: bool = False   # the generated world in the furnished style (furniture, doors at corners)
 
 
 def world_folder(seed: int, fault: str = "") -> str:
@@ -74,14 +79,30 @@ def _spoken_at(report: dict, phrase: str) -> float | None:
     return None
 
 
+def lower_bound_s(world, configs: Configs) -> float | None:
+    """The world's hospital lower bound [s] for this robot (footprint radius, top speed, the scorer's reach);
+    None when the world has none (no tour, or no object to reach)."""
+    from pico_bt.common.errors import WorldError
+    from sim.lowerbound import hospital_lower_bound
+    sim = configs.sim
+    try:
+        bound = hospital_lower_bound(world, sim.footprint.radius_m, sim.base.max_v_m_s,
+                                     sim.rules.object_found_distance_m)
+    except WorldError:
+        return None
+    return round(bound, 3) if np.isfinite(bound) else None
+
+
 def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
     """Both runs of one world; a compact record of what they achieved, and, when the job keeps files, both
     runs' files (:class:`RunFiles`: written in a scratch folder here, where the second run reads the map)."""
     from pico_cli.run import RunRequest, run_task
+    from sim.builtin import builtin_world_path
     from sim.generate import generate_hospital
-    from sim.world import Pose
+    from sim.world import Pose, load_world
 
-    world = None if job.seed == BUILTIN else generate_hospital(job.seed)
+    world = None if job.seed == BUILTIN else generate_hospital(job.seed, furnished=job.furnished)
+    bound = lower_bound_s(world if world is not None else load_world(builtin_world_path("hospital")), configs)
     pictures = job.files is not None
     with scratch_folder() as root:
         first = run_task(RunRequest(task="hospital", configs=configs, world=world, seed=max(job.seed, 0),
@@ -91,8 +112,8 @@ def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
                "mission": first["outcome"] == "finished", "sim_time_s": first["sim_time_s"],
                "parked_s": _spoken_at(first, "I am parked!"), "found_s": _spoken_at(first, "I found the object!"),
                "map_precision": first.get("map_precision"), "map_recall": first.get("map_recall"),
-               "rooms": len(first.get("rooms_visited", [])), "_tick_ms": first.pop("_tick_ms", []),
-               "_tick_cpu_ms": first.pop("_tick_cpu_ms", [])}
+               "rooms": len(first.get("rooms_visited", [])), "lower_bound_s": bound,
+               "_tick_ms": first.pop("_tick_ms", []), "_tick_cpu_ms": first.pop("_tick_cpu_ms", [])}
         map_file = root / "mission" / "HospitalRoom.json"
         rec["second"] = None
         if job.second and first["parked"] and map_file.exists():     # a map saved without parking has no
@@ -149,6 +170,9 @@ def summarise(records: list[dict]) -> dict:
         "median_found_s": _median([r["found_s"] for r in records]),
         "mission_no_bumps": sum(r["mission"] and r["bumps"] == 0 for r in records),
         "median_mission_s": _median([r["sim_time_s"] for r in records if r["mission"]]),
+        "median_lower_bound_s": _median([r.get("lower_bound_s") for r in records]),
+        "median_ratio": _median([r["sim_time_s"] / r["lower_bound_s"] for r in records
+                                 if r["mission"] and r.get("lower_bound_s")]),
         "second_runs": len(seconds),
         "second_found": sum(s["found"] for s in seconds),
         "second_bumped": sum(s["bumps"] > 0 for s in seconds),
@@ -178,6 +202,8 @@ def summary_rows(s: dict) -> list[tuple[str, object]]:
         ("time to found, median [s]", s["median_found_s"]),
         ("whole mission, no bump", f"{s['mission_no_bumps']}/{n}"),
         ("whole mission time, median [s]", s["median_mission_s"]),
+        ("lower bound, median [s]", s["median_lower_bound_s"]),
+        ("whole mission / lower bound, median ratio", s["median_ratio"]),
         ("second program (--map, parked start): found", f"{s['second_found']}/{s['second_runs']}"),
         ("second program: time to found, median [s]", s["median_second_found_s"]),
         ("tick p50 / p99 [ms], wall clock", f"{s['tick_p50_ms']} / {s['tick_p99_ms']}"),
@@ -204,21 +230,23 @@ def print_summary(s: dict, label: str, stream=None) -> None:
 
 def bench_hospital(seeds: range, jobs: int, config: str | None, out: Path | None, builtin: bool = True,
                    second: bool = True, scheduler: str | None = None, report: Path | None = None,
-                   report_config: ReportConfig = ReportConfig()) -> dict:
+                   report_config: ReportConfig = ReportConfig(), furnished: bool = False) -> dict:
     """Run every world on Dask (``jobs`` local workers, or the cluster at ``scheduler``); the summary.
-    The runs' files land under ``out``; ``report`` gets the page."""
+    The runs' files land under ``out``; ``report`` gets the page. ``furnished``: the generated worlds in the
+    furnished style (the built-in one stays as it is)."""
     configs = load_configs(config)
     ids = ([BUILTIN] if builtin else []) + list(seeds)
     keep = out is not None or report is not None
-    work = [HospitalJob(s, world_folder(s) if keep else None, second) for s in ids]
+    work = [HospitalJob(s, world_folder(s) if keep else None, second, furnished=furnished) for s in ids]
     check_outputs(out, report, [j.files for j in work])
     t0 = time.perf_counter()
     with landing(out, report) as land:
         records = sorted(run_sweep(run_hospital_job, configs, work, jobs, scheduler, land_in=land),
                          key=lambda r: r["seed"])
         summary = summarise(records)
-        whole = {"seeds": [seeds.start, seeds.stop], "builtin": builtin, "workers": workers_of(jobs, scheduler),
-                 "wall_time_s": round(time.perf_counter() - t0, 1), "summary": summary, "worlds": records}
+        whole = {"seeds": [seeds.start, seeds.stop], "builtin": builtin, "furnished": furnished,
+                 "workers": workers_of(jobs, scheduler), "wall_time_s": round(time.perf_counter() - t0, 1),
+                 "summary": summary, "worlds": records}
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)
             (out / "summary.json").write_text(json.dumps(whole, indent=2) + "\n")
@@ -229,7 +257,8 @@ def bench_hospital(seeds: range, jobs: int, config: str | None, out: Path | None
 
 def bench_hospital_faults(seeds: range, jobs: int, config: str | None, out: Path | None, builtin: bool = True,
                           scheduler: str | None = None, report: Path | None = None,
-                          report_config: ReportConfig = ReportConfig()) -> tuple[list, dict[str, dict]]:
+                          report_config: ReportConfig = ReportConfig(),
+                          furnished: bool = False) -> tuple[list, dict[str, dict]]:
     """The fault campaign in hospitals on Dask (the mission only); the classes and each class's summary.
     The runs' files land under ``out/CLASS``; ``report`` gets the page."""
     from pico_cli.faults import configs_for, load_fault_classes
@@ -239,7 +268,8 @@ def bench_hospital_faults(seeds: range, jobs: int, config: str | None, out: Path
     ids = ([BUILTIN] if builtin else []) + list(seeds)
     keep = out is not None or report is not None
     # world by world, every class of a world together: a campaign cut short has all classes on the same worlds
-    work = [HospitalJob(s, world_folder(s, c.name) if keep else None, False, c.name) for s in ids for c in classes]
+    work = [HospitalJob(s, world_folder(s, c.name) if keep else None, False, c.name, furnished)
+            for s in ids for c in classes]
     check_outputs(out, report, [j.files for j in work])
     records: dict[str, list[dict]] = {c.name: [] for c in classes}
     t0 = time.perf_counter()
@@ -386,15 +416,18 @@ def print_fault_table(classes: list, summaries: dict[str, dict], label: str, str
 
 def main(args) -> int:
     t0 = time.perf_counter()
-    label = f"generated seeds {args.seeds.start}:{args.seeds.stop} and the built-in world"
+    furnished = getattr(args, "furnished", False)
+    label = (f"generated{' furnished' if furnished else ''} seeds {args.seeds.start}:{args.seeds.stop} "
+             "and the built-in world")
     if getattr(args, "faults", False):
         classes, summaries = bench_hospital_faults(args.seeds, args.jobs, args.config, args.out,
-                                                   scheduler=args.scheduler, report=args.report)
+                                                   scheduler=args.scheduler, report=args.report, furnished=furnished)
         print_fault_table(classes, summaries, label)
         print(f"{sum(s['worlds'] for s in summaries.values())} missions in {time.perf_counter() - t0:.0f} s "
               "wall time")
         return 0
-    s = bench_hospital(args.seeds, args.jobs, args.config, args.out, scheduler=args.scheduler, report=args.report)
+    s = bench_hospital(args.seeds, args.jobs, args.config, args.out, scheduler=args.scheduler, report=args.report,
+                       furnished=furnished)
     print_summary(s, label)
     print(f"{s['worlds']} worlds in {time.perf_counter() - t0:.0f} s wall time")
     return 0

@@ -135,11 +135,16 @@ def build_parser() -> argparse.ArgumentParser:
                         description="A seeded world following the 2018 rules (lengths in metres).")
     g.add_argument("task", choices=TASK_NAMES, help="the task the world is for")
     g.add_argument("--seed", type=_nonneg_int, default=0, help="the generator's seed (default 0)")
+    g.add_argument("--furnished", action="store_true", help="hospital: the furnished style: furniture in the "
+                   "rooms and the hallway, doors at the hallway's corners (a furnished seed is its own building)")
     g.add_argument("--out", type=Path, metavar="FILE", help="JSON file to write (default: print it)")
     d = wsub.add_parser("render", help="draw a world file to PNG", description="Draw a world file to PNG "
                         "(scale chosen from the world's extent, at most 120 px per metre).")
     d.add_argument("file", help="the world file")
     d.add_argument("--out", type=Path, metavar="PNG", help="PNG to write (default: FILE with .png)")
+    d.add_argument("--tour", action="store_true", help="hospital: also draw the lower bound's shortest tour (into "
+                   "every room, to the parking wall, within reach of the object; PICO's 0.2 m disc at 0.5 m/s) "
+                   "and give its length and time")
 
     dg = sub.add_parser("diagrams", help="write the task trees and planning machines as SVG/PNG/Mermaid",
                         description="Write the task trees and planning machines as SVG, PNG, dot and Mermaid.")
@@ -170,6 +175,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="escape-room, hospital: the fault campaign: every fault class of "
                         "sim/presets/fault_classes.toml on the same seeds (escape-room: the default strategy "
                         "unless --strategy is given); per class finished, bumps, median time ratio")
+    b.add_argument("--furnished", action="store_true", help="hospital: generated worlds in the furnished style "
+                   "(pico worlds generate hospital --furnished); the built-in world stays as it is")
     b.add_argument("--out", type=Path, metavar="DIR", help="escape-room, hospital: folder for every run's report "
                    "and picture and the summary JSON, on this machine (a cluster's workers send them back)")
     b.add_argument("--report", type=Path, metavar="DIR", help="escape-room, hospital: write DIR/index.html, a page "
@@ -323,8 +330,10 @@ def _cmd_worlds(args: argparse.Namespace) -> int:
         return 0
     if args.worlds_command == "generate":
         from sim.generate import generate_escape_room, generate_hospital
-        gen = generate_escape_room if args.task == "escape-room" else generate_hospital
-        world = gen(args.seed)
+        if args.furnished and args.task != "hospital":
+            raise UserError("pico worlds generate: --furnished is for the hospital")
+        world = generate_escape_room(args.seed) if args.task == "escape-room" else \
+            generate_hospital(args.seed, furnished=args.furnished)
         if args.out is None:
             import json
             print(json.dumps(world_to_dict(world), indent=1))
@@ -336,7 +345,19 @@ def _cmd_worlds(args: argparse.Namespace) -> int:
         from sim.render import render_world_png
         world = load_world(args.file)
         out = args.out if args.out is not None else Path(args.file).with_suffix(".png")
-        render_world_png(world, out)
+        tour, caption = None, ""
+        if args.tour:
+            from sim.config import SimConfig
+            from sim.lowerbound import shortest_hospital_tour
+            sim = SimConfig()
+            if world.task != "hospital":
+                raise UserError(f"pico worlds render: --tour is for a hospital; {args.file} is not one")
+            found = shortest_hospital_tour(world, sim.footprint.radius_m, sim.rules.object_found_distance_m)
+            tour = found.path
+            caption = (f"lower bound: {found.length_m:.2f} m, {found.length_m / sim.base.max_v_m_s:.1f} s at "
+                       f"{sim.base.max_v_m_s} m/s; rooms {', '.join(found.rooms)}")
+            print(caption)
+        render_world_png(world, out, tour, caption)
         print(out)
         return 0
     raise AssertionError(args.worlds_command)

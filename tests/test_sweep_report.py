@@ -44,7 +44,7 @@ def pages(tmp_path_factory) -> dict[str, Path]:
         mp.setattr(pico_cli.bench, "run_sweep", sweep_fakes.sweep_here)
         mp.setattr(pico_cli.bench_hospital, "run_sweep", sweep_fakes.sweep_here)
         mp.setattr(sim.generate, "generate_escape_room", lambda seed: None)
-        mp.setattr(sim.generate, "generate_hospital", lambda seed: None)
+        mp.setattr(sim.generate, "generate_hospital", lambda seed, furnished=False: None)
         mp.setattr(sim.lowerbound, "escape_lower_bound", lambda world, r, v: 10.0)
         mp.setattr(pico_cli.run, "run_task", sweep_fakes.fake_escape_run)
         assert main(["bench", "escape-room", "--faults", "--seeds", "0:3", "--report", str(root / "faults")]) == 0
