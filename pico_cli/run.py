@@ -74,7 +74,7 @@ def fresh_run_dir(task: str, root: Path = Path("runs")) -> Path:
 
 
 def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
-    """Run ``req`` to its outcome and return the report (also written to ``out_dir``).
+    """Run ``req`` in the simulator to its outcome and return the report (also written to ``out_dir``).
 
     ``keep_ticks`` adds the raw tick times under ``_tick_ms`` (for pooled benchmark percentiles).
     """
@@ -167,9 +167,75 @@ def check_out_dir(out: Path, names: list[str]) -> None:
         raise UserError(f"--out: cannot write into {parent}")
 
 
-def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, origin: Pose, notes: list[str],
-                   prior, out: Path | None, keep_ticks: bool) -> dict:
-    """Run the loop to the outcome, then write report.json (and the pictures) into ``out``."""
+@dataclass
+class Driven:
+    """What running the controller's loop gave: tick times, wall time [s], and its beliefs at the end (None:
+    the controller could not say, a bug)."""
+
+    stats: LoopStats
+    wall_s: float
+    beliefs: Any
+
+
+def drive(io, controller, rate_hz: float, after_tick: Callable[[Command], None] | None,
+          on_error: Callable[[], None], notes: list[str]) -> Driven:
+    """Run the loop on ``io`` until it ends, then close the controller and ask its beliefs.
+
+    The stage a simulated run and a robot run share. A controller that raises
+    in the loop, in ``close()`` or in ``beliefs()`` is a bug: its traceback goes
+    to stderr, ``on_error()`` marks the run, a note says where; the run's
+    outputs are still written. The loop's last command is a stop either way.
+    """
+    wall0 = time.perf_counter()
+    stats = LoopStats()
+    try:
+        run_loop(io, controller, rate_hz, after_tick, stats)
+    except Exception:  # a controller bug: keep its traceback, mark the run
+        traceback.print_exc()
+        on_error()
+    finally:
+        close = getattr(controller, "close", None)
+        if callable(close):
+            _after_loop(close, on_error, notes, "the controller's close()")
+    wall = time.perf_counter() - wall0
+    beliefs = _after_loop(controller.beliefs, on_error, notes, "the controller's beliefs()")
+    return Driven(stats, wall, beliefs)
+
+
+def loop_rate_hz(controller, configs: Configs) -> float:
+    """The controller's own tick rate (the seed strategy has one), else the configured ``loop.rate_hz``."""
+    return getattr(controller, "rate_hz", configs.controller.loop.rate_hz)
+
+
+def controller_fields(controller, driven: Driven) -> dict:
+    """The controller's part of a report, in a simulated run and on a robot alike: tick count and times, the
+    loop's wall time, and what it refused of its sensors."""
+    fields = {"ticks": len(driven.stats.tick_ms), "tick_ms": driven.stats.summary(),
+              "tick_cpu_ms": driven.stats.cpu_summary(), "wall_time_s": round(driven.wall_s, 3)}
+    wm = getattr(controller, "world_model", None)
+    if isinstance(wm, WorldModel):     # what the controller refused of its sensors (the seed's has no such count)
+        fields["sensor_faults"] = {"scans_unusable": wm.faulty_scans, "odometry_ignored": wm.faulty_odometry,
+                                   "odometry_jumps": wm.odom_jumps}
+    return fields
+
+
+def write_report(out: Path, report: dict) -> None:
+    """``out/report.json``: strict JSON (no NaN), indented."""
+    (out / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
+
+
+@dataclass
+class _Observers:
+    """A simulated run's observers of the loop: the video and the run log, and the IO the loop reads through."""
+
+    io: Any
+    after_tick: Callable[[Command], None] | None
+    recorder: VideoRecorder | None
+    runlog: Any
+
+
+def _observers(req: RunRequest, world: World, controller, sim: Simulator, origin: Pose, out: Path | None) -> _Observers:
+    """The video recorder and the run log a simulated run asked for, and the tick hook that feeds them."""
     recorder = None
     if req.video and out is not None:
         recorder = VideoRecorder(out / "run.mp4", world, req.configs.sim.render.video_fps,
@@ -198,74 +264,83 @@ def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, or
         beliefs = beliefs or controller.beliefs()
         recorder.frame_from_sim(sim, beliefs, f"t = {sim.time_s:6.1f} s  {beliefs.state}")
 
-    wall0 = time.perf_counter()
-    stats = LoopStats()
-    try:
-        rate_hz = getattr(controller, "rate_hz", req.configs.controller.loop.rate_hz)
-        run_loop(io, controller, rate_hz, after_tick if recorder is not None or runlog is not None else None, stats)
-    except Exception:  # a controller bug: keep its traceback, score the run as an error
-        traceback.print_exc()
+    hook = after_tick if recorder is not None or runlog is not None else None
+    return _Observers(io, hook, recorder, runlog)
+
+
+def _run_and_write(req: RunRequest, world: World, controller, sim: Simulator, origin: Pose, notes: list[str],
+                   prior, out: Path | None, keep_ticks: bool) -> dict:
+    """Run the loop to the outcome, score it, then write report.json (and the pictures) into ``out``."""
+    obs = _observers(req, world, controller, sim, origin, out)
+
+    def on_error() -> None:
         sim.end("error")
-    finally:
-        close = getattr(controller, "close", None)
-        if callable(close):
-            _after_loop(close, sim, notes, "the controller's close()")
-    wall = time.perf_counter() - wall0
-    beliefs = _after_loop(controller.beliefs, sim, notes, "the controller's beliefs()")
+
+    driven = drive(obs.io, controller, loop_rate_hz(controller, req.configs), obs.after_tick, on_error, notes)
     hospital = {}
     if req.task == "hospital":
-        hospital = _after_loop(lambda: hospital_fields(controller, world, origin, out), sim, notes,
+        hospital = _after_loop(lambda: hospital_fields(controller, world, origin, out), on_error, notes,
                                "scoring the controller's saved map") or dict(NO_MAP)
         hospital["second_program"] = prior is not None
-    if recorder is not None:
-        recorder.close()
-
-    report = {"task": req.task, "world": world.name, "seed": req.seed, "strategy": req.strategy}
-    report.update(sim.report_fields())
-    report["ticks"] = len(stats.tick_ms)
-    report["tick_ms"] = stats.summary()
-    report["tick_cpu_ms"] = stats.cpu_summary()
-    report["wall_time_s"] = round(wall, 3)
-    report["realtime_factor"] = round(report["sim_time_s"] / wall, 1) if wall > 0 else None
-    report.update(pose_errors(sim, beliefs, origin))
-    wm = getattr(controller, "world_model", None)
-    if isinstance(wm, WorldModel):     # what the controller refused of its sensors (the seed's has no such count)
-        report["sensor_faults"] = {"scans_unusable": wm.faulty_scans, "odometry_ignored": wm.faulty_odometry,
-                                   "odometry_jumps": wm.odom_jumps}
-    report.update(hospital)
-    if notes:
-        report["notes"] = notes
-    report = json_safe(report)
+    if obs.recorder is not None:
+        obs.recorder.close()
+    report = _sim_report(req, world, controller, sim, origin, driven, hospital, notes)
     if out is not None:
-        if req.pictures:
-            render_run(world, sim.path, sim.true_pose, beliefs, out / "run.png", caption(report),
-                       start=origin, footprint=req.configs.sim.footprint)
-            report["picture"] = str(out / "run.png")
-        if recorder is not None:
-            report["video"] = str(out / "run.mp4")
-        if runlog is not None:
-            report["log"] = str(out / "run.mcap")
-            runlog.close(sim.time_s, sim.true_pose, beliefs, report)
-        (out / "report.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
+        _write_sim_outputs(req, world, sim, origin, out, report, driven.beliefs, obs)
     if keep_ticks:
-        report["_tick_ms"] = list(stats.tick_ms)
-        report["_tick_cpu_ms"] = list(stats.tick_cpu_ms)
+        report["_tick_ms"] = list(driven.stats.tick_ms)
+        report["_tick_cpu_ms"] = list(driven.stats.tick_cpu_ms)
     return report
 
 
-def _after_loop(call, sim: Simulator, notes: list[str], what: str):
-    """``call()`` once the loop has ended; if it raises (a controller bug: its beliefs, closing it, scoring
-    the map it saved), its traceback, a note, and None.
+def _sim_report(req: RunRequest, world: World, controller, sim: Simulator, origin: Pose, driven: Driven,
+                hospital: dict, notes: list[str]) -> dict:
+    """A simulated run's report.json: the simulator's score, the controller's fields, the pose errors."""
+    report = {"task": req.task, "world": world.name, "seed": req.seed, "strategy": req.strategy}
+    report.update(sim.report_fields())
+    fields = controller_fields(controller, driven)
+    faults = fields.pop("sensor_faults", None)
+    report.update(fields)
+    wall = driven.wall_s
+    report["realtime_factor"] = round(report["sim_time_s"] / wall, 1) if wall > 0 else None
+    report.update(pose_errors(sim, driven.beliefs, origin))
+    if faults is not None:
+        report["sensor_faults"] = faults
+    report.update(hospital)
+    if notes:
+        report["notes"] = notes
+    return json_safe(report)
 
-    The run is then scored an error unless it had already ended otherwise (a
-    finish or a bump stands: the simulator decided it); either way the report,
-    the pictures and the log are still written, without what ``call`` would give.
+
+def _write_sim_outputs(req: RunRequest, world: World, sim: Simulator, origin: Pose, out: Path, report: dict,
+                       beliefs, obs: _Observers) -> None:
+    """run.png, the video's and the log's names in the report, the log's last record, report.json."""
+    if req.pictures:
+        render_run(world, sim.path, sim.true_pose, beliefs, out / "run.png", caption(report),
+                   start=origin, footprint=req.configs.sim.footprint)
+        report["picture"] = str(out / "run.png")
+    if obs.recorder is not None:
+        report["video"] = str(out / "run.mp4")
+    if obs.runlog is not None:
+        report["log"] = str(out / "run.mcap")
+        obs.runlog.close(sim.time_s, sim.true_pose, beliefs, report)
+    write_report(out, report)
+
+
+def _after_loop(call, on_error: Callable[[], None], notes: list[str], what: str):
+    """``call()`` once the loop has ended; if it raises (a controller bug: its beliefs, closing it, scoring
+    the map it saved), its traceback, ``on_error()``, a note, and None.
+
+    In a simulated run ``on_error`` scores the run an error unless it had
+    already ended otherwise (a finish or a bump stands: the simulator decided
+    it); either way the report, the pictures and the log are still written,
+    without what ``call`` would give.
     """
     try:
         return call()
     except Exception:
         traceback.print_exc()
-        sim.end("error")
+        on_error()
         notes.append(f"{what} raised after the run (traceback on stderr)")
         return None
 
