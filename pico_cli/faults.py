@@ -51,6 +51,6 @@ def load_fault_classes(path: Path = FAULT_CLASSES) -> list[FaultClass]:
 def configs_for(base: Configs, fault: FaultClass) -> Configs:
     """``base`` with the fault's simulator settings applied (validated; the controller is untouched)."""
     try:
-        return Configs(apply_overrides(base.sim, fault.sim, "sim"), base.controller)
+        return Configs(apply_overrides(base.sim, fault.sim, "sim"), base.controller, base.robot)
     except ConfigError as exc:
         raise ConfigError(f"{FAULT_CLASSES.name}: {fault.name}: {exc}") from None
