@@ -1,4 +1,4 @@
-"""``pico``: run tasks in the simulator, make and draw worlds, write diagrams, benchmark.
+"""``pico``: run tasks in the simulator or on a ROS 2 robot, make and draw worlds, write diagrams, benchmark.
 
 Exit status: 0 success, 1 a run that did not succeed, 2 bad input or usage
 (one line on stderr, no traceback).
@@ -71,6 +71,17 @@ def _pos_int(text: str) -> int:
     return v
 
 
+def _pos_float(text: str) -> float:
+    """A finite number above 0 (seconds, a speed)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number above 0, got {text!r}")
+    return v
+
+
 def _version() -> str:
     """The installed package's version (``pico --version``)."""
     from importlib.metadata import PackageNotFoundError, version
@@ -85,13 +96,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    r = sub.add_parser("run", help="run a task in a world and score it", description="Run a task in a world and "
-                       "score it; writes report.json and run.png (run.mp4 with --video, run.mcap with --log).")
+    r = sub.add_parser("run", help="run a task in a world and score it, or on a ROS 2 robot",
+                       description="Run a task in a world and score it; writes report.json and run.png (run.mp4 "
+                       "with --video, run.mcap with --log). With --robot ros2: run the same controller on a ROS 2 "
+                       "robot over DDS (topics: [robot.ros2] or --preset); report.json says what the controller "
+                       "knows, nothing is scored.")
     r.add_argument("task", nargs="?", choices=TASK_NAMES,
                    help="escape-room or hospital; may be left out when the --world file names its task")
+    r.add_argument("--robot", choices=("sim", "ros2"), default="sim",
+                   help="sim: this project's simulator, in this process (default); ros2: a ROS 2 robot or "
+                        "simulator over DDS (e.g. pico sim serve in another process)")
+    r.add_argument("--duration", type=_pos_float, metavar="S",
+                   help="--robot ros2: end the run after S seconds of the robot's clock")
+    r.add_argument("--preset", metavar="NAME", help="topic preset of [robot.ros2], applied before --config: "
+                   "pico-2018 (the defaults), course-ros2, generic")
     r.add_argument("--world", metavar="FILE",
                    help="world file (JSON world, EMC map or heightmap); default: the task's built-in world")
-    r.add_argument("--seed", type=_nonneg_int, default=0, help="fixes every random draw (default 0)")
+    r.add_argument("--seed", type=_nonneg_int, default=None, help="fixes every random draw (default 0)")
     r.add_argument("--strategy", default="default", help="controller strategy: default or seed (the 2018 wall follower)")
     r.add_argument("--out", type=Path, metavar="DIR", help="output folder (default: a fresh folder under runs/)")
     r.add_argument("--config", metavar="TOML", help="TOML file overriding [sim] and [controller] settings")
@@ -112,6 +133,28 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--stand-at", type=_pose, metavar="X,Y,A", help="with --map: where the robot truly stands in "
                    "the world, e.g. the first run's report's parked_pose (default: where the map's start pose "
                    "lies); the controller still believes it stands at the map's pose")
+
+    sm = sub.add_parser("sim", help="the simulator as a ROS 2 robot", description="The simulator on its own.")
+    smsub = sm.add_subparsers(dest="sim_command", required=True, parser_class=_Parser)
+    sv = smsub.add_parser("serve", help="serve a task's world as a ROS 2 robot over DDS, scored as pico run scores it",
+                          description="Serve PICO in a world as a ROS 2 robot over DDS: scans, odometry and /clock "
+                          "out on the [robot.ros2] topics, Twist and speech in; the run is scored as pico run "
+                          "scores it and ends finished, bumped, stalled, timed out or on SIGINT/SIGTERM; then "
+                          "report.json and run.png, and pico run's exit codes.")
+    sv.add_argument("task", nargs="?", choices=TASK_NAMES,
+                    help="escape-room or hospital; may be left out when the --world file names its task")
+    sv.add_argument("--world", metavar="FILE", help="world file; default: the task's built-in world")
+    sv.add_argument("--seed", type=_nonneg_int, default=0, help="fixes every random draw (default 0)")
+    sv.add_argument("--out", type=Path, metavar="DIR", help="output folder (default: a fresh folder under runs/)")
+    sv.add_argument("--config", metavar="TOML", help="TOML file overriding [sim] and [robot] settings")
+    sv.add_argument("--preset", metavar="NAME", help="topic preset of [robot.ros2] (see pico run --preset)")
+    sv.add_argument("--start", type=_pose, metavar="X,Y,A",
+                    help="start pose overriding the world's: x [m], y [m], heading [rad] in the world frame")
+    sv.add_argument("--speed", type=_pos_float, metavar="X", help="simulated seconds per wall-clock second "
+                    "(default sim.serve.speed, 1); /clock carries the simulated time")
+    sv.add_argument("--parked", action="store_true", help="hospital, a second program: the robot starts parked at "
+                    "--start (the first run's parked_pose), the object in place")
+    sv.add_argument("--json", action="store_true", help="print the report as JSON instead of a summary")
 
     w = sub.add_parser("worlds", help="list, generate and draw worlds", description="List, generate and draw worlds.")
     wsub = w.add_subparsers(dest="worlds_command", required=True, parser_class=_Parser)
@@ -193,6 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("config", help="print every setting with its unit and default",
                        description="Print every setting, its value, its unit and what it means.")
     c.add_argument("--config", metavar="TOML", help="TOML file to apply first")
+    c.add_argument("--preset", metavar="NAME", help="topic preset of [robot.ros2] to apply before --config")
     return p
 
 
@@ -220,7 +264,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "run":
-        return _cmd_run(args)
+        return _cmd_robot_run(args) if args.robot == "ros2" else _cmd_run(args)
+    if args.command == "sim":
+        return _cmd_sim_serve(args)
     if args.command == "worlds":
         return _cmd_worlds(args)
     if args.command == "diagrams":
@@ -247,7 +293,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from pico_cli.configs import load_configs
     from pico_cli.run import RunRequest, fresh_run_dir, print_summary, run_task
 
-    configs = load_configs(args.config)
+    if args.duration is not None:
+        raise UserError("pico run: --duration is an option of --robot ros2 (a simulated run ends by its rules)")
+    configs = load_configs(args.config, args.preset)
+    if args.seed is None:
+        args.seed = 0
     if args.task is None:
         from sim.world import load_world
         if args.world is None:
@@ -268,6 +318,71 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(json.dumps(report, indent=2))
     else:
         print_summary(report, out)
+    return 0 if report["success"] else 1
+
+
+#: pico run's options that only a simulated run has (they would be ignored on a robot)
+SIM_ONLY = (("--world", "world"), ("--seed", "seed"), ("--start", "start"), ("--video", "video"),
+            ("--realtime", "realtime"), ("--stand-at", "stand_at"))
+
+
+def _cmd_robot_run(args: argparse.Namespace) -> int:
+    """``pico run TASK --robot ros2``: the controller on a ROS 2 robot (pico_cli.robot_run)."""
+    import json
+
+    from pico_cli.configs import load_configs
+    from pico_cli.robot_run import RobotRunRequest, print_robot_summary, run_on_robot
+    from pico_cli.run import fresh_run_dir
+
+    for flag, key in SIM_ONLY:
+        if getattr(args, key) not in (None, False):
+            raise UserError(f"pico run: {flag} is an option of a simulated run, not of --robot ros2")
+    if args.log:
+        raise UserError("pico run: --log is not wired into --robot ros2 yet (the run log observes a simulated run)")
+    if args.task is None:
+        raise UserError("pico run: --robot ros2 needs a task: escape-room or hospital")
+    if args.start_parked and args.map is None:
+        raise UserError("pico run: --start-parked needs --map")
+    configs = load_configs(args.config, args.preset)
+    out = args.out if args.out is not None else fresh_run_dir(args.task)
+    req = RobotRunRequest(task=args.task, configs=configs, strategy=args.strategy, out_dir=out,
+                          duration_s=args.duration, hint=args.hint, map_file=args.map, start_parked=args.start_parked)
+    report = run_on_robot(req)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print_robot_summary(report, out)
+    return 0 if report["success"] else 1
+
+
+def _cmd_sim_serve(args: argparse.Namespace) -> int:
+    """``pico sim serve TASK``: the simulator as a ROS 2 robot (pico_cli.serve)."""
+    import dataclasses
+    import json
+
+    from pico_cli.configs import load_configs
+    from pico_cli.run import fresh_run_dir
+    from pico_cli.serve import ServeRequest, print_serve_summary, serve
+
+    configs = load_configs(args.config, args.preset)
+    if args.speed is not None:
+        from pico_bt.params import apply_overrides
+        configs = dataclasses.replace(configs, sim=apply_overrides(configs.sim, {"serve": {"speed": args.speed}},
+                                                                   "sim"))
+    if args.task is None:
+        from sim.world import load_world
+        if args.world is None:
+            raise UserError("pico sim serve: name a task (escape-room or hospital) or a --world file that names one")
+        args.task = load_world(args.world, limits=configs.sim.limits).task
+        if args.task is None:
+            raise UserError(f"pico sim serve: {args.world} names no task: name one (escape-room or hospital)")
+    out = args.out if args.out is not None else fresh_run_dir(args.task)
+    report = serve(ServeRequest(task=args.task, configs=configs, world=args.world, seed=args.seed, out_dir=out,
+                                start=args.start, parked=args.parked))
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print_serve_summary(report, out)
     return 0 if report["success"] else 1
 
 
@@ -329,8 +444,8 @@ def _cmd_config(args: argparse.Namespace) -> int:
     from pico_bt.params import describe
     from pico_cli.configs import load_configs
 
-    configs = load_configs(args.config)
-    for top, obj in (("sim", configs.sim), ("controller", configs.controller)):
+    configs = load_configs(args.config, args.preset)
+    for top, obj in (("sim", configs.sim), ("controller", configs.controller), ("robot", configs.robot)):
         for path, value, unit, doc in describe(obj, top):
             shown = f"{value:.6g}" if isinstance(value, float) else str(value)
             print(f"{path:48s} {shown:>14s} {unit:8s} {doc}")

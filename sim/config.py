@@ -207,6 +207,23 @@ class WorldLimits:
 
 
 @dataclass
+class ServeConfig:
+    """``pico sim serve``: the simulator as a ROS 2 robot (topics and domain: ``[robot.ros2]``)."""
+
+    speed: float = param(1.0, "-", "simulated seconds per wall-clock second (--speed); /clock carries the "
+                         "simulated time, so a controller that follows it keeps up", lo=0.05, hi=50.0)
+    clock_rate_hz: float = param(100.0, "Hz", "/clock messages per second of simulated time (sent at the first "
+                                 "physics step at or after each period)", lo=1.0, hi=1000.0)
+    wait_for_reader: bool = param(True, "-", "the run starts when a reader of the scan topic has matched (a "
+                                  "controller is there); false: at once")
+    sensor_depth: int = param(5, "-", "history depth of the scan and odometry writers (ROS 2's sensor data QoS)",
+                              lo=1, hi=1000)
+    lag_warn_s: float = param(0.5, "s", "simulated time the simulation may fall behind its wall-clock schedule "
+                              "before it says so once on stderr (the machine cannot keep up at this speed)",
+                              lo=0.01, hi=60.0)
+
+
+@dataclass
 class SimConfig:
     """The whole simulated robot and rule book."""
 
@@ -219,3 +236,4 @@ class SimConfig:
     rules: RulesConfig = section(RulesConfig)
     render: RenderConfig = section(RenderConfig)
     limits: WorldLimits = section(WorldLimits)
+    serve: ServeConfig = section(ServeConfig)

@@ -8,8 +8,18 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: what sim/ may use of the controller side: the robot interface (with its records) and neutral helpers
-SIM_MAY_IMPORT = {"pico_bt.io", "pico_bt.params", "pico_bt.errors"}
+#: what sim/ may use of the controller side: the robot interface (with its records), neutral helpers, and the
+#: ROS 2 robot interface's wire side (messages, names, QoS, settings, the DDS link) so that pico sim serve can
+#: serve as a ROS 2 robot; never the bridge the controller drives through, never the controller
+SIM_MAY_IMPORT = {"pico_bt.io", "pico_bt.params", "pico_bt.errors",
+                  "pico_bt.robot.ros2", "pico_bt.robot.ros2.msgs", "pico_bt.robot.ros2.names",
+                  "pico_bt.robot.ros2.qos", "pico_bt.robot.ros2.config", "pico_bt.robot.ros2.convert",
+                  "pico_bt.robot.ros2.dds"}
+
+#: the only places that may talk DDS: the ROS 2 robot interface, the simulator serving as a robot, the command line
+DDS_MAY_LIVE = ("pico_bt/robot/ros2/", "sim/serve.py", "pico_cli/")
+#: the ROS 2 interface's settings and names: plain data, no DDS (the configuration assembles them)
+ROS2_SETTINGS = {"pico_bt.robot.ros2.config", "pico_bt.robot.ros2.names"}
 
 
 def imported_modules(path: Path) -> set[str]:
@@ -41,6 +51,21 @@ def test_simulator_uses_only_the_robot_interface():
             top = m.split(".")[0]
             if top in {"trees", "fsm", "pico_cli"} or (top == "pico_bt" and m not in SIM_MAY_IMPORT):
                 offenders.append(f"{p.relative_to(ROOT)} imports {m}")
+    assert not offenders, "\n".join(offenders)
+
+
+def test_nothing_in_the_controller_imports_dds():
+    """The controller's code stays as it is: cyclonedds and the bridge only in the robot interface's own package,
+    the simulator's server and the command line."""
+    offenders = []
+    for package in ("pico_bt", "trees", "fsm", "sim"):
+        for p in sources(package):
+            rel = p.relative_to(ROOT).as_posix()
+            if rel.startswith(DDS_MAY_LIVE):
+                continue
+            for m in imported_modules(p):
+                if m.split(".")[0] == "cyclonedds" or (m.startswith("pico_bt.robot.ros2") and m not in ROS2_SETTINGS):
+                    offenders.append(f"{rel} imports {m}")
     assert not offenders, "\n".join(offenders)
 
 

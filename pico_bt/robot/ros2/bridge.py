@@ -124,7 +124,7 @@ class Ros2Robot:
         self._link.add_reader("laser", self.topics["laser"], msgs.LaserScan, sensor)
         self._link.add_reader("odometry", self.topics["odometry"], msgs.Odometry, sensor)
         if cfg.use_clock != "never":
-            self._link.add_reader("clock", self.topics["clock"], msgs.Clock, clock_qos())
+            self._link.add_reader("clock", self.topics["clock"], msgs.Clock, clock_qos(cfg.sensor_depth))
         self._cmd = self._link.add_writer("cmd_vel", self.topics["cmd_vel"], msgs.Twist, cmd)
         self._speak = self._link.add_writer("speak", self.topics["speak"], msgs.String, cmd)
         self._closed = False

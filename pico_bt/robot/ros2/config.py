@@ -20,7 +20,7 @@ from pathlib import Path
 
 from pico_bt.errors import ConfigError
 from pico_bt.params import param
-from pico_bt.robot.ros2.names import check_name, check_namespace
+from pico_bt.robot.ros2.names import check_name, check_namespace, resolve
 
 #: the shipped presets: name -> TOML file with a [robot.ros2] table
 PRESET_DIR = Path(__file__).parent / "presets"
@@ -86,7 +86,6 @@ class Ros2Config:
             if problem:
                 key = "laser_topic" if role == "laser" else f"{role}_topic"
                 return f"{key}: {problem}"
-        from pico_bt.robot.ros2.names import resolve
         resolved = [resolve(n, self.namespace) for n in self.topics().values()]
         if len(set(resolved)) != len(resolved):
             return f"two roles share one topic ({', '.join(resolved)}): each needs its own"

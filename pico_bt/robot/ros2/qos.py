@@ -10,7 +10,8 @@ topic              here                                   why
 laser, odometry    read best effort, keep last N          ROS 2's sensor data QoS (``rclcpp::SensorDataQoS``:
                    (``robot.ros2.sensor_depth``), volatile  best effort, keep last 5): drivers publish so;
                                                           a reliable publisher (many odometry nodes) matches too
-clock              read best effort, keep last 1          ROS 2's ``ClockQoS`` (best effort, keep last 1)
+clock              read best effort, keep last N          ROS 2's ``ClockQoS`` (best effort, volatile; the
+                   (``robot.ros2.sensor_depth``)          depth is the reader's own, not matched)
 cmd_vel, speak     write reliable, keep last N            ROS 2's default QoS (reliable, volatile, keep last 10),
                    (``robot.ros2.command_depth``), volatile  what ``cmd_vel`` subscribers request; reliable
                                                           matches reliable and best-effort readers, and lets the
@@ -44,9 +45,10 @@ def sensor_writer_qos(depth: int) -> Qos:
     return Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(depth), Policy.Durability.Volatile, _XCDR1)
 
 
-def clock_qos() -> Qos:
-    """The ``/clock`` reader: ROS 2's ClockQoS, best effort, keep last 1."""
-    return Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(1), Policy.Durability.Volatile)
+def clock_qos(depth: int) -> Qos:
+    """The ``/clock`` reader: best effort and volatile, as ROS 2's ClockQoS; it keeps the last ``depth``
+    (history is not matched, only local: every message is counted, the newest used)."""
+    return Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(depth), Policy.Durability.Volatile)
 
 
 def clock_writer_qos() -> Qos:

@@ -1,0 +1,109 @@
+"""``pico sim serve TASK``: this simulator as a ROS 2 robot, scored as ``pico run`` scores a run.
+
+It serves PICO in the world on the topics of ``[robot.ros2]``
+(:class:`sim.serve.SimServer`) until the run ends (finished, bumped, stalled,
+timed out, or SIGINT/SIGTERM: ``interrupted``), then writes ``report.json``
+and ``run.png`` into the output folder and exits with ``pico run``'s codes.
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pico_bt.errors import UserError
+from pico_cli.configs import Configs
+from pico_cli.run import check_out_dir, json_safe, resolve_world, world_notes, write_report
+from pico_cli.signals import stop_on_signals
+from sim.render import caption, render_run
+from sim.world import Pose, World, default_start, start_problem
+
+
+@dataclass
+class ServeRequest:
+    """What ``pico sim serve``'s options say."""
+
+    task: str
+    configs: Configs
+    world: str | Path | World | None = None
+    seed: int = 0
+    out_dir: Path | None = None
+    start: Pose | None = None
+    parked: bool = False                     # hospital, a second program: parked, the object in place
+    domain: int | None = None                # the DDS domain (None: [robot.ros2] domain_id)
+    pictures: bool = True
+    notes: list[str] = field(default_factory=list)
+
+
+def serve(req: ServeRequest, stream=None) -> dict:
+    """Serve the run of ``req`` over DDS until it ends; return the report (also written to ``out_dir``)."""
+    from sim.serve import INTERRUPTED, SimServer
+    from sim.simulator import Simulator
+
+    stream = stream if stream is not None else sys.stdout
+    world = resolve_world(req.task, req.world, req.configs.sim.limits)
+    notes = list(req.notes)
+    start = req.start or world.start
+    if req.start is not None and (problem := start_problem(world, req.start)):
+        raise UserError(f"--start: {problem}")
+    if start is None:
+        start = default_start(world, req.configs.sim.footprint.radius_m, limits=req.configs.sim.limits)
+        notes.append(f"world has no start pose: starting at the most open enclosed point "
+                     f"({start.x:.2f}, {start.y:.2f}, heading {start.a:.2f})")
+    if req.parked and req.task != "hospital":
+        raise UserError("--parked is an option of the hospital task")
+    notes += world_notes(req.task, world)
+    if req.parked:
+        notes.append("second program: the robot starts parked, the object in place")
+    out = req.out_dir
+    if out is not None:
+        check_out_dir(out, ["report.json", "run.png"] if req.pictures else ["report.json"])
+    sim = Simulator(world, req.configs.sim, seed=req.seed, task=req.task, start=start, parked=req.parked)
+    server = SimServer(sim, req.configs.robot.ros2, req.configs.sim.serve, domain=req.domain, stream=stream)
+    t = server.topics
+    print(f"serving {req.task} in {world.name} (seed {req.seed}) on DDS domain {server.domain}: scans on {t['laser']}, "
+          f"odometry on {t['odometry']}, {t['clock']} at speed {req.configs.sim.serve.speed:g}; commands from "
+          f"{t['cmd_vel']}, speech from {t['speak']}", file=stream, flush=True)
+    try:
+        with stop_on_signals(server.request_stop):
+            if server.wait_for_reader():
+                server.run()
+            else:
+                sim.end(INTERRUPTED)
+    finally:
+        server.close()
+    report = {"task": req.task, "world": world.name, "seed": req.seed}
+    report.update(sim.report_fields())
+    report.update(server.report_fields())
+    if notes:
+        report["notes"] = notes
+    report = json_safe(report)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        if req.pictures:
+            render_run(world, sim.path, sim.true_pose, None, out / "run.png", caption(report), start=start,
+                       footprint=req.configs.sim.footprint)
+            report["picture"] = str(out / "run.png")
+        write_report(out, report)
+    return report
+
+
+def print_serve_summary(report: dict, out_dir: Path | None, stream=None) -> None:
+    """The lines a user reads when the served run has ended."""
+    stream = stream if stream is not None else sys.stdout
+    for note in report.get("notes", []):
+        print(f"note: {note}", file=stream)
+    m = report["messages"]
+    print(f"{report['task']} in {report['world']} (seed {report['seed']}), served over ROS 2: {report['outcome']} "
+          f"after {report['sim_time_s']:.1f} s simulated, {report['path_length_m']:.1f} m driven, "
+          f"{report['bumps']} bump{'' if report['bumps'] == 1 else 's'}", file=stream)
+    print(f"sent {m['laser']['sent']} scans, {m['odometry']['sent']} odometry, {m['clock']['sent']} clock; received "
+          f"{m['cmd_vel']['received']} Twists, {m['speak']['received']} words; wall time {report['wall_time_s']:.1f} s "
+          f"({report['realtime_factor']}x real time, largest lag {report['lag_max_s']:.2f} s)", file=stream)
+    if report.get("task") == "hospital":
+        yes = {True: "yes", False: "no", None: "-"}
+        print(f"explored {yes[report.get('explored')]}, parked {yes[report.get('parked')]}, "
+              f"object found {yes[report.get('object_found')]}", file=stream)
+    if out_dir is not None:
+        print(f"wrote {out_dir / 'report.json'}" + (f", {report['picture']}" if "picture" in report else ""),
+              file=stream)
