@@ -118,7 +118,9 @@ def controller_options(req: RobotRunRequest) -> dict:
 def run_on_robot(req: RobotRunRequest) -> dict:
     """Run ``req`` on the ROS 2 robot until it ends and return the report (also written to ``out_dir``)."""
     from pico_bt.robot.ros2.bridge import RobotSilent, Ros2Robot
+    from pico_bt.robot.ros2.config import domain_id
 
+    domain = req.domain if req.domain is not None else domain_id(req.configs.robot.ros2)   # a bad one: refused now
     options = controller_options(req)
     out = req.out_dir
     if out is not None:
@@ -126,7 +128,7 @@ def run_on_robot(req: RobotRunRequest) -> dict:
     controller = trees.build_controller(req.task, req.strategy, req.configs.controller, **options)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    robot = Ros2Robot(req.configs.robot.ros2, domain=req.domain)
+    robot = Ros2Robot(req.configs.robot.ros2, domain=domain)
     watch = RunWatch(controller, robot, req.duration_s)
     notes = req.notes
     errors: list[str] = []

@@ -121,10 +121,10 @@ class Ros2Robot:
         self.clock = InterfaceClock(self)
         self._link = Link(self.domain, self._arrived)
         sensor, cmd = sensor_qos(cfg.sensor_depth), command_qos(cfg.command_depth, writer=True)
+        if cfg.use_clock != "never":    # first: a batch's clock is filed before the scans that came with it
+            self._link.add_reader("clock", self.topics["clock"], msgs.Clock, clock_qos(cfg.sensor_depth))
         self._link.add_reader("laser", self.topics["laser"], msgs.LaserScan, sensor)
         self._link.add_reader("odometry", self.topics["odometry"], msgs.Odometry, sensor)
-        if cfg.use_clock != "never":
-            self._link.add_reader("clock", self.topics["clock"], msgs.Clock, clock_qos(cfg.sensor_depth))
         self._cmd = self._link.add_writer("cmd_vel", self.topics["cmd_vel"], msgs.Twist, cmd)
         self._speak = self._link.add_writer("speak", self.topics["speak"], msgs.String, cmd)
         self._closed = False
@@ -177,8 +177,8 @@ class Ros2Robot:
 
     def _iface_time(self, wall: float, clock_ns: int | None) -> float:
         """An arrival on the interface's clock: the robot's /clock then, or the wall clock."""
-        if self._sim_time:
-            return (clock_ns - self._epoch_ns) / NS_PER_S if clock_ns is not None else self.now()
+        if self._sim_time:         # before the robot's first /clock: at the start
+            return (clock_ns - self._epoch_ns) / NS_PER_S if clock_ns is not None else 0.0
         return wall - self._wall0
 
     def _stamp(self, header: msgs.Header, wall: float, clock_ns: int | None) -> float:
@@ -193,16 +193,20 @@ class Ros2Robot:
         the interface's clock; return early if a stop is requested.
 
         ``/clock`` is needed with ``use_clock = "always"``, and with ``"auto"``
-        when a writer on it is matched (a simulator is there: wait for its time).
+        when a writer on it is matched (a simulator is there: wait for its time,
+        up to ``clock_grace_wall_s`` after the sensors).
         Raises :class:`RobotSilent` when ``first_message_wall_s`` passes first.
         """
         deadline = time.monotonic() + self.cfg.first_message_wall_s
+        sensors_at: float | None = None            # when the first scan and odometry were both in
         with self._cond:
-            while missing := self._missing():
+            while missing := self._missing(sensors_at):
                 if self._stop_reason is not None:
                     return
                 if time.monotonic() >= deadline:
                     raise RobotSilent(self._silence_message(missing))
+                if sensors_at is None and missing == ["clock"]:
+                    sensors_at = time.monotonic()
                 self._cond.wait(_POLL_S)
             clock = self._inbox["clock"]
             self._sim_time = self.cfg.use_clock != "never" and clock.arrived_clock_ns is not None
@@ -215,13 +219,16 @@ class Ros2Robot:
             self._started = True
             self._start_wall, self._start_now = time.monotonic(), self.now()
 
-    def _missing(self) -> list[str]:
-        """Roles whose first message is still awaited (caller holds the lock)."""
+    def _missing(self, sensors_at: float | None) -> list[str]:
+        """Roles whose first message is still awaited (caller holds the lock). With ``use_clock = "auto"``
+        the clock is awaited while a writer on it is matched, for at most ``clock_grace_wall_s`` after the
+        sensors (``sensors_at``) were in: a matched /clock that says nothing is no clock."""
         missing = [r for r in ("laser", "odometry") if self._inbox[r].msg is None]
-        use = self.cfg.use_clock
-        if self._inbox["clock"].msg is None and (use == "always" or
-                                                 (use == "auto" and self._link.matched_writers("clock") > 0)):
-            missing.append("clock")
+        if self._inbox["clock"].msg is None:
+            use = self.cfg.use_clock
+            in_grace = sensors_at is None or time.monotonic() - sensors_at < self.cfg.clock_grace_wall_s
+            if use == "always" or (use == "auto" and in_grace and self._link.matched_writers("clock") > 0):
+                missing.append("clock")
         return missing
 
     def _silence_message(self, missing: list[str]) -> str:

@@ -42,9 +42,12 @@ class Ros2Config:
                                "linear.x forward, linear.y left, angular.z counter-clockwise)")
     speak_topic: str = param("/pico/speak", "-", "std_msgs/msg/String the controller says things on")
     clock_topic: str = param("/clock", "-", "rosgraph_msgs/msg/Clock of a simulator running with use_sim_time")
-    use_clock: str = param("auto", "-", "the interface's time: 'auto' follows the clock topic when it has spoken "
-                           "by the time the first scan and odometry arrived (else the wall clock), 'always' waits "
-                           "for it, 'never' keeps the wall clock", choices=("auto", "always", "never"))
+    use_clock: str = param("auto", "-", "the interface's time: 'auto' follows the clock topic when the robot "
+                           "publishes it (else the wall clock), 'always' waits for it, 'never' keeps the wall clock",
+                           choices=("auto", "always", "never"))
+    clock_grace_wall_s: float = param(1.0, "s", "use_clock 'auto': a writer on the clock topic is matched but has "
+                                      "said nothing this long after the first scan and odometry: the wall clock "
+                                      "is used", lo=0.0, hi=60.0)
     stamps: str = param("header", "-", "a message's time: its header stamp ('header'), or when it arrived "
                         "('arrival': for a robot whose clock is not synchronised with this computer's)",
                         choices=("header", "arrival"))

@@ -71,7 +71,8 @@ class Link:
         return self._topics[name]
 
     def add_reader(self, role: str, name: str, msg_type: type, qos: Qos) -> DataReader:
-        """A reader of ROS 2 topic ``name`` (fully qualified) whose samples go to ``on_samples(role, ...)``."""
+        """A reader of ROS 2 topic ``name`` (fully qualified) whose samples go to ``on_samples(role, ...)``;
+        after each wake-up the readers are taken in the order they were added."""
         reader = DataReader(self.participant, self._topic(name, msg_type, qos), qos=qos)
         cond = ReadCondition(reader, SampleState.NotRead | ViewState.Any | InstanceState.Any)
         self._waitset.attach(cond)
