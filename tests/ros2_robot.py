@@ -30,7 +30,7 @@ from pico_bt.robot.ros2.config import Ros2Config  # noqa: E402
 from pico_bt.robot.ros2.convert import command_from_twist, odometry_msg, scan_msg, time_from_ns  # noqa: E402
 from pico_bt.robot.ros2.dds import Link  # noqa: E402
 from pico_bt.robot.ros2.names import resolve  # noqa: E402
-from pico_bt.robot.ros2.qos import clock_writer_qos, command_qos, sensor_writer_qos  # noqa: E402
+from pico_bt.robot.ros2.qos import clock_writer_qos, command_qos, sensor_qos, sensor_writer_qos  # noqa: E402
 from scenes import laser_from, square_room  # noqa: E402
 
 #: cyclonedds on loopback only, discovery by unicast to 127.0.0.1 (see the module's docstring)
@@ -168,4 +168,72 @@ class FakeRobot:
 
     def close(self) -> None:
         self.stop()
+        self.link.close()
+
+
+class FakeController:
+    """The controller's side of a link in the test process: it reads scans and odometry, may send Twists and
+    words, and records what it read (odometry as (x, y, a, stamp ns))."""
+
+    def __init__(self, domain: int, cfg: Ros2Config | None = None) -> None:
+        self.cfg = cfg or Ros2Config()
+        topics = {role: resolve(name, self.cfg.namespace) for role, name in self.cfg.topics().items()}
+        self._lock = threading.Lock()
+        self.scans = 0
+        self.odometry: list[tuple[float, float, float, int]] = []
+        self.link = Link(domain, self._arrived)
+        self.link.add_reader("laser", topics["laser"], msgs.LaserScan, sensor_qos(5))
+        self.link.add_reader("odometry", topics["odometry"], msgs.Odometry, sensor_qos(5))
+        self.link.add_writer("cmd_vel", topics["cmd_vel"], msgs.Twist, command_qos(10, writer=True))
+        self.link.add_writer("speak", topics["speak"], msgs.String, command_qos(10, writer=True))
+        self.link.start()
+
+    def _arrived(self, role: str, samples: list, wall: float) -> None:
+        from pico_bt.robot.ros2.convert import time_to_ns, yaw_from_quaternion
+        with self._lock:
+            if role == "laser":
+                self.scans += len(samples)
+            else:
+                for s in samples:
+                    p, q = s.pose.pose.position, s.pose.pose.orientation
+                    self.odometry.append((p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w),
+                                          time_to_ns(s.header.stamp)))
+
+    def send(self, vx: float, vy: float, va: float) -> None:
+        from pico_bt.robot.ros2.convert import twist_msg
+        self.link.writers["cmd_vel"].write(twist_msg(vx, vy, va))
+
+    def say(self, text: str) -> None:
+        self.link.writers["speak"].write(msgs.String(data=text))
+
+    def wait_for_scans(self, n: int, timeout_s: float = 20.0) -> bool:
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            with self._lock:
+                if self.scans >= n:
+                    return True
+            time.sleep(0.02)
+        return False
+
+    def close(self) -> None:
+        self.link.close()
+
+
+class CommandListener:
+    """A third party on the link (as ``ros2 topic echo /pico/cmd_vel`` would be): every Twist it hears."""
+
+    def __init__(self, domain: int, cfg: Ros2Config | None = None) -> None:
+        cfg = cfg or Ros2Config()
+        self._lock = threading.Lock()
+        self.twists: list[tuple[float, float, float]] = []
+        self.link = Link(domain, self._arrived)
+        self.link.add_reader("cmd_vel", resolve(cfg.cmd_vel_topic, cfg.namespace), msgs.Twist,
+                             command_qos(100, writer=False))
+        self.link.start()
+
+    def _arrived(self, role: str, samples: list, wall: float) -> None:
+        with self._lock:
+            self.twists += [command_from_twist(s) for s in samples]
+
+    def close(self) -> None:
         self.link.close()

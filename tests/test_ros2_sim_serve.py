@@ -1,0 +1,167 @@
+"""pico sim serve: the simulator as a ROS 2 robot over real DDS on loopback, scored as pico run scores it;
+and the two processes, sim serve and pico run --robot ros2, through a whole task."""
+from __future__ import annotations
+
+import io
+import json
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from ros2_robot import CommandListener, FakeController, dds_env, fresh_domain  # noqa: E402  (skips without DDS)
+
+from pico_cli.configs import load_configs  # noqa: E402
+from sim.config import ServeConfig  # noqa: E402
+from sim.serve import SimServer  # noqa: E402
+from sim.simulator import Simulator  # noqa: E402
+from sim.world import load_world  # noqa: E402
+
+ROOM = {"name": "open-room", "task": "escape-room",
+        "points": [{"x": -3, "y": -3}, {"x": 3, "y": -3}, {"x": 3, "y": 3}, {"x": -3, "y": 3}],
+        "walls": [[0, 1], [1, 2], [2, 3], [3, 0]], "start": {"x": -1.0, "y": 0.0, "a": 0.0}}
+
+
+@pytest.fixture
+def open_room(tmp_path):
+    path = tmp_path / "open-room.json"
+    path.write_text(json.dumps(ROOM))
+    return path
+
+
+def _serve_process(domain: int, out, *args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "pico_cli.main", "sim", "serve", *args, "--out", str(out)],
+                            env=dds_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _finish(proc: subprocess.Popen, timeout_s: float) -> tuple[str, str]:
+    try:
+        return proc.communicate(timeout=timeout_s)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_the_served_robot_holds_the_last_twist_and_hears_what_is_said(open_room):
+    domain = fresh_domain()
+    configs = load_configs(None)
+    sim = Simulator(load_world(open_room), configs.sim, seed=0, task="escape-room")
+    said = io.StringIO()
+    server = SimServer(sim, configs.robot.ros2, ServeConfig(speed=4.0), domain=domain, stream=said)
+    ctl = FakeController(domain)
+    runner = threading.Thread(target=lambda: server.wait_for_reader() and server.run(), daemon=True)
+    try:
+        runner.start()
+        assert ctl.wait_for_scans(3)
+        ctl.send(0.2, 0.0, 0.0)                 # one command, then nothing: it holds, as on PICO
+        ctl.say("hello there")
+        time.sleep(1.0)                          # 4 s of simulated time
+        server.request_stop("interrupted")
+        runner.join(timeout=10)
+    finally:
+        ctl.close()
+        server.close()
+    xs = [x for x, _y, _a, _t in ctl.odometry]
+    assert xs[-1] - xs[0] > 0.4                 # about 0.2 m/s for most of 4 s, on the one Twist
+    assert "said at" in said.getvalue() and "hello there" in said.getvalue()
+    assert sim.spoken and sim.spoken[0][1] == "hello there"
+    assert sim.outcome == "interrupted"
+    fields = server.report_fields()
+    assert fields["messages"]["cmd_vel"]["received"] == 1 and fields["messages"]["laser"]["sent"] > 10
+
+
+def test_stamps_on_the_wire_are_the_simulated_time_and_clock_carries_it(open_room):
+    domain = fresh_domain()
+    configs = load_configs(None)
+    sim = Simulator(load_world(open_room), configs.sim, seed=0, task="escape-room")
+    server = SimServer(sim, configs.robot.ros2, ServeConfig(speed=5.0), domain=domain,
+                       stream=io.StringIO())
+    ctl = FakeController(domain)
+    runner = threading.Thread(target=lambda: server.wait_for_reader() and server.run(), daemon=True)
+    try:
+        runner.start()
+        assert ctl.wait_for_scans(60)
+        server.request_stop("interrupted")
+        runner.join(timeout=10)
+    finally:
+        ctl.close()
+        server.close()
+    stamps = [t for *_p, t in ctl.odometry]
+    steps = [(b - a) / 1e9 for a, b in zip(stamps, stamps[1:])]
+    # odometry at 30 Hz of simulated time, whatever the speed: 1/30 s apart in whole physics steps (1/120 s)
+    assert all(abs(d * 120 - round(d * 120)) < 1e-6 and 0.0 < d <= 0.05 for d in steps)
+    assert sum(steps) / len(steps) == pytest.approx(1 / 30, rel=0.05)
+
+
+def test_a_robot_left_standing_is_scored_stalled_with_report_and_picture(tmp_path, open_room):
+    domain = fresh_domain()
+    proc = _serve_process(domain, tmp_path / "served", "--world", str(open_room), "--speed", "25")
+    ctl = FakeController(domain)                # a controller that listens and never commands
+    try:
+        out, err = _finish(proc, 60)
+    finally:
+        ctl.close()
+    assert proc.returncode == 1, err
+    report = json.loads((tmp_path / "served" / "report.json").read_text())
+    assert report["outcome"] == "stalled" and report["sim_time_s"] == pytest.approx(30.0, abs=0.1)
+    assert report["bumps"] == 0 and report["speed"] == 25.0
+    assert (tmp_path / "served" / "run.png").stat().st_size > 0
+    assert "served over ROS 2: stalled" in out
+
+
+def test_sigterm_ends_the_served_run_with_its_report(tmp_path, open_room):
+    domain = fresh_domain()
+    proc = _serve_process(domain, tmp_path / "served", "--world", str(open_room))
+    ctl = FakeController(domain)
+    try:
+        assert ctl.wait_for_scans(5)
+        proc.send_signal(signal.SIGTERM)
+        _out, err = _finish(proc, 30)
+    finally:
+        ctl.close()
+    assert proc.returncode == 1 and "Traceback" not in err
+    report = json.loads((tmp_path / "served" / "report.json").read_text())
+    assert report["outcome"] == "interrupted" and report["success"] is False
+    assert (tmp_path / "served" / "run.png").exists()
+
+
+def test_serve_options_that_do_not_fit_are_one_line(tmp_path, capsys):
+    from pico_cli import main as cli
+    assert cli.main(["sim", "serve", "escape-room", "--parked", "--out", str(tmp_path / "s")]) == 2
+    assert capsys.readouterr().err.strip() == "pico: --parked is an option of the hospital task"
+    assert cli.main(["sim", "serve", "escape-room", "--speed", "0", "--out", str(tmp_path / "s")]) == 2
+    assert "expected a finite number above 0" in capsys.readouterr().err
+
+
+def test_two_processes_finish_the_escape_room_with_no_bump(tmp_path):
+    """pico sim serve and pico run --robot ros2, each its own process, through the built-in escape room at
+    three times real time (the controller follows /clock)."""
+    domain = fresh_domain()
+    quick = tmp_path / "quick.toml"
+    quick.write_text("[robot.ros2]\nsilence_wall_s = 1.0\n")
+    listener = CommandListener(domain)
+    server = _serve_process(domain, tmp_path / "served", "escape-room", "--speed", "3")
+    robot = subprocess.Popen([sys.executable, "-m", "pico_cli.main", "run", "escape-room", "--robot", "ros2",
+                              "--config", str(quick), "--out", str(tmp_path / "robot")],
+                             env=dds_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        served_out, served_err = _finish(server, 120)
+        robot_out, robot_err = _finish(robot, 60)
+        time.sleep(0.2)
+    finally:
+        listener.close()
+    served = json.loads((tmp_path / "served" / "report.json").read_text())
+    driven = json.loads((tmp_path / "robot" / "report.json").read_text())
+    assert server.returncode == 0, served_err
+    assert served["outcome"] == "finished" and served["bumps"] == 0
+    assert served["messages"]["cmd_vel"]["received"] > 100
+    assert driven["outcome"] == "robot_silent" and robot.returncode == 1, robot_err   # the served run ended
+    assert driven["clock"] == "robot /clock"
+    assert [s for _t, s in driven["planning_states"]][-1] == "Traverse_Corridor"
+    assert driven["messages"]["laser"]["rate_hz"] == pytest.approx(30.0, rel=0.1)     # 30 Hz of simulated time
+    assert driven["scan_to_command_ms"]["p50"] > 0
+    assert listener.twists and listener.twists[-1] == (0.0, 0.0, 0.0)
