@@ -416,12 +416,22 @@ def second_program_start(req: RunRequest, world: World, origin: Pose) -> tuple:
         x, y, a = req.stand_at.x, req.stand_at.y, req.stand_at.a
     else:
         x, y, a = compose_pose((origin.x, origin.y, origin.a), tuple(map_start))
-    for step in range(21):                                  # at most 2 cm forward, in 1 mm steps
-        cand = Pose(x + 0.001 * step * math.cos(a), y + 0.001 * step * math.sin(a), a)
-        if start_problem(world, cand) is None and Simulator.start_is_free(world, req.configs.sim, cand):
-            return prior, cand, map_start
+    free = parked_start(world, req.configs.sim, Pose(x, y, a))
+    if free is not None:
+        return prior, free, map_start
     what = "--stand-at" if req.stand_at is not None else f"--map: the pose {req.map_file} starts from,"
     raise UserError(f"{what} ({x:.2f}, {y:.2f}) is not free in this world")
+
+
+def parked_start(world: World, sim_config, pose: Pose) -> Pose | None:
+    """Where a robot parked at ``pose`` (its footprint on the wall it touched) can start: ``pose`` moved
+    forward, out of the wall, by the fewest millimetres (at most 2 cm) that free it; None if none does."""
+    x, y, a = pose.x, pose.y, pose.a
+    for step in range(21):                                  # at most 2 cm forward, in 1 mm steps
+        cand = Pose(x + 0.001 * step * math.cos(a), y + 0.001 * step * math.sin(a), a)
+        if start_problem(world, cand) is None and Simulator.start_is_free(world, sim_config, cand):
+            return cand
+    return None
 
 
 def pose_errors(sim: Simulator, beliefs, origin: Pose) -> dict:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from pico_bt.errors import UserError
 from pico_cli.configs import Configs
-from pico_cli.run import check_out_dir, json_safe, resolve_world, world_notes, write_report
+from pico_cli.run import check_out_dir, json_safe, parked_start, resolve_world, world_notes, write_report
 from pico_cli.signals import stop_on_signals
 from sim.render import caption, render_run
 from sim.world import Pose, World, default_start, start_problem
@@ -43,18 +43,24 @@ def serve(req: ServeRequest, stream=None) -> dict:
     stream = stream if stream is not None else sys.stdout
     world = resolve_world(req.task, req.world, req.configs.sim.limits)
     notes = list(req.notes)
+    if req.parked and req.task != "hospital":
+        raise UserError("--parked is an option of the hospital task")
     start = req.start or world.start
-    if req.start is not None and (problem := start_problem(world, req.start)):
+    if req.parked and req.start is not None:         # parked: the footprint on the wall it touched
+        start = parked_start(world, req.configs.sim, req.start)
+        if start is None:
+            raise UserError(f"--start: ({req.start.x:.2f}, {req.start.y:.2f}) is not free in this world, "
+                            "even 2 cm forward")
+    elif req.start is not None and (problem := start_problem(world, req.start)):
         raise UserError(f"--start: {problem}")
     if start is None:
         start = default_start(world, req.configs.sim.footprint.radius_m, limits=req.configs.sim.limits)
         notes.append(f"world has no start pose: starting at the most open enclosed point "
                      f"({start.x:.2f}, {start.y:.2f}, heading {start.a:.2f})")
-    if req.parked and req.task != "hospital":
-        raise UserError("--parked is an option of the hospital task")
     notes += world_notes(req.task, world)
     if req.parked:
-        notes.append("second program: the robot starts parked, the object in place")
+        notes.append(f"second program: the robot starts parked at ({start.x:.3f}, {start.y:.3f}, heading "
+                     f"{start.a:.3f}), the object in place")
     out = req.out_dir
     if out is not None:
         check_out_dir(out, ["report.json", "run.png"] if req.pictures else ["report.json"])

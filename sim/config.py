@@ -218,6 +218,10 @@ class ServeConfig:
                                   "controller is there); false: at once")
     sensor_depth: int = param(5, "-", "history depth of the scan and odometry writers (ROS 2's sensor data QoS)",
                               lo=1, hi=1000)
+    linger_wall_s: float = param(1.0, "s", "after the run has ended (and was scored), the robot stands this long "
+                                 "(wall clock), still publishing its scans, odometry and /clock, so the controller "
+                                 "sees the end as on a real robot and can conclude; what it sends then counts for "
+                                 "nothing (0: vanish at once)", lo=0.0, hi=60.0)
     lag_warn_s: float = param(0.5, "s", "simulated time the simulation may fall behind its wall-clock schedule "
                               "before it says so once on stderr (the machine cannot keep up at this speed)",
                               lo=0.01, hi=60.0)

@@ -11,6 +11,11 @@ timing (latencies, jitter, dropped scans, every fault of ``[sim.faults]``)
 applies unchanged: it decides when a message is delivered, and delivered is
 when it goes on the wire.
 
+When the run has ended the robot stands for ``linger_wall_s`` more, still
+publishing (its last scan and odometry, ``/clock`` running on), as a real
+robot would after the referee's whistle: the controller sees the end and can
+reach its own final state. Nothing it sends then is scored.
+
 ROS time here is the wall clock at the start plus the simulated time: at
 speed 1 the stamps look like a real robot's, at any speed ``/clock`` carries
 them. A step that runs late is caught up (several steps at once, their
@@ -62,6 +67,7 @@ class SimServer:
         self._stop_reason: str | None = None
         self.received = {"cmd_vel": 0, "speak": 0}
         self.sent = {"laser": 0, "odometry": 0, "clock": 0}
+        self.sent_after_end = {"laser": 0, "odometry": 0, "clock": 0}
         self.lag_max_s = 0.0
         self.waited_wall_s = 0.0
         self.wall_s = 0.0
@@ -136,6 +142,37 @@ class SimServer:
                 time.sleep(min(wait, _POLL_S))
         self._apply_inputs()                        # what was said at the very end is recorded too
         self.wall_s = time.monotonic() - wall0
+        if self._stop_reason is None:
+            self._linger(clock_period)
+
+    def _linger(self, clock_period: float) -> None:
+        """The run is over: the robot stands for ``linger_wall_s``, its last scan and odometry sent again at
+        their rates with the time running on (ROS time past the end), commands and words dropped."""
+        sim, speed = self.sim, self.serve.speed
+        end_s, wall0 = sim.time_s, time.monotonic()
+        scan, odom = sim.newest_scan(), sim.odometry_pose
+        scan_period, odom_period = 1.0 / sim.config.laser.rate_hz, 1.0 / sim.config.odometry.rate_hz
+        w = self._link.writers
+        next_clock = next_scan = next_odom = 0.0
+        while self._stop_reason is None and (wall := time.monotonic() - wall0) < self.serve.linger_wall_s:
+            t = speed * wall                            # simulated time since the end
+            stamp = self._stamp_ns(end_s + t)
+            if t >= next_clock:
+                w["clock"].write(msgs.Clock(clock=time_from_ns(stamp)))
+                next_clock += clock_period
+                self.sent_after_end["clock"] += 1
+            if scan is not None and t >= next_scan:
+                w["laser"].write(scan_msg(scan, stamp, self.ros2.laser_frame, scan_period))
+                next_scan += scan_period
+                self.sent_after_end["laser"] += 1
+            if t >= next_odom:
+                w["odometry"].write(odometry_msg(OdometryData(odom.x, odom.y, odom.a, end_s + t), stamp,
+                                                 self.ros2.odometry_frame, self.ros2.base_frame))
+                next_odom += odom_period
+                self.sent_after_end["odometry"] += 1
+            time.sleep(min(clock_period, scan_period) / speed / 2)
+        with self._lock:                                # what came in after the end is not the run's
+            self._command, self._speech = None, []
 
     def _apply_inputs(self) -> None:
         """The newest command, then the words said since the last step, in order."""
@@ -199,8 +236,9 @@ class SimServer:
             "domain_id": self.domain,
             "speed": self.serve.speed,
             "topics": dict(self.topics),
-            "messages": {"laser": {"sent": self.sent["laser"]}, "odometry": {"sent": self.sent["odometry"]},
-                         "clock": {"sent": self.sent["clock"]}, "cmd_vel": {"received": self.received["cmd_vel"]},
+            "messages": {**{role: {"sent": self.sent[role], "sent_after_end": self.sent_after_end[role]}
+                            for role in ("laser", "odometry", "clock")},
+                         "cmd_vel": {"received": self.received["cmd_vel"]},
                          "speak": {"received": self.received["speak"]}},
             "waited_for_reader_wall_s": round(self.waited_wall_s, 3),
             "wall_time_s": round(self.wall_s, 3),

@@ -9,6 +9,7 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import replace
 
 import pytest
 
@@ -95,6 +96,34 @@ def test_stamps_on_the_wire_are_the_simulated_time_and_clock_carries_it(open_roo
     # odometry at 30 Hz of simulated time, whatever the speed: 1/30 s apart in whole physics steps (1/120 s)
     assert all(abs(d * 120 - round(d * 120)) < 1e-6 and 0.0 < d <= 0.05 for d in steps)
     assert sum(steps) / len(steps) == pytest.approx(1 / 30, rel=0.05)
+
+
+def test_after_the_end_the_robot_stands_publishing_and_what_comes_in_counts_for_nothing(open_room):
+    domain = fresh_domain()
+    configs = load_configs(None)
+    sim_cfg = replace(configs.sim, rules=replace(configs.sim.rules, time_limit_escape_s=2.0))
+    sim = Simulator(load_world(open_room), sim_cfg, seed=0, task="escape-room")
+    server = SimServer(sim, configs.robot.ros2, ServeConfig(speed=4.0, linger_wall_s=1.0), domain=domain,
+                       stream=io.StringIO())
+    ctl = FakeController(domain)
+    runner = threading.Thread(target=lambda: server.wait_for_reader() and server.run(), daemon=True)
+    try:
+        runner.start()
+        assert ctl.wait_for_scans(3)
+        while sim.outcome is None:               # 2 s of simulated time: half a second of wall time
+            time.sleep(0.01)
+        ctl.send(0.3, 0.0, 0.0)
+        ctl.say("I found the object!")
+        runner.join(timeout=10)
+    finally:
+        ctl.close()
+        server.close()
+    assert sim.outcome == "timeout" and sim.spoken == []
+    end_ns = server._stamp_ns(sim.time_s)
+    after = [(x, y, t) for x, y, _a, t in ctl.odometry if t > end_ns]
+    assert len(after) > 10                        # about 4 s of simulated time at 30 Hz, sent after the end
+    assert len({(x, y) for x, y, _t in after}) == 1   # standing: the Twist after the end moved nothing
+    assert server.report_fields()["messages"]["odometry"]["sent_after_end"] >= len(after)   # best effort: sent >= heard
 
 
 def test_a_robot_left_standing_is_scored_stalled_with_report_and_picture(tmp_path, open_room):
