@@ -346,7 +346,8 @@ def _cmd_robot_run(args: argparse.Namespace) -> int:
     configs = load_configs(args.config, args.preset)
     out = args.out if args.out is not None else fresh_run_dir(args.task)
     req = RobotRunRequest(task=args.task, configs=configs, strategy=args.strategy, out_dir=out,
-                          duration_s=args.duration, hint=args.hint, map_file=args.map, start_parked=args.start_parked)
+                          duration_s=args.duration, hint=args.hint, map_file=args.map, start_parked=args.start_parked,
+                          progress=sys.stderr if args.json else sys.stdout)     # --json: stdout holds only JSON
     report = run_on_robot(req)
     if args.json:
         print(json.dumps(report, indent=2))
@@ -378,7 +379,8 @@ def _cmd_sim_serve(args: argparse.Namespace) -> int:
             raise UserError(f"pico sim serve: {args.world} names no task: name one (escape-room or hospital)")
     out = args.out if args.out is not None else fresh_run_dir(args.task)
     report = serve(ServeRequest(task=args.task, configs=configs, world=args.world, seed=args.seed, out_dir=out,
-                                start=args.start, parked=args.parked))
+                                start=args.start, parked=args.parked),
+                   stream=sys.stderr if args.json else sys.stdout)                # --json: stdout holds only JSON
     if args.json:
         print(json.dumps(report, indent=2))
     else:

@@ -61,6 +61,7 @@ class RobotRunRequest:
     start_parked: bool = False               # ... at its parked pose (else at its origin)
     domain: int | None = None                # the DDS domain (None: [robot.ros2] domain_id)
     notes: list[str] = field(default_factory=list)
+    progress: Any = None                     # where the words said go as they are said (None: stdout)
 
 
 def planning_state(controller) -> str:
@@ -129,7 +130,7 @@ def run_on_robot(req: RobotRunRequest) -> dict:
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
     robot = Ros2Robot(req.configs.robot.ros2, domain=domain)
-    watch = RunWatch(controller, robot, req.duration_s)
+    watch = RunWatch(controller, robot, req.duration_s, req.progress)
     notes = req.notes
     errors: list[str] = []
     driven: Driven | None = None

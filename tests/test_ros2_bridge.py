@@ -258,3 +258,35 @@ def test_a_laser_mounted_upside_down_reaches_the_controller_mirrored(link):
     laser = bridge.read_laser_data()
     np.testing.assert_array_equal(laser.ranges, np.asarray(robot.scan.ranges, np.float32)[::-1])
     assert laser.angle_min == pytest.approx(-robot.scan.angle_max, abs=1e-6)
+
+
+def test_a_controller_that_raises_on_the_robot_is_an_error_with_the_robot_stopped(tmp_path, monkeypatch, capsys):
+    import pico_cli.robot_run as robot_run
+    build = robot_run.trees.build_controller
+
+    def breaking(*args, **kwargs):
+        controller = build(*args, **kwargs)
+        ticks = {"n": 0}
+        tick = controller.tick
+
+        def tick_then_raise(*a):
+            ticks["n"] += 1
+            if ticks["n"] > 10:
+                raise RuntimeError("a bug in the controller")
+            return tick(*a)
+        controller.tick = tick_then_raise
+        return controller
+
+    monkeypatch.setattr(robot_run.trees, "build_controller", breaking)
+    domain = fresh_domain()
+    robot = FakeRobot(domain)
+    try:
+        robot.start()
+        report = run_on_robot(RobotRunRequest(task="escape-room", configs=load_configs(None),
+                                              out_dir=tmp_path / "run", domain=domain))
+        time.sleep(0.2)
+    finally:
+        robot.close()
+    assert report["outcome"] == "error" and report["ticks"] == 10
+    assert "RuntimeError: a bug in the controller" in capsys.readouterr().err   # a bug keeps its traceback
+    assert robot.twists()[-1] == ZERO

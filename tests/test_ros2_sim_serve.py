@@ -194,3 +194,32 @@ def test_two_processes_finish_the_escape_room_with_no_bump(tmp_path):
     assert driven["messages"]["laser"]["rate_hz"] == pytest.approx(30.0, rel=0.1)     # 30 Hz of simulated time
     assert driven["scan_to_command_ms"]["p50"] > 0
     assert listener.twists and listener.twists[-1] == (0.0, 0.0, 0.0)
+
+
+@pytest.mark.slow
+def test_two_processes_do_the_whole_hospital_and_its_second_program_from_the_saved_map(tmp_path):
+    """Explore, park, map, find the object over DDS; then a second pair of processes: the robot served parked
+    where the first run truly parked, the controller starting from the map the first robot run saved."""
+    hint = ["--hint", "most-doors-from-hallway"]             # the built-in world's hint, handed over as in pico run
+
+    def pair(name: str, serve_args: list[str], run_args: list[str]) -> tuple[dict, dict]:
+        domain = fresh_domain()
+        server = _serve_process(domain, tmp_path / f"{name}-served", "hospital", "--speed", "3", *serve_args)
+        robot = subprocess.Popen([sys.executable, "-m", "pico_cli.main", "run", "hospital", "--robot", "ros2",
+                                  *hint, *run_args, "--out", str(tmp_path / f"{name}-robot")],
+                                 env=dds_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        _finish(server, 600)
+        _out, err = _finish(robot, 60)
+        assert server.returncode == 0 and robot.returncode == 0, err
+        return (json.loads((tmp_path / f"{name}-served" / "report.json").read_text()),
+                json.loads((tmp_path / f"{name}-robot" / "report.json").read_text()))
+
+    served, driven = pair("first", [], [])
+    assert served["explored"] and served["parked"] and served["object_found"] and served["bumps"] == 0
+    assert driven["outcome"] == "finished" and driven["spoken"] == ["I am parked!", "I found the object!"]
+    assert driven["map_file"] == "HospitalRoom.json" and driven["believed"]["object_found"]
+    parked = ",".join(str(v) for v in served["parked_pose"])
+    saved = tmp_path / "first-robot" / "HospitalRoom.json"
+    served2, driven2 = pair("second", ["--start", parked, "--parked"], ["--map", str(saved), "--start-parked"])
+    assert served2["outcome"] == "finished" and served2["object_found"] and served2["bumps"] == 0
+    assert driven2["outcome"] == "finished" and driven2["second_program"] is True
