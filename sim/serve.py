@@ -140,8 +140,7 @@ class SimServer:
             wait = wall0 + (sim.time_s + dt) / speed - time.monotonic()
             if wait > 0:
                 time.sleep(min(wait, _POLL_S))
-        self._apply_inputs()                        # what was said at the very end is recorded too
-        self.wall_s = time.monotonic() - wall0
+        self.wall_s = time.monotonic() - wall0        # what arrives after the end is not the run's (as in pico run)
         if self._stop_reason is None:
             self._linger(clock_period)
 

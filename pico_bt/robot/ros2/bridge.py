@@ -71,6 +71,9 @@ class _Inbox:
     arrived_clock_ns: int | None = None    # the robot's /clock then (None: none yet)
     count: int = 0
     count_at_start: int = 0
+    after_start: int = 0                   # messages that arrived after the start, for the rate
+    first_wall: float | None = None        # ... the first of them: time.monotonic() and /clock then
+    first_clock_ns: int | None = None
     frames: list[str] = field(default_factory=list)
     child_frames: list[str] = field(default_factory=list)
 
@@ -149,6 +152,10 @@ class Ros2Robot:
                 _remember(box.frames, newest.header.frame_id)
                 if role == "odometry":
                     _remember(box.child_frames, newest.child_frame_id)
+            if self._started:
+                if box.first_wall is None:
+                    box.first_wall, box.first_clock_ns = wall, self._inbox["clock"].arrived_clock_ns
+                box.after_start += len(samples)
             self._cond.notify_all()
 
     # ------------------------------------------------------------------ time
@@ -306,6 +313,16 @@ class Ros2Robot:
     def stop_reason(self) -> str | None:
         return self._stop_reason
 
+    def _rates(self, box: _Inbox) -> dict[str, float | None]:
+        """A topic's message rate from its first to its last arrival after the start: on the interface's clock
+        (``rate_hz``: simulated seconds when the robot's /clock is followed) and on the wall clock."""
+        if box.first_wall is None:
+            return {"rate_hz": None, "rate_wall_hz": None}
+        span_now = self._iface_time(box.arrived_wall, box.arrived_clock_ns) - \
+            self._iface_time(box.first_wall, box.first_clock_ns)
+        return {"rate_hz": _rate(box.after_start, span_now),
+                "rate_wall_hz": _rate(box.after_start, box.arrived_wall - box.first_wall)}
+
     def _stale(self) -> bool:
         """Is the newest scan or odometry older than ``stale_s`` by its arrival (interface clock)?"""
         if not self._started:
@@ -345,8 +362,7 @@ class Ros2Robot:
             n = box.count - box.count_at_start if self._started else 0
             messages[role] = {"topic": self.topics[role], "type": ROLE_TYPES[role][0], "received": n,
                               "received_before_start": box.count_at_start if self._started else box.count,
-                              "rate_hz": round(n / span_now, 2) if span_now > 0 else None,
-                              "rate_wall_hz": round(n / span_wall, 2) if span_wall > 0 else None}
+                              **self._rates(box)}
         messages["cmd_vel"] = {"topic": self.topics["cmd_vel"], "type": ROLE_TYPES["cmd_vel"][0],
                                "sent": self.commands_sent, "zeroed_while_stale": self.commands_zeroed}
         messages["speak"] = {"topic": self.topics["speak"], "type": ROLE_TYPES["speak"][0], "sent": len(self.spoken)}
@@ -363,6 +379,11 @@ class Ros2Robot:
             "scan_delivery_ms": _percentiles(self.scan_delivery_ms),
             "clock_went_back": self.clock_backwards,
         }
+
+
+def _rate(n: int, span_s: float) -> float | None:
+    """``n`` arrivals over ``span_s`` from the first to the last: ``(n - 1) / span`` [Hz], None if unknown."""
+    return round((n - 1) / span_s, 2) if n > 1 and span_s > 0 else None
 
 
 def _percentiles(values_ms: list[float]) -> dict[str, float] | None:
