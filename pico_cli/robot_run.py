@@ -108,7 +108,8 @@ def controller_options(req: RobotRunRequest) -> dict:
         start = np.zeros(3)
         if req.start_parked:
             if prior.parked_pose is None:
-                raise UserError(f"--start-parked: {req.map_file} has no parked_pose (the run that saved it did not park)")
+                raise UserError(f"--start-parked: {req.map_file} has no parked_pose "
+                                "(the run that saved it did not park)")
             start = prior.parked_pose.copy()
         options.update(prior_map=prior, start_pose=start)
         req.notes.append(f"second program: {req.map_file} is the only memory; starting at "
@@ -241,8 +242,8 @@ def print_robot_summary(report: dict, out_dir: Path | None, stream=None) -> None
         t = report["tick_ms"]
         print(f"controller tick p50 {t['p50']:.2f} ms, p99 {t['p99']:.2f} ms over {report['ticks']} ticks; "
               f"wall time {report['wall_time_s']:.1f} s", file=stream)
-    rates = ", ".join(f"{role} {m[role]['received']} ({m[role]['rate_hz']} Hz)" for role in ("laser", "odometry", "clock")
-                      if role in m and m[role]["received"])
+    rates = ", ".join(f"{role} {m[role]['received']} ({m[role]['rate_hz']} Hz)"
+                      for role in ("laser", "odometry", "clock") if role in m and m[role]["received"])
     if rates:
         print(f"received {rates}; sent {m['cmd_vel']['sent']} Twists "
               f"({m['cmd_vel']['zeroed_while_stale']} zeroed while the sensors were stale)", file=stream)

@@ -290,3 +290,9 @@ def test_a_controller_that_raises_on_the_robot_is_an_error_with_the_robot_stoppe
     assert report["outcome"] == "error" and report["ticks"] == 10
     assert "RuntimeError: a bug in the controller" in capsys.readouterr().err   # a bug keeps its traceback
     assert robot.twists()[-1] == ZERO
+
+
+def test_every_robot_setting_has_a_unit_and_a_meaning():
+    from pico_bt.params import check_all_documented
+    from pico_bt.robot.config import RobotConfig
+    assert check_all_documented(RobotConfig()) == []

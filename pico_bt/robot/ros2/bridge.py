@@ -110,10 +110,10 @@ class Ros2Robot:
         self._sim_time = False
         self._wall0 = time.monotonic()
         self._epoch_ns = time.time_ns()     # ROS time at our zero: this computer's clock, or the robot's /clock
-        self._start_wall = self._start_now = 0.0
-        self._end_wall: float | None = None
+        self._start_now = 0.0
         self._end_now: float | None = None
-        self._scan_read: tuple[float, float] | None = None   # (stamp, arrival wall) of the scan the next command answers
+        # (stamp, arrival wall) of the scan the next command answers
+        self._scan_read: tuple[float, float] | None = None
         self.scan_to_command_ms: list[float] = []
         self.arrival_to_command_ms: list[float] = []
         self.scan_delivery_ms: list[float] = []
@@ -224,7 +224,7 @@ class Ros2Robot:
             for box in self._inbox.values():
                 box.count_at_start = box.count - (1 if box.new else 0)    # the newest is still to be read
             self._started = True
-            self._start_wall, self._start_now = time.monotonic(), self.now()
+            self._start_now = self.now()
 
     def _missing(self, sensors_at: float | None) -> list[str]:
         """Roles whose first message is still awaited (caller holds the lock). With ``use_clock = "auto"``
@@ -307,7 +307,7 @@ class Ros2Robot:
         """End the run for ``reason`` (the first reason stays); safe in a signal handler."""
         if self._stop_reason is None:
             self._stop_reason = reason
-            self._end_wall, self._end_now = time.monotonic(), self.now()
+            self._end_now = self.now()
 
     @property
     def stop_reason(self) -> str | None:
@@ -330,7 +330,9 @@ class Ros2Robot:
         now = self.now()
         for role in ("laser", "odometry"):
             box = self._inbox[role]
-            if box.arrived_wall is None or now - self._iface_time(box.arrived_wall, box.arrived_clock_ns) > self.cfg.stale_s:
+            if box.arrived_wall is None:
+                return True
+            if now - self._iface_time(box.arrived_wall, box.arrived_clock_ns) > self.cfg.stale_s:
                 return True
         return False
 
@@ -350,9 +352,7 @@ class Ros2Robot:
     # --------------------------------------------------------------- report
     def report_fields(self) -> dict:
         """What the interface saw: time base, topics, message counts and rates, frames, latencies."""
-        end_wall = self._end_wall if self._end_wall is not None else time.monotonic()
         end_now = self._end_now if self._end_now is not None else self.now()
-        span_wall = max(end_wall - self._start_wall, 0.0) if self._started else 0.0
         span_now = max(end_now - self._start_now, 0.0) if self._started else 0.0
         messages = {}
         for role in ("laser", "odometry", "clock"):
