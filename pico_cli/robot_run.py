@@ -118,7 +118,12 @@ def controller_options(req: RobotRunRequest) -> dict:
 
 
 def run_on_robot(req: RobotRunRequest) -> dict:
-    """Run ``req`` on the ROS 2 robot until it ends and return the report (also written to ``out_dir``)."""
+    """Run ``req`` on the ROS 2 robot until it ends and return the report (also written to ``out_dir``).
+
+    Ctrl-C and SIGTERM are requests to stop from before the robot link exists
+    until the report is written, so an interrupt at any moment ends the run
+    the same way: zero Twist, report.
+    """
     from pico_bt.robot.ros2.bridge import RobotSilent, Ros2Robot
     from pico_bt.robot.ros2.config import domain_id
 
@@ -127,35 +132,51 @@ def run_on_robot(req: RobotRunRequest) -> dict:
     out = req.out_dir
     if out is not None:
         check_out_dir(out, robot_output_names(req.task))
-    controller = trees.build_controller(req.task, req.strategy, req.configs.controller, **options)
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-    robot = Ros2Robot(req.configs.robot.ros2, domain=domain)
-    watch = RunWatch(controller, robot, req.duration_s, req.progress)
-    notes = req.notes
-    errors: list[str] = []
-    driven: Driven | None = None
+    link: list[Ros2Robot] = []
+    early: list[str] = []                  # a stop requested before the link exists
 
+    def request_stop(reason: str) -> None:
+        if link:
+            link[0].request_stop(reason)
+        else:
+            early.append(reason)
+
+    with stop_on_signals(request_stop):
+        controller = trees.build_controller(req.task, req.strategy, req.configs.controller, **options)
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+        robot = Ros2Robot(req.configs.robot.ros2, domain=domain)
+        link.append(robot)
+        if early:
+            robot.request_stop(early[0])
+        watch = RunWatch(controller, robot, req.duration_s, req.progress)
+        errors: list[str] = []
+        driven = _drive_robot(req, controller, robot, watch, errors, RobotSilent)
+        report = robot_report(req, controller, robot, watch, driven, errors, req.notes)
+        if out is not None:
+            write_report(out, report)
+    return report
+
+
+def _drive_robot(req: RobotRunRequest, controller, robot, watch: RunWatch, errors: list[str],
+                 silent: type[Exception]) -> Driven | None:
+    """Wait for the robot, run the loop on it, close the link (a zero Twist last) however it ends."""
     def on_error() -> None:
         errors.append(ERROR)
 
     try:
-        with stop_on_signals(robot.request_stop):
-            try:
-                robot.wait_for_robot()
-            except RobotSilent as exc:
-                print(f"pico: {exc}", file=sys.stderr)
-                robot.request_stop(NO_MESSAGES)
-            if robot.stop_reason is None:
-                driven = drive(robot, controller, loop_rate_hz(controller, req.configs), watch, on_error, notes)
-            elif callable(getattr(controller, "close", None)):
-                controller.close()
+        try:
+            robot.wait_for_robot()
+        except silent as exc:
+            print(f"pico: {exc}", file=sys.stderr)
+            robot.request_stop(NO_MESSAGES)
+        if robot.stop_reason is None:
+            return drive(robot, controller, loop_rate_hz(controller, req.configs), watch, on_error, req.notes)
+        if callable(getattr(controller, "close", None)):
+            controller.close()
+        return None
     finally:
         robot.close()
-    report = robot_report(req, controller, robot, watch, driven, errors, notes)
-    if out is not None:
-        write_report(out, report)
-    return report
 
 
 def robot_output_names(task: str) -> list[str]:

@@ -65,19 +65,38 @@ def serve(req: ServeRequest, stream=None) -> dict:
     if out is not None:
         check_out_dir(out, ["report.json", "run.png"] if req.pictures else ["report.json"])
     sim = Simulator(world, req.configs.sim, seed=req.seed, task=req.task, start=start, parked=req.parked)
-    server = SimServer(sim, req.configs.robot.ros2, req.configs.sim.serve, domain=req.domain, stream=stream)
-    t = server.topics
-    print(f"serving {req.task} in {world.name} (seed {req.seed}) on DDS domain {server.domain}: scans on {t['laser']}, "
-          f"odometry on {t['odometry']}, {t['clock']} at speed {req.configs.sim.serve.speed:g}; commands from "
-          f"{t['cmd_vel']}, speech from {t['speak']}", file=stream, flush=True)
-    try:
-        with stop_on_signals(server.request_stop):
+    link: list[SimServer] = []
+    early: list[str] = []                  # a stop requested before the link exists
+
+    def request_stop(reason: str) -> None:
+        if link:
+            link[0].request_stop(reason)
+        else:
+            early.append(reason)
+
+    with stop_on_signals(request_stop):    # from before the link exists until the report is written
+        server = SimServer(sim, req.configs.robot.ros2, req.configs.sim.serve, domain=req.domain, stream=stream)
+        link.append(server)
+        if early:
+            server.request_stop(early[0])
+        t = server.topics
+        print(f"serving {req.task} in {world.name} (seed {req.seed}) on DDS domain {server.domain}: scans on "
+              f"{t['laser']}, odometry on {t['odometry']}, {t['clock']} at speed {req.configs.sim.serve.speed:g}; "
+              f"commands from {t['cmd_vel']}, speech from {t['speak']}", file=stream, flush=True)
+        try:
             if server.wait_for_reader():
                 server.run()
             else:
                 sim.end(INTERRUPTED)
-    finally:
-        server.close()
+        finally:
+            server.close()
+        report = _served_report(req, world, sim, server, notes, start, out)
+    return report
+
+
+def _served_report(req: ServeRequest, world: World, sim, server, notes: list[str], start: Pose,
+                   out: Path | None) -> dict:
+    """The served run's report.json (the simulator's score and the server's fields) and run.png."""
     report = {"task": req.task, "world": world.name, "seed": req.seed}
     report.update(sim.report_fields())
     report.update(server.report_fields())

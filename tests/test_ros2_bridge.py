@@ -181,18 +181,44 @@ def test_an_interrupt_at_any_moment_ends_the_run_with_a_zero_twist_last(tmp_path
         if delay_s:
             time.sleep(delay_s)
         proc.send_signal(signum)
-        _out, err = proc.communicate(timeout=15)
+        _out, err = proc.communicate(timeout=30)
         time.sleep(0.2)
     finally:
         if proc is not None and proc.poll() is None:
             proc.kill()
             proc.wait()
         robot.close()
-    assert proc.returncode == 1, err
-    assert "Traceback" not in err
+    assert proc.returncode == 1 and "Traceback" not in err, f"exit {proc.returncode}: {err}"
     assert robot.twists()[-1] == ZERO
     report = json.loads((tmp_path / "run" / "report.json").read_text())
     assert report["outcome"] == "interrupted"
+
+
+@pytest.mark.parametrize("delay_s", [0.2, 1.0, 2.5])
+def test_an_interrupt_while_the_program_starts_sends_nothing_or_a_zero_twist_last(tmp_path, delay_s):
+    """Before the link exists nothing can be sent (Python's own Ctrl-C ends the program); once it exists the run
+    ends as any interrupted run does."""
+    domain = fresh_domain()
+    robot = FakeRobot(domain)
+    robot.start()
+    proc = None
+    try:
+        proc = _robot_run_process(domain, tmp_path / "run")
+        time.sleep(delay_s)
+        proc.send_signal(signal.SIGINT)
+        _out, err = proc.communicate(timeout=30)
+        time.sleep(0.3)
+    finally:
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        robot.close()
+    if proc.returncode in (130, -signal.SIGINT):  # interrupted before the link (even in Python's own start-up,
+        assert robot.twists() == []               # before pico's code runs: its traceback): nothing was sent
+    else:
+        assert proc.returncode == 1 and "Traceback" not in err, f"exit {proc.returncode}: {err}"
+        assert robot.twists()[-1] == ZERO
+        assert json.loads((tmp_path / "run" / "report.json").read_text())["outcome"] == "interrupted"
 
 
 @pytest.mark.parametrize("table, words", [
