@@ -9,7 +9,7 @@ A config file has three optional tables; every key is a setting ``pico config`` 
     max_vx_m_s = 0.4
 
     [robot.ros2]
-    laser_topic = "/scan"
+    stale_s = 0.4
 
 A preset (``--preset NAME``, one of ``pico_bt/robot/ros2/presets/``) is such a
 file too, applied before the user's: the user's settings win.
