@@ -8,8 +8,18 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: what sim/ may use of the controller side: the robot interface (with its records) and neutral helpers
-SIM_MAY_IMPORT = {"pico_bt.robot.io", "pico_bt.common.params", "pico_bt.common.errors"}
+#: what sim/ may use of the controller side: the robot interface (with its records), neutral helpers, and the
+#: ROS 2 robot interface's wire side (messages, names, QoS, settings, the DDS link) so that pico sim serve can
+#: serve as a ROS 2 robot; never the bridge the controller drives through, never the controller
+SIM_MAY_IMPORT = {"pico_bt.robot.io", "pico_bt.common.params", "pico_bt.common.errors",
+                  "pico_bt.robot.ros2", "pico_bt.robot.ros2.msgs", "pico_bt.robot.ros2.names",
+                  "pico_bt.robot.ros2.qos", "pico_bt.robot.ros2.config", "pico_bt.robot.ros2.convert",
+                  "pico_bt.robot.ros2.dds"}
+
+#: the only places that may talk DDS: the ROS 2 robot interface, the simulator serving as a robot, the command line
+DDS_MAY_LIVE = ("pico_bt/robot/ros2/", "sim/serve.py", "pico_cli/")
+#: the ROS 2 interface's settings and names: plain data, no DDS (the configuration assembles them)
+ROS2_SETTINGS = {"pico_bt.robot.ros2.config", "pico_bt.robot.ros2.names"}
 
 
 def imported_modules(path: Path) -> set[str]:
@@ -44,6 +54,21 @@ def test_simulator_uses_only_the_robot_interface():
     assert not offenders, "\n".join(offenders)
 
 
+def test_nothing_in_the_controller_imports_dds():
+    """The controller's code stays as it is: cyclonedds and the bridge only in the robot interface's own package,
+    the simulator's server and the command line."""
+    offenders = []
+    for package in ("pico_bt", "trees", "fsm", "sim"):
+        for p in sources(package):
+            rel = p.relative_to(ROOT).as_posix()
+            if rel.startswith(DDS_MAY_LIVE):
+                continue
+            for m in imported_modules(p):
+                if m.split(".")[0] == "cyclonedds" or (m.startswith("pico_bt.robot.ros2") and m not in ROS2_SETTINGS):
+                    offenders.append(f"{rel} imports {m}")
+    assert not offenders, "\n".join(offenders)
+
+
 #: the controller's stages, lowest first: a module may import its own stage and the ones below, never above.
 #: Every module of pico_bt, trees and fsm is in exactly one (the longest prefix that matches).
 LAYERS = [
@@ -71,7 +96,7 @@ def config_module(module: str) -> bool:
 
 
 def layer_of(module: str) -> int | None:
-    if config_module(module):
+    if config_module(module) or module in ROS2_SETTINGS:     # the ROS 2 names: string rules the settings check by
         return 1
     best = None
     for k, (_name, prefixes) in enumerate(LAYERS):
@@ -111,7 +136,8 @@ def test_configuration_imports_only_configuration_and_common():
         if not config_module(mod):
             continue
         for m in imported_modules(p):
-            if m.split(".")[0] == "pico_bt" and not (config_module(m) or m.startswith("pico_bt.common")):
+            if m.split(".")[0] == "pico_bt" and not (config_module(m) or m.startswith("pico_bt.common")
+                                                     or m in ROS2_SETTINGS):
                 offenders.append(f"{mod} imports {m}")
     assert not offenders, "\n".join(offenders)
 
