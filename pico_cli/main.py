@@ -386,8 +386,6 @@ def _cmd_robot_run(args: argparse.Namespace) -> int:
     for flag, key in SIM_ONLY:
         if getattr(args, key) not in (None, False):
             raise UserError(f"pico run: {flag} is an option of a simulated run, not of --robot ros2")
-    if args.log:
-        raise UserError("pico run: --log is not wired into --robot ros2 yet (the run log observes a simulated run)")
     if args.task is None:
         raise UserError("pico run: --robot ros2 needs a task: escape-room or hospital")
     if args.start_parked and args.map is None:
@@ -396,7 +394,8 @@ def _cmd_robot_run(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else fresh_run_dir(args.task)
     req = RobotRunRequest(task=args.task, configs=configs, strategy=args.strategy, out_dir=out,
                           duration_s=args.duration, hint=args.hint, map_file=args.map, start_parked=args.start_parked,
-                          progress=sys.stderr if args.json else sys.stdout)     # --json: stdout holds only JSON
+                          progress=sys.stderr if args.json else sys.stdout,     # --json: stdout holds only JSON
+                          log=args.log, live=(args.host, args.port) if args.live else None)
     report = run_on_robot(req)
     if args.json:
         print(json.dumps(report, indent=2))

@@ -36,7 +36,7 @@ import numpy as np
 
 import trees
 from pico_bt.common.errors import UserError
-from pico_bt.robot.loop import Command
+from pico_bt.robot.loop import Command, RunEnd
 from pico_cli.configs import Configs
 from pico_cli.run import Driven, check_out_dir, controller_fields, drive, json_safe, loop_rate_hz, write_report
 from pico_cli.signals import stop_on_signals
@@ -62,6 +62,8 @@ class RobotRunRequest:
     domain: int | None = None                # the DDS domain (None: [robot.ros2] domain_id)
     notes: list[str] = field(default_factory=list)
     progress: Any = None                     # where the words said go as they are said (None: stdout)
+    log: bool = False                        # also write run.mcap and run.bag/ of what the controller read and did
+    live: tuple[str, int] | None = None      # serve the run to Foxglove on (host, port) (pico_cli.live)
 
 
 def planning_state(controller) -> str:
@@ -155,15 +157,58 @@ def run_on_robot(req: RobotRunRequest) -> dict:
             robot.request_stop(early[0])
         watch = RunWatch(controller, robot, req.duration_s, req.progress)
         errors: list[str] = []
-        driven = _drive_robot(req, controller, robot, watch, errors, RobotSilent)
-        report = robot_report(req, controller, robot, watch, driven, errors, req.notes)
+        observers, files = robot_observers(req, controller)
+        try:
+            driven = _drive_robot(req, controller, robot, watch, errors, RobotSilent, observers)
+            report = robot_report(req, controller, robot, watch, driven, errors, req.notes)
+            report.update({k: v for k, v in files.items() if k != "live"})
+            for observer in observers:
+                observer.on_end(RunEnd(report["robot_time_s"], driven.beliefs if driven is not None else None,
+                                       report))
+        except BaseException:
+            for observer in observers:
+                close = getattr(observer, "close", None)
+                if callable(close):
+                    close()
+            raise
         if out is not None:
             write_report(out, report)
     return report
 
 
+def robot_observers(req: RobotRunRequest, controller, stream=None) -> tuple[list, dict[str, str]]:
+    """The logs and the live view a robot run asked for, observing its loop, and the files they write.
+
+    On a robot there is no ground truth: ``run.mcap`` holds what the controller read and believed (scans drawn
+    as their messages say), ``run.bag/`` the scans and odometry it read and the commands it sent, stamped on
+    the robot's clock, as :mod:`pico_cli.attach` writes them for a simulated run."""
+    from pico_cli.bags import BagWriter, custom_data
+    from pico_cli.runlog import open_run_log, tree_status
+
+    observers, files = [], {}
+    hz = req.configs.sim.render.log_scene_hz
+
+    def status() -> str | None:
+        return tree_status(controller)
+    out = req.out_dir
+    if req.log and out is not None:
+        observers.append(open_run_log(out / "run.mcap", hz, tree_status=status))
+        observers.append(BagWriter(out / "run.bag", record_reads=True,
+                                   custom=custom_data(req.task, req.strategy, req.configs.controller, req.hint)))
+        files.update(log=str(out / "run.mcap"), bag=str(out / "run.bag"))
+    if req.live is not None:
+        from pico_cli.live import LiveView
+        host, port = req.live
+        live = LiveView(host, port, hz, tree_status=status)
+        observers.append(live)
+        files["live"] = f"ws://{host}:{live.port}"
+        print(f"live: serving the run on ws://{host}:{live.port} (Foxglove: Open connection, Foxglove WebSocket)",
+              file=stream if stream is not None else sys.stderr, flush=True)
+    return observers, files
+
+
 def _drive_robot(req: RobotRunRequest, controller, robot, watch: RunWatch, errors: list[str],
-                 silent: type[Exception]) -> Driven | None:
+                 silent: type[Exception], observers=()) -> Driven | None:
     """Wait for the robot, run the loop on it, close the link (a zero Twist last) however it ends."""
     def on_error() -> None:
         errors.append(ERROR)
@@ -175,7 +220,8 @@ def _drive_robot(req: RobotRunRequest, controller, robot, watch: RunWatch, error
             print(f"pico: {exc}", file=sys.stderr)
             robot.request_stop(NO_MESSAGES)
         if robot.stop_reason is None:
-            return drive(robot, controller, loop_rate_hz(controller, req.configs), watch, on_error, req.notes)
+            return drive(robot, controller, loop_rate_hz(controller, req.configs), watch, on_error, req.notes,
+                         observers)
         if callable(getattr(controller, "close", None)):
             controller.close()
         return None
@@ -248,10 +294,10 @@ def hospital_beliefs(controller, req: RobotRunRequest) -> dict:
         parked = hm.parking.parked_pose
         fields["believed"] = {"parked_pose": None if parked is None else [round(float(v), 4) for v in parked],
                               "object_found": bool(hm.object_found),
-                              "rooms": [r.name for r in hm.rooms]}
-    planner = getattr(controller, "planner", None)
-    if planner is not None:
-        fields["planning_log"] = [[t, text] for t, text in planner.log]
+                              "rooms": [r.name for r in hm.live_rooms()]}
+    log = getattr(controller, "planning_log", None)
+    if log is not None:
+        fields["planning_log"] = [[t, text] for t, text in log]
     return fields
 
 

@@ -168,14 +168,14 @@ def test_serve_options_that_do_not_fit_are_one_line(tmp_path, capsys):
 
 def test_two_processes_finish_the_escape_room_with_no_bump(tmp_path):
     """pico sim serve and pico run --robot ros2, each its own process, through the built-in escape room at
-    three times real time (the controller follows /clock)."""
+    three times real time (the controller follows /clock); the robot run's --log is a bag pico replay reads."""
     domain = fresh_domain()
     quick = tmp_path / "quick.toml"
     quick.write_text("[robot.ros2]\nsilence_wall_s = 1.0\n")
     listener = CommandListener(domain)
     server = _serve_process(domain, tmp_path / "served", "escape-room", "--speed", "3")
     robot = subprocess.Popen([sys.executable, "-m", "pico_cli.main", "run", "escape-room", "--robot", "ros2",
-                              "--config", str(quick), "--out", str(tmp_path / "robot")],
+                              "--config", str(quick), "--out", str(tmp_path / "robot"), "--log"],
                              env=dds_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         served_out, served_err = _finish(server, 120)
@@ -194,6 +194,11 @@ def test_two_processes_finish_the_escape_room_with_no_bump(tmp_path):
     assert driven["messages"]["laser"]["rate_hz"] == pytest.approx(30.0, rel=0.1)     # 30 Hz of simulated time
     assert driven["scan_to_command_ms"]["p50"] > 0
     assert listener.twists and listener.twists[-1] == (0.0, 0.0, 0.0)
+    assert driven["bag"].endswith("run.bag") and (tmp_path / "robot" / "run.mcap").exists()
+    replayed = subprocess.run([sys.executable, "-m", "pico_cli.main", "replay", driven["bag"],
+                               "--out", str(tmp_path / "replay")], capture_output=True, text=True, timeout=120)
+    assert replayed.returncode == 0, replayed.stderr
+    assert "scans on /pico/laser" in replayed.stdout and (tmp_path / "replay" / "replay.png").exists()
 
 
 @pytest.mark.slow
