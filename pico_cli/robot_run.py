@@ -294,7 +294,7 @@ def hospital_beliefs(controller, req: RobotRunRequest) -> dict:
         parked = hm.parking.parked_pose
         fields["believed"] = {"parked_pose": None if parked is None else [round(float(v), 4) for v in parked],
                               "object_found": bool(hm.object_found),
-                              "rooms": [r.name for r in hm.live_rooms()]}
+                              "rooms": [r.name for r in hm.rooms]}
     log = getattr(controller, "planning_log", None)
     if log is not None:
         fields["planning_log"] = [[t, text] for t, text in log]
