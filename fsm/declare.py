@@ -1,22 +1,12 @@
-"""Building a pytransitions machine from a declaration, for running or for drawing."""
+"""Building a pytransitions machine from a declaration: :func:`pico_bt.common.machines.make_machine`.
+
+The builder lives in ``pico_bt/common/`` so that the skills' own phase
+machines (inside ``pico_bt``, which may not import ``fsm``) are built by the
+same code as the planning machines; this module keeps the name the planning
+machines have always imported.
+"""
 from __future__ import annotations
 
-from transitions import Machine
+from pico_bt.common.machines import make_machine
 
-
-def make_machine(model: object, states: list[str], transitions: list[dict], initial: str,
-                 title: str, graph: bool = False) -> Machine:
-    """A ``Machine`` on ``model`` from the declaration; ``graph=True``: a ``GraphMachine`` of the same.
-
-    No automatic ``to_<state>`` triggers (every transition is declared) and
-    invalid triggers are ignored (a tick in which no transition holds keeps
-    the state). The graph variant draws conditions on the edges with the
-    pygraphviz engine, which needs no system Graphviz.
-    """
-    kwargs = dict(model=model, states=states, transitions=transitions, initial=initial,
-                  auto_transitions=False, ignore_invalid_triggers=True)
-    if graph:
-        from transitions.extensions import GraphMachine
-
-        return GraphMachine(**kwargs, title=title, show_conditions=True, graph_engine="pygraphviz")
-    return Machine(**kwargs)
+__all__ = ["make_machine"]

@@ -64,8 +64,8 @@ from dataclasses import replace
 import numpy as np
 from transitions import Machine
 
-from fsm.declare import make_machine
 from pico_bt.common.frames import bounds, norm, norms
+from pico_bt.common.machines import make_machine
 from pico_bt.control.request import DriveRequest, DriveState, PlanOutput
 from pico_bt.tasks.escape.config import EscapeConfig
 from pico_bt.tasks.escape.wallfollow import (

@@ -62,8 +62,8 @@ from __future__ import annotations
 import numpy as np
 from transitions import Machine
 
-from fsm.declare import make_machine
 from pico_bt.common.frames import norm
+from pico_bt.common.machines import make_machine
 from pico_bt.config import ControllerConfig
 from pico_bt.control.request import MAP_FINAL, DriveRequest, DriveState, PlanOutput
 from pico_bt.navigation.planner import PathPlanner
@@ -349,7 +349,7 @@ class HospitalPlanning:
             self._passed(self.door_id, self.door_forward)
         elif self.skill_status is SkillStatus.FAILURE:
             d = self.door_id
-            if self.skill.phase == "approach":       # no way to it from here, yet: try again later
+            if self.skill.phase == "unreachable":    # no way to it from here, yet: try again later
                 self.no_path[d] = self.no_path.get(d, 0) + 1
                 self.retry_after[d] = self.wm.now_s + self.cfg.hospital.door_retry_s
             else:

@@ -94,7 +94,7 @@ from dataclasses import dataclass
 
 from transitions import Machine
 
-from fsm.declare import make_machine
+from pico_bt.common.machines import make_machine
 
 #: the one trigger, fired once per control tick
 TRIGGER = "step"

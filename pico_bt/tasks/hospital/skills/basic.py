@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from pico_bt.common.frames import wrap_angle
-from pico_bt.control import drive, limiter
+from pico_bt.control import drive
 from pico_bt.control.request import DriveRequest, DriveState
 from pico_bt.tasks.hospital.skills import SkillContext, SkillStatus
 

@@ -13,18 +13,51 @@ sideways between the posts the laser sees (the Drive behaviour's centring).
 The speed is capped at ``cross_speed_m_s``. The door's posts are the
 monitoring's latest estimate, so a door seen better on the way in is passed
 where it is, not where it was first seen.
+
+The phases are a declared machine (:data:`PASS_DOOR`, drawn in
+``diagrams/skill-pass_door.*``; how a tick runs through it:
+:mod:`pico_bt.tasks.hospital.skills.phased`): ``approach`` (drive to
+``before``; a robot already in the doorway, past half the entry offset,
+skips to facing it), ``align`` (face ``u``), ``cross``; it ends ``passed``,
+``unreachable`` (no way to ``before``: the planning tries that door again
+later) or ``stuck`` (still in the door after ``cross_timeout_s``).
+
+Skipping the approach keeps the drive to ``before`` that was under way, if
+any: ``align`` starts its turn only when it has no sub-skill, so that drive
+runs on (under ``align``'s name) until it ends, and crossing starts then.
+That is how the skill has always behaved (the behaviour is frozen by the
+recorded runs); it is a known oddity, not a design.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
+from pico_bt.common.machines import Declaration
 from pico_bt.control.request import DriveRequest, DriveState
 from pico_bt.tasks.hospital.model import Door
 from pico_bt.tasks.hospital.skills import SkillContext, SkillStatus
 from pico_bt.tasks.hospital.skills.basic import TurnTo
 from pico_bt.tasks.hospital.skills.goto import GoTo
+from pico_bt.tasks.hospital.skills.phased import CHECK, DONE, NEXT_TICK, PhasedSkill
+
+PASS_DOOR = Declaration(
+    title="pass door (skill)",
+    states=["approach", "align", "cross", "passed", "unreachable", "stuck"],
+    initial="approach",
+    transitions=[
+        {"trigger": CHECK, "source": "approach", "dest": "align", "conditions": ["at_door"]},
+        {"trigger": DONE, "source": "approach", "dest": "align", "conditions": ["at_entry_point"],
+         "after": "drop_sub"},
+        {"trigger": NEXT_TICK, "source": "approach", "dest": "unreachable", "conditions": ["no_way_to_entry"]},
+        {"trigger": DONE, "source": "align", "dest": "cross", "conditions": ["turn_over"]},
+        {"trigger": CHECK, "source": "cross", "dest": "passed", "conditions": ["through_door"]},
+        {"trigger": CHECK, "source": "cross", "dest": "stuck", "conditions": ["crossing_too_long"]},
+    ],
+    outcomes={"passed": "success", "unreachable": "failure", "stuck": "failure"},
+)
 
 
 def travel_direction(door: Door, forward: bool) -> np.ndarray:
@@ -32,66 +65,121 @@ def travel_direction(door: Door, forward: bool) -> np.ndarray:
     return door.normal if forward else -door.normal
 
 
-class PassDoor:
+@dataclass(frozen=True)
+class DoorWay:
+    """The door as the robot stands to it this tick (start frame, metres).
+
+    ``before``, ``after``: the entry and exit points; ``u``: the unit direction
+    of travel; ``m``: the midpoint; ``s = (p - m) . u``: how far the robot is
+    past the door line; ``lateral = |u x (p - m)|``: how far off the door's
+    axis; ``in_doorway``: ``lateral < width / 2`` and
+    ``-entry_offset < s < exit_offset``.
+    """
+
+    before: np.ndarray
+    after: np.ndarray
+    u: np.ndarray
+    m: np.ndarray
+    width: float
+    s: float
+    lateral: float
+    in_doorway: bool
+
+
+def door_way(door: Door, forward: bool, xy: np.ndarray, entry_offset_m: float, exit_offset_m: float) -> DoorWay:
+    """The :class:`DoorWay` of ``door`` passed ``forward`` (or back) for the robot at ``xy`` [m]."""
+    u = travel_direction(door, forward)
+    m = door.midpoint
+    s = float(np.dot(xy - m, u))                        # along the way through
+    r = xy - m
+    lateral = abs(float(u[0] * r[1] - u[1] * r[0]))     # off the door's axis
+    in_doorway = lateral < 0.5 * door.width and -entry_offset_m < s < exit_offset_m
+    return DoorWay(door.midpoint - entry_offset_m * u, door.midpoint + exit_offset_m * u, u, m, door.width, s,
+                   lateral, in_doorway)
+
+
+class PassDoor(PhasedSkill):
     """Pass door ``door_id`` forwards (from its ``room_from``) or back; SUCCESS once past its far point."""
 
     name = "pass door"
+    MACHINE = PASS_DOOR
 
     def __init__(self, door_id: int, forward: bool) -> None:
         self.door_id, self.forward = door_id, forward
-        self.phase = "approach"
         self.sub: GoTo | TurnTo | None = None
+        self.sub_status = SkillStatus.RUNNING       # how the sub-skill's step went this tick
         self.cross_since: float | None = None
-        self.why = ""
+        self.way: DoorWay | None = None             # this tick's
+        super().__init__()
 
-    def points(self, ctx: SkillContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(before, after, u) for the door as it is estimated now [m]."""
+    def begin_tick(self, ctx: SkillContext) -> None:
         hc = ctx.cfg.hospital
-        d = ctx.hm.door(self.door_id)
-        u = travel_direction(d, self.forward)
-        return d.midpoint - hc.entry_offset_m * u, d.midpoint + hc.exit_offset_m * u, u
+        self.way = door_way(ctx.hm.door(self.door_id), self.forward, ctx.wm.pose[:2], hc.entry_offset_m,
+                            hc.exit_offset_m)
 
-    def step(self, ctx: SkillContext) -> SkillStatus:
-        wm, hc = ctx.wm, ctx.cfg.hospital
-        before, after, u = self.points(ctx)
-        door = ctx.hm.door(self.door_id)
-        m = door.midpoint
-        s = float(np.dot(wm.pose[:2] - m, u))                        # along the way through
-        r = wm.pose[:2] - m
-        lateral = abs(float(u[0] * r[1] - u[1] * r[0]))             # off the door's axis
-        in_doorway = lateral < 0.5 * door.width and -hc.entry_offset_m < s < hc.exit_offset_m
-        if self.phase == "approach":
-            if in_doorway and s > -0.5 * hc.entry_offset_m:   # already at the door (or in it): cross from here
-                self.phase = "align"
-            else:
-                if self.sub is None:
-                    self.sub = GoTo(before, skip_door=None)
-                status = self.sub.step(ctx)
-                self.why = f"to the door: {self.sub.why}"
-                if status is SkillStatus.FAILURE:
-                    return SkillStatus.FAILURE
-                if status is SkillStatus.RUNNING:
-                    return SkillStatus.RUNNING
-                self.phase, self.sub = "align", None
-        if self.phase == "align":
-            if self.sub is None:
-                self.sub = TurnTo(math.atan2(u[1], u[0]), hc.cross_align_rad)
-            status = self.sub.step(ctx)
-            self.why = f"facing the door: {self.sub.why}"
-            if status is SkillStatus.RUNNING:
-                return SkillStatus.RUNNING
-            self.phase, self.sub = "cross", None
-            self.cross_since = wm.now_s
-        # cross
-        if s >= hc.exit_offset_m - ctx.cfg.navigation.goal_reached_m and lateral < door.width:
-            ctx.out.drive = DriveRequest(DriveState.STOP)
-            self.why = "through the door"
-            return SkillStatus.SUCCESS
-        if wm.now_s - self.cross_since > hc.cross_timeout_s:
-            ctx.out.drive = DriveRequest(DriveState.STOP)
-            self.why = f"still in the door after {hc.cross_timeout_s:.0f} s"
-            return SkillStatus.FAILURE
-        target = m + min(s + hc.cross_lookahead_m, hc.exit_offset_m) * u
+    # ----------------------------------------------------------------- conditions
+    def at_door(self, ctx: SkillContext) -> bool:
+        """Already in the doorway and past half the entry offset (``s > -entry_offset / 2``): cross from here."""
+        return self.way.in_doorway and self.way.s > -0.5 * ctx.cfg.hospital.entry_offset_m
+
+    def at_entry_point(self, ctx: SkillContext) -> bool:
+        """The drive to the point before the door has arrived."""
+        return self.sub_status is SkillStatus.SUCCESS
+
+    def no_way_to_entry(self, ctx: SkillContext) -> bool:
+        """The drive to the point before the door failed (no path, or it took too long)."""
+        return self.sub_status is SkillStatus.FAILURE
+
+    def turn_over(self, ctx: SkillContext) -> bool:
+        """The turn to face through the door has ended (faced, or timed out: crossing corrects the rest)."""
+        return self.sub_status is not SkillStatus.RUNNING
+
+    def through_door(self, ctx: SkillContext) -> bool:
+        """Within ``goal_reached_m`` of the far point along the axis, ``s >= exit_offset - goal_reached``, and
+        less than a door's width off it."""
+        way = self.way
+        return way.s >= ctx.cfg.hospital.exit_offset_m - ctx.cfg.navigation.goal_reached_m and way.lateral < way.width
+
+    def crossing_too_long(self, ctx: SkillContext) -> bool:
+        """Crossing has taken longer than ``cross_timeout_s``."""
+        return ctx.wm.now_s - self.cross_since > ctx.cfg.hospital.cross_timeout_s
+
+    # ----------------------------------------------------------------- changes of phase
+    def drop_sub(self, ctx: SkillContext) -> None:
+        self.sub = None
+
+    def on_enter_cross(self, ctx: SkillContext) -> None:
+        self.sub = None
+        self.cross_since = ctx.wm.now_s
+
+    def on_enter_passed(self, ctx: SkillContext) -> None:
+        ctx.out.drive = DriveRequest(DriveState.STOP)
+        self.why = "through the door"
+
+    def on_enter_stuck(self, ctx: SkillContext) -> None:
+        ctx.out.drive = DriveRequest(DriveState.STOP)
+        self.why = f"still in the door after {ctx.cfg.hospital.cross_timeout_s:.0f} s"
+
+    # ----------------------------------------------------------------- per-tick work
+    def plan_approach(self, ctx: SkillContext) -> None:
+        """Drive to the point before the door."""
+        if self.sub is None:
+            self.sub = GoTo(self.way.before, skip_door=None)
+        self.sub_status = self.sub.step(ctx)
+        self.why = f"to the door: {self.sub.why}"
+
+    def plan_align(self, ctx: SkillContext) -> None:
+        """Face the direction of travel, within ``cross_align_rad`` (see the module docstring on a drive under
+        way)."""
+        u = self.way.u
+        if self.sub is None:
+            self.sub = TurnTo(math.atan2(u[1], u[0]), ctx.cfg.hospital.cross_align_rad)
+        self.sub_status = self.sub.step(ctx)
+        self.why = f"facing the door: {self.sub.why}"
+
+    def plan_cross(self, ctx: SkillContext) -> None:
+        """Drive along the door's axis to the far point (the module docstring's ``target``), slowly, centred."""
+        hc, way = ctx.cfg.hospital, self.way
+        target = way.m + min(way.s + hc.cross_lookahead_m, hc.exit_offset_m) * way.u
         ctx.out.drive = DriveRequest(DriveState.DRIVE, target=target, centre=True, max_speed_m_s=hc.cross_speed_m_s)
-        self.why = f"crossing, {s:+.2f} m past the door line"
-        return SkillStatus.RUNNING
+        self.why = f"crossing, {way.s:+.2f} m past the door line"

@@ -19,23 +19,59 @@ A viewpoint for frontier ``f``: among the planning cells the robot can reach
 with clearance ``frontier_clearance_m``, the one minimising
 ``cost(c) + 2 |d(c, f) - frontier_view_m|``, with ``cost`` the path cost from
 the robot: a close, reachable place about ``frontier_view_m`` from it.
+
+The phases are a declared machine (:data:`EXPLORE`, drawn in
+``diagrams/skill-explore.*``; how a tick runs through it:
+:mod:`pico_bt.tasks.hospital.skills.phased`): ``look`` (all round, skipped in
+a room looked at before), ``choose`` (the nearest frontier and its
+viewpoint, or ``explored``), ``go`` (to the viewpoint), ``face`` (the
+frontier), ``settle`` (stand still while the new view's scans arrive), then
+``choose`` again on the next tick: the frontier still there is looked at once
+more from close by, or given up.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from pico_bt.common.frames import norm, norms
+from pico_bt.common.machines import Declaration
 from pico_bt.control.request import DriveRequest, DriveState
 from pico_bt.navigation.planner import DistanceField
+from pico_bt.tasks.hospital.model import Room
 from pico_bt.tasks.hospital.skills import SkillContext, SkillStatus
 from pico_bt.tasks.hospital.skills.basic import LookAround, TurnTo, Wait, heading_to
 from pico_bt.tasks.hospital.skills.goto import GoTo, planning_barriers
+from pico_bt.tasks.hospital.skills.phased import CHECK, DONE, NEXT_TICK, PhasedSkill
 
 #: seconds to stand still after facing a frontier, so that scans of the new view arrive
 _SETTLE_S = 0.3
 
+EXPLORE = Declaration(
+    title="explore (skill)",
+    states=["look", "choose", "go", "face", "settle", "explored"],
+    initial="look",
+    transitions=[
+        {"trigger": CHECK, "source": "look", "dest": "choose", "conditions": ["looked_before"]},
+        {"trigger": DONE, "source": "look", "dest": "choose", "conditions": ["looked_round"], "after": "mark_looked"},
+        {"trigger": DONE, "source": "choose", "dest": "go", "conditions": ["frontier_picked"]},
+        {"trigger": DONE, "source": "choose", "dest": "explored", "unless": ["frontier_picked"]},
+        {"trigger": DONE, "source": "go", "dest": "face", "conditions": ["at_viewpoint"]},
+        {"trigger": NEXT_TICK, "source": "go", "dest": "choose", "conditions": ["no_way_to_viewpoint"],
+         "before": ["give_up_unreachable", "count_look"]},
+        {"trigger": DONE, "source": "face", "dest": "settle", "conditions": ["faced"]},
+        {"trigger": NEXT_TICK, "source": "settle", "dest": "choose",
+         "conditions": ["settled", "frontier_still_there", "can_look_closer"],
+         "before": ["ask_for_closer_look", "count_look"]},
+        {"trigger": NEXT_TICK, "source": "settle", "dest": "choose", "conditions": ["settled", "frontier_still_there"],
+         "before": ["give_up_still_there", "count_look"]},
+        {"trigger": NEXT_TICK, "source": "settle", "dest": "choose", "conditions": ["settled"], "before": "count_look"},
+    ],
+    outcomes={"explored": "success"},
+)
 
-def viewpoint(field: DistanceField, frontier: np.ndarray, view_m: float, clearance_m: float) -> tuple[np.ndarray, float] | None:
+
+def viewpoint(field: DistanceField, frontier: np.ndarray, view_m: float, clearance_m: float
+              ) -> tuple[np.ndarray, float] | None:
     """(viewpoint [m], its score) for ``frontier`` on a distance field from the robot (see the module docstring)."""
     pg = field.grid
     ok = field.reachable() & (pg.coarse >= clearance_m)
@@ -48,18 +84,21 @@ def viewpoint(field: DistanceField, frontier: np.ndarray, view_m: float, clearan
     return xy[i], float(score[i])
 
 
-class Explore:
+class Explore(PhasedSkill):
     """Explore the current room (see the module docstring)."""
 
     name = "explore"
+    MACHINE = EXPLORE
 
     def __init__(self) -> None:
-        self.sub = None
+        self.sub: LookAround | GoTo | TurnTo | Wait | None = None
+        self.sub_status = SkillStatus.RUNNING         # how the sub-skill's step went this tick
         self.frontier: np.ndarray | None = None
+        self.pick: tuple[np.ndarray, np.ndarray] | None = None   # this tick's choice: (frontier, viewpoint)
         self.close = False                       # the look under way is the close one
         self.look_closer: np.ndarray | None = None   # a frontier that outlived the last look, from afar
-        self.phase = "look"
-        self.why = ""
+        self.room: Room | None = None            # the room the robot is in, this tick
+        super().__init__()
 
     def _choose(self, ctx: SkillContext) -> tuple[np.ndarray, np.ndarray] | None:
         """The nearest frontier (by path cost to its viewpoint) and its viewpoint, or None."""
@@ -95,64 +134,118 @@ class Explore:
         """The planning log's line on the frontier under way."""
         ctx.hm.note(ctx.wm.now_s, f"{room.name}: frontier at ({self.frontier[0]:.1f}, {self.frontier[1]:.1f}) {what}")
 
-    def step(self, ctx: SkillContext) -> SkillStatus:
+    def begin_tick(self, ctx: SkillContext) -> None:
+        self.room = ctx.hm.room(ctx.hm.current_room)
+
+    # ----------------------------------------------------------------- conditions
+    def looked_before(self, ctx: SkillContext) -> bool:
+        """The room was looked at all round before (the robot is back from another room)."""
+        return self.room.looked
+
+    def looked_round(self, ctx: SkillContext) -> bool:
+        """The look all round has turned its full turn."""
+        return self.sub_status is not SkillStatus.RUNNING
+
+    def frontier_picked(self, ctx: SkillContext) -> bool:
+        """A frontier is left that some reachable viewpoint sees."""
+        return self.pick is not None
+
+    def at_viewpoint(self, ctx: SkillContext) -> bool:
+        """The drive to the frontier's viewpoint has arrived."""
+        return self.sub_status is SkillStatus.SUCCESS
+
+    def no_way_to_viewpoint(self, ctx: SkillContext) -> bool:
+        """The drive to the frontier's viewpoint failed."""
+        return self.sub_status is SkillStatus.FAILURE
+
+    def faced(self, ctx: SkillContext) -> bool:
+        """The turn to face the frontier has ended."""
+        return self.sub_status is not SkillStatus.RUNNING
+
+    def settled(self, ctx: SkillContext) -> bool:
+        """The robot has stood still facing the frontier for the settle time."""
+        return self.sub_status is not SkillStatus.RUNNING
+
+    def frontier_still_there(self, ctx: SkillContext) -> bool:
+        """A frontier of the room lies within ``frontier_blacklist_m`` of the one just looked at."""
         hc = ctx.cfg.hospital
-        room = ctx.hm.room(ctx.hm.current_room)
-        if self.phase == "look" and room.looked:          # looked all round before (back from another room)
-            self.phase = "choose"
-        if self.phase == "look":
-            if self.sub is None:
-                self.sub = LookAround(hc.look_turn_rad, hc.look_rate_rad_s)
-            status = self.sub.step(ctx)
-            self.why = f"looking around: {self.sub.why}"
-            if status is SkillStatus.RUNNING:
-                return status
-            room.looked = True
-            self.phase, self.sub = "choose", None
-        if self.phase == "choose":
-            if room.looks >= hc.max_room_looks and room.frontiers:
-                ctx.hm.note(ctx.wm.now_s, f"{room.name}: {len(room.frontiers)} frontier(s) left unseen, given up "
-                                          f"after {room.looks} looks (max_room_looks)")
-                room.given_up.extend(np.asarray(f, float).copy() for f in room.frontiers)
-                room.frontiers = []
-            pick = self._choose(ctx)
-            if pick is None:
-                ctx.out.drive = DriveRequest(DriveState.STOP)
-                self.why = "every wall seen"
-                return SkillStatus.SUCCESS
-            self.frontier, goal = pick
-            self.phase, self.sub = "go", GoTo(goal, tolerance_m=0.2)
-        if self.phase == "go":
-            status = self.sub.step(ctx)
-            self.why = f"to look at ({self.frontier[0]:.1f}, {self.frontier[1]:.1f}): {self.sub.why}"
-            if status is SkillStatus.RUNNING:
-                return status
-            if status is SkillStatus.FAILURE:
-                room.given_up.append(self.frontier.copy())
-                self._note(ctx, room, "given up: the drive to a place to look from failed")
-                room.looks += 1
-                self.phase, self.sub = "choose", None
-                return SkillStatus.RUNNING
-            self.phase = "face"
-            self.sub = TurnTo(heading_to(ctx.wm.pose[:2], self.frontier), 0.2)
-        if self.phase == "face":
-            status = self.sub.step(ctx)
-            self.why = f"facing the frontier: {self.sub.why}"
-            if status is SkillStatus.RUNNING:
-                return status
-            self.phase, self.sub = "settle", Wait(_SETTLE_S)
-        if self.phase == "settle":
-            if self.sub.step(ctx) is SkillStatus.RUNNING:
-                self.why = "looking"
-                return SkillStatus.RUNNING
-            near = [f for f in room.frontiers
-                    if norm(np.asarray(f) - self.frontier) <= hc.frontier_blacklist_m]
-            if near and not self.close and hc.frontier_close_view_m < hc.frontier_view_m:
-                self.look_closer = self.frontier.copy()      # still there: once more, from close by
-                self._note(ctx, room, "still there after a look: looking from closer")
-            elif near:                                 # looked from close by and still there: give it up
-                room.given_up.append(self.frontier.copy())
-                self._note(ctx, room, "given up: still there after a look at it")
-            room.looks += 1
-            self.phase, self.sub = "choose", None
-        return SkillStatus.RUNNING
+        return any(norm(np.asarray(f) - self.frontier) <= hc.frontier_blacklist_m for f in self.room.frontiers)
+
+    def can_look_closer(self, ctx: SkillContext) -> bool:
+        """The look was from afar, and a close look (``frontier_close_view_m < frontier_view_m``) is configured."""
+        hc = ctx.cfg.hospital
+        return not self.close and hc.frontier_close_view_m < hc.frontier_view_m
+
+    # ----------------------------------------------------------------- changes of phase
+    def mark_looked(self, ctx: SkillContext) -> None:
+        self.room.looked = True
+
+    def give_up_unreachable(self, ctx: SkillContext) -> None:
+        self.room.given_up.append(self.frontier.copy())
+        self._note(ctx, self.room, "given up: the drive to a place to look from failed")
+
+    def ask_for_closer_look(self, ctx: SkillContext) -> None:
+        """The frontier outlived a look from afar: the next choice looks at it from close by."""
+        self.look_closer = self.frontier.copy()
+        self._note(ctx, self.room, "still there after a look: looking from closer")
+
+    def give_up_still_there(self, ctx: SkillContext) -> None:
+        """Looked at from close by (or no close look) and still there: a corner the laser cannot see into."""
+        self.room.given_up.append(self.frontier.copy())
+        self._note(ctx, self.room, "given up: still there after a look at it")
+
+    def count_look(self, ctx: SkillContext) -> None:
+        """A frontier look has ended (it counts towards ``max_room_looks``)."""
+        self.room.looks += 1
+
+    def on_enter_choose(self, ctx: SkillContext) -> None:
+        self.sub = None
+
+    def on_enter_go(self, ctx: SkillContext) -> None:
+        self.frontier, goal = self.pick
+        self.sub = GoTo(goal, tolerance_m=0.2)
+
+    def on_enter_face(self, ctx: SkillContext) -> None:
+        self.sub = TurnTo(heading_to(ctx.wm.pose[:2], self.frontier), 0.2)
+
+    def on_enter_settle(self, ctx: SkillContext) -> None:
+        self.sub = Wait(_SETTLE_S)
+
+    def on_enter_explored(self, ctx: SkillContext) -> None:
+        ctx.out.drive = DriveRequest(DriveState.STOP)
+        self.why = "every wall seen"
+
+    # ----------------------------------------------------------------- per-tick work
+    def plan_look(self, ctx: SkillContext) -> None:
+        """Turn ``look_turn_rad`` in place."""
+        hc = ctx.cfg.hospital
+        if self.sub is None:
+            self.sub = LookAround(hc.look_turn_rad, hc.look_rate_rad_s)
+        self.sub_status = self.sub.step(ctx)
+        self.why = f"looking around: {self.sub.why}"
+
+    def plan_choose(self, ctx: SkillContext) -> None:
+        """With ``max_room_looks`` spent, give up the frontiers left; then pick the nearest one (or none)."""
+        hc, room = ctx.cfg.hospital, self.room
+        if room.looks >= hc.max_room_looks and room.frontiers:
+            ctx.hm.note(ctx.wm.now_s, f"{room.name}: {len(room.frontiers)} frontier(s) left unseen, given up "
+                                      f"after {room.looks} looks (max_room_looks)")
+            room.given_up.extend(np.asarray(f, float).copy() for f in room.frontiers)
+            room.frontiers = []
+        self.pick = self._choose(ctx)
+
+    def plan_go(self, ctx: SkillContext) -> None:
+        """Drive to the viewpoint."""
+        self.sub_status = self.sub.step(ctx)
+        self.why = f"to look at ({self.frontier[0]:.1f}, {self.frontier[1]:.1f}): {self.sub.why}"
+
+    def plan_face(self, ctx: SkillContext) -> None:
+        """Turn to face the frontier."""
+        self.sub_status = self.sub.step(ctx)
+        self.why = f"facing the frontier: {self.sub.why}"
+
+    def plan_settle(self, ctx: SkillContext) -> None:
+        """Stand still while the new view's scans arrive."""
+        self.sub_status = self.sub.step(ctx)
+        if self.sub_status is SkillStatus.RUNNING:
+            self.why = "looking"
