@@ -11,6 +11,7 @@ cannot drift from what runs.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 from transitions import Machine
 
@@ -50,3 +51,15 @@ class Declaration:
     def build(self, model: object, graph: bool = False) -> Machine:
         """The machine on ``model`` (:func:`make_machine`); ``graph=True``: a GraphMachine of the same."""
         return make_machine(model, self.states, self.transitions, self.initial, self.title, graph)
+
+    @cached_property
+    def triggers_from(self) -> dict[str, frozenset[str]]:
+        """Per state, the triggers that have a transition from it (a trigger not among them cannot fire
+        there: no need to ask the machine, which would log that it cannot)."""
+        found: dict[str, set[str]] = {s: set() for s in self.states}
+        for t in self.transitions:
+            sources = self.states if t["source"] == "*" else [t["source"]] if isinstance(t["source"], str) \
+                else t["source"]
+            for s in sources:
+                found[s].add(t["trigger"])
+        return {s: frozenset(ts) for s, ts in found.items()}

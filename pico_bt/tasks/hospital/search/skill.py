@@ -52,7 +52,8 @@ SEARCH = Declaration(
     initial="route",
     transitions=[
         {"trigger": CHECK, "source": ROOM_PHASES, "dest": "to_object_room", "conditions": ["object_seen"]},
-        {"trigger": CHECK, "source": ROOM_PHASES, "dest": "nothing_to_search", "conditions": ["no_rooms"]},
+        # recover and middle follow the work of a room of the order: an empty order is found in route or look
+        {"trigger": CHECK, "source": ["route", "look"], "dest": "nothing_to_search", "conditions": ["no_rooms"]},
         {"trigger": DONE, "source": "to_object_room", "dest": "approach", "conditions": ["in_object_room"]},
         {"trigger": NEXT_TICK, "source": "to_object_room", "dest": "route", "conditions": ["object_room_unreachable"],
          "before": "give_up_object_room"},

@@ -10,7 +10,13 @@ nothing about the task: the planning machine chooses which to run.
 * :mod:`pico_bt.tasks.hospital.skills.goto`: drive to a point along a planned path;
 * :mod:`pico_bt.tasks.hospital.skills.door`: pass a door, through its entry and exit points;
 * :mod:`pico_bt.tasks.hospital.skills.explore`: see every wall of the room (look, visit frontiers);
-* :mod:`pico_bt.tasks.hospital.skills.park`: reverse into the parking wall until the touch.
+* :mod:`pico_bt.tasks.hospital.skills.park`: reverse into the parking wall until the touch;
+* :mod:`pico_bt.tasks.hospital.skills.route`: from room to room, door by door;
+* :mod:`pico_bt.tasks.hospital.search.skill`: the object search.
+
+A skill with phases declares them as a machine, drawn by ``pico diagrams``
+(:mod:`pico_bt.tasks.hospital.skills.phased`: how a tick runs through it);
+the others (look around, turn to, wait, go to) do one thing until done.
 """
 from __future__ import annotations
 
@@ -22,6 +28,15 @@ from pico_bt.control.request import PlanOutput
 from pico_bt.navigation.planner import PathPlanner
 from pico_bt.tasks.hospital.model import HospitalModel
 from pico_bt.worldmodel.core import WorldModel
+
+#: the skills' phase machines, drawn by ``pico diagrams``: name -> "module:declaration"
+SKILL_MACHINES: dict[str, str] = {
+    "explore": "pico_bt.tasks.hospital.skills.explore:EXPLORE",
+    "park": "pico_bt.tasks.hospital.skills.park:PARK",
+    "pass_door": "pico_bt.tasks.hospital.skills.door:PASS_DOOR",
+    "route": "pico_bt.tasks.hospital.skills.route:ROUTE",
+    "search": "pico_bt.tasks.hospital.search.skill:SEARCH",
+}
 
 
 class SkillStatus(str, Enum):

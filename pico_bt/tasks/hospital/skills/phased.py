@@ -54,7 +54,9 @@ class PhasedSkill:
     """A skill whose phases are the machine ``MACHINE`` declares, on this object (see the module docstring).
 
     ``phase`` is the current state's name (the final state once it has ended);
-    ``why`` says what it is doing, or why it ended.
+    ``why`` says what it is doing, or why it ended; ``trail`` lists every change
+    of phase so far as ``(time [s], from, trigger, to)``, for the planning log
+    and for tests that watch a skill go through its phases.
     """
 
     MACHINE: ClassVar[Declaration]
@@ -63,6 +65,7 @@ class PhasedSkill:
 
     def __init__(self) -> None:
         self.why = ""
+        self.trail: list[tuple[float, str, str, str]] = []
         self.machine: Machine = self.MACHINE.build(self)
 
     @property
@@ -83,10 +86,18 @@ class PhasedSkill:
         """One tick: check, work, then done or next tick, through as many phases as the tick reaches."""
         self.begin_tick(ctx)
         while self.status is SkillStatus.RUNNING:
-            if self.trigger(CHECK, ctx):
+            if self._fire(CHECK, ctx):
                 continue
             getattr(self, f"plan_{self.state}")(ctx)
-            if not self.trigger(DONE, ctx):
-                self.trigger(NEXT_TICK, ctx)
+            if not self._fire(DONE, ctx):
+                self._fire(NEXT_TICK, ctx)
                 break
         return self.status
+
+    def _fire(self, trigger: str, ctx: SkillContext) -> bool:
+        """Fire ``trigger`` (the first of its transitions from this phase whose conditions hold); keep the trail."""
+        source = self.state
+        if trigger not in self.MACHINE.triggers_from[source] or not self.trigger(trigger, ctx):
+            return False
+        self.trail.append((ctx.wm.now_s, source, trigger, self.state))
+        return True
