@@ -108,67 +108,24 @@ def clip_to_window(p0: np.ndarray, p1: np.ndarray, t: np.ndarray, lo: float, hi:
     return p0 + w_lo[:, None] * q, p0 + w_hi[:, None] * q, inside
 
 
-def follow_wall_setpoint(p0: np.ndarray, p1: np.ndarray, cfg: EscapeConfig,
-                         previous_direction: np.ndarray | None = None) -> WallFollowPlan:
-    """The wall follower's set-point from the fitted wall segments ``p0 -> p1`` (M, 2), robot frame.
+def travel_directions(n: np.ndarray, side: str) -> np.ndarray:
+    """Per wall, the unit travel direction (M, 2) that keeps it on ``side``: ``t = sigma R(+90 deg) n =
+    sigma (-n_y, n_x)``, ``sigma = +1`` for the right side, -1 for the left (:data:`SIDE_SIGN`)."""
+    return SIDE_SIGN[side] * columns(-n[:, 1], n[:, 0])
 
-    With ``sigma = +1`` for the right side (-1 left), ``d`` the set distance,
-    ``L`` the look-ahead and, per wall, normal ``n`` and offset ``c``
-    (:func:`wall_lines`), the travel direction that keeps the wall on that
-    side is ``t = sigma R(+90 deg) n = sigma (-n_y, n_x)``.
 
-    * The followed wall ``i`` is the nearest segment (:func:`segment_distances`)
-      at least ``follow_min_wall_m`` long, among those whose ``t`` turns at
-      most ``follow_max_turn_rad`` from ``previous_direction`` (if any does:
-      the follower never turns back on itself, e.g. between two corridor
-      walls), and among those within ``follow_keep_rad`` of it that still run
-      on ahead (``max(p0 . t, p1 . t) > 0``) if there is one: the wall being
-      followed is kept until the follower turns off it at a corner, however
-      near another wall comes (the wall across an exit flush with a corner).
-    * Every other wall is placed against it by its distance from wall ``i``'s
-      line towards the robot, ``h = c_i - n_i . p`` (``h = 0`` on the wall),
-      over its part whose along-coordinate ``p . t_i`` lies within
-      ``[-follow_passage_behind_m, follow_corner_m + L]`` (:func:`clip_to_window`):
-      with ``h_lo, h_hi`` the smallest and largest ``h`` of its part,
+def followed_wall(p0: np.ndarray, p1: np.ndarray, t: np.ndarray, long_enough: np.ndarray,
+                  previous_direction: np.ndarray | None, cfg: EscapeConfig) -> int:
+    """The index of the wall to follow: the nearest long enough one (:func:`segment_distances`), among
 
-      - ``h_hi <= follow_wall_tol_m``: on or behind the followed wall's line
-        (its continuation, or walls seen through an opening in it): ignored;
-      - it crosses that line more than ``follow_passage_min_m`` past the
-        followed wall's far end: the far side of an opening there, not a wall
-        that meets it (the outward corner below): ignored;
-      - ``h_lo < follow_passage_min_m``: it reaches the followed wall, or so
-        near it that the robot cannot pass between: a wall that meets it;
-      - otherwise it bounds the free space beside the wall: the narrowest
-        such ``w = min h_lo`` (the far wall of a corridor, the far side of an
-        exit flush with a corner, whose wall stops short of the followed one)
-        sets the distance kept, ``d' = min(d, w / 2)``: the middle of a
-        passage narrower than ``2 d``.
-    * Inward corner: a wall that meets the followed one crosses the ray
-      ``s t`` at ``s < follow_corner_m`` (:func:`ray_hits`). Follow that wall
-      next: with its ``n2, c2, t2``, the path corner ``k`` solves
-      ``n . k = c - d', n2 . k = c2 - d'`` and ``target = k + L t2`` (a left
-      turn when following the right wall).
-    * Outward corner / opening: no such wall ahead and the followed wall's far
-      end ``e`` (along ``t``) is less than ``L`` ahead, ``e . t < L``. The
-      free width beyond it, ``g``, is the distance from ``e`` to the nearest
-      other wall that does not touch ``e`` (more than ``follow_wall_tol_m``
-      away: not the end's own corner wall) and reaches past it. If
-      ``g >= follow_passage_min_m``, go round ``e`` on the circle of radius
-      ``r = min(d, g / 2)``: ``target = e + r R(-sigma delta) u``,
-      ``u = -e / |e|`` (from the end towards the robot),
-      ``delta = follow_pivot_rad``. A narrower gap is no way through: follow on.
-    * Along it: ``target = (c - d') n + L t``, the point ``L`` ahead on the
-      line at distance ``d'`` from the wall. The holonomic base translates
-      straight at it, so a distance error is corrected sideways while driving.
+    * those whose ``t`` turns at most ``follow_max_turn_rad`` from ``previous_direction``
+      (``t . t_prev >= cos(follow_max_turn_rad)``), if any does: the follower never turns back on
+      itself, e.g. between two corridor walls;
+    * and among those within ``follow_keep_rad`` of it that still run on ahead
+      (``max(p0 . t, p1 . t) > 0``), if there is one: the wall being followed is kept until the
+      follower turns off it at a corner, however near another wall comes (the wall across an exit
+      flush with a corner).
     """
-    sigma = SIDE_SIGN[cfg.follow_side]
-    d, look = cfg.follow_distance_m, cfg.follow_lookahead_m
-    p0, p1 = np.asarray(p0, float).reshape(-1, 2), np.asarray(p1, float).reshape(-1, 2)
-    long_enough = norms(p1 - p0) >= max(cfg.follow_min_wall_m, 1e-6)
-    if not long_enough.any():
-        return WallFollowPlan("no wall")
-    n, c = wall_lines(p0, p1)
-    t = sigma * columns(-n[:, 1], n[:, 0])
     dist = np.where(long_enough, segment_distances(p0, p1), np.inf)
     if previous_direction is not None:
         prev = np.asarray(previous_direction, float)
@@ -180,46 +137,143 @@ def follow_wall_setpoint(p0: np.ndarray, p1: np.ndarray, cfg: EscapeConfig,
             (np.maximum(np.einsum("ij,ij->i", p0, t), np.einsum("ij,ij->i", p1, t)) > 0.0)
         if runs_on.any():
             dist = np.where(runs_on, dist, np.inf)
-    i = int(np.argmin(dist))
-    ti, ni, ci = t[i], n[i], float(c[i])
+    return int(np.argmin(dist))
 
-    # the other walls against the followed one: meeting it, or bounding the passage beside it
-    others = long_enough.copy()
-    others[i] = False
-    q0, q1, inside = clip_to_window(p0, p1, ti, -cfg.follow_passage_behind_m, cfg.follow_corner_m + look)
-    h0, h1 = ci - q0 @ ni, ci - q1 @ ni
+
+@dataclass
+class Beside:
+    """The other walls against the followed one (:func:`walls_beside`): ``meets`` (M,), those that meet it;
+    ``width_m``, the free width beside it the nearest bounding wall leaves (inf: none)."""
+
+    meets: np.ndarray
+    width_m: float
+
+
+def walls_beside(p0: np.ndarray, p1: np.ndarray, others: np.ndarray, n_i: np.ndarray, c_i: float,
+                 t_i: np.ndarray, s_end: float, cfg: EscapeConfig) -> Beside:
+    """The other walls (``others``) placed against the followed one (normal ``n_i``, offset ``c_i``, travel
+    direction ``t_i``, far end at ``s_end`` along it).
+
+    Each is placed by its distance from the followed wall's line towards the robot,
+    ``h = c_i - n_i . p`` (``h = 0`` on the wall), over its part whose along-coordinate
+    ``p . t_i`` lies within ``[-follow_passage_behind_m, follow_corner_m + follow_lookahead_m]``
+    (:func:`clip_to_window`); with ``h_lo, h_hi`` the smallest and largest ``h`` of that part:
+
+    - ``h_hi <= follow_wall_tol_m``: on or behind the followed wall's line (its continuation, or
+      walls seen through an opening in it): ignored;
+    - it crosses that line (``h0 h1 < 0``, at ``w = h0 / (h0 - h1)`` along the part) more than
+      ``follow_passage_min_m`` past the followed wall's far end: the far side of an opening there,
+      not a wall that meets it: ignored;
+    - ``h_lo < follow_passage_min_m``: it reaches the followed wall, or so near it that the robot
+      cannot pass between: it ``meets`` it;
+    - otherwise it bounds the free space beside the wall: ``width_m = min h_lo`` over these (the far
+      wall of a corridor, the far side of an exit flush with a corner, whose wall stops short of
+      the followed one).
+    """
+    q0, q1, inside = clip_to_window(p0, p1, t_i, -cfg.follow_passage_behind_m,
+                                    cfg.follow_corner_m + cfg.follow_lookahead_m)
+    h0, h1 = c_i - q0 @ n_i, c_i - q1 @ n_i
     h_lo, h_hi = np.minimum(h0, h1), np.maximum(h0, h1)
-    s_end = float(max(p0[i] @ ti, p1[i] @ ti))                  # the followed wall's far end, along t
     crossing = h0 * h1 < 0.0
     w_x = np.where(crossing, h0 / np.where(crossing, h0 - h1, 1.0), 0.0)
-    s_x = (q0 + w_x[:, None] * (q1 - q0)) @ ti                   # where it crosses the followed wall's line
+    s_x = (q0 + w_x[:, None] * (q1 - q0)) @ t_i                  # where it crosses the followed wall's line
     past_end = crossing & (s_x > s_end + cfg.follow_passage_min_m)
     near = others & inside & (h_hi > cfg.follow_wall_tol_m) & ~past_end
     meets = near & (h_lo < cfg.follow_passage_min_m)
     bounds = near & ~meets
-    width = float(h_lo[bounds].min()) if bounds.any() else math.inf
-    keep = min(d, 0.5 * width)
+    return Beside(meets, float(h_lo[bounds].min()) if bounds.any() else math.inf)
 
-    hits = np.where(meets, ray_hits(ti, p0, p1), np.inf)
+
+def inward_corner(p0: np.ndarray, p1: np.ndarray, n: np.ndarray, c: np.ndarray, t: np.ndarray, i: int,
+                  meets: np.ndarray, keep: float, cfg: EscapeConfig) -> WallFollowPlan | None:
+    """Turn onto a wall ahead that meets the followed one ``i``, or None if there is none.
+
+    The nearest wall that meets it crossing the ray ``s t_i`` at ``s < follow_corner_m``
+    (:func:`ray_hits`), wall ``j``, not parallel to it (``|det [n_i; n_j]| > PARALLEL_SIN``), is
+    followed next: the path corner ``k`` solves ``n_i . k = c_i - keep, n_j . k = c_j - keep`` and
+    ``target = k + L t_j`` (a left turn when following the right wall), ``L = follow_lookahead_m``.
+    """
+    hits = np.where(meets, ray_hits(t[i], p0, p1), np.inf)
     j = int(np.argmin(hits))
-    meet = np.array([ni, n[j]])
+    meet = np.array([n[i], n[j]])
     if hits[j] < cfg.follow_corner_m and abs(np.linalg.det(meet)) > PARALLEL_SIN:
-        corner = np.linalg.solve(meet, np.array([ci - keep, c[j] - keep]))
-        return WallFollowPlan("inward corner", corner + look * t[j], t[j].copy(), j, keep)
+        corner = np.linalg.solve(meet, np.array([float(c[i]) - keep, c[j] - keep]))
+        return WallFollowPlan("inward corner", corner + cfg.follow_lookahead_m * t[j], t[j].copy(), j, keep)
+    return None
+
+
+def outward_corner(p0: np.ndarray, p1: np.ndarray, others: np.ndarray, t_i: np.ndarray, i: int,
+                   cfg: EscapeConfig) -> WallFollowPlan | None:
+    """Go round the followed wall's far end ``e`` when it is near, or None.
+
+    ``e`` is the end of wall ``i`` farthest along ``t_i``; it is near when ``e . t_i < L``
+    (``L = follow_lookahead_m``). The free width beyond it, ``g``, is the distance from ``e`` to the
+    nearest other wall that reaches past it (``max(p0 . t_i, p1 . t_i) > e . t_i``) and does not
+    touch it (more than ``follow_wall_tol_m`` away: not the end's own corner wall). If
+    ``g >= follow_passage_min_m``, go round ``e`` on the circle of radius
+    ``r = min(follow_distance_m, g / 2)``: ``target = e + r R(-sigma delta) u``, ``u = -e / |e|``
+    (from the end towards the robot), ``delta = follow_pivot_rad``. A narrower gap is no way
+    through: None, follow on.
+    """
+    sigma = SIDE_SIGN[cfg.follow_side]
     ends = np.array([p0[i], p1[i]])
-    e = ends[int(np.argmax(ends @ ti))]
-    if float(e @ ti) < look:
-        beyond = others & (np.maximum(p0 @ ti, p1 @ ti) > float(e @ ti))
+    e = ends[int(np.argmax(ends @ t_i))]
+    if float(e @ t_i) < cfg.follow_lookahead_m:
+        beyond = others & (np.maximum(p0 @ t_i, p1 @ t_i) > float(e @ t_i))
         gap = segment_distances(p0, p1, e)
         gap = np.where(beyond & (gap > cfg.follow_wall_tol_m), gap, np.inf)
         g = float(gap.min()) if len(gap) else math.inf
         if g >= cfg.follow_passage_min_m:
-            radius = min(d, 0.5 * g)
+            radius = min(cfg.follow_distance_m, 0.5 * g)
             u = -e / max(float(norm(e)), 1e-9)
             cs, sn = math.cos(-sigma * cfg.follow_pivot_rad), math.sin(-sigma * cfg.follow_pivot_rad)
             target = e + radius * np.array([cs * u[0] - sn * u[1], sn * u[0] + cs * u[1]])
-            return WallFollowPlan("outward corner", target, ti.copy(), i, radius)
-    return WallFollowPlan("along", (ci - keep) * ni + look * ti, ti.copy(), i, keep)
+            return WallFollowPlan("outward corner", target, t_i.copy(), i, radius)
+    return None
+
+
+def along_wall(n_i: np.ndarray, c_i: float, t_i: np.ndarray, i: int, keep: float, cfg: EscapeConfig
+               ) -> WallFollowPlan:
+    """Along wall ``i``: ``target = (c_i - keep) n_i + L t_i``, the point ``L = follow_lookahead_m`` ahead on
+    the line at distance ``keep`` from the wall. The holonomic base translates straight at it, so a distance
+    error is corrected sideways while driving."""
+    return WallFollowPlan("along", (c_i - keep) * n_i + cfg.follow_lookahead_m * t_i, t_i.copy(), i, keep)
+
+
+def follow_wall_setpoint(p0: np.ndarray, p1: np.ndarray, cfg: EscapeConfig,
+                         previous_direction: np.ndarray | None = None) -> WallFollowPlan:
+    """The wall follower's set-point from the fitted wall segments ``p0 -> p1`` (M, 2), robot frame.
+
+    A pipeline of pure stages, each with its maths in its docstring:
+
+    1. the walls at least ``follow_min_wall_m`` long (none: ``no wall``, look around), their lines
+       (:func:`wall_lines`: normal ``n``, offset ``c``) and the travel directions that keep each on
+       ``follow_side`` (:func:`travel_directions`);
+    2. the wall to follow, ``i`` (:func:`followed_wall`);
+    3. the other walls against it (:func:`walls_beside`): those that meet it, and the free width
+       ``w`` beside it, which sets the distance kept, ``keep = min(follow_distance_m, w / 2)``:
+       the middle of a passage narrower than twice the set distance;
+    4. the first of: an inward corner (:func:`inward_corner`), an outward corner or an opening past
+       the wall's end (:func:`outward_corner`), else along the wall (:func:`along_wall`).
+    """
+    p0, p1 = np.asarray(p0, float).reshape(-1, 2), np.asarray(p1, float).reshape(-1, 2)
+    long_enough = norms(p1 - p0) >= max(cfg.follow_min_wall_m, 1e-6)
+    if not long_enough.any():
+        return WallFollowPlan("no wall")
+    n, c = wall_lines(p0, p1)
+    t = travel_directions(n, cfg.follow_side)
+    i = followed_wall(p0, p1, t, long_enough, previous_direction, cfg)
+    others = long_enough.copy()
+    others[i] = False
+    s_end = float(max(p0[i] @ t[i], p1[i] @ t[i]))                  # the followed wall's far end, along t
+    beside = walls_beside(p0, p1, others, n[i], float(c[i]), t[i], s_end, cfg)
+    keep = min(cfg.follow_distance_m, 0.5 * beside.width_m)
+    plan = inward_corner(p0, p1, n, c, t, i, beside.meets, keep, cfg)
+    if plan is None:
+        plan = outward_corner(p0, p1, others, t[i], i, cfg)
+    if plan is None:
+        plan = along_wall(n[i], float(c[i]), t[i], i, keep, cfg)
+    return plan
 
 
 @dataclass
