@@ -14,7 +14,7 @@ skill moves through several phases in one tick exactly where its old
 if-chain fell through from one block to the next:
 
 1. ``check``: the phase's conditions before its work (a door already
-   reached, an object seen, a wall too far to park against). The first
+   reached, an object seen, no wall mapped to park against). The first
    transition whose conditions hold fires, and the new phase runs at once,
    in this tick, starting again at 1.
 2. ``plan_<phase>(ctx)``: the phase's work for this tick (step its
@@ -29,9 +29,10 @@ if-chain fell through from one block to the next:
 Nothing holding at 3 or 4 ends the tick in the same phase. A final state
 ends the loop at once and gives the skill's status (``outcomes``): a caller
 never steps a skill that has ended. Within a trigger the declaration order
-decides (the first transition whose conditions hold fires, as in ``fsm/``);
-a phase's ``done`` transitions are tried before its ``next_tick`` ones, and a
-skill's conditions are written so that at most one of them holds at a time.
+decides (the first transition whose conditions hold fires, as in ``fsm/``).
+A phase's ``done`` transitions are tried before its ``next_tick`` ones;
+where a phase has both, they exclude each other (its sub-skill's success and
+its failure), so that order never decides between them.
 """
 from __future__ import annotations
 
@@ -55,8 +56,8 @@ class PhasedSkill:
 
     ``phase`` is the current state's name (the final state once it has ended);
     ``why`` says what it is doing, or why it ended; ``trail`` lists every change
-    of phase so far as ``(time [s], from, trigger, to)``, for the planning log
-    and for tests that watch a skill go through its phases.
+    of phase so far as ``(time [s], from, trigger, to)``: what a test (or anyone
+    debugging a run) watches to see a skill go through its phases.
     """
 
     MACHINE: ClassVar[Declaration]
