@@ -10,8 +10,8 @@ ticks; the monitoring's part (frontiers, the object) is scripted per scene.
 from __future__ import annotations
 
 import importlib
-import re
 import math
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -142,11 +142,6 @@ class Scene:
                 break
             self.move(self.ctx.out.drive)
         return Run(status, [(a, trig, b) for _t, a, trig, b in skill.trail], skill, self, tick)
-
-
-def phases(run: Run) -> list[str]:
-    """The phases a run went through, in order (the first one and every one entered)."""
-    return [run.trail[0][0]] + [b for _a, _t, b in run.trail] if run.trail else [run.skill.phase]
 
 
 # --------------------------------------------------------------------- scripted monitoring
