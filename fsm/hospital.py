@@ -142,7 +142,6 @@ class HospitalPlanning:
         self.door_attempts: dict[int, int] = {}     # failures at the door itself (facing or crossing it)
         self.no_path: dict[int, int] = {}           # failures to find a way to it
         self.retry_after: dict[int, float] = {}     # not before this time again [s]
-        self.log = hm.log                       # (time, what was decided and why), shared with the monitoring
 
     # ----------------------------------------------------------------- conditions
     def initialized(self) -> bool:
@@ -237,8 +236,13 @@ class HospitalPlanning:
         return min(doors, key=lambda d: float(norm(d.midpoint - here)))
 
     def note(self, text: str) -> None:
-        """Keep a line of the planning log (sim time, text)."""
-        self.log.append((round(self.wm.now_s, 2), text))
+        """Keep a line of the planning log (:meth:`~pico_bt.tasks.hospital.model.HospitalModel.note`)."""
+        self.hm.note(self.wm.now_s, text)
+
+    @property
+    def log(self) -> list[tuple[float, str]]:
+        """The planning log: (time [s], what was decided and why), of the planning, its skills and the monitoring."""
+        return self.hm.log
 
     def _run(self) -> None:
         """Step the current skill; STOP when there is none."""

@@ -178,6 +178,8 @@ class HospitalModel:
     log: list[tuple[float, str]] = field(default_factory=list)   # (time [s], what was decided and why)
 
     def note(self, now_s: float, text: str) -> None:
+        """The planning log's one entry: (time [s] rounded to 10 ms, text). The planning machine, its skills
+        (``SkillContext.note``) and the monitoring all write through it."""
         self.log.append((round(float(now_s), 2), text))
 
     def room(self, ident: int) -> Room:

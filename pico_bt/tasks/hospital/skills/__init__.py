@@ -56,3 +56,7 @@ class SkillContext:
     planner: PathPlanner
     cfg: ControllerConfig
     out: PlanOutput = field(default_factory=PlanOutput)    # where a skill writes its drive request and speech
+
+    def note(self, text: str) -> None:
+        """A line of the planning log, at the world model's time (:meth:`HospitalModel.note`)."""
+        self.hm.note(self.wm.now_s, text)

@@ -132,7 +132,7 @@ class Explore(PhasedSkill):
 
     def _note(self, ctx: SkillContext, room, what: str) -> None:
         """The planning log's line on the frontier under way."""
-        ctx.hm.note(ctx.wm.now_s, f"{room.name}: frontier at ({self.frontier[0]:.1f}, {self.frontier[1]:.1f}) {what}")
+        ctx.note(f"{room.name}: frontier at ({self.frontier[0]:.1f}, {self.frontier[1]:.1f}) {what}")
 
     def begin_tick(self, ctx: SkillContext) -> None:
         self.room = ctx.hm.room(ctx.hm.current_room)
@@ -228,7 +228,7 @@ class Explore(PhasedSkill):
         """With ``max_room_looks`` spent, give up the frontiers left; then pick the nearest one (or none)."""
         hc, room = ctx.cfg.hospital, self.room
         if room.looks >= hc.max_room_looks and room.frontiers:
-            ctx.hm.note(ctx.wm.now_s, f"{room.name}: {len(room.frontiers)} frontier(s) left unseen, given up "
+            ctx.note(f"{room.name}: {len(room.frontiers)} frontier(s) left unseen, given up "
                                       f"after {room.looks} looks (max_room_looks)")
             room.given_up.extend(np.asarray(f, float).copy() for f in room.frontiers)
             room.frontiers = []
