@@ -39,7 +39,7 @@ from pico_bt.common.errors import UserError
 from pico_bt.robot.loop import Command, RunEnd
 from pico_cli.configs import Configs
 from pico_cli.run import Driven, check_out_dir, controller_fields, drive, json_safe, loop_rate_hz, write_report
-from pico_cli.signals import stop_on_signals
+from pico_cli.signals import PendingStop, stop_on_signals
 
 #: the planning machines' final state (fsm.escape and fsm.hospital both end in it)
 FINAL_STATE = "Finished"
@@ -138,23 +138,14 @@ def run_on_robot(req: RobotRunRequest) -> dict:
     out = req.out_dir
     if out is not None:
         check_out_dir(out, robot_output_names(req.task))
-    link: list[Ros2Robot] = []
-    early: list[str] = []                  # a stop requested before the link exists
-
-    def request_stop(reason: str) -> None:
-        if link:
-            link[0].request_stop(reason)
-        else:
-            early.append(reason)
+    request_stop = PendingStop()
 
     with stop_on_signals(request_stop):
         controller = trees.build_controller(req.task, req.strategy, req.configs.controller, **options)
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)
         robot = Ros2Robot(req.configs.robot.ros2, domain=domain)
-        link.append(robot)
-        if early:
-            robot.request_stop(early[0])
+        request_stop.attach(robot)
         watch = RunWatch(controller, robot, req.duration_s, req.progress)
         errors: list[str] = []
         observers, files = robot_observers(req, controller)

@@ -86,10 +86,7 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
         problem = start_problem(world, req.start)
         if problem:
             raise UserError(f"--start: {problem}")
-    if start is None:
-        start = default_start(world, req.configs.sim.footprint.radius_m, limits=req.configs.sim.limits)
-        notes.append(f"world has no start pose: starting at the most open enclosed point "
-                         f"({start.x:.2f}, {start.y:.2f}, heading {start.a:.2f})")
+    start = start_or_default(world, start, req.configs, notes)
     notes += world_notes(req.task, world)
     origin = start                       # where the controller's frame lies in the world (pictures, scores)
     options: dict = {}
@@ -123,6 +120,15 @@ def run_task(req: RunRequest, keep_ticks: bool = False) -> dict:
         if created:                      # refused or failed to write: leave no half-written run folder
             shutil.rmtree(out, ignore_errors=True)
         raise
+
+
+def start_or_default(world: World, start: Pose | None, configs: Configs, notes: list[str]) -> Pose:
+    """``start``, or for a world without one the most open enclosed point (with a note saying so)."""
+    if start is None:
+        start = default_start(world, configs.sim.footprint.radius_m, limits=configs.sim.limits)
+        notes.append(f"world has no start pose: starting at the most open enclosed point "
+                     f"({start.x:.2f}, {start.y:.2f}, heading {start.a:.2f})")
+    return start
 
 
 def world_notes(task: str, world: World) -> list[str]:

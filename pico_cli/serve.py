@@ -13,10 +13,18 @@ from pathlib import Path
 
 from pico_bt.common.errors import UserError
 from pico_cli.configs import Configs
-from pico_cli.run import check_out_dir, json_safe, parked_start, resolve_world, world_notes, write_report
-from pico_cli.signals import stop_on_signals
+from pico_cli.run import (
+    check_out_dir,
+    json_safe,
+    parked_start,
+    resolve_world,
+    start_or_default,
+    world_notes,
+    write_report,
+)
+from pico_cli.signals import PendingStop, stop_on_signals
 from sim.render import caption, render_run
-from sim.world import Pose, World, default_start, start_problem
+from sim.world import Pose, World, start_problem
 
 
 @dataclass
@@ -53,10 +61,7 @@ def serve(req: ServeRequest, stream=None) -> dict:
                             "even 2 cm forward")
     elif req.start is not None and (problem := start_problem(world, req.start)):
         raise UserError(f"--start: {problem}")
-    if start is None:
-        start = default_start(world, req.configs.sim.footprint.radius_m, limits=req.configs.sim.limits)
-        notes.append(f"world has no start pose: starting at the most open enclosed point "
-                     f"({start.x:.2f}, {start.y:.2f}, heading {start.a:.2f})")
+    start = start_or_default(world, start, req.configs, notes)
     notes += world_notes(req.task, world)
     if req.parked:
         notes.append(f"second program: the robot starts parked at ({start.x:.3f}, {start.y:.3f}, heading "
@@ -65,20 +70,11 @@ def serve(req: ServeRequest, stream=None) -> dict:
     if out is not None:
         check_out_dir(out, ["report.json", "run.png"] if req.pictures else ["report.json"])
     sim = Simulator(world, req.configs.sim, seed=req.seed, task=req.task, start=start, parked=req.parked)
-    link: list[SimServer] = []
-    early: list[str] = []                  # a stop requested before the link exists
-
-    def request_stop(reason: str) -> None:
-        if link:
-            link[0].request_stop(reason)
-        else:
-            early.append(reason)
+    request_stop = PendingStop()
 
     with stop_on_signals(request_stop):    # from before the link exists until the report is written
         server = SimServer(sim, req.configs.robot.ros2, req.configs.sim.serve, domain=req.domain, stream=stream)
-        link.append(server)
-        if early:
-            server.request_stop(early[0])
+        request_stop.attach(server)
         t = server.topics
         print(f"serving {req.task} in {world.name} (seed {req.seed}) on DDS domain {server.domain}: scans on "
               f"{t['laser']}, odometry on {t['odometry']}, {t['clock']} at speed {req.configs.sim.serve.speed:g}; "

@@ -35,3 +35,24 @@ def stop_on_signals(request_stop: Callable[[str], None]) -> Iterator[None]:
     finally:
         for sig, old in previous.items():
             signal.signal(sig, old)
+
+
+class PendingStop:
+    """A request to stop for a link (a robot, a server) that may not exist yet: a request that comes before the
+    link exists is kept and passed on when it is attached, so a signal at any moment ends the run."""
+
+    def __init__(self) -> None:
+        self.link = None
+        self.early: list[str] = []
+
+    def __call__(self, reason: str) -> None:
+        if self.link is not None:
+            self.link.request_stop(reason)
+        else:
+            self.early.append(reason)
+
+    def attach(self, link) -> None:
+        """From now on requests go to ``link``; the first one that came before goes now."""
+        self.link = link
+        if self.early:
+            link.request_stop(self.early[0])
