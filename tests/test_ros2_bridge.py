@@ -243,7 +243,6 @@ def test_topic_settings_that_do_not_fit_are_one_line_and_exit_status_2(tmp_path,
     (["--preset", "turtle"], "no preset 'turtle' (known: course-ros2, generic, pico-2018)"),
     (["--world", "x.json"], "--world is an option of a simulated run"),
     (["--seed", "3"], "--seed is an option of a simulated run"),
-    (["--log"], "--log is not wired"),
     (["--start-parked"], "--start-parked needs --map"),
 ])
 def test_options_a_robot_run_cannot_take_are_one_line_and_exit_status_2(tmp_path, capsys, argv, words):
