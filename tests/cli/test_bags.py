@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from paths import REPO
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
@@ -29,7 +30,7 @@ from sim.builtin import builtin_world_path
 from sim.simulator import Simulator
 from sim.world import load_world
 
-PRESET = Path(__file__).parent.parent / "sim" / "presets" / "pico2019.toml"
+PRESET = REPO / "sim" / "presets" / "pico2019.toml"
 JAZZY = get_typestore(Stores.ROS2_JAZZY)
 
 
@@ -56,6 +57,7 @@ def _bag_messages(bag: Path) -> dict[str, list]:
     return out
 
 
+@pytest.mark.slow
 def test_run_bag_holds_every_scan_of_the_2019_laser_in_standard_ros2_types(run_2019):
     out, report = run_2019
     bag = out / "run.bag"
@@ -84,6 +86,7 @@ def test_run_bag_holds_every_scan_of_the_2019_laser_in_standard_ros2_types(run_2
     assert frames == {("odom", "base_link"), ("odom", "odometry"), ("world", "odom"), ("world", "truth")}
 
 
+@pytest.mark.slow
 def test_replaying_run_bag_sends_the_runs_commands_tick_for_tick(run_2019, tmp_path, capsys):
     out, report = run_2019
     code = main(["replay", str(out / "run.bag"), "--out", str(tmp_path / "replay"), "--video", str(tmp_path / "r.mp4")])
@@ -114,6 +117,7 @@ def test_replaying_run_bag_sends_the_runs_commands_tick_for_tick(run_2019, tmp_p
     assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == math.ceil(report["ticks"] / 2)   # 10 frames/s, 20 ticks/s
 
 
+@pytest.mark.slow
 def test_a_replay_that_skipped_to_the_oldest_scan_would_be_caught(run_2019):
     """The tick-for-tick check is a real check: the same bag, each tick handed the oldest scan since the last
     (not the newest, as emc::IO would), does not give the run's commands."""
@@ -167,6 +171,7 @@ def _record(bag: Path, seconds: float, **writer) -> list[tuple[float, float, flo
     return sent
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["ros1", "sqlite3"])
 def test_a_ros1_bag_and_a_sqlite3_bag_replay_to_the_same_commands(kind, tmp_path, capsys):
     bag = tmp_path / ("run.bag" if kind == "ros1" else "run_sqlite")
@@ -267,6 +272,7 @@ def test_pico_2018s_own_scan_one_beam_off_its_increment_is_not_refused(tmp_path)
     assert len(rec.lasers) == 10 and len(rec.lasers[0][1].ranges) == 1000
 
 
+@pytest.mark.slow
 def test_a_bag_with_scans_only_runs_with_the_pose_held_and_says_so(tmp_path, capsys):
     """A 4 x 3 m room seen from its middle for 2 s: no odometry in the bag."""
     from scenes import laser_from, room_with_exit
@@ -292,6 +298,7 @@ def test_a_bag_with_scans_only_runs_with_the_pose_held_and_says_so(tmp_path, cap
     assert "escape-room controller" in summary["notes"][0]
 
 
+@pytest.mark.slow
 def test_writing_the_bag_leaves_the_run_as_it_was(run_2019):
     """Seeing every published message on the way to the loop changes nothing the robot does."""
     _out, logged = run_2019

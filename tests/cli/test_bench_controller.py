@@ -18,6 +18,7 @@ def escape_run():
     return configs, ticks, report
 
 
+@pytest.mark.slow
 def test_a_replay_sends_the_runs_commands_tick_for_tick_and_times_every_tick_and_stage(escape_run):
     configs, ticks, report = escape_run
     assert report["outcome"] == "finished" and len(ticks) == report["ticks"]
@@ -29,6 +30,7 @@ def test_a_replay_sends_the_runs_commands_tick_for_tick_and_times_every_tick_and
     assert staged <= total * 1.001 + 1.0 and staged >= 0.9 * total     # the stages are the tick, nearly all of it
 
 
+@pytest.mark.slow
 def test_a_replay_that_does_not_send_what_the_run_sent_is_caught_at_the_first_tick_it_differs(escape_run):
     configs, ticks, _ = escape_run
     k = len(ticks) // 2
@@ -38,6 +40,7 @@ def test_a_replay_that_does_not_send_what_the_run_sent_is_caught_at_the_first_ti
     assert replay(tampered, "escape-room", configs, None).first_difference == k
 
 
+@pytest.mark.slow
 def test_the_command_prints_each_replay_and_refuses_zero_rounds(capsys):
     assert main(["bench", "controller", "--task", "escape-room", "--rounds", "1"]) == 0
     out = capsys.readouterr().out
@@ -53,6 +56,7 @@ def test_the_command_prints_each_replay_and_refuses_zero_rounds(capsys):
     assert "--rounds: expected a positive number, got 0" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_saved_recording_replays_as_the_run_and_a_changed_command_in_it_is_caught(escape_run, tmp_path):
     from pico_cli.bench_controller import load_recording, save_recording
 

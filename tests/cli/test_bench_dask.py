@@ -16,6 +16,7 @@ SAME = ("strategy", "seed", "outcome", "sim_time_s", "bumps", "path_length_m", "
         "pose_error_m", "odometry_error_m", "lower_bound_s")
 
 
+@pytest.mark.slow
 def test_two_dask_workers_give_the_results_of_running_each_job_here():
     configs = load_configs(None)
     jobs = [Job("default", 0), Job("seed", 0), Job("seed", 1), Job("seed", 2)]
@@ -29,6 +30,7 @@ def test_two_dask_workers_give_the_results_of_running_each_job_here():
     assert summarise([on_dask[("default", 0)]])["finished"] == here[("default", 0)]["success"]
 
 
+@pytest.mark.slow
 def test_local_workers_drop_only_the_heartbeat_that_races_the_closing_scheduler():
     import logging
 

@@ -86,6 +86,7 @@ def test_generated_world_renders_and_loads_back(capsys, tmp_path):
     assert code == 0 and (tmp_path / "room.png").stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_escape_room_run_writes_the_contract_report(tmp_path):
     """The real command, as a user types it, on the built-in world (a short but complete run)."""
     out = tmp_path / "run"
@@ -111,6 +112,7 @@ def test_an_output_folder_that_is_a_file_is_one_line(capsys, tmp_path):
     assert_one_line_error(code, err, "taken")
 
 
+@pytest.mark.slow
 def test_the_task_may_come_from_the_world_file(capsys, tmp_path):
     from sim.builtin import builtin_world_path
     code, out, _err = run_cli(["run", "--world", str(builtin_world_path("escape-room")), "--out",
@@ -126,6 +128,7 @@ def test_no_task_and_a_world_that_names_none_is_one_line(capsys, tmp_path):
     assert_one_line_error(code, err, "names no task")
 
 
+@pytest.mark.slow
 def test_a_misspelt_world_key_is_named_in_a_note(capsys, tmp_path):
     from sim.builtin import builtin_world_path
     data = json.loads(builtin_world_path("escape-room").read_text())
@@ -138,6 +141,7 @@ def test_a_misspelt_world_key_is_named_in_a_note(capsys, tmp_path):
     assert any("finsh" in n for n in report["notes"])
 
 
+@pytest.mark.slow
 def test_a_corrupt_heightmap_is_exactly_one_line_on_stderr(tmp_path):
     """OpenCV would log its own error line too; pico keeps it to one."""
     bad = tmp_path / "corrupt.pgm"

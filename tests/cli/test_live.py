@@ -11,17 +11,15 @@ import socket
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
+from paths import REPO
 
 pytest.importorskip("websockets")
 
 from pico_cli.liveprobe import probe
 from pico_cli.main import main
 from pico_cli.runlog import TOPICS
-
-REPO = Path(__file__).parent.parent
 
 
 def _wait_for_line(proc: subprocess.Popen, prefix: str, timeout_s: float) -> str:
@@ -59,6 +57,7 @@ def live_run(tmp_path):
         proc.stderr.close()
 
 
+@pytest.mark.slow
 def test_a_client_sees_the_laser_of_a_live_run_and_decodes_it_with_the_advertised_schema(live_run):
     url, proc = live_run
     assert url.startswith("ws://127.0.0.1:")
@@ -79,6 +78,7 @@ def test_a_client_sees_the_laser_of_a_live_run_and_decodes_it_with_the_advertise
     assert proc.wait(timeout=60) == 1                                      # cut short at 5 s: a timeout
 
 
+@pytest.mark.slow
 def test_the_live_server_advertises_the_channels_of_run_mcap(live_run):
     url, _proc = live_run
     seen = asyncio.run(probe(url, "/log", seconds=0.5))

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import json
 from dataclasses import replace
-from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
+from paths import DATA, REPO
 
 from pico_cli.configs import load_configs
 from pico_cli.main import main
@@ -55,6 +55,7 @@ def _stamp_ns(data) -> int:
     return data.timestamp.ToNanoseconds()
 
 
+@pytest.mark.slow
 def test_the_log_has_every_channel_with_the_sdk_schema_of_foxglove(logged_run):
     """Protobuf in the SDK's own schemas; only the command, which Foxglove has no type for, is JSON."""
     import foxglove.messages as fm
@@ -128,7 +129,7 @@ def test_a_log_of_the_json_schemas_before_the_sdk_still_replays(tmp_path):
     from sim.builtin import builtin_world_path
     from sim.world import load_world
 
-    old = Path(__file__).parent / "data" / "run-json-2026-12.mcap"
+    old = DATA / "run-json-2026-12.mcap"
     summary, _m, _meta = _messages(old)
     assert {c.message_encoding for c in summary.channels.values()} == {"json"}
     rp = read_log(old)
@@ -151,7 +152,7 @@ def test_replay_of_a_file_that_is_not_a_log_is_one_line_and_status_2(tmp_path, c
 def test_the_foxglove_layout_names_only_channels_the_log_has():
     import re
 
-    layout = json.loads((Path(__file__).parent.parent / "docs" / "foxglove-layout.json").read_text())
+    layout = json.loads((REPO / "docs" / "foxglove-layout.json").read_text())
     panels = layout["configById"]
     assert {p.split("!")[0] for p in panels} >= {"3D", "Plot", "StateTransitions", "RosOut"}
     named = set(re.findall(r'"(/[a-z_]+)[.{"]', json.dumps(panels).replace('\\"', '"')))

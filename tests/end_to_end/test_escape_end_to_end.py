@@ -17,6 +17,7 @@ def run(world, seed: int, strategy: str = "default") -> dict:
                                strategy=strategy, out_dir=None))
 
 
+@pytest.mark.slow
 def test_default_strategy_escapes_the_builtin_room_without_touching_a_wall():
     report = run(None, seed=0)
     assert report["outcome"] == "finished" and report["bumps"] == 0, report
@@ -24,6 +25,7 @@ def test_default_strategy_escapes_the_builtin_room_without_touching_a_wall():
     assert report["pose_error_m"] < 0.2 and report["pose_error_rad"] < 0.1      # it knows where it is
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [7, 42])
 def test_default_strategy_escapes_generated_rooms_near_the_lower_bound(seed):
     world = generate_escape_room(seed)
@@ -32,6 +34,7 @@ def test_default_strategy_escapes_generated_rooms_near_the_lower_bound(seed):
     assert report["sim_time_s"] < 2.0 * escape_lower_bound(world), report
 
 
+@pytest.mark.slow
 def test_seed_strategy_runs_to_an_outcome_and_the_report_says_which():
     """The 2018 wall follower is a baseline: it may bump (that is what we measure), never crash."""
     report = run(generate_escape_room(3), seed=3, strategy="seed")
@@ -40,6 +43,7 @@ def test_seed_strategy_runs_to_an_outcome_and_the_report_says_which():
     assert report["ticks"] > 0
 
 
+@pytest.mark.slow
 def test_the_same_seed_gives_the_same_run_and_another_seed_another():
     world = generate_escape_room(11)
     first, again, other = run(world, seed=11), run(world, seed=11), run(world, seed=12)
@@ -52,6 +56,7 @@ def test_the_same_seed_gives_the_same_run_and_another_seed_another():
     assert first["pose_error_m"] != other["pose_error_m"]
 
 
+@pytest.mark.slow
 def test_a_dead_end_niche_is_rejected_and_the_real_exit_taken():
     """The robot faces a 0.8 m niche that ends after 1 m; the exit corridor is in the top wall."""
     import numpy as np
@@ -75,6 +80,7 @@ def rect(w: float, h: float):
     return np.array([[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("exit_centre_m", [0.45, 4.0 - 0.45], ids=["flush with the first corner", "with the second"])
 def test_an_exit_flush_with_a_room_corner_is_found_and_taken(exit_centre_m):
     """The corridor's wall carries a room wall on: there is no second post in line (it timed out every time)."""
@@ -88,6 +94,7 @@ def test_an_exit_flush_with_a_room_corner_is_found_and_taken(exit_centre_m):
     assert report["sim_time_s"] < 2.0 * escape_lower_bound(world), report
 
 
+@pytest.mark.slow
 def test_a_finish_line_10_m_down_the_corridor_is_reached_without_a_distance_to_stop_at():
     """The rules say only 'more than 3 m': the robot drove 7 m and stopped (stalled at 52 s every time)."""
     from sim.generate import build_escape_room
@@ -99,6 +106,7 @@ def test_a_finish_line_10_m_down_the_corridor_is_reached_without_a_distance_to_s
     assert report["outcome"] == "finished" and report["bumps"] == 0, report
 
 
+@pytest.mark.slow
 def test_a_start_0_3_m_from_a_wall_facing_it_in_a_2_m_room_escapes():
     from sim.generate import build_escape_room
     from sim.world import Pose
@@ -108,6 +116,7 @@ def test_a_start_0_3_m_from_a_wall_facing_it_in_a_2_m_room_escapes():
     assert report["outcome"] == "finished" and report["bumps"] == 0, report
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("bend_deg", [30.0, 45.0])
 def test_a_corridor_that_turns_after_a_metre_is_followed_as_it_is_seen(bend_deg, tmp_path):
     """Beyond the 2018 rules (their corridor is straight), but a follower of the walls in view does not care:

@@ -25,6 +25,7 @@ def mission(tmp_path_factory):
     return out, report
 
 
+@pytest.mark.slow
 def test_the_mission_explores_parks_and_finds_the_object_without_touching_a_wall(mission):
     _out, r = mission
     assert r["outcome"] == "finished" and r["success"]
@@ -37,6 +38,7 @@ def test_the_mission_explores_parks_and_finds_the_object_without_touching_a_wall
     assert r["map_precision"] >= 0.9 and r["map_recall"] >= 0.8
 
 
+@pytest.mark.slow
 def test_the_saved_map_loads_as_a_world_and_scores_as_the_report_says(mission):
     out, r = mission
     saved = load_world(out / "HospitalRoom.json")
@@ -48,6 +50,7 @@ def test_the_saved_map_loads_as_a_world_and_scores_as_the_report_says(mission):
     assert json.loads((out / "report.json").read_text())["parked"] is True
 
 
+@pytest.mark.slow
 def test_a_second_program_with_only_the_saved_map_finds_the_object_from_the_parked_pose(mission, tmp_path):
     out, _r = mission
     r = run_task(RunRequest(task="hospital", configs=load_configs(None), world=tiny_hospital(), seed=5,
@@ -57,6 +60,7 @@ def test_a_second_program_with_only_the_saved_map_finds_the_object_from_the_park
     assert [text for _t, text in r["spoken_at"]] == ["I found the object!"]
 
 
+@pytest.mark.slow
 def test_a_second_program_standing_where_the_mission_truly_parked_finds_the_object(mission, tmp_path):
     """The benchmark's second program: the robot stands where the first run really parked (its report's
     parked_pose, next to the parking wall) while believing the saved parked pose."""

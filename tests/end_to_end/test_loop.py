@@ -135,6 +135,7 @@ def test_a_hospital_controller_whose_saved_map_is_malformed_gets_a_report_withou
     assert "Traceback" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_runs_leave_nothing_behind_on_the_blackboard():
     before = set(py_trees.blackboard.Blackboard.storage)
     for seed in (0, 1):

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from hospital_scenes import saved_map_by_looking, two_room_hospital
+
 from pico_cli.configs import load_configs
 from pico_cli.run import RunRequest, run_task
 
@@ -19,6 +21,7 @@ def second_program(tmp_path, world, hint, seed: int = 1, rounds: int | None = No
                                map_file=path, start_parked=True, hint=hint, pictures=False))
 
 
+@pytest.mark.slow
 def test_a_hint_naming_the_wrong_room_costs_a_look_there_then_the_other_room_holds_the_object(tmp_path):
     r = second_program(tmp_path, two_room_hospital(object_room=2), hint="room 1")
     log = [text for _t, text in r["planning_log"]]
@@ -27,6 +30,7 @@ def test_a_hint_naming_the_wrong_room_costs_a_look_there_then_the_other_room_hol
     assert r["object_found"] and r["outcome"] == "finished" and r["bumps"] == 0
 
 
+@pytest.mark.slow
 def test_a_door_the_map_lists_but_that_is_now_shut_ends_the_search_it_does_not_loop(tmp_path):
     r = second_program(tmp_path, two_room_hospital(object_room=2, closed_door=2), hint="most-doors-from-hallway",
                        rounds=1)

@@ -8,7 +8,9 @@ another laser, with
 in the 2018 simulator.
 
 Reusable builders: :func:`square_room`, :func:`room_with_exit`,
-:func:`corridor`, and :func:`laser_from`.
+:func:`corridor`, and :func:`laser_from`; :func:`stamped` and :func:`odom`
+make the messages a controller is ticked with, :func:`with_faults` puts the
+simulator's laser faults on a scan.
 """
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from pico_bt.robot.io import LaserData
+from pico_bt.robot.io import LaserData, OdometryData
 from sim.laser import cast_rays
 
 #: the 2018 PICO laser (emc.md)
@@ -49,6 +51,25 @@ def _pose(pose: Any) -> tuple[float, float, float]:
 def stamped(laser: LaserData, timestamp: float) -> LaserData:
     """``laser`` as a message taken at ``timestamp`` [s] (the controller ages a scan by its timestamp)."""
     return replace(laser, timestamp=timestamp)
+
+
+def odom(x: float = 0.0, y: float = 0.0, a: float = 0.0, t: float = 0.0) -> OdometryData:
+    """An odometry message: the pose ``(x, y, a)`` in the odometry frame [m, rad], taken at ``t`` [s]."""
+    return OdometryData(x, y, a, t)
+
+
+def with_faults(scan: LaserData, rng: np.random.Generator, nan_prob: float = 0.05, spike_prob: float = 0.01,
+                self_hit_beams: int = 5) -> LaserData:
+    """The sim's faults on a scan, in place: spikes (uniform in range), self-hits at both ends, then NaNs."""
+    r = scan.ranges.astype(np.float64)
+    n = len(r)
+    spike = rng.random(n) < spike_prob
+    r[spike] = rng.uniform(scan.range_min, scan.range_max, int(spike.sum()))
+    r[:self_hit_beams] = rng.uniform(0.05, 0.15, self_hit_beams)
+    r[n - self_hit_beams:] = rng.uniform(0.05, 0.15, self_hit_beams)
+    r[rng.random(n) < nan_prob] = np.nan
+    scan.ranges = r.astype(np.float32)
+    return scan
 
 
 def laser_from(segments: np.ndarray, pose: Any, rng: np.random.Generator | None = None,

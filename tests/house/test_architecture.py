@@ -5,8 +5,9 @@ import ast
 from pathlib import Path
 
 import pytest
+from paths import REPO
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = REPO
 
 #: what sim/ may use of the controller side: the robot interface (with its records) and neutral helpers
 SIM_MAY_IMPORT = {"pico_bt.robot.io", "pico_bt.common.params", "pico_bt.common.errors"}

@@ -7,12 +7,13 @@ from pathlib import Path
 
 import py_trees
 import pytest
+from paths import REPO
 
 import fsm
 import trees
 from pico_cli import diagrams
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = REPO
 COMMITTED = ROOT / "diagrams"
 STALE = "diagrams are stale: run `pico diagrams`"
 

@@ -16,8 +16,9 @@ from pathlib import Path
 
 import pytest
 from markdown_it import MarkdownIt
+from paths import REPO
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = REPO
 
 #: the pages whose links are checked: the README, the docs pages, and the diagrams' index
 PAGES = sorted([ROOT / "README.md", ROOT / "diagrams" / "README.md", *(ROOT / "docs").glob("*.md")])

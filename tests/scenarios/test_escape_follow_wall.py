@@ -7,14 +7,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from handmade import wall_features
 
 from fsm.escape import EscapePlanning, build_machine, entry_point
 from pico_bt.common.geometry import segment_distances
 from pico_bt.config import ControllerConfig
 from pico_bt.control.request import DriveState
-from pico_bt.perception.types import Features, Gaps, Nodes, ScanPoints, Segments
 from pico_bt.tasks.escape.wallfollow import follow_wall_setpoint, ray_hits, wall_lines
-from pico_bt.worldmodel import ExitCandidate, WorldModel, odom_to_robot, robot_to_odom
+from pico_bt.worldmodel import ExitCandidate, WorldModel, robot_to_odom
 
 CFG = ControllerConfig()
 ESC = CFG.escape
@@ -25,21 +25,6 @@ POSE = np.array([1.0, 2.0, 0.7])          # where the robot stands in the odomet
 def along_robot(xy_robot) -> np.ndarray:
     """Robot-frame points (relative to POSE) in the odometry frame."""
     return robot_to_odom(np.asarray(xy_robot, float), POSE)
-
-
-def wall_features(walls_odom: list, pose: np.ndarray, spacing_m: float = 0.05) -> Features:
-    """Features of a scan from ``pose`` seeing the walls ``((x0, y0), (x1, y1))`` (odometry frame):
-    TLS segments exactly on the walls and points sampled along them, in the robot frame."""
-    w = np.asarray(walls_odom, float).reshape(-1, 2, 2)
-    p0, p1 = odom_to_robot(w[:, 0], pose), odom_to_robot(w[:, 1], pose)
-    n, c = wall_lines(p0, p1)
-    pts = np.vstack([np.zeros((0, 2))] + [np.linspace(a, b, max(2, int(np.linalg.norm(b - a) / spacing_m)))
-                                          for a, b in zip(p0, p1)])
-    sp = ScanPoints(ranges=np.hypot(pts[:, 0], pts[:, 1]), angles=np.arctan2(pts[:, 1], pts[:, 0]),
-                    xy=pts, valid=np.ones(len(pts), bool))
-    k = len(p0)
-    seg = Segments(p0=p0, p1=p1, normal=n, offset=c, i0=np.zeros(k, int), i1=np.full(k, 10), rms=np.zeros(k))
-    return Features(points=sp, segments=seg, nodes=Nodes.empty(), gaps=Gaps.empty())
 
 
 def follower(walls_odom: list, pose: np.ndarray = POSE, cfg: ControllerConfig = CFG) -> EscapePlanning:
@@ -218,6 +203,7 @@ def recording_states(build, states: list[str]):
     return recording
 
 
+@pytest.mark.slow
 def test_in_a_large_room_the_exit_out_of_range_is_found_by_following_the_wall(monkeypatch):
     """16 m x 12 m, the exit near a far corner: out of laser range (10 m) from the start and from
     the first vantage point, so only Follow_Wall finds it. Noise and drift on, as by default."""
@@ -240,6 +226,7 @@ def test_in_a_large_room_the_exit_out_of_range_is_found_by_following_the_wall(mo
     assert states[-2:] == ["Go_To_Exit", "Traverse_Corridor"], states     # the run ends at the finish line
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("exit_centre_m, width", [(2.0, 0.8), (0.25, 0.5), (4.0 - 0.75, 1.5)],
                          ids=["mid-wall", "flush with the first corner", "flush with the second corner"])
 def test_with_the_exit_never_confirmed_following_the_perimeter_turns_into_the_exit_and_escapes(exit_centre_m, width):

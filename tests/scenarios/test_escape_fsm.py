@@ -3,8 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_escape_follow_wall import wall_features
-from test_worldmodel import EXIT_AHEAD_LEFT, features, scan
+from handmade import EXIT_AHEAD_LEFT, features, scan, wall_features
 
 from fsm.escape import INITIAL, STATES, TRANSITIONS, EscapePlanning, build_machine, entry_point
 from pico_bt.config import ControllerConfig

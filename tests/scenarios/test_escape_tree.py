@@ -2,18 +2,13 @@
 from __future__ import annotations
 
 import numpy as np
-from scenes import corridor, laser_from, room_with_exit, stamped
+from scenes import corridor, laser_from, odom, room_with_exit, stamped
 
 from pico_bt.config import ControllerConfig, load_controller_config
-from pico_bt.robot.io import OdometryData
 from pico_bt.worldmodel import ExitCandidate
 from trees.escape import build_controller
 
 DT = 0.05
-
-
-def odom(x=0.0, y=0.0, a=0.0, t=0.0) -> OdometryData:
-    return OdometryData(x, y, a, t)
 
 
 def test_without_any_scan_the_robot_does_not_move():

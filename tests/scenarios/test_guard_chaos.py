@@ -208,6 +208,7 @@ def test_nothing_behind_the_robot_was_seen_at_the_start_so_it_does_not_reverse_b
     assert safe.vx < 0.0 and verdict.action == "blind"              # slowly, as far as blind_distance_m
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("world_seed", [1, 3, 6])
 def test_reversing_blind_from_the_start_never_touches_the_wall_behind(world_seed):
     """Rooms where this stream, before the robot had looked behind, bumped (found by the chaos test)."""
@@ -237,6 +238,7 @@ def _count(run: ChaosRun) -> None:
     TOTALS["contacts"] += run.contacts
 
 
+@pytest.mark.slow
 @settings(max_examples=8 * SCALE, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(kind=st.sampled_from(["escape", "escape", "hospital"]), world_seed=st.integers(0, 10_000),
        seed=st.integers(0, 2**31 - 1))
@@ -247,6 +249,7 @@ def test_no_command_stream_makes_the_guarded_robot_touch_a_wall(kind, world_seed
     assert run.ticks >= int(15.0 * RATE_HZ) - 2
 
 
+@pytest.mark.slow
 @settings(max_examples=4 * SCALE, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(world_seed=st.integers(0, 10_000), seed=st.integers(0, 2**31 - 1))
 def test_turning_away_from_a_wall_and_reversing_into_it_never_touches_it(world_seed, seed):
@@ -257,6 +260,7 @@ def test_turning_away_from_a_wall_and_reversing_into_it_never_touches_it(world_s
     assert run.contacts == 0, (world_seed, seed, run)
 
 
+@pytest.mark.slow
 def test_the_chaos_oracle_sees_contacts_without_the_guard(monkeypatch):
     """A test that cannot fail is not a test: with the guard passing every command through, chaos bumps."""
     import pico_bt.control.guard as safety
@@ -271,6 +275,7 @@ def test_the_chaos_oracle_sees_contacts_without_the_guard(monkeypatch):
 
 
 
+@pytest.mark.slow
 @settings(max_examples=4 * SCALE, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(kind=st.sampled_from(["escape", "hospital"]), world_seed=st.integers(0, 10_000),
        seed=st.integers(0, 2**31 - 1))

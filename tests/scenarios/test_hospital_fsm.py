@@ -102,6 +102,7 @@ def test_initialize_keeps_the_start_as_the_parking_pose_and_looks_all_round_befo
     assert sc.state in ("Explore_Hallway", "Go_To_Room")   # a door found while looking goes straight to it
 
 
+@pytest.mark.slow
 def test_a_door_of_the_hallway_sends_the_robot_through_it_into_a_new_room_one_door_deep():
     sc = Scenario(tiny_hospital())
     sc.run(lambda: sc.state == "Go_To_Room", ticks=400)
@@ -117,6 +118,7 @@ def test_a_door_of_the_hallway_sends_the_robot_through_it_into_a_new_room_one_do
     assert door.side(sc.h.wm.pose[:2]) > 0.3
 
 
+@pytest.mark.slow
 def test_a_room_with_nothing_left_to_see_is_left_through_its_own_door_back_into_the_hallway():
     sc = Scenario(tiny_hospital())
     sc.run(lambda: sc.state == "Explore_Room", ticks=800)
@@ -127,6 +129,7 @@ def test_a_room_with_nothing_left_to_see_is_left_through_its_own_door_back_into_
     assert sc.h.hm.doors[0].door_out
 
 
+@pytest.mark.slow
 def test_a_room_that_opens_only_off_another_room_is_explored_from_it_two_doors_deep():
     sc = Scenario(nested_hospital())
     seen = []
@@ -149,6 +152,7 @@ def explored_tiny():
     return sc
 
 
+@pytest.mark.slow
 def test_check_explored_parks_once_every_door_is_passed_and_every_room_explored(explored_tiny):
     sc = explored_tiny
     assert sc.p.hospital_explored()
@@ -156,6 +160,7 @@ def test_check_explored_parks_once_every_door_is_passed_and_every_room_explored(
     assert sc.state == "Parking"
 
 
+@pytest.mark.slow
 def test_parking_reverses_blind_only_as_far_as_the_map_says_the_wall_is_then_says_parked_on_the_touch(explored_tiny):
     sc = explored_tiny
     sc.blocked_behind = 0.2                                # the parking wall at x = 0, footprint 0.2 m
@@ -183,6 +188,7 @@ def test_parking_reverses_blind_only_as_far_as_the_map_says_the_wall_is_then_say
     assert sc.state == "Object_Detection"
 
 
+@pytest.mark.slow
 def test_exploring_longer_than_the_budget_parks_with_the_map_there_is():
     cfg = ControllerConfig()
     cfg.hospital.explore_budget_s = 3.0
@@ -226,6 +232,7 @@ def long_hallway():
                           np.zeros((0, 2)), name="long-hallway")
 
 
+@pytest.mark.slow
 def test_a_frontier_look_cut_short_by_the_planning_counts_for_nothing_one_that_ends_counts_once():
     # nothing interrupts the look at the far end but the test itself
     sc = Scenario(long_hallway())
@@ -261,6 +268,7 @@ def hallway_flush_door():
                           np.zeros((0, 2)), name="hallway-flush-door")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("close_look", [True, False])
 def test_a_frontier_that_outlives_a_look_from_afar_is_looked_at_from_close_by_before_it_is_given_up(close_look):
     cfg = ControllerConfig()

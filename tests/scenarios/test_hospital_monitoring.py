@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hospital_scenes import Harness, nested_hospital, tiny_hospital
 
 from pico_bt.tasks.hospital.model import HALLWAY
@@ -98,6 +99,7 @@ def test_the_hallway_is_explored_when_its_end_has_been_seen_and_a_far_end_left_u
     assert hall.frontiers == []
 
 
+@pytest.mark.slow
 def test_a_wall_worn_to_free_cells_does_not_join_a_rooms_region_to_the_next_unless_told_to_leave_it_open():
     # grazing beams can wear a thin wall's cells to free ones (seen where two rooms' walls meet at a corner):
     # then the room's region, and with it the room new doors are booked to, ran on into the room beyond

@@ -216,6 +216,7 @@ def run_seed(world, seed: int):
     return sim.report_fields(), float(depth.max()), float(depth[-1])
 
 
+@pytest.mark.slow
 def test_the_seed_reaches_a_wide_hallway_without_touching_a_wall_and_follows_it_to_the_finish():
     """As in the group's simulator and test hallway: slowly, but there."""
     report, deepest, _ = run_seed(hallway_room(1.0), seed=0)
@@ -223,6 +224,7 @@ def test_the_seed_reaches_a_wide_hallway_without_touching_a_wall_and_follows_it_
     assert report["sim_time_s"] > 100.0                               # slowly: FORWARD_SPEED is 0.1 m/s
 
 
+@pytest.mark.slow
 def test_in_a_half_metre_hallway_the_seed_takes_the_far_wall_for_a_corner_and_follows_it_back_into_the_room():
     """The 2018 failure: in a hallway as narrow as the rules allow (the width MIN_DISTANCE_WALL was chosen
     for) the far wall lies within MIN_DISTANCE_WALL; losing its own wall there, the robot aligns to the far

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from scenes import laser_from, room_with_exit, stamped
+from scenes import laser_from, odom, room_with_exit, stamped
 
 from pico_bt.common.params import apply_overrides
 from pico_bt.config import ControllerConfig
@@ -27,10 +27,6 @@ from trees.escape import build_controller
 DT = 0.05
 #: the faults of sim/presets/faults.toml
 FAULTS = {"drop_scan_prob": 0.3, "nan_prob": 0.05, "spike_prob": 0.01, "self_hit_beams": 5}
-
-
-def odom(x=0.0, y=0.0, a=0.0, t=0.0) -> OdometryData:
-    return OdometryData(x, y, a, t)
 
 
 def speed(cmd: Command) -> float:
@@ -244,6 +240,7 @@ def test_nan_and_spikes_in_every_scan_do_not_stop_the_drive_to_the_exit():
 
 # --- whole runs with the faults preset ------------------------------------------------------------
 
+@pytest.mark.slow
 def test_an_odometry_jump_in_a_run_never_reaches_the_pose():
     """A whole escape run with a 0.3 m odometry jump early on: the controller's pose stays on the truth."""
     configs = load_configs(None)
@@ -255,6 +252,7 @@ def test_an_odometry_jump_in_a_run_never_reaches_the_pose():
     assert report["sensor_faults"]["odometry_jumps"] == 1       # the one jump, and no other message
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 4, 9])
 def test_generated_escape_rooms_are_escaped_with_sensor_faults_on(seed):
     configs = load_configs(None)

@@ -21,6 +21,7 @@ def parts(world):
     return rooms["room"], rooms["corridor"]
 
 
+@pytest.mark.slow
 def test_300_generated_rooms_keep_the_rules():
     problems = {s: p for s, w in enumerate(WORLDS) if (p := check_escape_room(w, config=FAST))}
     assert problems == {}
@@ -75,6 +76,7 @@ def test_starts_include_0_3_m_from_a_wall_facing_it_and_in_a_corner():
     assert facing_a_wall >= 30 and in_a_corner >= 15
 
 
+@pytest.mark.slow
 def test_every_generated_room_can_be_escaped_by_the_footprint():
     assert all(math.isfinite(escape_lower_bound(w)) for w in WORLDS[:60])
 

@@ -69,6 +69,7 @@ def test_a_class_with_a_setting_that_does_not_exist_is_refused_in_one_line():
         configs_for(load_configs(None), FaultClass("typo", "a misspelt setting", {"faults": {"nan_prb": 0.1}}))
 
 
+@pytest.mark.slow
 def test_each_fault_class_changes_what_the_simulator_produces():
     """Seed 1: the random faults (a burst, the one-off faults' times) all happen within the 14 s."""
     base = load_configs(None)

@@ -15,6 +15,7 @@ SEEDS = range(200)
 FAST = CheckConfig(cell_m=0.1, leak_clearance_m=0.08)
 
 
+@pytest.mark.slow
 def test_escape_rooms_keep_the_2018_rules_over_200_seeds():
     problems = {s: p for s in SEEDS if (p := check_escape_room(generate_escape_room(s), config=FAST))}
     assert problems == {}

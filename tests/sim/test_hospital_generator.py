@@ -51,6 +51,7 @@ def _width(segment) -> float:
 # --------------------------------------------------------------------------- every seed is legal
 
 
+@pytest.mark.slow
 def test_every_generated_hospital_keeps_the_2018_rules(worlds):
     problems = {s: p for s, w in worlds.items() if (p := check_hospital(w, config=FAST))}
     assert problems == {}

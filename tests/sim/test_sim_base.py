@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from simulated import box, drive
 
 from pico_bt.common.errors import WorldError
 from pico_bt.robot.io import Clock, RobotIO
@@ -17,20 +18,8 @@ from sim.simulator import Simulator
 from sim.world import Pose, World
 
 
-def box(w: float, h: float) -> np.ndarray:
-    return np.array([[0, 0, w, 0], [w, 0, w, h], [w, h, 0, h], [0, h, 0, 0]], float)
-
-
 def room(w: float = 20.0, h: float = 4.0, start: Pose = Pose(1.0, 2.0, 0.0)) -> World:
     return World(name="room", segments=box(w, h), n_walls=4, start=start)
-
-
-def drive(sim: Simulator, cmd: tuple[float, float, float], seconds: float, dt: float = 0.05) -> None:
-    for _ in range(int(round(seconds / dt))):
-        if not sim.ok():
-            return
-        sim.send_base_reference(*cmd)
-        sim.clock.sleep(dt)
 
 
 def test_simulator_is_a_robot_io_with_a_clock():
@@ -106,6 +95,7 @@ def test_driving_into_a_wall_stops_at_the_wall_and_counts_one_bump():
     assert sim.true_velocity == (0.0, 0.0, 0.0)
 
 
+@pytest.mark.slow
 def test_pushing_on_against_a_wall_is_one_contact_when_bumps_do_not_end_the_run():
     cfg = SimConfig(rules=RulesConfig(end_on_bump=False))
     sim = Simulator(room(w=3.0), cfg, 0, "escape-room")

@@ -5,15 +5,12 @@ import math
 
 import numpy as np
 import pytest
+from simulated import box
 
 from sim.config import FaultConfig, LaserConfig, SimConfig
 from sim.laser import beam_angles, cast_rays, cast_rays_brute, draw_scan, measured_ranges
 from sim.simulator import Simulator
 from sim.world import Pose, World
-
-
-def box(w: float, h: float) -> np.ndarray:
-    return np.array([[0, 0, w, 0], [w, 0, w, h], [w, h, 0, h], [0, h, 0, 0]], float)
 
 
 def test_beam_into_a_wall_at_an_angle_travels_perpendicular_distance_over_cosine():

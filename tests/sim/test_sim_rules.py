@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from simulated import box, drive
 
 from pico_bt.common.params import apply_overrides
 from sim.config import RulesConfig, SimConfig
@@ -12,18 +13,6 @@ from sim.geometry import distance_to_polygon, points_in_polygon
 from sim.rules import NoProgress, Standstill, finish_line, phrase_matches, rooms_containing
 from sim.simulator import Simulator
 from sim.world import Pose, Room, World
-
-
-def box(w: float, h: float) -> np.ndarray:
-    return np.array([[0, 0, w, 0], [w, 0, w, h], [w, h, 0, h], [0, h, 0, 0]], float)
-
-
-def drive(sim: Simulator, cmd, seconds: float, dt: float = 0.05) -> None:
-    for _ in range(int(round(seconds / dt))):
-        if not sim.ok():
-            return
-        sim.send_base_reference(*cmd)
-        sim.clock.sleep(dt)
 
 
 def corridor_world() -> World:

@@ -7,13 +7,14 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from paths import REPO
 
 from pico_bt.common.errors import WorldError
 from sim.builtin import BUILTIN, builtin_world_path, list_builtin
 from sim.generate import check_escape_room, check_hospital, generate_hospital
 from sim.world import Pose, default_start, load_world, save_world, world_to_dict
 
-EMC_MAPS = Path(__file__).resolve().parents[2] / "shared" / "maps" / "emc"
+EMC_MAPS = REPO.parent / "shared" / "maps" / "emc"
 needs_emc = pytest.mark.skipif(not EMC_MAPS.is_dir(), reason=f"EMC course maps not found at {EMC_MAPS}")
 
 

@@ -89,6 +89,7 @@ def test_a_narrow_laser_does_not_expect_to_see_an_opening_beside_it():
     assert not candidate_visible(cand, pose, cfg, fov_half_rad=1.5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n, half", [(360, 1.5), (360, 2.35), (720, 2.0), (1500, 1.5)])
 def test_the_robot_escapes_with_every_laser_without_a_bump(n, half):
     step = 2.0 * half / (n - 1)

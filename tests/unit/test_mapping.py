@@ -116,6 +116,7 @@ def mapped_tiny():
     return h
 
 
+@pytest.mark.slow
 def test_the_saved_map_is_a_world_file_that_loads_back_with_the_same_walls(mapped_tiny, tmp_path):
     h = mapped_tiny
     path = save_map(h.hm, h.wm, h.cfg, tmp_path)
@@ -159,6 +160,7 @@ def test_the_score_of_a_worlds_own_walls_is_perfect():
     assert score_map(np.zeros((0, 4)), world, start) == (None, 0.0)
 
 
+@pytest.mark.slow
 def test_a_wall_worn_to_free_cells_in_the_grid_does_not_join_two_rooms_of_the_saved_map():
     # grazing beams can clear a thin wall's cells; the saved outlines are sealed by the mapped walls
     h = mapped_by_looking(two_room_hospital())
@@ -186,6 +188,7 @@ def test_a_point_is_inside_a_wall_only_where_the_wall_goes_on_past_it_on_both_si
     assert inside_a_wall(pts, walls, 0.1).tolist() == [True, False, False, True, False, False]
 
 
+@pytest.mark.slow
 def test_the_saved_map_keeps_open_nodes_only_where_a_wall_ends():
     # a box in front of the hallway's far wall ends the view of that wall twice, a dozen scans long: two open
     # nodes in the middle of the wall; once the box is gone the wall is mapped whole, and the nodes are not saved

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 from hospital_scenes import Harness, tiny_hospital
+from paths import DATA
 from scenes import laser_from
 
 from pico_bt.config import ControllerConfig
@@ -76,6 +77,7 @@ def test_the_hallways_far_end_is_searched_last_and_only_when_asked_and_mapped():
     assert [r for r, _ in search_order(hm, "room:room 2", 0)] == [2, 1]
 
 
+@pytest.mark.slow
 def test_a_saved_maps_hallway_end_comes_back_and_a_broken_one_is_refused(tiny_map):
     from pico_bt.tasks.hospital.mapfile.save import MapError
     _h, data, _ref = tiny_map
@@ -191,13 +193,12 @@ def test_a_second_program_parked_just_outside_every_saved_outline_starts_in_the_
     """Found by the fault campaign's laser blackout (generated seed 56, `--seeds 40:100`): the blackout
     during the first look round left the hallway's saved outline 3 cm short of the parking wall, so the
     parked pose lay in no outline; the second program started in no room and crashed on its second scan."""
-    from pathlib import Path
 
     from pico_bt.tasks.hospital.mapfile.save import load_saved_map
     from pico_bt.tasks.hospital.model import HALLWAY
     from trees.hospital import HospitalController
 
-    prior = load_saved_map(Path(__file__).parent / "data" / "parked-outside-outline.json")
+    prior = load_saved_map(DATA / "parked-outside-outline.json")
     ctrl = HospitalController(ControllerConfig(), prior_map=prior, start_pose=prior.parked_pose)
     hm = ctrl.hospital
     assert hm.room_at(prior.parked_pose[:2]) is None

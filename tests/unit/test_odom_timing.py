@@ -12,8 +12,8 @@ import math
 import numpy as np
 import py_trees
 import pytest
+from handmade import wall_features
 from py_trees.common import Status
-from test_escape_follow_wall import wall_features
 
 from pico_bt.common.params import apply_overrides
 from pico_bt.config import ControllerConfig
@@ -177,6 +177,7 @@ def test_with_scan_latency_the_controller_places_each_scan_at_the_odometry_of_it
     assert max(errors) < 1e-3
 
 
+@pytest.mark.slow
 def test_scan_latency_of_100_ms_does_not_make_the_controller_bump():
     base = load_configs(None)
     configs = Configs(apply_overrides(base.sim, {"timing": {"scan_latency_s": 0.1}}, "sim"), base.controller)

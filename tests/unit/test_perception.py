@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from scenes import corridor, laser_from, room_with_exit, square_room
+from scenes import corridor, laser_from, room_with_exit, square_room, with_faults
 
 from pico_bt.common.errors import ConfigError
 from pico_bt.common.params import apply_overrides, check_all_documented
@@ -240,19 +240,6 @@ def test_a_box_in_front_of_a_wall_hides_it_but_makes_no_gap():
 
 
 # --- sensor faults: NaN and spike beams ------------------------------------------------------
-
-def with_faults(scan, rng, nan_prob=0.05, spike_prob=0.01, self_hit_beams=5):
-    """The sim's faults on a scan: spikes (uniform in range), self-hits at both ends, then NaNs."""
-    r = scan.ranges.astype(np.float64)
-    n = len(r)
-    spike = rng.random(n) < spike_prob
-    r[spike] = rng.uniform(scan.range_min, scan.range_max, int(spike.sum()))
-    r[:self_hit_beams] = rng.uniform(0.05, 0.15, self_hit_beams)
-    r[n - self_hit_beams:] = rng.uniform(0.05, 0.15, self_hit_beams)
-    r[rng.random(n) < nan_prob] = np.nan
-    scan.ranges = r.astype(np.float32)
-    return scan
-
 
 def faulty_world_features(scene, pose, seed):
     rng = np.random.default_rng(seed)

@@ -10,14 +10,13 @@ import math
 
 import numpy as np
 import pytest
+from scenes import corridor, laser_from, room_with_exit, with_faults
 
 from pico_bt.perception.config import PerceptionConfig
 from pico_bt.perception.features import ON_WALL
 from pico_bt.perception.pipeline import extract_features, features_to_frame
 from pico_bt.perception.types import NodeKind
-from scenes import corridor, laser_from, room_with_exit
 from sim.geometry import clearance, points_in_polygon
-from test_perception import with_faults
 
 CFG = PerceptionConfig()
 WIDTH_TOL_M = 0.06

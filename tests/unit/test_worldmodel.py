@@ -3,40 +3,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from handmade import EXIT_AHEAD_LEFT, features, scan
 
 from pico_bt.common.frames import bounds, clamp, columns
-from pico_bt.perception.types import Features, Gaps, Nodes, ScanPoints, Segments
 from pico_bt.worldmodel import WorldModel, clearances, odom_to_robot, robot_to_odom
 from pico_bt.worldmodel.config import WorldModelConfig
 
 CFG = WorldModelConfig()
-
-
-def features(gaps: list[tuple[tuple[float, float], tuple[float, float]]] = (),
-             points: np.ndarray | None = None) -> Features:
-    """Robot-frame features with the given gaps (posts a, b) and scan points."""
-    pts = np.zeros((0, 2)) if points is None else np.asarray(points, float)
-    sp = ScanPoints(ranges=np.hypot(pts[:, 0], pts[:, 1]), angles=np.arctan2(pts[:, 1], pts[:, 0]),
-                    xy=pts, valid=np.ones(len(pts), bool))
-    if gaps:
-        a = np.array([g[0] for g in gaps], float)
-        b = np.array([g[1] for g in gaps], float)
-        d = b - a
-        n = np.column_stack([-d[:, 1], d[:, 0]]) / np.linalg.norm(d, axis=1)[:, None]
-        n *= np.where(((a + b) * n).sum(axis=1) < 0, -1.0, 1.0)[:, None]
-        g = Gaps(a=a, b=b, width=np.linalg.norm(d, axis=1), inward=n)
-    else:
-        g = Gaps.empty()
-    return Features(points=sp, segments=Segments.empty(), nodes=Nodes.empty(), gaps=g)
-
-
-EXIT_AHEAD_LEFT = ((2.0, 0.5), (2.0, 1.5))   # a 1 m opening 2 m ahead, to the left
-
-
-def scan(wm: WorldModel, f: Features, t: float) -> None:
-    wm.begin_tick(t)
-    wm.update_odometry(*wm.pose)
-    wm.update_scan(f, 1000)
 
 
 def test_frames_round_trip():
