@@ -5,6 +5,7 @@ import json
 import math
 
 import pytest
+from runs import Wrapped
 
 from pico_cli.main import main
 from pico_cli.run import json_safe
@@ -58,29 +59,22 @@ def test_json_safe_replaces_every_non_finite_number_with_null():
                                              "f": [3.0, None]}
 
 
-def test_report_json_stays_valid_when_the_controller_believes_nonsense(tmp_path, monkeypatch):
+class BelievesNonsense(Wrapped):
+    """A controller whose pose belief is NaN."""
+
+    def beliefs(self):
+        b = self.controller.beliefs()
+        b.pose = (math.nan, math.nan, math.inf)
+        return b
+
+
+def test_report_json_stays_valid_when_the_controller_believes_nonsense(tmp_path, configs):
     """A controller whose pose belief is NaN: the pose errors have no value, so they are null."""
-    from pico_cli import run as run_module
-    build = run_module.trees.build_controller
-
-    def confused(*args, **kwargs):
-        ctl = build(*args, **kwargs)
-        beliefs = ctl.beliefs
-
-        def nan_beliefs():
-            b = beliefs()
-            b.pose = (math.nan, math.nan, math.inf)
-            return b
-        ctl.beliefs = nan_beliefs
-        return ctl
-
-    monkeypatch.setattr(run_module.trees, "build_controller", confused)
-    from pico_cli.configs import load_configs
+    from pico_cli.run import RunRequest, run_task
     from sim.generate import generate_escape_room
-    configs = load_configs(None)
     configs.sim.rules.time_limit_escape_s = 3.0                  # a short run: the report is what is tested
-    run_module.run_task(run_module.RunRequest(task="escape-room", configs=configs, world=generate_escape_room(1),
-                                              seed=1, out_dir=tmp_path, pictures=False))
+    run_task(RunRequest(task="escape-room", configs=configs, world=generate_escape_room(1), seed=1, out_dir=tmp_path,
+                        pictures=False, wrap_controller=BelievesNonsense))
     report = strict_json((tmp_path / "report.json").read_text())
     assert report["pose_error_m"] is None and report["pose_error_rad"] is None
     assert report["outcome"] == "timeout"

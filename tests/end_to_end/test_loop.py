@@ -6,8 +6,8 @@ import json
 import py_trees
 import pytest
 from hospital_scenes import tiny_hospital
+from runs import Wrapped
 
-import trees
 from pico_bt.robot.io import Command, WallClock
 from pico_bt.robot.loop import LoopStats, run_loop
 from pico_cli.configs import load_configs
@@ -62,22 +62,21 @@ def test_a_controller_that_raises_leaves_the_robot_stopped_and_its_ticks_counted
     assert len(stats.tick_ms) == 2
 
 
-def test_a_run_whose_controller_raises_is_scored_error_with_its_ticks(monkeypatch, capsys):
-    real = trees.build_controller
+class RaisesAfter40Ticks(Wrapped):
+    """A controller whose 41st tick raises (a bug); its beliefs stay good."""
 
-    def flaky(task, strategy, config):
-        controller = real(task, strategy, config)
-        tick, n = controller.tick, [0]
+    ticks = 0
 
-        def tick_then_fail(*args):
-            n[0] += 1
-            if n[0] > 40:
-                raise RuntimeError("a controller bug")
-            return tick(*args)
-        controller.tick = tick_then_fail
-        return controller
-    monkeypatch.setattr(trees, "build_controller", flaky)
-    report = run_task(RunRequest(task="escape-room", configs=load_configs(None), world=generate_escape_room(2)))
+    def tick(self, *args):
+        self.ticks += 1
+        if self.ticks > 40:
+            raise RuntimeError("a controller bug")
+        return self.controller.tick(*args)
+
+
+def test_a_run_whose_controller_raises_is_scored_error_with_its_ticks(capsys):
+    report = run_task(RunRequest(task="escape-room", configs=load_configs(None), world=generate_escape_room(2),
+                                 wrap_controller=RaisesAfter40Ticks))
     assert report["outcome"] == "error" and report["success"] is False
     assert report["ticks"] == 40
     assert "a controller bug" in capsys.readouterr().err     # the bug keeps its traceback

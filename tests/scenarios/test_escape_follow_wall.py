@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from handmade import wall_features
+from runs import PlanningStates, observed_run
 
 from fsm.escape import EscapePlanning, build_machine, entry_point
 from pico_bt.common.geometry import segment_distances
@@ -186,41 +187,20 @@ def test_driving_the_distance_budget_scans_again():
 
 
 # --------------------------------------------------------------------------- closed loop
-def recording_states(build, states: list[str]):
-    """``build`` (a controller factory) wrapped so that each controller appends its planning state to
-    ``states`` whenever it changes."""
-    def recording(*args, **kwargs):
-        ctl = build(*args, **kwargs)
-        tick = ctl.tick
-
-        def tick_and_record(*a, **k):
-            cmd = tick(*a, **k)
-            if not states or states[-1] != ctl.plan.state:
-                states.append(ctl.plan.state)
-            return cmd
-        ctl.tick = tick_and_record
-        return ctl
-    return recording
-
-
 @pytest.mark.slow
-def test_in_a_large_room_the_exit_out_of_range_is_found_by_following_the_wall(monkeypatch):
+def test_in_a_large_room_the_exit_out_of_range_is_found_by_following_the_wall(configs):
     """16 m x 12 m, the exit near a far corner: out of laser range (10 m) from the start and from
     the first vantage point, so only Follow_Wall finds it. Noise and drift on, as by default."""
-    from pico_cli import run as run_module
-    from pico_cli.configs import load_configs
     from sim.generate import build_escape_room
     from sim.world import Pose
 
-    states: list[str] = []
-    recording = recording_states(run_module.trees.build_controller, states)
-    monkeypatch.setattr(run_module.trees, "build_controller", recording)
     corners = np.array([[0.0, 0.0], [16.0, 0.0], [16.0, 12.0], [0.0, 12.0]])
     world = build_escape_room(corners, exit_wall=1, exit_centre_m=10.5, width_m=1.0, skew_rad=(0.0, 0.0),
                               finish_depth_m=3.5, corridor_length_m=5.0, start=Pose(2.0, 2.0, 0.0),
                               name="large-room")
-    report = run_module.run_task(run_module.RunRequest(task="escape-room", configs=load_configs(None), world=world,
-                                                       seed=1, out_dir=None))
+    seen = PlanningStates()
+    report = observed_run("escape-room", world, configs, seed=1, observers=[seen])
+    states = seen.states
     assert report["outcome"] == "finished" and report["bumps"] == 0, report
     assert states[:4] == ["Scan", "Go_To_Vantage_Point", "Scan", "Follow_Wall"], states
     assert states[-2:] == ["Go_To_Exit", "Traverse_Corridor"], states     # the run ends at the finish line
@@ -229,12 +209,11 @@ def test_in_a_large_room_the_exit_out_of_range_is_found_by_following_the_wall(mo
 @pytest.mark.slow
 @pytest.mark.parametrize("exit_centre_m, width", [(2.0, 0.8), (0.25, 0.5), (4.0 - 0.75, 1.5)],
                          ids=["mid-wall", "flush with the first corner", "flush with the second corner"])
-def test_with_the_exit_never_confirmed_following_the_perimeter_turns_into_the_exit_and_escapes(exit_centre_m, width):
+def test_with_the_exit_never_confirmed_following_the_perimeter_turns_into_the_exit_and_escapes(exit_centre_m, width,
+                                                                                             configs):
     """The claim of fsm/escape.py's docstring, proven: gaps can never be confirmed here (confirm_hits is out
     of reach), so only Follow_Wall can find the way out. It follows the room's walls round inward corners,
     round the exit's post or past the wall that stops short of it, into the corridor and out."""
-    from pico_cli import run as run_module
-    from pico_cli.configs import load_configs
     from sim.generate import build_escape_room
     from sim.world import Pose
 
@@ -242,13 +221,9 @@ def test_with_the_exit_never_confirmed_following_the_perimeter_turns_into_the_ex
     world = build_escape_room(corners, exit_wall=1, exit_centre_m=exit_centre_m, width_m=width,
                               skew_rad=(0.0, 0.0), finish_depth_m=3.5, corridor_length_m=5.0,
                               start=Pose(2.0, 2.0, 2.5), name="never-confirmed")
-    configs = load_configs(None)
     configs.controller.worldmodel.confirm_hits = 10 ** 6
-    states: list[str] = []
-    recording = recording_states(run_module.trees.build_controller, states)
-    import unittest.mock
-    with unittest.mock.patch.object(run_module.trees, "build_controller", recording):
-        report = run_module.run_task(run_module.RunRequest(task="escape-room", configs=configs, world=world,
-                                                           seed=2, out_dir=None))
+    seen = PlanningStates()
+    report = observed_run("escape-room", world, configs, seed=2, observers=[seen])
+    states = seen.states
     assert report["outcome"] == "finished" and report["bumps"] == 0, (report, states)
     assert "Follow_Wall" in states and "Go_To_Exit" not in states, states
