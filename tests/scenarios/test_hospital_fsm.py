@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from hospital_scenes import Harness, nested_hospital, tiny_hospital
+from hospital_scenes import Harness, mapped_by_looking, nested_hospital, tiny_hospital
 
 from fsm.hospital import PARKED_PHRASE, HospitalPlanning, build_machine
 from pico_bt.common.frames import rotation
@@ -30,9 +30,12 @@ DT = 0.05
 class Scenario:
     """A planner over a harness, and a kinematic robot that does what the drive requests say."""
 
-    def __init__(self, world, config: ControllerConfig | None = None, pose=None) -> None:
-        self.h = Harness(world, config)
-        self.h.hm.rooms.clear()                             # the machine's Initialize creates the hallway
+    def __init__(self, world, config: ControllerConfig | None = None, pose=None, harness: Harness | None = None) -> None:
+        if harness is None:
+            self.h = Harness(world, config)
+            self.h.hm.rooms.clear()                         # the machine's Initialize creates the hallway
+        else:
+            self.h = harness                                # its models as they are (a saved map, say)
         s = world.start
         self.pose = np.array(pose if pose is not None else (s.x, s.y, s.a), float)
         self.map_done_calls = 0
@@ -281,3 +284,168 @@ def test_a_frontier_that_outlives_a_look_from_afar_is_looked_at_from_close_by_be
     closer = any("looking from closer" in text for _t, text in sc.p.log)
     assert closer == close_look and seen == close_look
     assert any("given up" in text for _t, text in sc.p.log) != close_look
+
+
+# ----------------------------------------------------------------- each planning state's own exits
+def no_door_hallway(length_m: float = 12.0):
+    """A hallway with no door at all, longer than the laser's 10 m: its far end is a frontier after the first
+    look all round."""
+    hallway = RectRoom("hallway", 0.0, 0.0, length_m, 1.4)
+    return build_hospital([hallway], [], Pose(0.5, 0.7, 0.0), np.array([[0.0, 0.0], [0.0, 1.4]]), np.zeros((0, 2)),
+                          name="no-door-hallway")
+
+
+def run_states(sc: Scenario, until, ticks: int = 2000) -> list[tuple[str, float]]:
+    """``sc.run`` that also keeps each state entered, with the time [s] it was entered."""
+    seen = [(sc.state, sc.h.wm.now_s)]
+
+    def watch() -> bool:
+        if sc.state != seen[-1][0]:
+            seen.append((sc.state, sc.h.wm.now_s))
+        return until()
+    sc.run(watch, ticks)
+    return seen
+
+
+@pytest.mark.slow
+def test_explore_hallway_on_its_own_looks_at_the_far_end_then_checks_and_parks_without_a_room():
+    """A 12 m hallway, no door: the far end lies beyond the laser; Explore_Hallway drives out to look at it, and
+    with no frontier left and no door ever seen it goes to Check_Explored (never Go_To_Room), which parks."""
+    sc = Scenario(no_door_hallway())
+    states = run_states(sc, lambda: sc.state == "Parking", ticks=1500)
+    hall = sc.h.hm.room(HALLWAY)
+    assert [s for s, _t in states] == ["Initialize", "Explore_Hallway", "Check_Explored", "Parking"]
+    assert hall.looks >= 1 and hall.explored and not hall.frontiers and not hall.given_up
+    far_end = sc.h.to_start((12.0 - 0.3, 0.7, 0.0))[:2]
+    assert sc.h.hm.grid.state_at(np.array([far_end]))[0] == -1             # the far end is mapped free
+
+
+def blocked_door_scenario(gap_m: float, config: ControllerConfig | None = None) -> tuple[Scenario, np.ndarray]:
+    """The tiny hospital, the robot in Go_To_Room for its only door; then a partition goes up across the
+    hallway between the robot and the door (world x = 1.5 m), leaving ``gap_m`` at the far wall. The walls
+    as they were are returned, to take the partition down again."""
+    sc = Scenario(tiny_hospital(), config)
+    sc.run(lambda: sc.state == "Go_To_Room", ticks=400)
+    walls = sc.h.world.segments.copy()
+    sc.h.world.segments = np.vstack([walls, [[1.5, 0.0, 1.5, 1.4 - gap_m]]])
+    return sc, walls
+
+
+@pytest.mark.slow
+def test_a_door_with_no_way_to_it_fails_go_to_room_back_to_explore_hallway_and_is_retried_after_door_retry_s():
+    """Robot in the hallway, the only door behind a partition whose gap (0.3 m) no robot passes but the laser
+    sees through: Go_To_Room finds no way to the door and fails; the machine goes back to Explore_Hallway, and
+    the same door is tried again once ``door_retry_s`` has passed, not before."""
+    sc, _walls = blocked_door_scenario(gap_m=0.3)
+    door = sc.p.door_id
+    states = run_states(sc, lambda: sc.state != "Go_To_Room", ticks=800)
+    failed_at = sc.h.wm.now_s
+    assert sc.state == "Explore_Hallway" and sc.p.no_path == {door: 1}
+    assert any(f"door {door} failed" in text and "no path" in text for _t, text in sc.p.log)
+    states = run_states(sc, lambda: sc.state == "Go_To_Room", ticks=800)
+    retry = sc.h.cfg.hospital.door_retry_s
+    assert sc.p.door_id == door and sc.p.door_forward
+    assert failed_at + retry - DT <= states[-1][1] <= failed_at + retry + 2 * DT, (failed_at, states)
+
+
+@pytest.mark.slow
+def test_check_explored_waits_for_a_door_to_be_retried_and_goes_back_to_go_to_room_for_it():
+    """The same partition: with the hallway seen and the door failed a moment ago, Check_Explored neither parks
+    nor waits for ever: the door pending, it stays; at the retry it goes back to Go_To_Room for that door,
+    and (the partition taken down meanwhile) the robot gets through it into the room."""
+    sc, walls = blocked_door_scenario(gap_m=0.3)
+    door = sc.p.door_id
+    states = run_states(sc, lambda: sc.state == "Check_Explored", ticks=800)
+    assert [s for s, _t in states][-2:] == ["Explore_Hallway", "Check_Explored"]
+    assert sc.p.door_pending() and not sc.p.hospital_explored()
+    sc.h.world.segments = walls                                   # someone takes the partition down
+    states = run_states(sc, lambda: sc.state != "Check_Explored", ticks=800)
+    assert sc.state == "Go_To_Room" and sc.p.door_id == door
+    sc.run(lambda: sc.state == "Explore_Room", ticks=2000)       # through (a second no-path try may come first:
+    assert sc.h.hm.room(sc.h.hm.current_room).name == "room 1"     # the map forgets the partition over scans)
+
+
+def test_check_explored_parks_when_nothing_left_is_reachable_and_the_log_names_what_is_left():
+    """A partition right across the hallway cuts its only door off after it was seen: Go_To_Room finds no way;
+    the door is neither passed nor given up, so the hospital is not explored, but there is nothing left to try
+    from here (its entry point no longer lies in the hallway): Check_Explored parks, and says what it left."""
+    sc, _walls = blocked_door_scenario(gap_m=0.0)
+    door = sc.p.door_id
+    states = run_states(sc, lambda: sc.state == "Parking", ticks=800)
+    assert [s for s, _t in states][-3:] == ["Explore_Hallway", "Check_Explored", "Parking"]
+    assert not sc.p.hospital_explored() and not sc.h.hm.door(door).door_in
+    assert any(f"doors [{door}] left (nothing reachable to try)" in text for _t, text in sc.p.log), sc.p.log
+
+
+@pytest.mark.slow
+def test_explore_room_stays_while_a_door_of_the_room_waits_to_be_retried_and_leaves_once_it_is_given_up():
+    """In room 1 of the nested hospital, the door on to room 2 behind a partition (a 0.3 m gap): Go_To_Room
+    finds no way and comes back to Explore_Room. The room's scan done, the room is still not left while that
+    door waits for its retry; retried after ``door_retry_s``, it fails again and is given up (after
+    ``door_no_path_attempts`` = 2), and only then the robot leaves room 1 through its own door."""
+    cfg = ControllerConfig()
+    cfg.hospital.door_no_path_attempts = 2
+    sc = Scenario(nested_hospital(), cfg)
+    sc.run(lambda: sc.state == "Go_To_Room" and sc.p.door_forward and
+           sc.h.hm.door(sc.p.door_id).room_from != HALLWAY, ticks=3000)
+    inner, room_1 = sc.p.door_id, sc.h.hm.current_room
+    sc.h.world.segments = np.vstack([sc.h.world.segments, [[3.0, -3.0, 3.0, -0.3]]])   # room 1's side of the door
+    sc.run(lambda: sc.state != "Go_To_Room", ticks=800)
+    assert sc.state == "Explore_Room" and sc.p.no_path == {inner: 1}
+    waited = []
+    states = run_states(sc, lambda: waited.append((sc.state, sc.p.room_done(), sc.p.door_pending())) or
+                        sc.state == "Go_To_Room", ticks=800)
+    assert ("Explore_Room", True, True) in waited                  # the scan had ended while the door waited
+    assert sc.p.door_id == inner and sc.p.door_forward             # the retry, not the way out
+    sc.run(lambda: sc.state == "Go_To_Room" and not sc.p.door_forward, ticks=800)
+    assert sc.p.no_path[inner] == 2 and sc.p.door_id == sc.h.hm.room(room_1).parent_door
+
+
+def hallway_far_from_its_wall():
+    """The tiny hospital, but the robot starts 2.2 m from the wall behind it: farther than ``parking_search_m``
+    (1.5 m) looks for a wall to reverse onto."""
+    w = tiny_hospital()
+    w.start = Pose(2.2, 0.7, 0.0)
+    return w
+
+
+def test_parking_that_fails_every_try_gives_up_after_parking_attempts_and_finishes_with_the_map_saved():
+    """No wall mapped behind the parking pose (the start is too far from it): each try finds nothing to reverse
+    onto and fails; the robot tries again ``parking_attempts`` times in all, then gives up: Finished, never
+    "I am parked!", the map saved once all the same. (An exploring budget of 0 s sends it to park at once.)"""
+    cfg = ControllerConfig()
+    cfg.hospital.explore_budget_s = 0.0
+    sc = Scenario(hallway_far_from_its_wall(), cfg)
+    states = run_states(sc, lambda: sc.state == "Finished", ticks=1500)
+    assert [s for s, _t in states][-2:] == ["Parking", "Finished"]
+    assert sc.p.parking_failures == cfg.hospital.parking_attempts
+    assert sum("parking failed (" in text for _t, text in sc.p.log) == cfg.hospital.parking_attempts - 1
+    assert any(f"parking failed {cfg.hospital.parking_attempts} times" in text and "giving up" in text
+               for _t, text in sc.p.log), sc.p.log
+    assert PARKED_PHRASE not in sc.said and sc.map_done_calls == 1 and sc.h.hm.parking.parked_pose is None
+
+
+@pytest.mark.slow
+def test_object_detection_on_a_saved_map_finds_the_object_placed_since_and_says_so():
+    """The tiny hospital mapped and the map saved (the monitoring frozen, the map the search's reference), the
+    robot parked; then the object is put in room 1. The machine goes from Initialize straight to
+    Object_Detection, searches, drives up to the object, stands still, says "I found the object!" and is
+    Finished, within the rules' 0.8 m of it."""
+    from pico_bt.tasks.hospital.mapfile.save import map_dict, reference_of, saved_map_from_dict
+    from pico_bt.tasks.hospital.search.skill import FOUND_PHRASE
+    from sim.geometry import distance_to_polygon, polygon_edges
+
+    world = tiny_hospital()
+    h = mapped_by_looking(world)
+    h.monitor.frozen = True
+    h.hm.reference = reference_of(saved_map_from_dict(map_dict(h.hm, h.wm, h.cfg)), h.cfg.mapping.cell_m)
+    h.hm.parking.parked = True
+    h.hm.current_room = HALLWAY
+    parked = (world.start.x + 0.1, world.start.y, world.start.a)        # off the parking wall
+    walls = world.segments.copy()
+    world.segments = np.vstack([walls, polygon_edges(world.object_polygon)])
+    sc = Scenario(world, harness=h, pose=parked)
+    states = run_states(sc, lambda: sc.state == "Finished", ticks=3000)
+    assert [s for s, _t in states] == ["Initialize", "Object_Detection", "Finished"]
+    assert sc.h.hm.object_found and FOUND_PHRASE in sc.said
+    assert distance_to_polygon(world.object_polygon, float(sc.pose[0]), float(sc.pose[1])) < 0.8
