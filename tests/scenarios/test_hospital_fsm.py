@@ -30,7 +30,8 @@ DT = 0.05
 class Scenario:
     """A planner over a harness, and a kinematic robot that does what the drive requests say."""
 
-    def __init__(self, world, config: ControllerConfig | None = None, pose=None, harness: Harness | None = None) -> None:
+    def __init__(self, world, config: ControllerConfig | None = None, pose=None,
+                 harness: Harness | None = None) -> None:
         if harness is None:
             self.h = Harness(world, config)
             self.h.hm.rooms.clear()                         # the machine's Initialize creates the hallway
@@ -338,7 +339,7 @@ def test_a_door_with_no_way_to_it_fails_go_to_room_back_to_explore_hallway_and_i
     the same door is tried again once ``door_retry_s`` has passed, not before."""
     sc, _walls = blocked_door_scenario(gap_m=0.3)
     door = sc.p.door_id
-    states = run_states(sc, lambda: sc.state != "Go_To_Room", ticks=800)
+    sc.run(lambda: sc.state != "Go_To_Room", ticks=800)
     failed_at = sc.h.wm.now_s
     assert sc.state == "Explore_Hallway" and sc.p.no_path == {door: 1}
     assert any(f"door {door} failed" in text and "no path" in text for _t, text in sc.p.log)
@@ -359,7 +360,7 @@ def test_check_explored_waits_for_a_door_to_be_retried_and_goes_back_to_go_to_ro
     assert [s for s, _t in states][-2:] == ["Explore_Hallway", "Check_Explored"]
     assert sc.p.door_pending() and not sc.p.hospital_explored()
     sc.h.world.segments = walls                                   # someone takes the partition down
-    states = run_states(sc, lambda: sc.state != "Check_Explored", ticks=800)
+    sc.run(lambda: sc.state != "Check_Explored", ticks=800)
     assert sc.state == "Go_To_Room" and sc.p.door_id == door
     sc.run(lambda: sc.state == "Explore_Room", ticks=2000)       # through (a second no-path try may come first:
     assert sc.h.hm.room(sc.h.hm.current_room).name == "room 1"     # the map forgets the partition over scans)
@@ -393,8 +394,8 @@ def test_explore_room_stays_while_a_door_of_the_room_waits_to_be_retried_and_lea
     sc.run(lambda: sc.state != "Go_To_Room", ticks=800)
     assert sc.state == "Explore_Room" and sc.p.no_path == {inner: 1}
     waited = []
-    states = run_states(sc, lambda: waited.append((sc.state, sc.p.room_done(), sc.p.door_pending())) or
-                        sc.state == "Go_To_Room", ticks=800)
+    sc.run(lambda: waited.append((sc.state, sc.p.room_done(), sc.p.door_pending())) or sc.state == "Go_To_Room",
+           ticks=800)
     assert ("Explore_Room", True, True) in waited                  # the scan had ended while the door waited
     assert sc.p.door_id == inner and sc.p.door_forward             # the retry, not the way out
     sc.run(lambda: sc.state == "Go_To_Room" and not sc.p.door_forward, ticks=800)
