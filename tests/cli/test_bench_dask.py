@@ -17,8 +17,11 @@ SAME = ("strategy", "seed", "outcome", "sim_time_s", "bumps", "path_length_m", "
 
 
 @pytest.mark.slow
-def test_two_dask_workers_give_the_results_of_running_each_job_here():
-    configs = load_configs(None)
+def test_two_dask_workers_give_the_results_of_running_each_job_here(configs):
+    """Every run cut at 10 s of simulated time (300 s by default): what this proves is that a run on a worker
+    is the run here, field for field, and a longer run proves that no better (the same code and configuration
+    tick after tick); the changed limit, met on the workers too, shows the configuration travels with the jobs."""
+    configs.sim.rules.time_limit_escape_s = 10.0
     jobs = [Job("default", 0), Job("seed", 0), Job("seed", 1), Job("seed", 2)]
     here = {(j.strategy, j.seed): run_one(j, configs) for j in jobs}
     on_dask = {(r["strategy"], r["seed"]): r for r in run_sweep(run_one, configs, jobs, jobs=2)}

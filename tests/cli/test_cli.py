@@ -130,14 +130,17 @@ def test_no_task_and_a_world_that_names_none_is_one_line(capsys, tmp_path):
 
 @pytest.mark.slow
 def test_a_misspelt_world_key_is_named_in_a_note(capsys, tmp_path):
+    """The world has no finish line then: the run is cut at 2 s, the note is what is tested."""
     from sim.builtin import builtin_world_path
     data = json.loads(builtin_world_path("escape-room").read_text())
     data["finsh"] = data.pop("finish")
     world = tmp_path / "typo.json"
     world.write_text(json.dumps(data))
+    short = tmp_path / "short.toml"
+    short.write_text("[sim.rules]\ntime_limit_escape_s = 2.0\n")
     report = json.loads(subprocess.run(
         [sys.executable, "-m", "pico_cli.main", "run", "escape-room", "--world", str(world), "--json",
-         "--out", str(tmp_path / "o")], capture_output=True, text=True, timeout=300).stdout)
+         "--config", str(short), "--out", str(tmp_path / "o")], capture_output=True, text=True, timeout=300).stdout)
     assert any("finsh" in n for n in report["notes"])
 
 

@@ -135,9 +135,11 @@ def test_a_hospital_controller_whose_saved_map_is_malformed_gets_a_report_withou
 
 
 @pytest.mark.slow
-def test_runs_leave_nothing_behind_on_the_blackboard():
+def test_runs_leave_nothing_behind_on_the_blackboard(configs):
+    """Two runs of 5 s (not to the finish): a run's tree puts its keys on the blackboard when it is built and
+    takes them off when the controller is closed, however long it ran."""
+    configs.sim.rules.time_limit_escape_s = 5.0
     before = set(py_trees.blackboard.Blackboard.storage)
     for seed in (0, 1):
-        run_task(RunRequest(task="escape-room", configs=load_configs(None), world=generate_escape_room(seed),
-                            seed=seed))
+        run_task(RunRequest(task="escape-room", configs=configs, world=generate_escape_room(seed), seed=seed))
     assert set(py_trees.blackboard.Blackboard.storage) == before
