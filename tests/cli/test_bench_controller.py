@@ -80,3 +80,14 @@ def test_a_file_that_is_not_a_recording_is_refused_in_one_line(tmp_path, capsys)
     assert main(["bench", "controller", "--recording", str(bad)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("pico: ") and "not a recording" in err and "\n" not in err
+
+
+def test_a_replay_of_a_one_second_run_sends_its_commands(configs):
+    """The quick form of the replay above: a run cut at 1 s, replayed into a fresh controller."""
+    configs.sim.rules.time_limit_escape_s = 1.0
+    ticks, report = record("escape-room", None, 0, configs)
+    assert report["outcome"] == "timeout" and len(ticks) == report["ticks"] >= 19
+    assert replay(ticks, "escape-room", configs, None).first_difference is None
+    vx, vy, va, say = ticks[-1].command
+    tampered = ticks[:-1] + [dataclasses.replace(ticks[-1], command=(vx, vy, va + 0.2, say))]
+    assert replay(tampered, "escape-room", configs, None).first_difference == len(ticks) - 1

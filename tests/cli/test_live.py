@@ -107,3 +107,22 @@ def test_a_port_taken_is_one_line_and_status_2(tmp_path, capsys):
     assert code == 2 and len(err.strip().splitlines()) == 1 and f"127.0.0.1:{port}" in err, err
     assert not (tmp_path / "out").exists()
     assert main(["run", "escape-room", "--port", "9000"]) == 2 and "--port needs --live" in capsys.readouterr().err
+
+
+def test_the_probe_counts_rate_and_latency_from_arrival_and_stamp_times():
+    from pico_cli.liveprobe import Probe
+
+    ms = 1_000_000
+    seen = Probe(channel={"topic": "/scan"}, arrived_ns=[0, 50 * ms, 100 * ms, 150 * ms],
+                 stamp_ns=[-10 * ms, 40 * ms, None, 120 * ms])
+    assert seen.rate_hz() == pytest.approx(20.0)                        # 3 gaps of 50 ms
+    assert seen.latency_ms() == {"p50": pytest.approx(10.0), "p90": pytest.approx(26.0), "max": pytest.approx(30.0)}
+    assert Probe(channel={}, arrived_ns=[5]).rate_hz() is None and Probe(channel={}).latency_ms() is None
+
+
+def test_the_probe_waits_for_a_server_that_is_not_up_and_then_gives_up():
+    with socket.socket() as s:                    # a port that was free a moment ago, and is closed now
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    with pytest.raises(OSError):
+        asyncio.run(probe(f"ws://127.0.0.1:{port}", "/scan", seconds=0.5, connect_timeout_s=0.3))

@@ -4,7 +4,7 @@ requests out.
 A kinematic stand-in for the base follows each drive request (rotate, or step
 towards the target at 0.4 m/s), so a scenario plays out in a few hundred
 ticks without the simulator; the tree, the guard and the contact check are
-not in the loop here (tests/test_hospital_end_to_end.py has them).
+not in the loop here (tests/end_to_end/test_hospital_end_to_end.py has them).
 """
 from __future__ import annotations
 
