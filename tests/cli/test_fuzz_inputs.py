@@ -147,6 +147,7 @@ WORLD_KEYS = ["name", "task", "points", "walls", "cabinets", "start", "finish", 
               "parking_wall", "object", "hint", "heightmap"]
 
 
+@pytest.mark.slow
 @FUZZ
 @given(data=st.dictionaries(st.sampled_from(WORLD_KEYS), JSON_VALUES, max_size=6))
 def test_any_json_object_as_a_world_is_drawn_or_refused_in_one_line(data):
@@ -368,6 +369,7 @@ def _no_nan(text: str) -> dict:
     return json.loads(text, parse_constant=refuse)
 
 
+@pytest.mark.slow
 @settings(max_examples=3, deadline=None)
 @given(x=st.floats(1.0, 3.0), y=st.floats(1.0, 3.0), a=st.floats(-3.1, 3.1), seed=st.integers(0, 10**6))
 def test_short_runs_from_random_starts_report_no_nan(x, y, a, seed, tmp_path_factory):

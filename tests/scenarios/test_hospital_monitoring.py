@@ -67,6 +67,7 @@ def test_the_bend_of_an_l_hallway_is_no_door():
     assert h.hm.doors == []
 
 
+@pytest.mark.slow
 def test_a_room_is_explored_once_seen_all_round_and_not_before():
     h = Harness(tiny_hospital())
     h.turn((0.5, 0.7))
@@ -85,6 +86,7 @@ def test_a_room_is_explored_once_seen_all_round_and_not_before():
     assert room_confirmed(room, h.cfg.hospital, h.cfg.mapping)   # at least three inward corners
 
 
+@pytest.mark.slow
 def test_the_hallway_is_explored_when_its_end_has_been_seen_and_a_far_end_left_unseen_is_a_frontier():
     h = Harness(tiny_hospital())
     hall = h.hm.room(HALLWAY)
