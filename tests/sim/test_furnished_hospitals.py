@@ -268,7 +268,7 @@ def test_pico_bench_hospital_furnished_hands_the_furnished_world_to_each_worker(
     assert rec["world"] == "hospital-furnished-seed2"
     assert world_to_dict(worlds[0]) == world_to_dict(generate_hospital(2, furnished=True))
     jobs = []
-    monkeypatch.setattr(bench_hospital, "run_sweep", lambda fn, configs, work, jobs_, scheduler: jobs.extend(work)
+    monkeypatch.setattr(bench_hospital, "run_sweep", lambda fn, configs, work, jobs_, scheduler, **_: jobs.extend(work)
                         or [])
     monkeypatch.setattr(bench_hospital, "summarise", lambda records: {"worlds": len(records)})
     monkeypatch.setattr(bench_hospital, "print_summary", lambda s, label: print(label))
