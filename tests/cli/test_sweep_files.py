@@ -85,6 +85,7 @@ def _worker(address: str, cwd: Path, log: Path) -> subprocess.Popen:
                             cwd=cwd, env=env, stdout=log.open("wb"), stderr=subprocess.STDOUT)
 
 
+@pytest.mark.slow
 def test_a_sweep_on_a_cluster_brings_every_report_and_picture_back_under_out_and_report(tmp_path, monkeypatch):
     """The worker works in another folder; --out and --report are relative: each file the sweep makes is
     found where the user ran pico bench, and none where the worker works."""

@@ -21,6 +21,9 @@ import sweep_fakes
 from pico_cli.main import main
 from pico_cli.sweep_report import ReportConfig, outcome_figure
 
+#: the pages come from real sweeps and open in a real browser
+pytestmark = pytest.mark.slow
+
 PNG = b"\x89PNG\r\n\x1a\n"
 
 

@@ -76,6 +76,7 @@ def test_a_second_program_standing_where_the_mission_truly_parked_finds_the_obje
     assert r["outcome"] == "finished" and r["object_found"] and r["bumps"] == 0
 
 
+@pytest.mark.slow
 def test_a_second_program_told_to_stand_in_a_wall_is_refused_before_it_runs(mission, tmp_path):
     out, _first = mission
     world = tiny_hospital()

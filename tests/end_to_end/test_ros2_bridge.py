@@ -20,6 +20,9 @@ from pico_cli import main as cli  # noqa: E402
 from pico_cli.configs import load_configs  # noqa: E402
 from pico_cli.robot_run import RobotRunRequest, run_on_robot  # noqa: E402
 
+#: every test here talks DDS in real time (seconds of waiting each)
+pytestmark = pytest.mark.slow
+
 ZERO = (0.0, 0.0, 0.0)
 
 

@@ -21,6 +21,9 @@ from sim.serve import SimServer  # noqa: E402
 from sim.simulator import Simulator  # noqa: E402
 from sim.world import load_world  # noqa: E402
 
+#: every test here runs the served simulator over DDS in real time
+pytestmark = pytest.mark.slow
+
 ROOM = {"name": "open-room", "task": "escape-room",
         "points": [{"x": -3, "y": -3}, {"x": 3, "y": -3}, {"x": 3, "y": 3}, {"x": -3, "y": 3}],
         "walls": [[0, 1], [1, 2], [2, 3], [3, 0]], "start": {"x": -1.0, "y": 0.0, "a": 0.0}}

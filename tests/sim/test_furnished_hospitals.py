@@ -73,6 +73,7 @@ def test_the_empty_generator_draws_the_worlds_it_drew_before_the_furnished_style
         {s: EMPTY_WORLD_HASHES[s] for s in (0, 1)}
 
 
+@pytest.mark.slow
 def test_furnished_worlds_differ_from_the_empty_ones_and_have_furniture(furnished):
     assert all(_digest(furnished[s]) != EMPTY_WORLD_HASHES[s] for s in (0, 1, 2, 3))
     assert all(not generate_hospital(s).cabinets for s in (0, 1, 2, 3))
@@ -85,6 +86,7 @@ def test_furnished_worlds_differ_from_the_empty_ones_and_have_furniture(furnishe
 # --------------------------------------------------------------------------- every furnished world is legal
 
 
+@pytest.mark.slow
 def test_every_furnished_hospital_keeps_the_rules_with_its_furniture(furnished):
     problems = {s: p for s, w in furnished.items() if (p := check_hospital(w, config=FAST))}
     assert problems == {}
@@ -118,6 +120,7 @@ def test_pieces_span_0_3_to_1_2_m_and_0_to_4_stand_in_a_room_with_some_in_the_ha
     assert set(in_hallway) <= {0, 1, 2} and in_hallway.count(0) < 0.2 * len(in_hallway) and 2 in in_hallway
 
 
+@pytest.mark.slow
 def test_pieces_stand_in_corners_against_walls_beside_doors_and_free(furnished):
     touching = {0: 0, 1: 0, 2: 0}
     beside_door = 0

@@ -135,6 +135,7 @@ def test_a_door_the_disc_cannot_pass_leaves_no_tour():
     assert hospital_lower_bound(world) == math.inf
 
 
+@pytest.mark.slow
 def test_the_bound_is_below_every_finished_mission_and_the_bench_reports_the_ratio():
     """Two small generated hospitals (4 and 3 rooms), the mission only, as pico bench hospital runs it."""
     from pico_cli.bench_hospital import HospitalJob, run_hospital_job, summarise
