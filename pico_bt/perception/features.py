@@ -5,6 +5,8 @@ the world model adds hysteresis over many scans.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from pico_bt.common.frames import columns, norms
@@ -202,12 +204,35 @@ def _inward_normals(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return n_in * np.where(((a + b) * n_in).sum(axis=1) < 0.0, -1.0, 1.0)[:, None]
 
 
-def _post_pairs(segments: Segments, nodes: Nodes, cfg: PerceptionConfig) -> tuple[np.ndarray, ...]:
-    """Candidate openings between two posts in line (node pairs ``ka < kb`` by beam).
+@dataclass
+class OpeningCandidates:
+    """Candidate openings before the see-through test, G rows (robot frame at scan time).
 
-    Returns ``(a, b, ia, ib, kind_a, kind_b)`` rows, before the see-through test;
-    see :func:`find_gaps` for the conditions.
+    ``a``, ``b`` (G, 2) [m]: the two sides, ``a`` at the lower beam index;
+    ``ia``, ``ib`` (G,): their beam indices; ``kind_a``, ``kind_b`` (G,): their
+    node kinds (:class:`~pico_bt.perception.types.NodeKind`), or :data:`ON_WALL`
+    for a side that is a wall's crossing point, not a node.
     """
+
+    a: np.ndarray
+    b: np.ndarray
+    ia: np.ndarray
+    ib: np.ndarray
+    kind_a: np.ndarray
+    kind_b: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.a)
+
+    @classmethod
+    def empty(cls) -> "OpeningCandidates":
+        zi = np.zeros(0, dtype=int)
+        return cls(np.zeros((0, 2)), np.zeros((0, 2)), zi, zi.copy(), zi.copy(), zi.copy())
+
+
+def _post_pairs(segments: Segments, nodes: Nodes, cfg: PerceptionConfig) -> OpeningCandidates:
+    """Candidate openings between two posts in line (node pairs ``ka < kb`` by beam), before the see-through
+    test; see :func:`find_gaps` for the conditions."""
     kind = nodes.kind
     outward = kind == int(NodeKind.OUTWARD)
     free_end = (kind == int(NodeKind.OPEN)) & ~nodes.occluded
@@ -236,7 +261,7 @@ def _post_pairs(segments: Segments, nodes: Nodes, cfg: PerceptionConfig) -> tupl
 
     ok = aligned(ka, b) & aligned(kb, a)
     ka, kb = ka[ok], kb[ok]
-    return (nodes.xy[ka], nodes.xy[kb], nodes.beam[ka], nodes.beam[kb], kind[ka], kind[kb])
+    return OpeningCandidates(nodes.xy[ka], nodes.xy[kb], nodes.beam[ka], nodes.beam[kb], kind[ka], kind[kb])
 
 
 def _beam_of(points: ScanPoints, xy: np.ndarray) -> np.ndarray:
@@ -252,62 +277,109 @@ def _beam_of(points: ScanPoints, xy: np.ndarray) -> np.ndarray:
     return np.where(inside, i, -1)
 
 
-def _wall_end_openings(segments: Segments, nodes: Nodes, points: ScanPoints,
-                       cfg: PerceptionConfig) -> tuple[np.ndarray, ...]:
-    """Candidate openings bounded by one post and a wall that continues, before the see-through test.
+# --------------------------------------------------------------------------- one post and a wall that continues
+@dataclass
+class CarriedWalls:
+    """Posts' walls carried on past their posts, R rays ``P + s e`` (robot frame).
 
-    For each post ``P`` (an OUTWARD corner or an OPEN end that is not
-    occluded) and each wall ``j`` it ends that is at least ``gap_wall_min_m``
-    long, the wall's line is carried on past ``P``: the ray ``P + s e``,
-    ``e`` the wall's unit direction towards ``P`` (for a ``p1`` end, and for
-    the earlier wall of a corner, ``e = unit(p1 - p0)``; the opening then
-    follows ``P`` in beam order; for a ``p0`` end and a corner's later wall
-    ``e = unit(p0 - p1)`` and it precedes). Each other segment ``k``
-    (``p0_k + w q_k``, ``q_k = p1_k - p0_k``) crosses it where, with
-    ``a x b = a_x b_y - a_y b_x``::
+    ``node`` (R,): the post's index in :class:`~pico_bt.perception.types.Nodes`; ``wall`` (R,): the
+    segment carried on; ``side`` (R,): +1 when the opening would follow the post in beam order, -1 when
+    it would precede it; ``post`` (R, 2) [m]: ``P``; ``e`` (R, 2): the wall's unit direction past ``P``.
+    """
 
-        s = ((p0_k - P) x q_k) / (e x q_k),    w = ((p0_k - P) x e) / (e x q_k)
+    node: np.ndarray
+    wall: np.ndarray
+    side: np.ndarray
+    post: np.ndarray
+    e: np.ndarray
 
-    The first crossing ``Q = P + s e`` (smallest ``s > 0``) of a segment that
-    crosses at ``|sin| = |e x unit(q_k)| >= sin(gap_cross_min_rad)``, on its
-    fitted extent (``-gap_inline_m <= w |q_k| <= |q_k| + gap_inline_m``), and
-    seen there (the beam towards ``Q`` lies within the segment's beams,
-    ``bridge_max_beams`` either side), is the other side of the opening, when
-    ``|PQ|`` fits the width window: the corner exit, whose corridor wall
-    carries a room wall on, or an opening whose far post hides behind its
-    own corridor wall. A segment cut by the edge of the field of view (its
-    end beam within ``bridge_max_beams + 1`` of the first or last beam that
-    knows anything) may be crossed beyond that end, and ``Q`` may lie beyond
-    the view when that segment runs out of view towards it: the opening is
-    then partly hidden behind the robot's own view limit, its far side the
-    seen wall's line carried on (its beam index is then one past the edge,
-    and only the beams in view are tested for seeing through), provided the
-    hidden stretch ``|Q - E|`` (``E`` where the edge beam crosses ``PQ``) is
-    at most ``gap_hidden_max_m``: a longer one could hide the opening's real
-    far post, and the wall seen beyond would be a room behind it. Returns
-    ``(a, b, ia, ib, kind_a, kind_b)`` rows, ``Q`` with kind :data:`ON_WALL`.
+    def __len__(self) -> int:
+        return len(self.node)
+
+
+@dataclass
+class ViewEdges:
+    """Where a scan's field of view ends: ``first``, ``last``, the first and last beams that know anything
+    (readings or no-returns); ``cut_lo`` / ``cut_hi`` (M,): segments whose ``p0`` / ``p1`` end lies within
+    ``bridge_max_beams + 1`` beams of that edge (cut by it, not ended)."""
+
+    first: int
+    last: int
+    cut_lo: np.ndarray
+    cut_hi: np.ndarray
+
+
+@dataclass
+class Crossings:
+    """The first wall each carried ray meets, for the R' rays whose crossing fits the width window.
+
+    ``ray`` (R',): indices into :class:`CarriedWalls`; ``s`` (R',) [m]: ``|PQ|`` along the ray;
+    ``segment`` (R',): the wall crossed; ``q`` (R', 2) [m]: ``Q = P + s e``.
+    """
+
+    ray: np.ndarray
+    s: np.ndarray
+    segment: np.ndarray
+    q: np.ndarray
+
+
+def carried_walls(segments: Segments, nodes: Nodes, cfg: PerceptionConfig) -> CarriedWalls:
+    """Every post's wall at least ``gap_wall_min_m`` long, as a ray past the post, in node order.
+
+    A post is an OUTWARD corner or an OPEN end that is not occluded. For a
+    ``p1`` end, and for the earlier wall ``j`` of a corner, the ray runs along
+    ``e = unit(p1_j - p0_j)`` and the opening would follow ``P`` in beam
+    order (``side = +1``); for a ``p0`` end, and for a corner's later wall
+    ``j + 1``, along ``e = unit(p0 - p1)``, preceding it (``side = -1``).
     """
     m = len(segments)
     kind = nodes.kind
-    is_post = (kind == int(NodeKind.OUTWARD)) | ((kind == int(NodeKind.OPEN)) & ~nodes.occluded)
+    outward = kind == int(NodeKind.OUTWARD)
+    posts = (outward | ((kind == int(NodeKind.OPEN)) & ~nodes.occluded)).nonzero()[0]
+    # one ray per post, two per corner (its earlier wall first): rows in node order
+    node = np.repeat(posts, np.where(outward[posts], 2, 1))
+    second = np.zeros(len(node), dtype=bool)
+    second[1:] = node[1:] == node[:-1]
+    j = nodes.segment[node]
+    wall = np.where(second, np.minimum(j + 1, m - 1), j)
+    side = np.where(outward[node], np.where(second, -1.0, 1.0), np.where(nodes.end[node] == 1, 1.0, -1.0))
+    keep = segments.lengths()[wall] >= cfg.gap_wall_min_m
+    node, wall, side = node[keep], wall[keep], side[keep]
+    e = _unit(segments.p1 - segments.p0)[wall] * side[:, None]
+    return CarriedWalls(node=node, wall=wall, side=side, post=nodes.xy[node], e=e)
+
+
+def view_edges(segments: Segments, points: ScanPoints, cfg: PerceptionConfig) -> ViewEdges | None:
+    """The scan's field of view and the segments it cuts (:class:`ViewEdges`); None when no beam knows
+    anything."""
+    known = (points.valid | points.no_return).nonzero()[0]
+    if len(known) == 0:
+        return None
+    first, last = int(known[0]), int(known[-1])
+    reach = cfg.bridge_max_beams + 1
+    return ViewEdges(first=first, last=last, cut_lo=segments.i0 <= first + reach,
+                     cut_hi=segments.i1 >= last - reach)
+
+
+def first_crossings(rays: CarriedWalls, segments: Segments, nodes: Nodes, view: ViewEdges,
+                    cfg: PerceptionConfig) -> Crossings:
+    """The first wall each ray ``P + s e`` crosses, kept where ``|PQ|`` fits the width window.
+
+    Segment ``k`` (``p0_k + w q_k``, ``q_k = p1_k - p0_k``) meets the ray where,
+    with ``a x b = a_x b_y - a_y b_x``::
+
+        s = ((p0_k - P) x q_k) / (e x q_k),    w = ((p0_k - P) x e) / (e x q_k)
+
+    It counts when it crosses at ``|sin| = |e x unit(q_k)| >= sin(gap_cross_min_rad)``,
+    ahead (``s > 0``), on its fitted extent,
+    ``-gap_inline_m <= w |q_k| <= |q_k| + gap_inline_m`` (either bound waived
+    at an end the view cuts), and is not the post's own wall (for a corner,
+    neither of its two). The first such crossing (smallest ``s``) is kept when
+    ``gap_width_min_m - tol <= s <= gap_width_max_m + tol``.
+    """
+    m = len(segments)
     lengths = segments.lengths()
-    dirs = _unit(segments.p1 - segments.p0)
-    rows: list[tuple[int, int, float]] = []       # (node, wall, side): side +1 opening after P, -1 before
-    for k in is_post.nonzero()[0]:
-        j = int(nodes.segment[k])
-        if kind[k] == int(NodeKind.OUTWARD):
-            rows += [(k, j, 1.0), (k, min(j + 1, m - 1), -1.0)]
-        else:
-            rows.append((k, j, 1.0 if nodes.end[k] == 1 else -1.0))
-    rows = [r for r in rows if lengths[r[1]] >= cfg.gap_wall_min_m]
-    empty = (np.zeros((0, 2)), np.zeros((0, 2)), *(np.zeros(0, dtype=int) for _ in range(4)))
-    if not rows or m < 2:
-        return empty
-    k_idx = np.array([r[0] for r in rows])
-    wall = np.array([r[1] for r in rows])
-    side = np.array([r[2] for r in rows])
-    post = nodes.xy[k_idx]                                        # (R, 2)
-    e = dirs[wall] * side[:, None]                                # (R, 2): past the post, along its wall
+    post, e = rays.post, rays.e
     q = segments.p1 - segments.p0                                 # (M, 2)
     d0 = segments.p0[None, :, :] - post[:, None, :]               # (R, M, 2)
     den = _cross(e[:, None, :], q[None, :, :])                    # (R, M)
@@ -315,59 +387,89 @@ def _wall_end_openings(segments: Segments, nodes: Nodes, points: ScanPoints,
     den = np.where(crosses, den, 1.0)
     s = _cross(d0, q[None, :, :]) / den
     w_m = _cross(d0, e[:, None, :]) / den * lengths[None, :]      # along segment k from p0_k [m]
-    own = (np.arange(m)[None, :] == wall[:, None]) | \
-        ((kind[k_idx] == int(NodeKind.OUTWARD))[:, None]
-         & (np.abs(np.arange(m)[None, :] - nodes.segment[k_idx][:, None] - 0.5) < 1.0))
-    # the field of view: the first and last beams that know anything (readings or no-returns)
-    known = (points.valid | points.no_return).nonzero()[0]
-    if len(known) == 0:
-        return empty
-    first_in, last_in = int(known[0]), int(known[-1])
-    reach = cfg.bridge_max_beams + 1
-    cut_lo = segments.i0 <= first_in + reach                      # (M,): p0 end at the edge of the view
-    cut_hi = segments.i1 >= last_in - reach                       # (M,): p1 end at the edge of the view
-    on_extent = ((w_m >= -cfg.gap_inline_m) | cut_lo[None, :]) & \
-        ((w_m <= lengths[None, :] + cfg.gap_inline_m) | cut_hi[None, :])
+    k = np.arange(m)[None, :]
+    own = (k == rays.wall[:, None]) | \
+        ((nodes.kind[rays.node] == int(NodeKind.OUTWARD))[:, None]
+         & (np.abs(k - nodes.segment[rays.node][:, None] - 0.5) < 1.0))
+    on_extent = ((w_m >= -cfg.gap_inline_m) | view.cut_lo[None, :]) & \
+        ((w_m <= lengths[None, :] + cfg.gap_inline_m) | view.cut_hi[None, :])
     hit = crosses & ~own & (s > 0.0) & on_extent
     s = np.where(hit, s, np.inf)
     first = s.argmin(axis=1)
-    s_first = s[np.arange(len(rows)), first]
+    s_first = s[np.arange(len(rays)), first]
     lo, hi = cfg.gap_width_min_m - cfg.gap_width_tol_m, cfg.gap_width_max_m + cfg.gap_width_tol_m
-    fits = np.isfinite(s_first) & (s_first >= lo) & (s_first <= hi)
-    if not fits.any():
-        return empty
-    r = fits.nonzero()[0]
-    qxy = post[r] + s_first[r, None] * e[r]
+    r = (np.isfinite(s_first) & (s_first >= lo) & (s_first <= hi)).nonzero()[0]
+    return Crossings(ray=r, s=s_first[r], segment=first[r], q=post[r] + s_first[r, None] * e[r])
+
+
+def seen_far_sides(rays: CarriedWalls, cross: Crossings, segments: Segments, points: ScanPoints,
+                   view: ViewEdges, cfg: PerceptionConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Which crossings ``Q`` the scan saw, and the beam index each stands at: ``(seen (R',) bool, iq (R',))``.
+
+    Seen in view: the beam nearest ``Q``'s bearing (:func:`_beam_of`) lies in the
+    field of view and within the crossed segment's beams, ``bridge_max_beams + 1``
+    either side. Seen beyond the view: ``Q``'s bearing lies past the edge on the
+    side the opening runs to, the crossed wall runs out of view there (the
+    view cuts its end), and the hidden stretch ``|Q - E|`` is at most
+    ``gap_hidden_max_m``, ``E = P + t e`` where the edge beam ``u`` crosses
+    ``PQ``: ``t = (u x P) / (e x u)`` (``t = 0`` when parallel), clipped to
+    ``[0, s]``; its beam index is then one past the edge.
+    """
+    reach = cfg.bridge_max_beams + 1
+    ang = points.angles
+    qxy, seg_q, after = cross.q, cross.segment, rays.side[cross.ray] > 0
     iq = _beam_of(points, qxy)
-    seg_q = first[r]
     bq = np.arctan2(qxy[:, 1], qxy[:, 0])
-    in_view = (iq >= first_in) & (iq <= last_in) & (bq >= points.angles[first_in]) & (bq <= points.angles[last_in])
+    in_view = (iq >= view.first) & (iq <= view.last) & (bq >= ang[view.first]) & (bq <= ang[view.last])
     seen = in_view & (iq >= segments.i0[seg_q] - reach) & (iq <= segments.i1[seg_q] + reach)
     # beyond the view limit: the wall that continues runs out of view towards Q, the opening up to the edge
-    beyond_hi = ~in_view & (bq > points.angles[last_in]) & cut_hi[seg_q] & (side[r] > 0)
-    beyond_lo = ~in_view & (bq < points.angles[first_in]) & cut_lo[seg_q] & (side[r] < 0)
+    beyond_hi = ~in_view & (bq > ang[view.last]) & view.cut_hi[seg_q] & after
+    beyond_lo = ~in_view & (bq < ang[view.first]) & view.cut_lo[seg_q] & ~after
     # ... and only a short stretch of it hidden: no post with a door's width of wall beside it fits there
-    edge = np.where(beyond_hi, points.angles[last_in], points.angles[first_in])
+    edge = np.where(beyond_hi, ang[view.last], ang[view.first])
     u_edge = columns(np.cos(edge), np.sin(edge))
-    p_r, e_r = post[r], e[r]
+    p_r, e_r = rays.post[cross.ray], rays.e[cross.ray]
     den_e = _cross(e_r, u_edge)
-    t_edge = np.where(np.abs(den_e) > _PARALLEL, _cross(u_edge, p_r) / np.where(np.abs(den_e) > _PARALLEL,
-                                                                                    den_e, 1.0), 0.0)
-    hidden = s_first[r] - np.clip(t_edge, 0.0, s_first[r])          # |Q - E|, E where the edge ray crosses PQ
-    short = hidden <= cfg.gap_hidden_max_m
+    crossed = np.abs(den_e) > _PARALLEL
+    t_edge = np.where(crossed, _cross(u_edge, p_r) / np.where(crossed, den_e, 1.0), 0.0)
+    short = cross.s - np.clip(t_edge, 0.0, cross.s) <= cfg.gap_hidden_max_m
     beyond_hi &= short
     beyond_lo &= short
-    iq = np.where(beyond_hi, last_in + 1, np.where(beyond_lo, first_in - 1, iq))
-    seen = seen | beyond_hi | beyond_lo
-    r, qxy, iq = r[seen], qxy[seen], iq[seen]
-    ip = nodes.beam[k_idx[r]]
-    after = side[r] > 0
-    a = np.where(after[:, None], post[r], qxy)
-    b = np.where(after[:, None], qxy, post[r])
-    pk = kind[k_idx[r]]
+    iq = np.where(beyond_hi, view.last + 1, np.where(beyond_lo, view.first - 1, iq))
+    return seen | beyond_hi | beyond_lo, iq
+
+
+def _wall_end_openings(segments: Segments, nodes: Nodes, points: ScanPoints,
+                       cfg: PerceptionConfig) -> OpeningCandidates:
+    """Candidate openings bounded by one post and a wall that continues, before the see-through test.
+
+    Each post's wall is carried on past the post (:func:`carried_walls`); the
+    first other wall it crosses within the width window (:func:`first_crossings`)
+    is the opening's other side ``Q``, when the scan saw it there or it lies
+    just beyond the edge of the view (:func:`seen_far_sides`): the corner
+    exit, whose corridor wall carries a room wall on, or an opening whose far
+    post hides behind its own corridor wall. The post is side ``a`` when the
+    opening follows it in beam order, ``b`` otherwise; ``Q`` has kind
+    :data:`ON_WALL`.
+    """
+    rays = carried_walls(segments, nodes, cfg)
+    if len(rays) == 0 or len(segments) < 2:
+        return OpeningCandidates.empty()
+    view = view_edges(segments, points, cfg)
+    if view is None:
+        return OpeningCandidates.empty()
+    cross = first_crossings(rays, segments, nodes, view, cfg)
+    if len(cross.ray) == 0:
+        return OpeningCandidates.empty()
+    seen, iq = seen_far_sides(rays, cross, segments, points, view, cfg)
+    r, qxy, iq = cross.ray[seen], cross.q[seen], iq[seen]
+    node = rays.node[r]
+    ip, pk, post = nodes.beam[node], nodes.kind[node], rays.post[r]
+    after = rays.side[r] > 0
     wk = np.full(len(r), ON_WALL)
-    return (a, b, np.where(after, ip, iq), np.where(after, iq, ip),
-            np.where(after, pk, wk), np.where(after, wk, pk))
+    return OpeningCandidates(a=np.where(after[:, None], post, qxy), b=np.where(after[:, None], qxy, post),
+                             ia=np.where(after, ip, iq), ib=np.where(after, iq, ip),
+                             kind_a=np.where(after, pk, wk), kind_b=np.where(after, wk, pk))
 
 
 def find_gaps(segments: Segments, nodes: Nodes, points: ScanPoints, cfg: PerceptionConfig) -> Gaps:
@@ -411,9 +513,9 @@ def find_gaps(segments: Segments, nodes: Nodes, points: ScanPoints, cfg: Percept
     chosen: list[tuple[np.ndarray, ...]] = []
     spans: list[tuple[int, int]] = []
     for cand in cands:
-        if cand is None or len(cand[0]) == 0:
+        if cand is None or len(cand) == 0:
             continue
-        a, b, ia, ib = cand[0], cand[1], cand[2], cand[3]
+        a, b, ia, ib = cand.a, cand.b, cand.ia, cand.ib
         n_in = _inward_normals(a, b)
         order = np.argsort(norms(0.5 * (a + b)), kind="stable")   # nearest first; few
         for i in order:
@@ -422,7 +524,7 @@ def find_gaps(segments: Segments, nodes: Nodes, points: ScanPoints, cfg: Percept
                 continue
             if _sees_through(points, lo, hi, a[i], n_in[i], cfg):
                 spans.append((lo, hi))
-                chosen.append(tuple(np.asarray(c[i]) for c in cand) + (n_in[i],))
+                chosen.append((a[i], b[i], ia[i], ib[i], cand.kind_a[i], cand.kind_b[i], n_in[i]))
     if not chosen:
         return Gaps.empty()
     chosen.sort(key=lambda row: int(row[2]))
