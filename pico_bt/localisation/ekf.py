@@ -25,13 +25,18 @@ The filter itself is filterpy's :class:`~filterpy.kalman.ExtendedKalmanFilter`
 with ``predict_x`` replaced by the motion model (as filterpy's docs suggest
 for a nonlinear prediction), ``F`` and ``Q`` set before each predict, and the
 angle residual wrapped.
+
+filterpy is imported when the first filter is built, not with this module:
+importing any part of filterpy imports all of it, ``scipy.stats`` included
+(about a second of start-up, most of a short run's), and only a localiser
+needs it.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter
 
 from pico_bt.common.frames import columns, norms, rotation, wrap_angle
 from pico_bt.localisation.config import EstimationConfig
@@ -206,11 +211,19 @@ def line_residual(z: np.ndarray, hx: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- the filter
-class _PoseFilter(ExtendedKalmanFilter):
-    """filterpy's EKF with the state prediction replaced by :func:`motion_model`."""
+@functools.cache
+def _pose_filter_class() -> type:
+    """filterpy's :class:`~filterpy.kalman.ExtendedKalmanFilter` with the state prediction replaced by
+    :func:`motion_model`; filterpy is imported on the first call (see the module's docstring)."""
+    from filterpy.kalman import ExtendedKalmanFilter
 
-    def predict_x(self, u=0) -> None:
-        self.x = motion_model(self.x[:, 0], u).reshape(3, 1)
+    class PoseFilter(ExtendedKalmanFilter):
+        """filterpy's EKF with the state prediction replaced by :func:`motion_model`."""
+
+        def predict_x(self, u=0) -> None:
+            self.x = motion_model(self.x[:, 0], u).reshape(3, 1)
+
+    return PoseFilter
 
 
 def _identity_h(x: np.ndarray) -> np.ndarray:
@@ -229,7 +242,7 @@ class Ekf:
 
     def __init__(self, cfg: EstimationConfig, x0: np.ndarray | None = None) -> None:
         self.cfg = cfg
-        self.f = _PoseFilter(dim_x=3, dim_z=3)
+        self.f = _pose_filter_class()(dim_x=3, dim_z=3)
         self.reset(np.zeros(3) if x0 is None else x0)
         self.last_d2: float | None = None
         self.last_line_d2: float | None = None
