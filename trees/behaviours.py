@@ -41,7 +41,13 @@ def put_on_blackboard(name: str, namespace: str, **values: object) -> py_trees.b
 
 
 class WorldModelBehaviour(py_trees.behaviour.Behaviour):
-    """Base: a blackboard client reading ``world_model``, ``plan`` and ``order`` (objects it may update)."""
+    """Base: a blackboard client reading ``world_model``, ``plan`` and ``order`` (objects it may update).
+
+    The three are objects that live as long as the tree (one world model, one planning output, one order per
+    controller: their keys are written once, by :func:`put_on_blackboard`), so each is looked up on the
+    blackboard once, on its first read, and kept: a blackboard read checks access and namespace each time
+    (about 5 us, a few dozen a tick).
+    """
 
     def __init__(self, name: str, namespace: str, config: ControllerConfig) -> None:
         super().__init__(name)
@@ -49,18 +55,27 @@ class WorldModelBehaviour(py_trees.behaviour.Behaviour):
         self.bb = self.attach_blackboard_client(name=name, namespace=namespace)
         for key in (WORLD_MODEL_KEY, PLAN_KEY, ORDER_KEY):
             self.bb.register_key(key=key, access=Access.READ)
+        self._wm: WorldModel | None = None
+        self._plan: PlanOutput | None = None
+        self._order: MotionOrder | None = None
 
     @property
     def wm(self) -> WorldModel:
-        return self.bb.world_model
+        if self._wm is None:
+            self._wm = self.bb.world_model
+        return self._wm
 
     @property
     def plan(self) -> PlanOutput:
-        return self.bb.plan
+        if self._plan is None:
+            self._plan = self.bb.plan
+        return self._plan
 
     @property
     def order(self) -> MotionOrder:
-        return self.bb.order
+        if self._order is None:
+            self._order = self.bb.order
+        return self._order
 
 
 class SensorWatchdog(WorldModelBehaviour):

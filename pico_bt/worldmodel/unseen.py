@@ -46,13 +46,15 @@ def remember_unseen(memory_xy: np.ndarray, memory_t: np.ndarray, seen_xy: np.nda
     if len(xy) == 0 or cfg.unseen_radius_m <= 0.0:
         return np.zeros((0, 2)), np.zeros(0)
     rel = xy - scan_pose[:2]
-    bearing = wrap_angle(np.arctan2(rel[:, 1], rel[:, 0]) - scan_pose[2])
+    # the cheap tests first, the bearing only for what passes them (most points lie beyond the radius)
+    idx = ((np.hypot(rel[:, 0], rel[:, 1]) <= cfg.unseen_radius_m) & (now_s - t <= cfg.unseen_max_age_s)).nonzero()[0]
+    idx = idx[np.isfinite(xy[idx]).all(axis=1)]
+    bearing = wrap_angle(np.arctan2(rel[idx, 1], rel[idx, 0]) - scan_pose[2])
     lo, hi = angle_first + cfg.unseen_edge_rad, angle_last - cfg.unseen_edge_rad
-    keep = ((bearing < lo) | (bearing > hi)) & (np.hypot(rel[:, 0], rel[:, 1]) <= cfg.unseen_radius_m) \
-        & (now_s - t <= cfg.unseen_max_age_s) & np.isfinite(xy).all(axis=1)
-    xy, t = xy[keep], t[keep]
-    if len(xy) == 0:
+    idx = idx[(bearing < lo) | (bearing > hi)]
+    if len(idx) == 0:
         return np.zeros((0, 2)), np.zeros(0)
+    xy, t = xy[idx], t[idx]
     order = np.argsort(-t, kind="stable")                  # newest first: np.unique keeps the first of a cell
     xy, t = xy[order], t[order]
     cells = np.floor(xy / cfg.unseen_cell_m).astype(np.int64)
