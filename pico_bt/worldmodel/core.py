@@ -153,6 +153,7 @@ class WorldModel:
         if self.origin is not None:          # the working frame is not where odometry starts
             odom = motion_model(self.origin, odom)
         stamp = self.now_s if stamp_s is None else float(stamp_s)
+        u = None                        # the increment from the last odometry, once the gate has passed it
         if self.have_odometry:
             seen = odom
             odom = motion_model(self.odom_correction, seen)
@@ -165,6 +166,7 @@ class WorldModel:
                 self.odom_jumps += 1
                 odom = motion_model(self.odom_pose, self._odom_rate * dt)
                 self.odom_correction = pose_before(odom, seen)      # correction (+) seen = the pose filled in
+                u = None                                             # the step filled in has its own increment
             elif stamp > (self.odom_stamp_s or 0.0):
                 self._odom_rate = u / dt
         if self.have_odometry:
@@ -173,7 +175,7 @@ class WorldModel:
             self._a_unwrapped = float(odom[2])
         if self.localiser is not None:
             if self.have_odometry:
-                self.localiser.predict(odometry_increment(self.odom_pose, odom))
+                self.localiser.predict(u if u is not None else odometry_increment(self.odom_pose, odom))
             else:
                 self.localiser.reset(odom)
             self._set_pose(self.localiser.pose)
