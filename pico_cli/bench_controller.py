@@ -23,8 +23,11 @@ every command as it was.
 
 This machine's speed changes by the hour, by more than a code change does,
 so the benchmark also times a fixed piece of work before and after the
-replays (:func:`reference_ms`: perception of the same 100 scans) and reports
-each round's p99 as a multiple of it, a figure that compares across hours.
+replays (:func:`reference_ms`: a frozen mix of array programs and small
+loops, independent of the controller's code) and reports each round's p99 as
+a multiple of it, a figure that compares across hours; and perception's own
+median time on 100 fixed scans (:func:`perception_ms`, the reference until
+2026-12-22), in ms and in references.
 """
 from __future__ import annotations
 
@@ -142,9 +145,57 @@ def load_recording(path: Path) -> tuple[list[Tick], dict]:
     return ticks, meta
 
 
-def reference_ms(n_scans: int = 100) -> float:
-    """The machine's speed now: the median thread-CPU time [ms] of :func:`extract_features` over the same
-    ``n_scans`` scans of generated escape rooms (:func:`pico_cli.perception_bench.sample_scans`, seed 0)."""
+#: the fixed workload's inputs: ``_REFERENCE_PIECES`` pieces of ``_REFERENCE_SCANS`` scans of ``_REFERENCE_BEAMS``
+#: "beams" each, from this seed (a piece took about what perception of one scan took when it was made, 2026-12-22,
+#: so multiples of it read like the multiples of the reference before it)
+_REFERENCE_PIECES, _REFERENCE_SCANS, _REFERENCE_BEAMS, _REFERENCE_SEED = 100, 4, 1000, 0
+
+
+def _reference_scan(r: np.ndarray, phi: np.ndarray) -> float:
+    """One scan of the fixed workload: the mix of a tick (array programs over a scan's 1000 beams, then
+    a Python loop over a few tens of small arrays), on ranges ``r`` (N,) and angles ``phi`` (N,).
+
+    Frozen: it is the yardstick the controller's time is divided by, so it must never change with the
+    controller's code (an earlier yardstick, the perception of 100 scans, shrank with every optimisation
+    of perception); do not optimise it, or every multiple measured before stops comparing.
+    """
+    valid = (r > 0.2) & (r < 9.9)
+    x, y = np.where(valid, r * np.cos(phi), np.nan), np.where(valid, r * np.sin(phi), np.nan)
+    idx = valid.nonzero()[0]
+    last = np.maximum.accumulate(np.where(valid, np.arange(len(r)), -1))
+    jump = np.abs(np.diff(r)) > 0.15 + 0.05 * np.minimum(r[1:], r[:-1])
+    runs = np.concatenate([[0], np.cumsum(jump)])
+    moments = np.cumsum(np.column_stack([valid, np.nan_to_num(x), np.nan_to_num(y)]), axis=0)
+    order = np.argsort(np.hypot(x[idx], y[idx]), kind="stable")
+    total = float(moments[-1, 1] + runs[-1] + last[-1] + order[0])
+    for k in range(0, len(idx) - 40, 40):               # a few tens of small pieces, as a split or a tracker
+        seg = idx[k:k + 40]
+        d = np.abs(x[seg] * y[seg[-1]] - y[seg] * x[seg[-1]])
+        total += float(np.arctan2(d.max(), d.sum() + 1.0))
+    return total
+
+
+def reference_ms() -> float:
+    """The machine's speed now: the median thread-CPU time [ms] of one piece of a fixed workload
+    (:func:`_reference_scan` on ``_REFERENCE_SCANS`` fixed random scans, ``_REFERENCE_PIECES`` pieces), independent of the
+    controller's code."""
+    rng = np.random.default_rng(_REFERENCE_SEED)
+    phi = np.linspace(-2.0, 2.0, _REFERENCE_BEAMS)
+    pieces = [[rng.uniform(0.0, 10.0, _REFERENCE_BEAMS) for _ in range(_REFERENCE_SCANS)]
+              for _ in range(_REFERENCE_PIECES)]
+    times = []
+    for piece in pieces:
+        c0 = time.thread_time()
+        for r in piece:
+            _reference_scan(r, phi)
+        times.append(1e3 * (time.thread_time() - c0))
+    return float(np.median(times))
+
+
+def perception_ms(n_scans: int = 100) -> float:
+    """The median thread-CPU time [ms] of :func:`extract_features` over the same ``n_scans`` scans of generated
+    escape rooms (:func:`pico_cli.perception_bench.sample_scans`, seed 0): the reference of the benchmark
+    until 2026-12-22, kept as a figure of its own (perception's speed against the reference)."""
     from pico_bt.perception.config import PerceptionConfig
     from pico_bt.perception.pipeline import extract_features
     from pico_cli.perception_bench import sample_scans
@@ -220,6 +271,7 @@ def bench_controller(task: str, world_path: str | None, seed: int, rounds: int, 
             save_recording(save_to, ticks, {"task": task, "world": world_name, "seed": seed, "strategy": strategy,
                                             "hint": hint, "run": run})
     ref_before = reference_ms()
+    perception = perception_ms()
     rounds_out = []
     for _ in range(rounds):
         r = replay(ticks, task, configs, hint, strategy)
@@ -233,7 +285,8 @@ def bench_controller(task: str, world_path: str | None, seed: int, rounds: int, 
     for r in rounds_out:
         r["p99_in_references"] = round(r["cpu_ms"]["p99"] / ref, 2)
     return {"task": task, "world": world_name, "seed": seed, "strategy": strategy, "ticks": len(ticks),
-            "reference_ms": round(ref, 3), "recording": str(recording) if recording is not None else None,
+            "reference_ms": round(ref, 3), "perception_ms": round(perception, 3),
+            "perception_in_references": round(perception / ref, 2), "recording": str(recording) if recording is not None else None,
             "run": run, "rounds": rounds_out}
 
 
@@ -245,8 +298,9 @@ def print_bench(b: dict, stream=None) -> None:
           f"{source} in a run that {run['outcome']} after {run['sim_time_s']:.1f} s simulated "
           f"(tick CPU p50 {run['tick_cpu_ms']['p50']:.2f} ms, p99 {run['tick_cpu_ms']['p99']:.2f} ms in the run)",
           file=stream)
-    print(f"machine reference (perception of 100 fixed scans, median, before and after the replays): "
-          f"{b['reference_ms']:.3f} ms", file=stream)
+    print(f"machine reference (a fixed workload, median piece, before and after the replays): "
+          f"{b['reference_ms']:.3f} ms; perception of 100 fixed scans, median: {b['perception_ms']:.3f} ms "
+          f"= {b['perception_in_references']:.2f} references", file=stream)
     for i, r in enumerate(b["rounds"], 1):
         c, w = r["cpu_ms"], r["wall_ms"]
         same = ("the run's commands, tick for tick" if r["first_difference"] is None
