@@ -68,7 +68,8 @@ def bench_raycast(wall_counts: tuple[int, ...] = (4, 16, 64, 256), scans: int = 
 
 def bench_realtime(sim_seconds: float = 120.0, controller_period_s: float = 0.05, seed: int = 0,
                    motion: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> dict:
-    """Real-time factor of the simulator with a trivial controller in a closed 6 x 4 m room.
+    """Real-time factor of the simulator with a trivial controller in a closed 6 x 4 m room, by the wall clock
+    and by the thread's CPU time.
 
     The controller reads laser and odometry every ``controller_period_s`` of sim
     time and commands ``motion`` (default: zero). Standstill and time limits are
@@ -79,15 +80,18 @@ def bench_realtime(sim_seconds: float = 120.0, controller_period_s: float = 0.05
     world = World(name="room", segments=_room(6.0, 4.0), n_walls=4, start=Pose(3.0, 2.0, 0.0))
     sim = Simulator(world, cfg, seed, "escape-room")
     scans = 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     while sim.ok() and sim.time_s < sim_seconds - 1e-9:
         scans += sim.read_laser_data() is not None
         sim.read_odometry_data()
         sim.send_base_reference(*motion)
         sim.clock.sleep(controller_period_s)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+    # the wall clock counts other processes' turns on a shared machine; the thread's CPU time does not
     return {"motion": str(motion), "sim_s": round(sim.time_s, 2), "wall_s": round(wall, 3),
-            "realtime_factor": round(sim.time_s / wall, 1), "scans_read": scans, "outcome": sim.outcome}
+            "realtime_factor": round(sim.time_s / wall, 1), "cpu_s": round(cpu, 3),
+            "realtime_factor_cpu": round(sim.time_s / max(cpu, 1e-9), 1), "scans_read": scans,
+            "outcome": sim.outcome}
 
 
 def _table(rows: list[dict]) -> str:

@@ -76,3 +76,17 @@ def test_a_file_that_is_not_a_recording_is_refused_in_one_line(tmp_path, capsys)
     assert main(["bench", "controller", "--recording", str(bad)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("pico: ") and "not a recording" in err and "\n" not in err
+
+
+def test_the_reference_workload_does_not_run_the_controllers_code(monkeypatch):
+    """The yardstick must not shrink with the code it measures: it runs without perception, which is timed apart."""
+    import pico_bt.perception.pipeline as pipeline
+    from pico_cli.bench_controller import perception_ms, reference_ms
+
+    def broken(*args, **kwargs):
+        raise AssertionError("the reference ran perception")
+
+    monkeypatch.setattr(pipeline, "extract_features", broken)
+    assert reference_ms() > 0.0
+    with pytest.raises(AssertionError, match="ran perception"):
+        perception_ms(2)
