@@ -334,17 +334,18 @@ def carried_walls(segments: Segments, nodes: Nodes, cfg: PerceptionConfig) -> Ca
     """
     m = len(segments)
     kind = nodes.kind
-    outward = kind == int(NodeKind.OUTWARD)
-    posts = (outward | ((kind == int(NodeKind.OPEN)) & ~nodes.occluded)).nonzero()[0]
-    # one ray per post, two per corner (its earlier wall first): rows in node order
-    node = np.repeat(posts, np.where(outward[posts], 2, 1))
-    second = np.zeros(len(node), dtype=bool)
-    second[1:] = node[1:] == node[:-1]
-    j = nodes.segment[node]
-    wall = np.where(second, np.minimum(j + 1, m - 1), j)
-    side = np.where(outward[node], np.where(second, -1.0, 1.0), np.where(nodes.end[node] == 1, 1.0, -1.0))
-    keep = segments.lengths()[wall] >= cfg.gap_wall_min_m
-    node, wall, side = node[keep], wall[keep], side[keep]
+    lengths = segments.lengths()
+    rows: list[tuple[int, int, float]] = []       # (post, wall, side): a few posts a scan, so a loop over them
+    for k in ((kind == int(NodeKind.OUTWARD)) | ((kind == int(NodeKind.OPEN)) & ~nodes.occluded)).nonzero()[0]:
+        j = int(nodes.segment[k])
+        if kind[k] == int(NodeKind.OUTWARD):
+            rows += [(k, j, 1.0), (k, min(j + 1, m - 1), -1.0)]
+        else:
+            rows.append((k, j, 1.0 if nodes.end[k] == 1 else -1.0))
+    rows = [r for r in rows if lengths[r[1]] >= cfg.gap_wall_min_m]
+    node = np.array([r[0] for r in rows], dtype=int)
+    wall = np.array([r[1] for r in rows], dtype=int)
+    side = np.array([r[2] for r in rows], dtype=float)
     e = _unit(segments.p1 - segments.p0)[wall] * side[:, None]
     return CarriedWalls(node=node, wall=wall, side=side, post=nodes.xy[node], e=e)
 
