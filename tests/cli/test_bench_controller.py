@@ -91,3 +91,17 @@ def test_a_replay_of_a_one_second_run_sends_its_commands(configs):
     vx, vy, va, say = ticks[-1].command
     tampered = ticks[:-1] + [dataclasses.replace(ticks[-1], command=(vx, vy, va + 0.2, say))]
     assert replay(tampered, "escape-room", configs, None).first_difference == len(ticks) - 1
+
+
+def test_the_reference_workload_does_not_run_the_controllers_code(monkeypatch):
+    """The yardstick must not shrink with the code it measures: it runs without perception, which is timed apart."""
+    import pico_bt.perception.pipeline as pipeline
+    from pico_cli.bench_controller import perception_ms, reference_ms
+
+    def broken(*args, **kwargs):
+        raise AssertionError("the reference ran perception")
+
+    monkeypatch.setattr(pipeline, "extract_features", broken)
+    assert reference_ms() > 0.0
+    with pytest.raises(AssertionError, match="ran perception"):
+        perception_ms(2)
