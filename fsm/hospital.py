@@ -305,15 +305,15 @@ class HospitalPlanning:
     def on_enter_Object_Detection(self) -> None:
         hm = self.hm
         hm.task = "search"
-        sc = self.cfg.search
+        search = self.cfg.search
         if hm.objects is None:
-            hm.objects = ObjectTracker(sc.associate_m, sc.confirm_hits, sc.drop_misses, sc.view_range_m)
+            hm.objects = ObjectTracker(search.associate_m, search.confirm_hits, search.drop_misses, search.view_range_m)
         try:
             kind, name = parse_hint(self.hint)
-            order = search_order(hm, self.hint, hm.current_room, sc.search_hallway_end)
+            order = search_order(hm, self.hint, hm.current_room, search.search_hallway_end)
         except ValueError as exc:
             self.note(f"{exc}: searching without a hint")
-            kind, name, order = "none", None, search_order(hm, None, hm.current_room, sc.search_hallway_end)
+            kind, name, order = "none", None, search_order(hm, None, hm.current_room, search.search_hallway_end)
         if kind == "room" and not any(hm.room(r).name == name for r, _ in order[:1]):
             self.note(f"the hint names room {name!r}, which the map does not have")
         for room, rule in order:

@@ -103,7 +103,7 @@ class GuardState:
         self.last_s = now_s
 
 
-def guard_command(cmd: Command, request: DriveRequest, wm: WorldModel, sc: SafetyConfig, brake_m_s2: float,
+def guard_command(cmd: Command, request: DriveRequest, wm: WorldModel, safety: SafetyConfig, brake_m_s2: float,
                   state: GuardState) -> Command:
     """``cmd`` made safe against what the robot saw (robot frame); updates ``state``.
 
@@ -123,25 +123,25 @@ def guard_command(cmd: Command, request: DriveRequest, wm: WorldModel, sc: Safet
     extra = request.blind_extra_m
     allowance = None if extra is None else state.blind_travel_m + extra
     if allowance is not None:
-        sc = replace(sc, blind_distance_m=max(sc.blind_distance_m, allowance))
+        safety = replace(safety, blind_distance_m=max(safety.blind_distance_m, allowance))
     fov = wm.scan_fov_half_rad()
     if fov is not None:
         if allowance is not None:
-            sc = replace(sc, fov_half_rad=fov)
+            safety = replace(safety, fov_half_rad=fov)
         else:
             if state.fov_config is None or state.fov_config[0] != fov:
-                state.fov_config = (fov, replace(sc, fov_half_rad=fov))
-            sc = state.fov_config[1]
-    cmd = guard.stop_if_unknown_ahead(cmd, wm.known_fraction, sc)
+                state.fov_config = (fov, replace(safety, fov_half_rad=fov))
+            safety = state.fov_config[1]
+    cmd = guard.stop_if_unknown_ahead(cmd, wm.known_fraction, safety)
     points = wm.points_robot() if allowance is not None else wm.guard_points_robot()
-    reach, half = sc.blind_distance_m + sc.footprint_radius_m, sc.footprint_radius_m + sc.side_margin_m
+    reach, half = safety.blind_distance_m + safety.footprint_radius_m, safety.footprint_radius_m + safety.side_margin_m
 
     def looked_at(ux: float, uy: float) -> bool:
         return wm.looked_towards(ux, uy, reach, half)
     seen = looked_at if allowance is None else None
-    safe, verdict = guard.guard(cmd, points, sc, brake_m_s2, state.blind_travel_m, seen)
+    safe, verdict = guard.guard(cmd, points, safety, brake_m_s2, state.blind_travel_m, seen)
     speed = math.hypot(safe.vx, safe.vy)
-    state.blind_rate_m_s = speed if speed > 0 and guard.is_blind(safe.vx, safe.vy, sc) else -speed
+    state.blind_rate_m_s = speed if speed > 0 and guard.is_blind(safe.vx, safe.vy, safety) else -speed
     state.verdict = verdict
     return safe
 

@@ -146,16 +146,16 @@ class PathPlanner:
         ok = pg.coarse >= cfg.min_clearance_m
         rows, cols = ok.shape
         start = np.asarray(start, float)
-        sc = pg.cell_of(start)
+        start_cell = pg.cell_of(start)
         r, c = np.nonzero(ok)
         if len(r) == 0:
             return None
-        if not (0 <= sc[0] < rows and 0 <= sc[1] < cols and ok[sc[0], sc[1]]):
-            d = np.hypot(r - sc[0], c - sc[1]) * pg.cell_m
+        if not (0 <= start_cell[0] < rows and 0 <= start_cell[1] < cols and ok[start_cell[0], start_cell[1]]):
+            d = np.hypot(r - start_cell[0], c - start_cell[1]) * pg.cell_m
             i = int(np.argmin(d))
             if d[i] > search_m:
                 return None
-            sc = np.array([r[i], c[i]])
+            start_cell = np.array([r[i], c[i]])
         idx = np.full((rows, cols), -1)
         idx[ok] = np.arange(len(r))
         w = cfg.clearance_cost * np.clip(1.0 - pg.coarse / cfg.preferred_clearance_m, 0.0, 1.0)
@@ -172,7 +172,7 @@ class PathPlanner:
             weight += [step, step]
         n = len(r)
         graph = csr_matrix((np.concatenate(weight), (np.concatenate(src), np.concatenate(dst))), shape=(n, n))
-        s = int(idx[sc[0], sc[1]])
+        s = int(idx[start_cell[0], start_cell[1]])
         cost_nodes, pred_nodes = dijkstra(graph, directed=True, indices=s, return_predecessors=True)
         cost = np.full((rows, cols), np.inf)
         cost[ok] = cost_nodes
@@ -180,7 +180,7 @@ class PathPlanner:
         pred = np.full(rows * cols, -9999)
         has = pred_nodes >= 0
         pred[flat[has]] = flat[pred_nodes[has]]
-        return DistanceField(pg, cost, pred, start, (int(sc[0]), int(sc[1])))
+        return DistanceField(pg, cost, pred, start, (int(start_cell[0]), int(start_cell[1])))
 
     def nearest_reachable(self, field: DistanceField, goal: np.ndarray, within_m: float) -> np.ndarray | None:
         """The centre [m] of the reachable planning cell nearest to ``goal``, if one lies within ``within_m``."""

@@ -229,8 +229,8 @@ class Search(PhasedSkill):
         self.sub = Route(room if room is not None else hm.current_room)
 
     def on_enter_approach(self, ctx: SkillContext) -> None:
-        sc = ctx.cfg.search
-        self.sub = GoTo(stand_off_point(self.target, ctx.wm.pose[:2], sc.stand_off_m), tolerance_m=0.1,
+        search = ctx.cfg.search
+        self.sub = GoTo(stand_off_point(self.target, ctx.wm.pose[:2], search.stand_off_m), tolerance_m=0.1,
                         nearest_within_m=0.4)
 
     def on_enter_still(self, ctx: SkillContext) -> None:
