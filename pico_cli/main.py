@@ -169,6 +169,14 @@ def build_parser() -> argparse.ArgumentParser:
                     "(default sim.serve.speed, 1); /clock carries the simulated time")
     sv.add_argument("--parked", action="store_true", help="hospital, a second program: the robot starts parked at "
                     "--start (the first run's parked_pose), the object in place")
+    sv.add_argument("--log", action="store_true", help="also write run.mcap and run.bag/: the scans and odometry "
+                    "published, the commands and words heard, the ground truth (pico replay reads the bag)")
+    sv.add_argument("--live", action="store_true", help="serve the run to the Foxglove app over its WebSocket "
+                    "protocol as it goes")
+    sv.add_argument("--port", type=_port, default=8765, metavar="P", help="with --live: the port (default 8765; "
+                    "0: any free one)")
+    sv.add_argument("--host", default="127.0.0.1", metavar="HOST", help="with --live: the address to listen on "
+                    "(default 127.0.0.1)")
     sv.add_argument("--json", action="store_true", help="print the report as JSON instead of a summary")
 
     w = sub.add_parser("worlds", help="list, generate and draw worlds", description="List, generate and draw worlds.")
@@ -426,8 +434,12 @@ def _cmd_sim_serve(args: argparse.Namespace) -> int:
         if args.task is None:
             raise UserError(f"pico sim serve: {args.world} names no task: name one (escape-room or hospital)")
     out = args.out if args.out is not None else fresh_run_dir(args.task)
+    for flag, default, value in (("--port", 8765, args.port), ("--host", "127.0.0.1", args.host)):
+        if value != default and not args.live:
+            raise UserError(f"pico sim serve: {flag} needs --live")
     report = serve(ServeRequest(task=args.task, configs=configs, world=args.world, seed=args.seed, out_dir=out,
-                                start=args.start, parked=args.parked),
+                                start=args.start, parked=args.parked, log=args.log,
+                                live=(args.host, args.port) if args.live else None),
                    stream=sys.stderr if args.json else sys.stdout)                # --json: stdout holds only JSON
     if args.json:
         print(json.dumps(report, indent=2))

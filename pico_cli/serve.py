@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from pico_bt.common.errors import UserError
+from pico_bt.robot.io import Beliefs, Command
+from pico_bt.robot.loop import RunEnd, TickRecord
 from pico_cli.configs import Configs
 from pico_cli.run import (
     check_out_dir,
@@ -38,6 +40,8 @@ class ServeRequest:
     out_dir: Path | None = None
     start: Pose | None = None
     parked: bool = False                     # hospital, a second program: parked, the object in place
+    log: bool = False                        # also write run.mcap and run.bag/ of what the robot published and heard
+    live: tuple[str, int] | None = None      # serve the run to Foxglove on (host, port) (pico_cli.live)
     domain: int | None = None                # the DDS domain (None: [robot.ros2] domain_id)
     pictures: bool = True
     notes: list[str] = field(default_factory=list)
@@ -73,7 +77,9 @@ def serve(req: ServeRequest, stream=None) -> dict:
     request_stop = PendingStop()
 
     with stop_on_signals(request_stop):    # from before the link exists until the report is written
-        server = SimServer(sim, req.configs.robot.ros2, req.configs.sim.serve, domain=req.domain, stream=stream)
+        observers, files = served_observers(req, sim, start, out, stream)
+        server = SimServer(sim, req.configs.robot.ros2, req.configs.sim.serve, domain=req.domain, stream=stream,
+                           on_publish=RobotSide(observers) if observers else None)
         request_stop.attach(server)
         t = server.topics
         print(f"serving {req.task} in {world.name} (seed {req.seed}) on DDS domain {server.domain}: scans on "
@@ -84,14 +90,71 @@ def serve(req: ServeRequest, stream=None) -> dict:
                 server.run()
             else:
                 sim.end(INTERRUPTED)
+        except BaseException:
+            for observer in observers:
+                observer.close()
+            raise
         finally:
             server.close()
-        report = _served_report(req, world, sim, server, notes, start, out)
+        report = _served_report(req, world, sim, server, notes, start, out, files)
+        for observer in observers:
+            observer.on_end(RunEnd(sim.time_s, None, report))
+        if out is not None:
+            write_report(out, report)
     return report
 
 
+class RobotSide:
+    """The served robot's side of the run for the loop's observers (the logs, the live view): each step that put
+    a scan or odometry on the wire is a :class:`~pico_bt.robot.loop.TickRecord` of what the robot published, the
+    command it holds and the words it heard. The robot's own frame ``base_link`` is where its odometry says (as a
+    ROS robot's ``odom -> base_link`` is), never what a controller believed (the server knows none)."""
+
+    def __init__(self, observers: list) -> None:
+        self.observers = observers
+        self._odom = None
+
+    def __call__(self, t_s: float, laser, odom, holding: tuple[float, float, float], said: list[str]) -> None:
+        if odom is not None:
+            self._odom = odom
+        o = self._odom
+        pose = (0.0, 0.0, 0.0) if o is None else (o.x, o.y, o.a)
+        record = TickRecord(t_s, laser, odom, Command(*holding, say=list(said)),
+                            Beliefs(pose=pose, odometry_pose=pose, state="served"), 0.0)
+        for observer in self.observers:
+            observer.on_tick(record)
+
+
+def served_observers(req: ServeRequest, sim, start: Pose, out: Path | None, stream) -> tuple[list, dict[str, str]]:
+    """The logs (``--log``: run.mcap and run.bag/ with the ground truth) and the live view (``--live``) of a
+    served run, and the files they write."""
+    from pico_cli.bags import BagWriter
+    from pico_cli.runlog import GroundTruth, open_run_log
+    from sim.laser import beam_angles
+
+    cfg = req.configs.sim
+    truth = GroundTruth(sim.world, start, cfg.footprint, lambda: sim.true_pose, lambda: sim.segments)
+    observers, files = [], {}
+    if req.log and out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        observers.append(open_run_log(out / "run.mcap", cfg.render.log_scene_hz, beam_angles=beam_angles(cfg.laser),
+                                      truth=truth))
+        observers.append(BagWriter(out / "run.bag", record_reads=True, truth=truth,
+                                   scan_time_s=1.0 / cfg.laser.rate_hz))
+        files.update(log=str(out / "run.mcap"), bag=str(out / "run.bag"))
+    if req.live is not None:
+        from pico_cli.live import LiveView
+        host, port = req.live
+        live = LiveView(host, port, cfg.render.log_scene_hz, beam_angles=beam_angles(cfg.laser), truth=truth)
+        observers.append(live)
+        files["live"] = f"ws://{host}:{live.port}"
+        print(f"live: serving the run on ws://{host}:{live.port} (Foxglove: Open connection, Foxglove WebSocket)",
+              file=stream, flush=True)
+    return observers, files
+
+
 def _served_report(req: ServeRequest, world: World, sim, server, notes: list[str], start: Pose,
-                   out: Path | None) -> dict:
+                   out: Path | None, files: dict[str, str]) -> dict:
     """The served run's report.json (the simulator's score and the server's fields) and run.png."""
     report = {"task": req.task, "world": world.name, "seed": req.seed}
     report.update(sim.report_fields())
@@ -105,7 +168,7 @@ def _served_report(req: ServeRequest, world: World, sim, server, notes: list[str
             render_run(world, sim.path, sim.true_pose, None, out / "run.png", caption(report), start=start,
                        footprint=req.configs.sim.footprint)
             report["picture"] = str(out / "run.png")
-        write_report(out, report)
+        report.update({k: v for k, v in files.items() if k != "live"})
     return report
 
 
@@ -126,5 +189,6 @@ def print_serve_summary(report: dict, out_dir: Path | None, stream=None) -> None
         print(f"explored {yes[report.get('explored')]}, parked {yes[report.get('parked')]}, "
               f"object found {yes[report.get('object_found')]}", file=stream)
     if out_dir is not None:
-        print(f"wrote {out_dir / 'report.json'}" + (f", {report['picture']}" if "picture" in report else ""),
+        print(f"wrote {out_dir / 'report.json'}" + (f", {report['picture']}" if "picture" in report else "")
+              + (f", {report['log']}" if "log" in report else "") + (f", {report['bag']}" if "bag" in report else ""),
               file=stream)

@@ -56,8 +56,14 @@ class SimServer:
     """A simulator on DDS (see the module's docstring). ``domain`` overrides ``[robot.ros2] domain_id``."""
 
     def __init__(self, sim: Simulator, ros2: Ros2Config, serve: ServeConfig, domain: int | None = None,
-                 stream: TextIO | None = None) -> None:
+                 stream: TextIO | None = None, on_publish=None) -> None:
         self.sim, self.ros2, self.serve = sim, ros2, serve
+        #: called after each step that put a scan or odometry on the wire, with the simulated time [s], that
+        #: scan and odometry (None: none this step), the command the robot holds and the words heard since
+        #: (the served run's logs: pico sim serve --log, --live)
+        self.on_publish = on_publish
+        self._holding: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self._said: list[str] = []                    # words heard since the last on_publish
         self.stream = stream if stream is not None else sys.stdout
         self.domain = domain_id(ros2) if domain is None else domain
         self.topics = {role: resolve(name, ros2.namespace) for role, name in ros2.topics().items()}
@@ -180,8 +186,10 @@ class SimServer:
             speech, self._speech = self._speech, []
         if command is not None:
             self.sim.send_base_reference(*command)
+            self._holding = tuple(command)
         for text in speech:
             print(f"  said at {self.sim.time_s:.1f} s: {text}", file=self.stream, flush=True)
+            self._said.append(text)
             self.sim.speak(text)
 
     def _stamp_ns(self, t_s: float) -> int:
@@ -204,6 +212,9 @@ class SimServer:
             w["odometry"].write(odometry_msg(odom, self._stamp_ns(odom.timestamp), self.ros2.odometry_frame,
                                              self.ros2.base_frame, self._odometry_twist(odom)))
             self.sent["odometry"] += 1
+        if self.on_publish is not None and (laser is not None or odom is not None):
+            said, self._said = self._said, []
+            self.on_publish(sim.time_s, laser, odom, self._holding, said)
 
     def _odometry_twist(self, odom: OdometryData) -> tuple[float, float, float]:
         """The twist the odometry measured since its last message, in the robot frame [m/s, m/s, rad/s]:

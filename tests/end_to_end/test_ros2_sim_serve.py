@@ -176,7 +176,7 @@ def test_two_processes_finish_the_escape_room_with_no_bump(tmp_path):
     quick = tmp_path / "quick.toml"
     quick.write_text("[robot.ros2]\nsilence_wall_s = 1.0\n")
     listener = CommandListener(domain)
-    server = _serve_process(domain, tmp_path / "served", "escape-room", "--speed", "3")
+    server = _serve_process(domain, tmp_path / "served", "escape-room", "--speed", "3", "--log")
     robot = subprocess.Popen([sys.executable, "-m", "pico_cli.main", "run", "escape-room", "--robot", "ros2",
                               "--config", str(quick), "--out", str(tmp_path / "robot"), "--log"],
                              env=dds_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -202,6 +202,12 @@ def test_two_processes_finish_the_escape_room_with_no_bump(tmp_path):
                                "--out", str(tmp_path / "replay")], capture_output=True, text=True, timeout=120)
     assert replayed.returncode == 0, replayed.stderr
     assert "scans on /pico/laser" in replayed.stdout and (tmp_path / "replay" / "replay.png").exists()
+    # the served robot's own log: every scan it published, on simulated time
+    assert served["bag"].endswith("run.bag") and (tmp_path / "served" / "run.mcap").exists()
+    robot_side = subprocess.run([sys.executable, "-m", "pico_cli.main", "replay", served["bag"],
+                                 "--out", str(tmp_path / "replay-served")], capture_output=True, text=True, timeout=120)
+    assert robot_side.returncode == 0, robot_side.stderr
+    assert f"{served['messages']['laser']['sent']} scans on /pico/laser" in robot_side.stdout
 
 
 @pytest.mark.slow
