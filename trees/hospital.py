@@ -136,7 +136,7 @@ class HospitalTask(Task):
         self.hospital = hospital
         self.map_dir = map_dir
         self.hospital_monitor = HospitalMonitor(hospital, config.hospital, config.mapping, config.search,
-                                                config.safety.fov_half_rad)
+                                                config.safety.fov_half_rad, config.safety.footprint_radius_m)
         self.hospital_monitor.frozen = frozen
         self.saved_map: dict | None = None       # the map as saved on parking (HospitalRoom.json's content)
         self.planning: HospitalPlanning | None = None
@@ -173,7 +173,7 @@ class HospitalTask(Task):
         if hm.doors:
             b.doors = np.array([[*d.a, *d.b] for d in hm.doors])
             b.door_points = np.array([[*d.entry(hc.entry_offset_m), *d.exit(hc.exit_offset_m)] for d in hm.doors])
-        b.rooms = [(r.name, (float(r.seed[0]), float(r.seed[1])), r.explored) for r in hm.rooms]
+        b.rooms = [(r.name, (float(r.seed[0]), float(r.seed[1])), r.explored) for r in hm.live_rooms()]
         room = hm.room(hm.current_room) if hm.rooms else None
         if room is not None and room.frontiers:
             b.frontiers = np.asarray(room.frontiers, float)

@@ -28,7 +28,7 @@ def opening_barriers(hm: HospitalModel, openings: list[ExitCandidate], cfg: Hosp
     for c in openings:
         if c.ident in known or c.rejected or not cfg.door_min_width_m <= c.width <= cfg.door_max_width_m:
             continue
-        if hallway_refuses(hm, c, cfg):
+        if hallway_refuses(hm, c, cfg) or hm.near_no_door(c.midpoint, cfg.door_associate_m):
             continue
         u = (c.b - c.a) / max(c.width, 1e-9)
         rows.append(np.concatenate([c.a - cfg.door_barrier_extend_m * u, c.b + cfg.door_barrier_extend_m * u]))

@@ -38,6 +38,24 @@ class HospitalConfig:
                                   lo=0.25)
     exit_offset_m: float = param(0.6, "m", "exit point: this far past the door's midpoint, along its normal",
                                  lo=0.25)
+    furniture: bool = param(True, "-", "tell furniture from the building: closed boxes in the map, and openings "
+                            "that are no doors (pico_bt.tasks.hospital.monitoring.furniture)")
+    furniture_min_side_m: float = param(0.25, "m", "a closed box is at least this across (smaller closed pockets "
+                                        "are where walls meet)", lo=0.05)
+    furniture_max_side_m: float = param(1.6, "m", "... and at most this (furniture is 0.3-1.2 m a side; a larger "
+                                        "closed pocket is not taken for furniture)", lo=0.1)
+    furniture_leak_cells: int = param(4, "cells", "a closed box may touch free cells at this many of its cells "
+                                      "(a face seen at a grazing angle keeps a hole or two); an area not entered "
+                                      "yet touches them all along a door or a frontier", lo=0)
+    furniture_free_around: float = param(0.3, "-", "share of the ring around a closed box that must be free: "
+                                         "furniture stands in a room (a closed pocket among walls does not)",
+                                         lo=0.0, hi=1.0)
+    furniture_face_cells: int = param(2, "cells", "a box is its closed pocket grown by this many map cells: its "
+                                      "faces", lo=0, hi=5)
+    furniture_way_m: float = param(0.2, "m", "a way round a door at least this wide shows its two sides meet "
+                                   "(narrower gaps are holes in walls seen at grazing angles)", lo=0.05)
+    door_no_door_checks: int = param(3, "-", "checks in a row that must find an opening no door (its sides meet "
+                                     "round it, or it is a niche) before the door is dropped", lo=1)
     door_barrier_extend_m: float = param(0.15, "m", "a door drawn as a barrier of its room reaches this far past "
                                          "each post into the wall, so no gap is left at the jambs", lo=0.0)
     cross_lookahead_m: float = param(0.35, "m", "crossing a door, the set-point is this far ahead of the robot's "

@@ -138,6 +138,7 @@ class Room:
     frontier_sizes: list[int] = field(default_factory=list)
     region_cells: int = 0            # free cells of its region, last time it was computed
     outline: np.ndarray | None = None  # (K, 2) its outline, once the map is saved
+    merged_into: int | None = None   # the door it was entered by was no door: it is that room (see merge_through)
 
     @property
     def centre(self) -> np.ndarray:
@@ -172,6 +173,8 @@ class HospitalModel:
     skill: str = ""                  # the skill running now (the seed's drive-skill flag)
     next_door_id: int = 0
     map_file: str | None = None      # where the map was saved, once it was
+    furniture: list[np.ndarray] = field(default_factory=list)   # closed boxes (4, 2) [m] the monitoring found
+    no_doors: list[tuple[np.ndarray, str]] = field(default_factory=list)   # (midpoint, why) of openings found no door
     reference: ReferenceMap | None = None    # the saved map as the object search's reference
     objects: ObjectTracker | None = None     # the object tracks of the search
     object_found: bool = False
@@ -198,6 +201,59 @@ class HospitalModel:
             d.door_out = True
             self.current_room = d.room_from
         return self.current_room
+
+    def has_door(self, ident: int) -> bool:
+        return any(d.ident == ident for d in self.doors)
+
+    def drop_door(self, ident: int, why: str) -> Door:
+        """An opening taken for a door, not passed yet, turned out no door: forget it (and keep where it was)."""
+        d = self.door(ident)
+        self.doors.remove(d)
+        self.rooms[d.room_from].doors.remove(ident)
+        self.no_doors.append((d.midpoint.copy(), why))
+        return d
+
+    def merge_through(self, door_id: int, why: str) -> Room:
+        """A door passed turned out no door: the room beyond it is the room before it.
+
+        The room beyond keeps its ident (it is named in the planning's log and its bookkeeping) but is
+        ``merged_into`` the room before: its doors become that room's, the rooms beyond them one door nearer
+        the hallway, the robot in it is in the room before, and the room before is explored only when both
+        were. The door is forgotten (and where it was kept). Returns the room before.
+        """
+        d = self.door(door_id)
+        into, gone = self.rooms[d.room_from], self.rooms[d.room_to]
+        for i in gone.doors:
+            e = self.door(i)
+            e.room_from = into.ident
+            into.doors.append(i)
+        gone.doors = []
+        gone.merged_into = into.ident
+        into.explored = into.explored and gone.explored
+        gone.explored = gone.looked = True
+        if self.current_room == gone.ident:
+            self.current_room = into.ident
+        self.doors.remove(d)
+        into.doors.remove(door_id)
+        self.no_doors.append((d.midpoint.copy(), why))
+        for r in self.rooms:                    # depths: doors from the hallway, along the (new) tree
+            r.depth = self._depth(r)
+        return into
+
+    def _depth(self, r: Room) -> int:
+        depth = 0
+        while r.parent_door is not None and self.has_door(r.parent_door):
+            r = self.rooms[self.door(r.parent_door).room_from]
+            depth += 1
+        return depth
+
+    def live_rooms(self) -> list[Room]:
+        """The rooms that are rooms (not merged into another)."""
+        return [r for r in self.rooms if r.merged_into is None]
+
+    def near_no_door(self, xy: np.ndarray, within_m: float) -> bool:
+        """Does ``xy`` [m] lie within ``within_m`` of an opening found no door?"""
+        return any(float(np.hypot(*(np.asarray(xy, float) - m))) <= within_m for m, _ in self.no_doors)
 
     def door(self, ident: int) -> Door:
         return next(d for d in self.doors if d.ident == ident)

@@ -32,19 +32,21 @@ def model_from_saved(saved: SavedMap, cfg: ControllerConfig) -> HospitalModel:
     """The hospital model a second program starts with (see the module docstring)."""
     grid = OccupancyGrid(cfg.mapping)
     outlines = [np.asarray(r["polygon"], float) for r in saved.rooms if "polygon" in r]
-    grid.paint(outlines, saved.walls)
+    faces = [np.hstack([c, np.roll(c, -1, axis=0)]) for c in saved.cabinets]
+    grid.paint(outlines, np.vstack([saved.walls, *faces]) if faces else saved.walls)   # furniture is solid
     walls = WallMap(cfg.mapping)
     if len(saved.walls):
         walls.add_scan(saved.walls[:, :2], saved.walls[:, 2:])
         walls.sightings[:] = max(cfg.mapping.wall_min_sightings, 1)
     hm = HospitalModel(grid, walls)
+    hm.furniture = [np.asarray(c, float) for c in saved.cabinets]
     ids = {str(r["name"]): int(r["id"]) for r in saved.rooms}
     for r in sorted(saved.rooms, key=lambda r: int(r["id"])):
         outline = np.asarray(r["polygon"], float) if "polygon" in r else None
         seed = polygon_centroid(outline) if outline is not None else np.zeros(2)
         room = Room(int(r["id"]), str(r["name"]), seed, depth=int(r.get("depth", 0)),
                     doors=[int(d) for d in r.get("doors", [])], looked=True, explored=bool(r.get("explored", True)),
-                    outline=outline)
+                    outline=outline, merged_into=r.get("merged_into"))
         hm.rooms.append(room)
     for d in saved.doors:
         a, b = np.asarray(d["segment"], float).reshape(2, 2)

@@ -116,6 +116,14 @@ def map_dict(hm: HospitalModel, wm: WorldModel, cfg: ControllerConfig) -> dict:
         "walls": [[2 * i, 2 * i + 1] for i in range(len(walls))],
         "start": {"x": 0.0, "y": 0.0, "a": 0.0},
     }
+    if hm.furniture:                  # EMC cabinets: closed polygons as index-pair edges into points
+        cabinets = []
+        for poly in hm.furniture:
+            first = len(out["points"])
+            out["points"] += [_pt(q) for q in poly]
+            k = len(poly)
+            cabinets.append([[first + i, first + (i + 1) % k] for i in range(k)])
+        out["cabinets"] = cabinets
     pw = parking_wall(walls, hm.parking.pose, hm.parking.wall_distance_m)
     if pw is not None:
         out["parking_wall"] = np.round(pw, 4).tolist()
@@ -127,6 +135,10 @@ def map_dict(hm: HospitalModel, wm: WorldModel, cfg: ControllerConfig) -> dict:
     names = {r.ident: r.name for r in hm.rooms}
     rooms = []
     for r in hm.rooms:
+        if r.merged_into is not None:     # its door was no door: it is another room (kept so ids stay 0..n-1)
+            rooms.append({"name": r.name, "id": r.ident, "depth": r.depth, "explored": True, "confirmed": False,
+                          "nodes": [], "doors": [], "merged_into": r.merged_into})
+            continue
         keep = r.nodes.weight >= mc.node_min_weight
         # an open end inside a merged wall ended a partial view of it, not the wall
         keep &= ~((r.nodes.kind == int(NodeKind.OPEN))
@@ -183,6 +195,7 @@ class SavedMap:
     landmark_kinds: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     source: str = ""
     hallway_end: np.ndarray | None = None               # (2,) the hallway's free point farthest from the start
+    cabinets: list[np.ndarray] = field(default_factory=list)   # furniture: closed polygons (K, 2)
 
 
 class MapError(ValueError):
@@ -227,13 +240,16 @@ def saved_map_from_dict(data: object, source: str = "<map>") -> SavedMap:
         pwall = None if pw is None else np.asarray(pw, float).reshape(2, 2)
         he = data.get("hallway_end")
         hallway_end = None if he is None else np.array([float(he["x"]), float(he["y"])])
+        cabinets = [np.array([pts[int(i)] for i, _j in c]).reshape(-1, 2) for c in data.get("cabinets", [])]
     except (KeyError, TypeError, ValueError, IndexError) as exc:
         raise MapError(f"{source}: not a saved pico-bt map ({type(exc).__name__}: {exc})") from None
     if not np.all(np.isfinite(walls)) or not np.all(np.isfinite(lm_xy)):
         raise MapError(f"{source}: points: not finite")
     if hallway_end is not None and not np.all(np.isfinite(hallway_end)):
         raise MapError(f"{source}: hallway_end: not finite")
-    return SavedMap(walls, rooms, doors, parked, pwall, lm_xy, lm_kind, source, hallway_end)
+    if any(len(c) < 3 or not np.all(np.isfinite(c)) for c in cabinets):
+        raise MapError(f"{source}: cabinets: a polygon of fewer than three finite points")
+    return SavedMap(walls, rooms, doors, parked, pwall, lm_xy, lm_kind, source, hallway_end, cabinets)
 
 
 def reference_of(saved: SavedMap, cell_m: float):
@@ -242,4 +258,7 @@ def reference_of(saved: SavedMap, cell_m: float):
 
     outlines = [np.asarray(r["polygon"], float) for r in saved.rooms if "polygon" in r]
     doors = np.array([np.asarray(d["segment"], float).reshape(4) for d in saved.doors]).reshape(-1, 4)
-    return ReferenceMap(saved.walls, outlines, doors, cell_m)
+    # furniture saved with the map explains what the scan sees of it, faces never seen included
+    edges = [np.hstack([c, np.roll(c, -1, axis=0)]) for c in saved.cabinets]
+    walls = np.vstack([saved.walls, *edges]) if edges else saved.walls
+    return ReferenceMap(walls, outlines, doors, cell_m)

@@ -117,7 +117,7 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
                 blend_posts(d, c, cfg.door_smoothing)
                 d.sightings += new_sightings
             continue
-        if region is None or hallway_refuses(hm, c, cfg):
+        if region is None or hallway_refuses(hm, c, cfg) or hm.near_no_door(c.midpoint, cfg.door_associate_m):
             continue
         probe = c.midpoint - cfg.door_side_probe_m * c.inward
         if not region.contains(grid, probe[None])[0]:

@@ -10,7 +10,10 @@ On good scans (placed with the pose they were taken from, the EKF's):
    from the start);
 3. the scan's corner nodes inside that region join the room's nodes;
 4. confirmed openings become doors of the room their near side lies in
-   (:mod:`pico_bt.tasks.hospital.monitoring.doors`);
+   (:mod:`pico_bt.tasks.hospital.monitoring.doors`); furniture is told from
+   the building (closed boxes), and a door not passed yet whose sides meet
+   round it, or behind which lies a niche, is dropped
+   (:mod:`pico_bt.tasks.hospital.monitoring.furniture`);
 5. the room's explored flag;
 6. once the map is saved and the search is on: object sightings against it
    (:mod:`pico_bt.tasks.hospital.search.objects`).
@@ -27,6 +30,7 @@ from pico_bt.tasks.hospital.barriers import opening_barriers
 from pico_bt.tasks.hospital.config import HospitalConfig, SearchConfig
 from pico_bt.tasks.hospital.model import HALLWAY, HospitalModel
 from pico_bt.tasks.hospital.monitoring.doors import reattribute_doors, update_doors
+from pico_bt.tasks.hospital.monitoring.furniture import building_walls, closed_boxes, door_test, no_door_reason
 from pico_bt.tasks.hospital.monitoring.rooms import (
     Region,
     drop_given_up,
@@ -47,8 +51,9 @@ class HospitalMonitor:
     PHASES = 3
 
     def __init__(self, hm: HospitalModel, cfg: HospitalConfig, mapping: MappingConfig, search: SearchConfig,
-                 fov_half_rad: float) -> None:
+                 fov_half_rad: float, footprint_radius_m: float = 0.2) -> None:
         self.hm = hm
+        self.footprint_radius_m = footprint_radius_m
         self.cfg = cfg
         self.mapping = mapping
         self.object_view = ObjectConfigView(search.tolerance_m, search.gap_m, search.min_points, search.min_size_m,
@@ -60,6 +65,7 @@ class HospitalMonitor:
                                                 # (the object must not join them); the grid goes on, for driving
         self._last_scan = 0
         self._opening_hits: dict[int, int] = {}
+        self._no_door_checks: dict[int, int] = {}   # per door: checks in a row that found it no door
         self._turn = 0
 
     def update(self, wm: WorldModel) -> None:
@@ -144,6 +150,36 @@ class HospitalMonitor:
         for d in reattribute_doors(hm, self.strict_region, hm.grid, self.cfg, barriers):
             hm.note(wm.now_s, f"door {d.ident} belongs to {room.name}: its entry point lies there")
         update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits)
+        if self.cfg.furniture:
+            self._furniture(wm)
         for d in hm.doors_of(hm.current_room):
             if d.room_from == hm.current_room:
                 d.entry_here = bool(self.strict_region.contains(hm.grid, d.entry(self.cfg.entry_offset_m)[None])[0])
+
+    def _furniture(self, wm: WorldModel) -> None:
+        """The closed boxes of the map, and the doors that they (or the map) show to be no doors
+        (:mod:`pico_bt.tasks.hospital.monitoring.furniture`) after ``door_no_door_checks`` in a row: one not
+        passed yet is dropped; through one passed, the room beyond is the room before (merged)."""
+        hm, cfg = self.hm, self.cfg
+        merged = hm.walls.walls()
+        boxes = closed_boxes(hm.grid, cfg, merged)
+        hm.furniture = boxes.outlines
+        walls = building_walls(merged, boxes, hm.grid) if cfg.seal_regions_with_walls else np.zeros((0, 4))
+        passed = np.array([d.barrier(cfg.door_barrier_extend_m) for d in hm.doors
+                           if d.room_to is not None]).reshape(-1, 4)
+        test = door_test(hm.grid, boxes, np.vstack([walls, passed]), self.footprint_radius_m, cfg)
+        if test is None:
+            return
+        for d in list(hm.doors):
+            why = no_door_reason(d, test, cfg)
+            n = self._no_door_checks[d.ident] = (self._no_door_checks.get(d.ident, 0) + 1) if why else 0
+            if n < cfg.door_no_door_checks:
+                continue
+            before = hm.room(d.room_from).name
+            if d.room_to is None:
+                hm.drop_door(d.ident, why)
+                hm.note(wm.now_s, f"door {d.ident} of {before} is no door: {why}")
+            else:
+                gone = hm.room(d.room_to).name
+                hm.merge_through(d.ident, why)
+                hm.note(wm.now_s, f"door {d.ident} of {before} is no door: {why}; {gone} is {before}")

@@ -66,7 +66,7 @@ def search_order(hm: HospitalModel, hint: str | dict | None, here: int,
     """The rooms to search, in order, each with the rule that picked it: the hallway (searched at its far end)
     only last and only with ``hallway_end`` and a far end mapped."""
     kind, name = parse_hint(hint)
-    rooms = [r.ident for r in hm.rooms if r.ident != HALLWAY]
+    rooms = [r.ident for r in hm.live_rooms() if r.ident != HALLWAY]
     first: list[int] = []
     why_first = ""
     if kind == "rule" and rooms:

@@ -53,6 +53,10 @@ class PassDoor:
 
     def step(self, ctx: SkillContext) -> SkillStatus:
         wm, hc = ctx.wm, ctx.cfg.hospital
+        if not ctx.hm.has_door(self.door_id):     # the monitoring found it no door (furniture) on the way
+            ctx.out.drive = DriveRequest(DriveState.STOP)
+            self.why = "the door turned out to be no door"
+            return SkillStatus.FAILURE
         before, after, u = self.points(ctx)
         door = ctx.hm.door(self.door_id)
         m = door.midpoint
