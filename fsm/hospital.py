@@ -68,6 +68,7 @@ from pico_bt.config import ControllerConfig
 from pico_bt.control.request import MAP_FINAL, DriveRequest, DriveState, PlanOutput
 from pico_bt.navigation.planner import PathPlanner
 from pico_bt.tasks.hospital.model import HALLWAY, Door, HospitalModel
+from pico_bt.tasks.hospital.monitoring.rooms import room_region
 from pico_bt.tasks.hospital.search.objects import ObjectTracker
 from pico_bt.tasks.hospital.search.order import parse_hint, search_order
 from pico_bt.tasks.hospital.search.skill import Search
@@ -362,12 +363,35 @@ class HospitalPlanning:
         hm = self.hm
         d = hm.door(door_id)
         if forward and d.room_to is None:
-            room = hm.add_room(d.exit(self.cfg.hospital.exit_offset_m), d.ident)
+            exit_m = getattr(self.skill, "exit_m", None) or self.cfg.hospital.exit_offset_m
+            seed = d.exit(exit_m)
+            known = self._room_holding(seed, d)
+            if known is not None:          # no loops: a door into a room reached another way is no door
+                before = hm.room(d.room_from).name
+                why = f"it leads into {hm.room(known).name}, which is reached another way (no loops)"
+                hm.drop_door(d.ident, why)
+                hm.current_room = known
+                self.note(f"door {d.ident} of {before} is no door: {why}; the robot is in {hm.room(known).name}")
+                return
+            room = hm.add_room(seed, d.ident)
             d.room_to = room.ident
             self.note(f"through door {d.ident}: new room {room.name} ({room.depth} door(s) from the hallway)")
         here = hm.pass_door(door_id, forward)
         if not forward:
             self.note(f"back through door {d.ident} into {hm.room(here).name}")
+
+    def _room_holding(self, xy: np.ndarray, through: Door) -> int | None:
+        """The known room (not ``through``'s own) whose region, bounded by the doors (``through`` too) and the
+        merged walls, holds ``xy`` [m]; None if none does."""
+        hm, hc = self.hm, self.cfg.hospital
+        barriers = np.vstack([hm.barriers(hc.door_barrier_extend_m), hm.walls.walls()])
+        for r in hm.live_rooms():
+            if r.ident == through.room_from:
+                continue
+            region = room_region(hm.grid, r.seed, barriers)
+            if region is not None and region.contains(hm.grid, xy[None])[0]:
+                return r.ident
+        return None
 
     # ----------------------------------------------------------------- per-tick plans
     def plan(self) -> None:

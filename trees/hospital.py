@@ -146,8 +146,10 @@ class HospitalTask(Task):
         if not hc.hallway_door_two_posts:
             return None
         two = gaps.two_posts()
-        if hc.room_door_one_post:
-            return two | (self.hospital.current_room != HALLWAY)
+        if hc.room_door_one_post and (self.hospital.current_room != HALLWAY or hc.hallway_corner_doors):
+            # one-post openings are tracked in the hallway too: the map decides whether one is a door at a
+            # corner of the hallway (pico_bt.tasks.hospital.monitoring.corners); until then it is refused
+            return np.ones(len(two), bool)
         return two
 
     def monitor(self, wm: WorldModel) -> None:

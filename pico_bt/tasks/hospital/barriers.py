@@ -15,8 +15,11 @@ from pico_bt.worldmodel.openings import ExitCandidate
 def hallway_refuses(hm: HospitalModel, c: ExitCandidate, cfg: HospitalConfig) -> bool:
     """In the hallway (with ``hallway_door_two_posts``), an opening not confirmed by its sightings with a
     post on both sides is no door to be: with ``room_door_one_post`` one-post openings are tracked while the
-    robot is in a room, and seen from there through its door the bend of an L hallway is one."""
-    return hm.current_room == HALLWAY and cfg.hallway_door_two_posts and not c.two_posts_confirmed
+    robot is in a room, and seen from there through its door the bend of an L hallway is one. Unless the map
+    has shown a room behind it (``hm.corner_doors``: a door at a corner of the hallway,
+    :mod:`pico_bt.tasks.hospital.monitoring.corners`)."""
+    return hm.current_room == HALLWAY and cfg.hallway_door_two_posts and not c.two_posts_confirmed \
+        and c.ident not in hm.corner_doors
 
 
 def opening_barriers(hm: HospitalModel, openings: list[ExitCandidate], cfg: HospitalConfig) -> np.ndarray:

@@ -50,14 +50,45 @@ class HospitalConfig:
     furniture_free_around: float = param(0.3, "-", "share of the ring around a closed box that must be free: "
                                          "furniture stands in a room (a closed pocket among walls does not)",
                                          lo=0.0, hi=1.0)
+    furniture_min_faces: int = param(2, "-", "a closed box shows at least this many faces: merged walls lying on "
+                                     "it (one in a corner shows two, one against a wall three; a pocket that the "
+                                     "building's own walls close, outside a notch of it, shows none)", lo=0)
     furniture_face_cells: int = param(2, "cells", "a box is its closed pocket grown by this many map cells: its "
                                       "faces", lo=0, hi=5)
     furniture_way_m: float = param(0.2, "m", "a way round a door at least this wide shows its two sides meet "
                                    "(narrower gaps are holes in walls seen at grazing angles)", lo=0.05)
+    post_probe_near_m: float = param(0.1, "m", "an opening's end is probed for walls from this far from it "
+                                     "(pico_bt.tasks.hospital.monitoring.posts)", lo=0.0)
+    post_probe_far_m: float = param(0.26, "m", "... to this far: a face this long from a post into the far side "
+                                    "makes it a solid's corner (furniture is at least 0.3 m a side; a door's "
+                                    "jamb is as thick as its wall)", lo=0.05)
+    post_wall_tolerance_m: float = param(0.06, "m", "a probe point this close to a merged wall lies on it",
+                                         lo=0.01)
+    solid_post_no_door: bool = param(True, "-", "a one-post opening whose post is a solid's corner (a wall runs "
+                                     "from it into the far side: a cabinet, a convex corner of the building) is "
+                                     "no door")
+    hallway_corner_doors: bool = param(True, "-", "in the hallway a one-post opening is a door when the map "
+                                       "shows a room behind it: its post no solid's corner, no wall on the "
+                                       "perpendicular through it, and the far side's free space running on "
+                                       "behind the post's wall (a door at a corner of the hallway; an L's bend "
+                                       "has its second leg's inner wall there)")
+    corner_behind_m: float = param(2.0, "m", "the room behind a one-post opening is looked for this far from its "
+                                   "middle", lo=0.3)
+    corner_behind_lateral_m: float = param(0.3, "m", "... this far past its post along its line, behind the "
+                                           "post's wall", lo=0.05)
+    corner_behind_cells: int = param(8, "cells", "... in at least this many free cells", lo=1)
+    corner_door_checks: int = param(3, "-", "checks in a row that must show a room behind a one-post opening in "
+                                    "the hallway before it is a door", lo=1)
     door_no_door_checks: int = param(3, "-", "checks in a row that must find an opening no door (its sides meet "
                                      "round it, or it is a niche) before the door is dropped", lo=1)
     door_barrier_extend_m: float = param(0.15, "m", "a door drawn as a barrier of its room reaches this far past "
                                          "each post into the wall, so no gap is left at the jambs", lo=0.0)
+    exit_clearance_m: float = param(0.1, "m", "crossing a door, the robot stops with its footprint this far short "
+                                    "of the first occupied cell or other door's line on the door's axis, if "
+                                    "that is nearer than exit_offset_m", lo=0.0)
+    exit_min_m: float = param(0.25, "m", "... but goes at least this far past the door line", lo=0.05)
+    entry_search_m: float = param(0.3, "m", "a door's entry point the planner cannot reach moves to the nearest "
+                                  "reachable place this close to it", lo=0.0)
     cross_lookahead_m: float = param(0.35, "m", "crossing a door, the set-point is this far ahead of the robot's "
                                      "projection on the door's axis (pulls it onto the axis)", lo=0.05)
     cross_align_rad: float = param(0.25, "rad", "before crossing, the heading is turned to within this of the "

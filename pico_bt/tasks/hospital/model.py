@@ -175,6 +175,9 @@ class HospitalModel:
     map_file: str | None = None      # where the map was saved, once it was
     furniture: list[np.ndarray] = field(default_factory=list)   # closed boxes (4, 2) [m] the monitoring found
     no_doors: list[tuple[np.ndarray, str]] = field(default_factory=list)   # (midpoint, why) of openings found no door
+    corner_doors: dict[int, np.ndarray] = field(default_factory=dict)   # opening ident -> its normal (hallway side
+                                                                         # to the room): one-post openings of the
+                                                                         # hallway the map shows to be doors
     reference: ReferenceMap | None = None    # the saved map as the object search's reference
     objects: ObjectTracker | None = None     # the object tracks of the search
     object_found: bool = False

@@ -34,6 +34,7 @@ from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.tasks.hospital.barriers import hallway_refuses
 from pico_bt.tasks.hospital.config import HospitalConfig
 from pico_bt.tasks.hospital.model import HALLWAY, Door, HospitalModel
+from pico_bt.tasks.hospital.monitoring.posts import solid_post
 from pico_bt.tasks.hospital.monitoring.rooms import Region, room_region
 from pico_bt.worldmodel.openings import ExitCandidate
 
@@ -98,11 +99,15 @@ def reattribute_doors(hm: HospitalModel, region: Region, grid: OccupancyGrid, cf
 
 
 def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Region | None, grid: OccupancyGrid,
-                 cfg: HospitalConfig, seen: dict[int, int]) -> list[Door]:
+                 cfg: HospitalConfig, seen: dict[int, int], walls: np.ndarray | None = None) -> list[Door]:
     """Doors after this tick's openings (see the module docstring); the doors created this tick.
 
     ``seen`` maps an opening's ident to its sightings when last looked at, so
-    that a sighting counts once (the caller keeps it between ticks).
+    that a sighting counts once (the caller keeps it between ticks). With
+    the merged ``walls`` (W, 4) [m], a one-post opening whose post is a
+    solid's corner (:func:`pico_bt.tasks.hospital.monitoring.posts.solid_post`)
+    is not made a door. A door at a corner of the hallway
+    (``hm.corner_doors``) takes the normal the map oriented it with.
     """
     created = []
     for c in openings:
@@ -119,9 +124,12 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
             continue
         if region is None or hallway_refuses(hm, c, cfg) or hm.near_no_door(c.midpoint, cfg.door_associate_m):
             continue
-        probe = c.midpoint - cfg.door_side_probe_m * c.inward
+        inward = hm.corner_doors.get(c.ident, c.inward)
+        probe = c.midpoint - cfg.door_side_probe_m * inward
         if not region.contains(grid, probe[None])[0]:
             continue
-        created.append(hm.add_door(c.a, c.b, c.inward, hm.current_room, c.ident))
+        if walls is not None and solid_post(walls, c.a, c.b, inward, cfg):
+            continue
+        created.append(hm.add_door(c.a, c.b, inward, hm.current_room, c.ident))
         created[-1].sightings = c.hits
     return created

@@ -167,6 +167,8 @@ def closed_boxes(grid: OccupancyGrid, cfg: HospitalConfig, walls: np.ndarray | N
         ring = cv2.dilate(box, np.ones((7, 7), np.uint8)).astype(bool) & ~box.astype(bool)
         if free[r0:r1, c0:c1][ring].mean() < cfg.furniture_free_around:
             continue
+        if walls is not None and _faces(walls, grid, win, (r0, c0), box.astype(bool)) < cfg.furniture_min_faces:
+            continue              # a pocket the building's walls close (outside a notch of it) has no faces
         grown[r0:r1, c0:c1] |= box
         rows, cols = np.nonzero(pocket)
         cells = np.column_stack([cols + c0, rows + r0]).astype(np.float32)
@@ -175,6 +177,32 @@ def closed_boxes(grid: OccupancyGrid, cfg: HospitalConfig, walls: np.ndarray | N
         outlines.append(np.column_stack([grid.x0 + (win.j0 + corners[:, 0] + 0.5) * grid.cell,
                                          grid.y0 + (win.i0 + corners[:, 1] + 0.5) * grid.cell]))
     return Boxes(win, grown.astype(bool), outlines)
+
+
+def _faces(walls: np.ndarray, grid: OccupancyGrid, win: Window, origin: tuple[int, int], box: np.ndarray) -> int:
+    """How many merged walls (W, 4) [m], at least 0.2 m long, lie on ``box`` (a mask whose cell (0, 0) is
+    ``origin`` (row, col) of ``win``) along at least 80 % of their length: the faces of the box that were seen."""
+    w = np.asarray(walls, float).reshape(-1, 4)
+    w = w[np.hypot(w[:, 2] - w[:, 0], w[:, 3] - w[:, 1]) >= 0.2]
+    if not len(w):
+        return 0
+    t = np.linspace(0.0, 1.0, 9)
+    pts = w[:, None, :2] + t[None, :, None] * (w[:, None, 2:] - w[:, None, :2])
+    rc = grid.index(pts.reshape(-1, 2)) - np.array([win.i0 + origin[0], win.j0 + origin[1]])
+    ok = (rc[:, 0] >= 0) & (rc[:, 0] < box.shape[0]) & (rc[:, 1] >= 0) & (rc[:, 1] < box.shape[1])
+    on = np.zeros(len(rc), bool)
+    on[ok] = box[rc[ok, 0], rc[ok, 1]]
+    return int((on.reshape(len(w), len(t)).mean(axis=1) >= 0.8).sum())
+
+
+def hidden_walls(walls: np.ndarray, boxes: Boxes, grid: OccupancyGrid, reach_m: float) -> np.ndarray:
+    """The pieces (C, 4) [m] of :func:`completed_walls` that run behind a box (their middle on it): the wall a
+    cabinet against it hides. Drawn as barriers, they keep the box's cells, erased as free, from joining the
+    room with what lies behind its wall."""
+    pieces = completed_walls(walls, reach_m)
+    if not len(pieces) or not len(boxes.outlines):
+        return np.zeros((0, 4))
+    return pieces[boxes.contains(grid, 0.5 * (pieces[:, :2] + pieces[:, 2:]))]
 
 
 def building_walls(walls: np.ndarray, boxes: Boxes, grid: OccupancyGrid) -> np.ndarray:
@@ -265,8 +293,9 @@ def no_door_reason(d: Door, t: DoorTest, cfg: HospitalConfig) -> str:
     fits = t.fits & ~_line(t, line, 2 + 2 * r)
     origin = np.array([t.win.i0, t.win.j0])
     search = r + int(round(cfg.door_side_probe_m / grid.cell))
-    entry = grid.index(d.entry(cfg.entry_offset_m)[None])[0] - origin
-    exit_ = grid.index(d.exit(cfg.exit_offset_m)[None])[0] - origin
+    # the sides right at the door (its exit point may lie beyond what is behind it: a shallow pocket)
+    entry = grid.index(d.entry(cfg.door_side_probe_m)[None])[0] - origin
+    exit_ = grid.index(d.exit(cfg.door_side_probe_m)[None])[0] - origin
     far_open = _nearest(open_, exit_, search)
     if far_open is None:
         return ""

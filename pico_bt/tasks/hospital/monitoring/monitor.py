@@ -29,8 +29,16 @@ from pico_bt.mapping.config import MappingConfig
 from pico_bt.tasks.hospital.barriers import opening_barriers
 from pico_bt.tasks.hospital.config import HospitalConfig, SearchConfig
 from pico_bt.tasks.hospital.model import HALLWAY, HospitalModel
+from pico_bt.tasks.hospital.monitoring.corners import corner_door_normal
 from pico_bt.tasks.hospital.monitoring.doors import reattribute_doors, update_doors
-from pico_bt.tasks.hospital.monitoring.furniture import building_walls, closed_boxes, door_test, no_door_reason
+from pico_bt.tasks.hospital.monitoring.furniture import (
+    building_walls,
+    closed_boxes,
+    door_test,
+    hidden_walls,
+    no_door_reason,
+)
+from pico_bt.tasks.hospital.monitoring.posts import edge_wall, opening_ends, post_and_direction, solid_post
 from pico_bt.tasks.hospital.monitoring.rooms import (
     Region,
     drop_given_up,
@@ -66,6 +74,7 @@ class HospitalMonitor:
         self._last_scan = 0
         self._opening_hits: dict[int, int] = {}
         self._no_door_checks: dict[int, int] = {}   # per door: checks in a row that found it no door
+        self._corner_checks: dict[int, int] = {}    # per opening: checks in a row that showed a room behind it
         self._turn = 0
 
     def update(self, wm: WorldModel) -> None:
@@ -149,12 +158,52 @@ class HospitalMonitor:
             return
         for d in reattribute_doors(hm, self.strict_region, hm.grid, self.cfg, barriers):
             hm.note(wm.now_s, f"door {d.ident} belongs to {room.name}: its entry point lies there")
-        update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits)
+        walls = hm.walls.walls()
+        if hm.current_room == HALLWAY and self.cfg.hallway_corner_doors:
+            self._corner_doors(wm, walls)
+        update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits,
+                     walls if self.cfg.solid_post_no_door else None)
         if self.cfg.furniture:
             self._furniture(wm)
         for d in hm.doors_of(hm.current_room):
             if d.room_from == hm.current_room:
                 d.entry_here = bool(self.strict_region.contains(hm.grid, d.entry(self.cfg.entry_offset_m)[None])[0])
+
+    def _corner_doors(self, wm: WorldModel, walls: np.ndarray) -> None:
+        """One-post openings of the hallway that the map shows a room behind, ``corner_door_checks`` checks in a
+        row, become doors of the hallway (:mod:`pico_bt.tasks.hospital.monitoring.corners`)."""
+        hm, cfg = self.hm, self.cfg
+        known = {d.opening for d in hm.doors}
+        fits = [c for c in wm.candidates if c.confirmed and not c.rejected
+                and cfg.door_min_width_m <= c.width <= cfg.door_max_width_m]
+        lines = {c.ident: np.concatenate([c.a, c.b]) for c in fits}
+        doors = hm.barriers(cfg.door_barrier_extend_m)
+        for c in fits:
+            if c.two_posts_confirmed or c.ident in known or c.ident in hm.corner_doors or \
+                    hm.near_no_door(c.midpoint, cfg.door_associate_m):
+                continue
+            others = np.array([v for k, v in lines.items() if k != c.ident]).reshape(-1, 4)
+            n, why = corner_door_normal(hm.grid, hm.room(HALLWAY).seed, c, walls, np.vstack([doors, others]), cfg)
+            k = self._corner_checks[c.ident] = (self._corner_checks.get(c.ident, 0) + 1) if n is not None else 0
+            if k >= cfg.corner_door_checks:
+                hm.corner_doors[c.ident] = n
+                hm.note(wm.now_s, f"opening ({c.midpoint[0]:.2f}, {c.midpoint[1]:.2f}) has one post, and the map "
+                                  f"shows {why}: a door at a corner of the hallway")
+
+    def _post_reason(self, d, walls: np.ndarray) -> str:
+        """Why door ``d`` is no door from what its ends are (:mod:`pico_bt.tasks.hospital.monitoring.posts`), ""
+        when they say nothing: a one-post door whose post is a solid's corner; in the hallway, one whose far side a
+        wall bounds at its post (the bend of an L)."""
+        cfg = self.cfg
+        if cfg.solid_post_no_door and solid_post(walls, d.a, d.b, d.normal, cfg):
+            return "its post is the corner of something solid (a wall runs from it into the far side)"
+        if d.room_from == HALLWAY and d.opening in self.hm.corner_doors:
+            post = opening_ends(walls, d.a, d.b, cfg).one_post
+            if post is not None:
+                e, u = post_and_direction(d.a, d.b, post)
+                if edge_wall(walls, e, u, d.normal, cfg):
+                    return "a wall bounds its far side at its post: the bend of an L"
+        return ""
 
     def _furniture(self, wm: WorldModel) -> None:
         """The closed boxes of the map, and the doors that they (or the map) show to be no doors
@@ -165,13 +214,15 @@ class HospitalMonitor:
         boxes = closed_boxes(hm.grid, cfg, merged)
         hm.furniture = boxes.outlines
         walls = building_walls(merged, boxes, hm.grid) if cfg.seal_regions_with_walls else np.zeros((0, 4))
-        passed = np.array([d.barrier(cfg.door_barrier_extend_m) for d in hm.doors
-                           if d.room_to is not None]).reshape(-1, 4)
+        walls = np.vstack([walls, hidden_walls(merged, boxes, hm.grid, cfg.furniture_max_side_m)])
+        # doors passed bound the rooms, drawn to their posts only: one stretched past its posts would close the
+        # way round its own post that shows it no door
+        passed = np.array([d.barrier(0.0) for d in hm.doors if d.room_to is not None]).reshape(-1, 4)
         test = door_test(hm.grid, boxes, np.vstack([walls, passed]), self.footprint_radius_m, cfg)
         if test is None:
             return
         for d in list(hm.doors):
-            why = no_door_reason(d, test, cfg)
+            why = self._post_reason(d, merged) or no_door_reason(d, test, cfg)
             n = self._no_door_checks[d.ident] = (self._no_door_checks.get(d.ident, 0) + 1) if why else 0
             if n < cfg.door_no_door_checks:
                 continue
