@@ -280,6 +280,14 @@ def _line(t: DoorTest, segment: np.ndarray, thickness: int) -> np.ndarray:
     return out.astype(bool)
 
 
+def _sides(t: DoorTest, d: Door) -> tuple[np.ndarray, np.ndarray]:
+    """Masks over the test's window of the cells past door ``d``'s line (``(c - m) . n > 0``) and before it."""
+    i, j = np.meshgrid(np.arange(t.win.i0, t.win.i1), np.arange(t.win.j0, t.win.j1), indexing="ij")
+    xy = t.grid.centre(i, j)
+    s = (xy - d.midpoint) @ d.normal
+    return s > 0.0, s < 0.0
+
+
 def no_door_reason(d: Door, t: DoorTest, cfg: HospitalConfig) -> str:
     """Why door ``d`` is no door, "" when nothing says so (see the module docstring).
 
@@ -296,11 +304,12 @@ def no_door_reason(d: Door, t: DoorTest, cfg: HospitalConfig) -> str:
     # the sides right at the door (its exit point may lie beyond what is behind it: a shallow pocket)
     entry = grid.index(d.entry(cfg.door_side_probe_m)[None])[0] - origin
     exit_ = grid.index(d.exit(cfg.door_side_probe_m)[None])[0] - origin
-    far_open = _nearest(open_, exit_, search)
+    far_side, near_side = _sides(t, d)
+    far_open = _nearest(open_ & far_side, exit_, search)
     if far_open is None:
         return ""
     behind = _fill(open_.astype(np.uint8), far_open)
-    far, near = _nearest(way & behind, exit_, search), _nearest(way, entry, search)
+    far, near = _nearest(way & behind & far_side, exit_, search), _nearest(way & near_side, entry, search)
     if far is not None and near is not None and _fill(way.astype(np.uint8), far)[near]:
         return "its two sides meet round it: a way without walls joins them"
     if (fits & behind).any():

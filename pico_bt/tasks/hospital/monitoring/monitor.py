@@ -221,6 +221,7 @@ class HospitalMonitor:
         test = door_test(hm.grid, boxes, np.vstack([walls, passed]), self.footprint_radius_m, cfg)
         if test is None:
             return
+        changed = False
         for d in list(hm.doors):
             why = self._post_reason(d, merged) or no_door_reason(d, test, cfg)
             n = self._no_door_checks[d.ident] = (self._no_door_checks.get(d.ident, 0) + 1) if why else 0
@@ -234,3 +235,6 @@ class HospitalMonitor:
                 gone = hm.room(d.room_to).name
                 hm.merge_through(d.ident, why)
                 hm.note(wm.now_s, f"door {d.ident} of {before} is no door: {why}; {gone} is {before}")
+            changed = True
+        if changed:      # the room's region and frontiers without the door, before the planning reads them
+            self._room()
