@@ -21,6 +21,11 @@ States (the seed's, by name):
 * ``Explore_Room``: the room scan of a room; a door off it not yet passed
   (a room that opens only off this room) goes to ``Go_To_Room``, and so does
   a room with nothing left to see, through its own door back out.
+* The hallway's exploration may run on into a room through an opening
+  not yet a door (one with a post at one side only, undecided); when the
+  monitoring finds it a door with the robot beyond it, the robot is in
+  that room: ``Explore_Hallway`` (or ``Check_Explored``) goes to
+  ``Explore_Room``.
 * ``Check_Explored``: in the hallway, everything explored (every door passed,
   every room explored, nested rooms included) goes to ``Parking``; a door of
   the hallway still to pass goes to ``Go_To_Room``; a door no way to was
@@ -89,6 +94,8 @@ TRIGGER = "step"
 TRANSITIONS: list[dict] = [
     {"trigger": TRIGGER, "source": "Initialize", "dest": "Object_Detection", "conditions": ["map_given"]},
     {"trigger": TRIGGER, "source": "Initialize", "dest": "Explore_Hallway", "conditions": ["initialized"]},
+    {"trigger": TRIGGER, "source": "Explore_Hallway", "dest": "Explore_Room", "conditions": ["in_a_room"],
+     "before": "note_in_a_room"},
     {"trigger": TRIGGER, "source": "Explore_Hallway", "dest": "Parking", "conditions": ["exploring_too_long"]},
     {"trigger": TRIGGER, "source": "Explore_Hallway", "dest": "Go_To_Room", "conditions": ["door_to_explore"]},
     {"trigger": TRIGGER, "source": "Explore_Hallway", "dest": "Check_Explored", "conditions": ["room_done"]},
@@ -100,6 +107,8 @@ TRANSITIONS: list[dict] = [
     {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Go_To_Room", "conditions": ["door_to_explore"]},
     {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Go_To_Room", "conditions": ["room_done"],
      "unless": ["door_pending"]},
+    {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Explore_Room", "conditions": ["in_a_room"],
+     "before": "note_in_a_room"},
     {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Parking", "conditions": ["hospital_explored"]},
     {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Go_To_Room", "conditions": ["door_to_explore"]},
     {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Parking", "unless": ["door_pending"],
@@ -328,6 +337,9 @@ class HospitalPlanning:
     def on_enter_Finished(self) -> None:
         self.hm.task = "done"
         self._start(None)
+
+    def note_in_a_room(self) -> None:
+        self.note(f"in {self.hm.room(self.hm.current_room).name}: a door of the hallway was found behind the robot")
 
     def note_door_found(self) -> None:
         self.hm.task = "explore"

@@ -51,13 +51,14 @@ def nested_hospital() -> World:
 class Harness:
     """A world model, a hospital model and its monitoring, fed with scans of ``world`` taken at world poses.
 
-    Odometry is exact (the truth in the start frame); ``localise`` turns the EKF on. The clock runs at
+    Odometry is exact (the truth in the start frame); ``localise`` turns the EKF on; ``one_post``: openings
+    with a post at one side only are tracked in the hallway too, as the hospital task does. The clock runs at
     least one 0.05 s tick per scan, longer when the pose moved farther than PICO's base could in a tick
     (the world model drops odometry that moves faster than the base can, as a jump).
     """
 
     def __init__(self, world: World, config: ControllerConfig | None = None, localise: bool = False,
-                 rng: np.random.Generator | None = None) -> None:
+                 rng: np.random.Generator | None = None, one_post: bool = False) -> None:
         self.world = world
         self.cfg = config or ControllerConfig()
         loc = CornerLocaliser(self.cfg.estimation) if localise else None
@@ -67,6 +68,7 @@ class Harness:
         self.monitor = HospitalMonitor(self.hm, self.cfg.hospital, self.cfg.mapping, self.cfg.search,
                                        self.cfg.safety.fov_half_rad)
         self.rng = rng
+        self.one_post = one_post        # track one-post openings everywhere (the hospital task's opening mask)
         self.t = 0.0
         s = world.start
         self.start = (s.x, s.y, s.a)
@@ -92,7 +94,8 @@ class Harness:
         wm.update_odometry(*odom)
         walls = self.world.segments if segments is None else segments
         features = extract_features(laser_from(walls, pose, self.rng), self.cfg.perception)
-        wm.update_scan(features, 1000, openings=features.gaps.two_posts())   # the hallway's rule: two posts
+        # the hallway's rule was two posts; the task now tracks one-post openings there too (corner doors)
+        wm.update_scan(features, 1000, openings=None if self.one_post else features.gaps.two_posts())
         self.monitor.update(wm)
 
     def turn(self, xy: tuple[float, float], a0: float = 0.0, turn_rad: float = 2 * math.pi, steps: int = 60,

@@ -242,7 +242,7 @@ def test_a_frontier_look_cut_short_by_the_planning_counts_for_nothing_one_that_e
 
 def test_frontiers_left_when_the_looks_are_spent_are_given_up_and_the_log_says_so():
     cfg = ControllerConfig()
-    cfg.hospital.max_room_looks = 0
+    cfg.hospital.max_room_looks = cfg.hospital.max_hallway_looks = 0
     sc = Scenario(long_hallway(), cfg)
     hall = sc.h.hm.room(HALLWAY)
     sc.run(lambda: sc.state == "Check_Explored", ticks=400)

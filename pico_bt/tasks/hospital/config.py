@@ -74,9 +74,12 @@ class HospitalConfig:
                                        "has its second leg's inner wall there)")
     corner_behind_m: float = param(2.0, "m", "the room behind a one-post opening is looked for this far from its "
                                    "middle", lo=0.3)
-    corner_behind_lateral_m: float = param(0.3, "m", "... this far past its post along its line, behind the "
+    corner_behind_lateral_m: float = param(0.15, "m", "... this far past its post along its line, behind the "
                                            "post's wall", lo=0.05)
     corner_behind_cells: int = param(8, "cells", "... in at least this many free cells", lo=1)
+    corner_view_m: float = param(0.6, "m", "an undecided one-post opening of the hallway is looked through from "
+                                 "this far before it (a quarter of its width from its middle, away from its post), "
+                                 "facing as far past its middle", lo=0.2)
     corner_door_checks: int = param(3, "-", "checks in a row that must show a room behind a one-post opening in "
                                     "the hallway before it is a door", lo=1)
     door_no_door_checks: int = param(3, "-", "checks in a row that must find an opening no door (its sides meet "
@@ -112,6 +115,8 @@ class HospitalConfig:
     room_min_corners: int = param(3, "-", "a room hypothesis needs this many inward corners (the seed: three, "
                                   "as a door can take a corner's place)", lo=0)
     max_room_looks: int = param(4, "-", "frontier looks in one room before what is left is given up", lo=0)
+    max_hallway_looks: int = param(8, "-", "... in the hallway (its corners, the furniture against its walls and "
+                                   "the openings not decided yet hide more than a room's)", lo=0)
     door_attempts: int = param(2, "-", "a door the robot failed to pass this many times (facing or crossing it) "
                                "is given up", lo=1)
     door_no_path_attempts: int = param(6, "-", "a door no way to was found this many times is given up", lo=1)

@@ -61,6 +61,7 @@ class Door:
     tracked opening (:class:`pico_bt.worldmodel.openings.ExitCandidate`) it
     came from, while that is tracked. ``entry_here``: the monitoring found its
     entry point in the region of the room the robot is in (doors of that room only).
+    ``two_posts``: its opening was seen often enough with a post at both sides.
     """
 
     ident: int
@@ -74,6 +75,7 @@ class Door:
     sightings: int = 1
     opening: int | None = None
     entry_here: bool = True          # its entry point lies in the region of the room the robot is in
+    two_posts: bool = False          # its opening was confirmed by sightings with a post on both sides
 
     @property
     def midpoint(self) -> np.ndarray:
@@ -178,6 +180,13 @@ class HospitalModel:
     corner_doors: dict[int, np.ndarray] = field(default_factory=dict)   # opening ident -> its normal (hallway side
                                                                          # to the room): one-post openings of the
                                                                          # hallway the map shows to be doors
+    solid_openings: set[int] = field(default_factory=set)   # openings (idents) whose post the map shows to be a
+                                                            # solid's corner: no doors, and no barriers either
+    corner_looks: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)   # opening ident ->
+                                                  # (viewpoint, point to face) [m]: a one-post opening of the
+                                                  # hallway still undecided, to be looked through
+    corner_looked: list[np.ndarray] = field(default_factory=list)   # ... midpoints looked through already (once
+                                                                     # each, however often it is tracked anew)
     reference: ReferenceMap | None = None    # the saved map as the object search's reference
     objects: ObjectTracker | None = None     # the object tracks of the search
     object_found: bool = False
@@ -227,8 +236,13 @@ class HospitalModel:
         d = self.door(door_id)
         into, gone = self.rooms[d.room_from], self.rooms[d.room_to]
         for i in gone.doors:
+            if i == door_id:                # its own door, by which it was entered: forgotten below
+                continue
             e = self.door(i)
-            e.room_from = into.ident
+            if e.room_from == gone.ident:
+                e.room_from = into.ident
+            else:                           # a door into it from elsewhere (none, without loops): now into ``into``
+                e.room_to = into.ident
             into.doors.append(i)
         gone.doors = []
         gone.merged_into = into.ident
@@ -257,6 +271,10 @@ class HospitalModel:
     def near_no_door(self, xy: np.ndarray, within_m: float) -> bool:
         """Does ``xy`` [m] lie within ``within_m`` of an opening found no door?"""
         return any(float(np.hypot(*(np.asarray(xy, float) - m))) <= within_m for m, _ in self.no_doors)
+
+    def corner_looked_at(self, xy: np.ndarray, within_m: float) -> bool:
+        """Was an opening whose midpoint lies within ``within_m`` of ``xy`` [m] looked through already?"""
+        return any(float(np.hypot(*(np.asarray(xy, float) - m))) <= within_m for m in self.corner_looked)
 
     def door(self, ident: int) -> Door:
         return next(d for d in self.doors if d.ident == ident)

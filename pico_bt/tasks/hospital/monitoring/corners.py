@@ -16,9 +16,12 @@ exploration takes (:mod:`pico_bt.tasks.hospital.monitoring.posts` for the tests)
    one as far past it: this orients it (hallway side to far side), and an
    opening whose far side the hallway reaches some other way is no door (the
    2018 rules have no loops);
-2. its post is no solid's corner (a bend's inner corner has the second leg's
-   inner wall running from it into the far side, a cabinet's corner its
-   side face), and no wall lies on the perpendicular through the post
+2. its post ends a wall between two spaces: it is no solid's corner (a
+   bend's inner corner has the second leg's inner wall running from it into
+   the far side, a cabinet's corner its side face), the hallway's free space
+   lies along the post's wall (a cabinet against the hallway's wall, whose
+   side face carried on across the hallway meets the opposite wall, has
+   itself there), and no wall lies on the perpendicular through the post
    within a door's width on the far side (the second leg's inner wall
    beyond a door at the inner corner);
 3. a room lies behind it: the far side's free space runs on behind the
@@ -28,9 +31,18 @@ exploration takes (:mod:`pico_bt.tasks.hospital.monitoring.posts` for the tests)
 When all three hold in ``corner_door_checks`` checks in a row the opening
 is a door of the hallway (``HospitalModel.corner_doors`` keeps its
 orientation), found from the hallway like any other; until then the
-hallway's region runs on through it, as before.
+hallway's region runs on through it, as before. One that separates and
+whose post speaks against nothing, but behind which the map has not seen
+enough, is looked through once, from ``corner_view_m`` before it and on the
+side of its middle away from its post (``HospitalModel.corner_looks``, for
+the hallway's exploration): from there the view through it fans out behind
+the post, which from along the hallway it does not (a door at the far end,
+seen from the leg that leads to it, shows only the part of the room beyond
+its far side).
 """
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -38,6 +50,7 @@ from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.tasks.hospital.config import HospitalConfig
 from pico_bt.tasks.hospital.monitoring.posts import (
     edge_wall,
+    face_free,
     opening_ends,
     post_and_direction,
     room_behind,
@@ -46,32 +59,60 @@ from pico_bt.tasks.hospital.monitoring.posts import (
 from pico_bt.tasks.hospital.monitoring.rooms import room_region
 from pico_bt.worldmodel.openings import ExitCandidate
 
+#: why a one-post opening is undecided when nothing speaks against it but what lies behind it was not seen
+NOT_SEEN_BEHIND = "no room seen behind it"
 
-def corner_door_normal(grid: OccupancyGrid, hallway_seed: np.ndarray, c: ExitCandidate, walls: np.ndarray,
-                       barriers: np.ndarray, cfg: HospitalConfig) -> tuple[np.ndarray | None, str]:
-    """(the unit normal from the hallway into the room, or None; what decided it) for opening ``c`` of the
-    hallway (see the module docstring). ``walls`` (W, 4): the merged walls; ``barriers`` (B, 4): the doors and
-    the other openings [m]."""
+
+@dataclass
+class CornerVerdict:
+    """What the map says of a one-post opening of the hallway: ``normal`` (hallway to room, unit) when it is a
+    door, else None; ``why``; once it is known to separate, ``side`` (the unit normal from the hallway's side to
+    the far side) and ``view`` (where to look through it from, [m])."""
+
+    normal: np.ndarray | None
+    why: str
+    side: np.ndarray | None = None
+    view: np.ndarray | None = None
+
+
+def corner_door(grid: OccupancyGrid, hallway_seed: np.ndarray, c: ExitCandidate, walls: np.ndarray,
+                doors: np.ndarray, others: np.ndarray, cfg: HospitalConfig) -> CornerVerdict:
+    """The map's verdict on opening ``c`` of the hallway (see the module docstring). ``walls`` (W, 4): the merged
+    walls; ``doors`` (D, 4): the doors; ``others`` (O, 4): the other openings [m]. The hallway's region is bounded
+    by the doors and the walls (another opening may be its bend); the room behind the post is looked for without
+    crossing the other openings either (the bend's opening is not to see the room behind a door at the bend
+    through that door).
+
+    The place to look through it from is ``corner_view_m`` before it, a quarter of its width from its middle
+    towards its other side: the view through an opening fans out behind its post by the viewpoint's offset from
+    the post along the opening over its distance to it, per metre past it.
+    """
     a, b = np.asarray(c.a, float), np.asarray(c.b, float)
     ends = opening_ends(walls, a, b, cfg)
     if ends.one_post is None:
-        return None, "not one post"
-    n = np.asarray(c.inward, float) / max(float(np.hypot(*c.inward)), 1e-9)
+        return CornerVerdict(None, "not one post")
+    t = (b - a) / max(float(np.hypot(*(b - a))), 1e-9)
+    n = np.array([-t[1], t[0]])                 # square to its line (the tracked normal is a blend of views)
+    if float(np.dot(n, c.inward)) < 0.0:
+        n = -n
     line = np.concatenate([a, b])[None]
-    region = room_region(grid, hallway_seed, np.vstack([barriers, walls, line]))
+    region = room_region(grid, hallway_seed, np.vstack([doors, walls, line]))
     if region is None:
-        return None, "no hallway region"
+        return CornerVerdict(None, "no hallway region")
     mid = 0.5 * (a + b)
     near, far = region.contains(grid, np.array([mid - cfg.door_side_probe_m * n, mid + cfg.door_side_probe_m * n]))
     if far and not near:
         n = -n
     elif near == far:
-        return None, "it does not separate"
+        return CornerVerdict(None, "it does not separate")
     e, u = post_and_direction(a, b, ends.one_post)
+    view = mid - cfg.corner_view_m * n - 0.25 * float(np.hypot(*(b - a))) * u
     if solid_corner(walls, e, u, n, cfg):
-        return None, "its post is a solid's corner"
+        return CornerVerdict(None, "its post is a solid's corner", n, view)
+    if not face_free(grid, e, u, n, cfg):
+        return CornerVerdict(None, "its post's wall has no free space before it (a cabinet's face)", n, view)
     if edge_wall(walls, e, u, n, cfg):
-        return None, "a wall bounds the far side at its post"
-    if not room_behind(grid, walls, barriers, a, b, n, ends.one_post, cfg):
-        return None, "no room seen behind it"
-    return n, "a room behind it"
+        return CornerVerdict(None, "a wall bounds the far side at its post", n, view)
+    if not room_behind(grid, walls, np.vstack([doors, others]), a, b, n, ends.one_post, cfg):
+        return CornerVerdict(None, NOT_SEEN_BEHIND, n, view)
+    return CornerVerdict(n, "a room behind it", n, view)

@@ -106,7 +106,9 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
     that a sighting counts once (the caller keeps it between ticks). With
     the merged ``walls`` (W, 4) [m], a one-post opening whose post is a
     solid's corner (:func:`pico_bt.tasks.hospital.monitoring.posts.solid_post`)
-    is not made a door. A door at a corner of the hallway
+    is not made a door: unless its sightings with a post on both sides
+    confirmed it (a cabinet beside a door, in the room behind it, stands
+    against the door's post just as a cabinet's own corner looks). A door at a corner of the hallway
     (``hm.corner_doors``) takes the normal the map oriented it with.
     """
     created = []
@@ -121,6 +123,7 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
                 d.opening = c.ident
                 blend_posts(d, c, cfg.door_smoothing)
                 d.sightings += new_sightings
+            d.two_posts = d.two_posts or c.two_posts_confirmed
             continue
         if region is None or hallway_refuses(hm, c, cfg) or hm.near_no_door(c.midpoint, cfg.door_associate_m):
             continue
@@ -128,8 +131,11 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
         probe = c.midpoint - cfg.door_side_probe_m * inward
         if not region.contains(grid, probe[None])[0]:
             continue
-        if walls is not None and solid_post(walls, c.a, c.b, inward, cfg):
+        if walls is not None and not c.two_posts_confirmed and solid_post(walls, c.a, c.b, inward, cfg, grid):
+            hm.solid_openings.add(c.ident)      # furniture: not a door, nor a barrier of the room
             continue
+        hm.solid_openings.discard(c.ident)
         created.append(hm.add_door(c.a, c.b, inward, hm.current_room, c.ident))
         created[-1].sightings = c.hits
+        created[-1].two_posts = c.two_posts_confirmed
     return created

@@ -29,7 +29,7 @@ from pico_bt.mapping.config import MappingConfig
 from pico_bt.tasks.hospital.barriers import opening_barriers
 from pico_bt.tasks.hospital.config import HospitalConfig, SearchConfig
 from pico_bt.tasks.hospital.model import HALLWAY, HospitalModel
-from pico_bt.tasks.hospital.monitoring.corners import corner_door_normal
+from pico_bt.tasks.hospital.monitoring.corners import NOT_SEEN_BEHIND, corner_door
 from pico_bt.tasks.hospital.monitoring.doors import reattribute_doors, update_doors
 from pico_bt.tasks.hospital.monitoring.furniture import (
     building_walls,
@@ -161,8 +161,11 @@ class HospitalMonitor:
         walls = hm.walls.walls()
         if hm.current_room == HALLWAY and self.cfg.hallway_corner_doors:
             self._corner_doors(wm, walls)
-        update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits,
-                     walls if self.cfg.solid_post_no_door else None)
+        created = update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits,
+                               walls if self.cfg.solid_post_no_door else None)
+        for d in created:
+            if d.opening in hm.corner_doors:
+                self._inside_corner_room(wm, d)
         if self.cfg.furniture:
             self._furniture(wm)
         for d in hm.doors_of(hm.current_room):
@@ -183,19 +186,44 @@ class HospitalMonitor:
                     hm.near_no_door(c.midpoint, cfg.door_associate_m):
                 continue
             others = np.array([v for k, v in lines.items() if k != c.ident]).reshape(-1, 4)
-            n, why = corner_door_normal(hm.grid, hm.room(HALLWAY).seed, c, walls, np.vstack([doors, others]), cfg)
-            k = self._corner_checks[c.ident] = (self._corner_checks.get(c.ident, 0) + 1) if n is not None else 0
+            v = corner_door(hm.grid, hm.room(HALLWAY).seed, c, walls, doors, others, cfg)
+            k = self._corner_checks[c.ident] = (self._corner_checks.get(c.ident, 0) + 1) if v.normal is not None else 0
+            hm.corner_looks.pop(c.ident, None)
             if k >= cfg.corner_door_checks:
-                hm.corner_doors[c.ident] = n
+                hm.corner_doors[c.ident] = v.normal
                 hm.note(wm.now_s, f"opening ({c.midpoint[0]:.2f}, {c.midpoint[1]:.2f}) has one post, and the map "
-                                  f"shows {why}: a door at a corner of the hallway")
+                                  f"shows {v.why}: a door at a corner of the hallway")
+            elif v.normal is None and v.why == NOT_SEEN_BEHIND and not hm.corner_looked_at(c.midpoint, cfg.door_associate_m):
+                # undecided for want of a view: the hallway's exploration looks through it
+                hm.corner_looks[c.ident] = (v.view, c.midpoint + cfg.corner_view_m * v.side)
+        for k in [k for k in hm.corner_looks if k not in lines]:
+            del hm.corner_looks[k]          # no longer tracked
+
+    def _inside_corner_room(self, wm: WorldModel, d) -> None:
+        """A door at a corner of the hallway found while the robot stands beyond it (the hallway's exploration had
+        run on into the room): the robot is in the room behind it, so that room is created and the door booked as
+        passed into it."""
+        hm = self.hm
+        here = wm.pose[:2]
+        if d.side(here) <= 0.0:
+            return
+        hallway = room_region(hm.grid, hm.room(HALLWAY).seed, self._room_barriers())   # the new door bounds it
+        if hallway is None or hallway.contains(hm.grid, here[None], grow_cells=2)[0]:
+            return
+        room = hm.add_room(here, d.ident)
+        d.room_to = room.ident
+        hm.pass_door(d.ident, True)
+        hm.note(wm.now_s, f"door {d.ident} of the hallway found with the robot beyond it: the robot is in "
+                          f"{room.name} ({room.depth} door(s) from the hallway)")
 
     def _post_reason(self, d, walls: np.ndarray) -> str:
         """Why door ``d`` is no door from what its ends are (:mod:`pico_bt.tasks.hospital.monitoring.posts`), ""
         when they say nothing: a one-post door whose post is a solid's corner; in the hallway, one whose far side a
         wall bounds at its post (the bend of an L)."""
         cfg = self.cfg
-        if cfg.solid_post_no_door and solid_post(walls, d.a, d.b, d.normal, cfg):
+        if d.two_posts:                # seen with a post on both sides: a wall's opening (a cabinet may stand by it)
+            return ""
+        if cfg.solid_post_no_door and solid_post(walls, d.a, d.b, d.normal, cfg, self.hm.grid):
             return "its post is the corner of something solid (a wall runs from it into the far side)"
         if d.room_from == HALLWAY and d.opening in self.hm.corner_doors:
             post = opening_ends(walls, d.a, d.b, cfg).one_post

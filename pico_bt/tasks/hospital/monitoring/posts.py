@@ -23,6 +23,10 @@ from the other end to end ``e`` (out of the opening at ``e``). At each end:
   the post is the corner of something solid, a cabinet's or a convex corner
   of the building, and no door's post: a door's jamb is only as thick as
   its wall (the simulator's walls have none).
+* **face free**: most of the points ``e + t u_e - s n`` (``t``, ``s`` the
+  same three distances) are free: the post's wall has the near side's free
+  space along it, as a wall between two rooms has; a cabinet's side face,
+  the cabinet standing on the near side, has the cabinet behind it.
 * **edge wall**: a merged wall lies on the perpendicular through ``e`` on
   the far side, starting within ``door_max_width_m`` of it: the line of a
   wall that bounds the far side right at the post, as the inner wall of an
@@ -175,16 +179,27 @@ def room_behind(grid: OccupancyGrid, walls: np.ndarray, barriers: np.ndarray, a:
     return int(beyond.sum()) >= cfg.corner_behind_cells
 
 
-def solid_post(walls: np.ndarray, a: np.ndarray, b: np.ndarray, n: np.ndarray, cfg: HospitalConfig) -> bool:
-    """Is opening ``a``-``b`` [m] (normal ``n`` into its far side) a one-post opening whose post is a solid's
-    corner (see the module docstring)? Such an opening is the gap between a cabinet and a wall, or between the
-    convex corner of the building and a wall, not a door."""
+def face_free(grid: OccupancyGrid, e: np.ndarray, u: np.ndarray, n: np.ndarray, cfg: HospitalConfig) -> bool:
+    """Is the near face of the wall that post ``e`` ends (running along ``u`` from it) free space: most of the
+    points ``e + t u - s n``, ``t`` and ``s`` the three probe distances, known free?"""
+    s = _probe(cfg)
+    pts = (e[None, None, :] + s[:, None, None] * u[None, None, :] - s[None, :, None] * n[None, None, :]).reshape(-1, 2)
+    return int((grid.state_at(pts) < 0).sum()) * 2 > len(pts)
+
+
+def solid_post(walls: np.ndarray, a: np.ndarray, b: np.ndarray, n: np.ndarray, cfg: HospitalConfig,
+               grid: OccupancyGrid | None = None) -> bool:
+    """Is opening ``a``-``b`` [m] (normal ``n`` into its far side) a one-post opening whose post is no wall's end
+    between two spaces (see the module docstring): a solid's corner (a face runs from it into the far side),
+    or, with the ``grid``, the end of a wall whose near face is not free (a cabinet's side face, the cabinet on
+    the near side)? Such an opening is the gap between a cabinet and a wall, or between the convex corner of the
+    building and a wall, not a door."""
     a, b, n = np.asarray(a, float), np.asarray(b, float), np.asarray(n, float)
     post = opening_ends(walls, a, b, cfg).one_post
     if post is None:
         return False
     e, u = (a, _outward(a, b)[0]) if post == 0 else (b, _outward(a, b)[1])
-    return solid_corner(walls, e, u, n, cfg)
+    return solid_corner(walls, e, u, n, cfg) or (grid is not None and not face_free(grid, e, u, n, cfg))
 
 
 def post_and_direction(a: np.ndarray, b: np.ndarray, post: int) -> tuple[np.ndarray, np.ndarray]:
