@@ -13,7 +13,7 @@ from pico_bt.config import ControllerConfig
 from pico_bt.tasks.hospital.config import HospitalConfig
 from pico_bt.tasks.hospital.model import HALLWAY
 from pico_bt.tasks.hospital.monitoring.corners import corner_door
-from pico_bt.tasks.hospital.monitoring.posts import opening_ends, solid_corner, solid_post
+from pico_bt.tasks.hospital.monitoring.posts import edge_wall, opening_ends, solid_corner, solid_post
 from sim.generate import DoorSpec, RectRoom, build_hospital
 from sim.generate.hospital import PlanPolygon
 from sim.world import Pose
@@ -186,3 +186,29 @@ def test_the_verdict_on_the_bend_names_the_second_legs_inner_wall():
     for c in bends:
         v = corner_door(h.hm.grid, h.hm.room(HALLWAY).seed, c, walls, np.zeros((0, 4)), np.zeros((0, 4)), h.cfg.hospital)
         assert v.normal is None
+
+
+def test_the_bend_beside_a_door_at_the_inner_corner_is_told_by_the_wall_beyond_the_door():
+    """Even were the door's own opening not tracked (so not in the way), the bend's opening sees room 1's floor
+    behind its post through the door; the second leg's inner wall, on the perpendicular through the post beyond
+    the door, says it is a bend."""
+    h = harness(l_hallway(corner_door=True))
+    h.turn((0.6, 0.7))
+    for x in np.linspace(0.6, 4.2, 10):
+        h.see((float(x), 0.7, 0.0))
+    h.turn((5.3, 0.7))
+    h.turn((5.3, 1.6))
+    x0, y0, _ = h.start
+    bend = [c for c in h.wm.candidates if c.confirmed and abs(c.midpoint[1] + y0 - 1.4) < 0.2]
+    assert bend
+    v = corner_door(h.hm.grid, h.hm.room(HALLWAY).seed, bend[0], h.hm.walls.walls(), np.zeros((0, 4)),
+                    np.zeros((0, 4)), h.cfg.hospital)
+    assert v.normal is None and "bounds the far side" in v.why
+
+
+def test_an_edge_wall_lies_on_the_perpendicular_through_a_bends_inner_corner_not_through_a_doors_post():
+    cfg = HospitalConfig()
+    inner = np.array([[4.6, 2.3, 4.6, 6.0], [0.0, 1.4, 4.6, 1.4]])      # second leg's inner wall, beyond a door
+    assert edge_wall(inner, np.array([4.6, 1.4]), np.array([-1.0, 0.0]), np.array([0.0, 1.0]), cfg)
+    room = np.array([[0.8, 0.0, 3.0, 0.0], [0.0, 0.0, 0.0, -3.0], [0.0, -3.0, 3.0, -3.0]])
+    assert not edge_wall(room, np.array([0.8, 0.0]), np.array([1.0, 0.0]), np.array([0.0, -1.0]), cfg)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hospital_scenes import Harness, tiny_hospital
 
 from pico_bt.tasks.hospital.model import Door
@@ -90,4 +91,116 @@ def test_the_pocket_between_a_cabinet_and_the_corner_it_stands_near_is_no_door()
     pocket = _door(h, (2.1, -2.5), (1.5, -2.5), (1.8, -2.8))
     assert no_door_reason(pocket, t, cfg) != ""                     # a niche, or a part of the room
     door = _door(h, (2.6, 0.0), (3.4, 0.0), (3.0, -0.6))
+    assert no_door_reason(door, t, cfg) == ""
+
+
+def _in_room_1(cabinet: np.ndarray, looks=((3.0, -0.6), (3.0, -1.5)), **overrides) -> Harness:
+    """The harness with the robot in room 1 of the tiny hospital (furnished with ``cabinet``), looking round from
+    ``looks`` (world points: inside its door, its middle)."""
+    from pico_bt.config import ControllerConfig
+    cfg = ControllerConfig()
+    for k, v in overrides.items():
+        setattr(cfg.hospital, k, v)
+    world = furnished(cabinet)
+    h = Harness(world, cfg, one_post=True)
+    h.turn((world.start.x, world.start.y))
+    room = h.hm.add_room(to_start(h, (3.0, -0.6)), None)
+    h.hm.current_room = room.ident
+    for xy in looks:
+        h.turn(xy)
+    return h
+
+
+@pytest.mark.parametrize("rule", [True, False])
+def test_the_gap_between_a_cabinet_in_a_corner_and_the_rooms_far_wall_is_no_door_of_the_room(rule):
+    """A 1.6 x 0.6 m cabinet in room 1's south-west corner: its north face, carried on east past its corner, meets
+    the room's east wall 1.4 m away (one post: the cabinet's corner; a wall that goes on: the east wall), and its
+    east face runs from that corner into the far side. With the rule (``solid_post_no_door``) that is no door of
+    the room; without it (and without the closed-box tests) it was one. The east face shows from east of it
+    only (where the robot goes to pass the gap)."""
+    cabinet = np.array([[1.5, -3.0], [3.1, -3.0], [3.1, -2.4], [1.5, -2.4]])
+    h = _in_room_1(cabinet, looks=((3.0, -0.6), (3.0, -1.5), (3.9, -1.6)), solid_post_no_door=rule, furniture=False)
+    inside = [d for d in h.hm.doors if d.room_from != 0]
+    assert (not inside) is rule
+
+
+def test_a_door_that_leads_into_a_room_reached_another_way_is_no_door_and_the_robot_is_in_that_room():
+    """The 2018 rules have no loops. An opening of room 1 just inside its door from the hallway (as the gap between
+    a cabinet in a corner and a wall can be), passed towards the hallway, ends in the hallway: booked as a new
+    room it would be the hallway twice. It is no door, and the robot is in the hallway."""
+    from fsm.hospital import HospitalPlanning
+    from pico_bt.navigation.planner import PathPlanner
+    from pico_bt.tasks.hospital.model import HALLWAY
+
+    h = seen_from(tiny_hospital(), [(3.0, -0.6), (3.0, -1.5)])
+    hm = h.hm
+    door = hm.doors[0]
+    room = hm.add_room(door.exit(0.6), door.ident)
+    door.room_to, door.door_in = room.ident, True
+    hm.current_room = room.ident
+    a, b = to_start(h, (2.6, -0.25)), to_start(h, (3.4, -0.25))
+    fake = hm.add_door(a, b, np.array([0.0, 1.0]) @ np.eye(2), room.ident, None)
+    fake.normal = door.normal * -1.0                          # from room 1 back towards the hallway
+    p = HospitalPlanning(h.wm, hm, PathPlanner(hm.grid, h.cfg.navigation), h.cfg)
+    p._passed(fake.ident, True)
+    assert not hm.has_door(fake.ident) and hm.current_room == HALLWAY
+    assert len(hm.rooms) == 2 and any("no loops" in text for _t, text in hm.log)
+
+
+def test_passing_a_door_stops_before_another_doors_line_behind_it():
+    """The crossing's far point is pulled in before what lies behind the door: here another door's line 0.5 m past
+    it (the gap beside a corner cabinet, with the room's own door right behind)."""
+    from pico_bt.navigation.planner import PathPlanner
+    from pico_bt.tasks.hospital.skills import SkillContext
+    from pico_bt.tasks.hospital.skills.door import PassDoor, travel_direction
+
+    h = seen_from(tiny_hospital(), [(3.0, -0.6), (3.0, -1.5)])
+    hm, cfg = h.hm, h.cfg
+    door = hm.doors[0]                                        # the hallway's door into room 1, normal into room 1
+    behind = hm.add_door(door.a + 0.5 * door.normal, door.b + 0.5 * door.normal, door.normal, 0, None)
+    ctx = SkillContext(h.wm, hm, PathPlanner(hm.grid, cfg.navigation), cfg)
+    skill = PassDoor(door.ident, True)
+    assert abs(skill.free_depth(ctx, door, travel_direction(door, True)) - 0.5) < 0.06
+    hm.doors.remove(behind)
+    hm.rooms[0].doors.remove(behind.ident)
+    assert skill.free_depth(ctx, door, travel_direction(door, True)) > cfg.hospital.exit_offset_m
+
+
+def test_merging_a_room_through_a_door_that_was_none_leaves_no_door_behind():
+    from pico_bt.mapping.config import MappingConfig
+    from pico_bt.mapping.grid import OccupancyGrid
+    from pico_bt.mapping.walls import WallMap
+    from pico_bt.tasks.hospital.model import HospitalModel
+
+    hm = HospitalModel(OccupancyGrid(MappingConfig()), WallMap(MappingConfig()))
+    hm.add_room(np.zeros(2), None)
+    d0 = hm.add_door(np.array([1.0, 0.0]), np.array([2.0, 0.0]), np.array([0.0, -1.0]), 0, None)
+    a = hm.add_room(np.array([1.5, -1.0]), d0.ident)
+    d0.room_to = a.ident
+    d1 = hm.add_door(np.array([1.0, -2.0]), np.array([2.0, -2.0]), np.array([0.0, -1.0]), a.ident, None)
+    b = hm.add_room(np.array([1.5, -3.0]), d1.ident)
+    d1.room_to = b.ident
+    d2 = hm.add_door(np.array([3.0, -3.0]), np.array([3.0, -4.0]), np.array([1.0, 0.0]), b.ident, None)
+    hm.merge_through(d1.ident, "a cabinet's gap")
+    assert sorted(a.doors) == [d0.ident, d2.ident] and hm.door(d2.ident).room_from == a.ident
+    assert [d.ident for d in hm.doors_of(a.ident)] == [d0.ident, d2.ident]
+    assert b.merged_into == a.ident and b.doors == []
+
+
+def test_a_door_seen_from_along_the_hallway_only_is_no_niche_nor_a_way_round():
+    """The built-in hospital in its first 0.6 s: its far door is seen from the start along the hallway, nothing
+    behind it is known yet. The test of its far side must start on its far side (the open cell nearest its exit
+    point lay before the door, and the door was dropped at 0.6 s: "its two sides meet round it")."""
+    from sim.builtin import builtin_world_path
+    from sim.world import load_world
+
+    world = load_world(builtin_world_path("hospital-2018"))
+    h = Harness(world)
+    for a in np.linspace(0.0, 0.62, 13):
+        h.see((world.start.x, world.start.y, float(a)))
+    cfg = h.cfg.hospital
+    boxes = closed_boxes(h.hm.grid, cfg, h.hm.walls.walls())
+    t = door_test(h.hm.grid, boxes, building_walls(h.hm.walls.walls(), boxes, h.hm.grid),
+                  h.cfg.safety.footprint_radius_m, cfg)
+    door = _door(h, (6.07, 1.5), (7.02, 1.5), (6.5, 2.1))
     assert no_door_reason(door, t, cfg) == ""

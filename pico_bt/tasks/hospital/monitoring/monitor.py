@@ -166,8 +166,7 @@ class HospitalMonitor:
         for d in created:
             if d.opening in hm.corner_doors:
                 self._inside_corner_room(wm, d)
-        if self.cfg.furniture:
-            self._furniture(wm)
+        self._no_doors(wm)
         for d in hm.doors_of(hm.current_room):
             if d.room_from == hm.current_room:
                 d.entry_here = bool(self.strict_region.contains(hm.grid, d.entry(self.cfg.entry_offset_m)[None])[0])
@@ -233,25 +232,26 @@ class HospitalMonitor:
                     return "a wall bounds its far side at its post: the bend of an L"
         return ""
 
-    def _furniture(self, wm: WorldModel) -> None:
-        """The closed boxes of the map, and the doors that they (or the map) show to be no doors
-        (:mod:`pico_bt.tasks.hospital.monitoring.furniture`) after ``door_no_door_checks`` in a row: one not
-        passed yet is dropped; through one passed, the room beyond is the room before (merged)."""
+    def _no_doors(self, wm: WorldModel) -> None:
+        """The doors the map shows to be no doors, after ``door_no_door_checks`` checks in a row: by their ends
+        (:meth:`_post_reason`), and with ``furniture`` by the closed boxes of the map
+        (:mod:`pico_bt.tasks.hospital.monitoring.furniture`, whose outlines the model keeps as its furniture). One
+        not passed yet is dropped; through one passed, the room beyond is the room before (merged)."""
         hm, cfg = self.hm, self.cfg
         merged = hm.walls.walls()
-        boxes = closed_boxes(hm.grid, cfg, merged)
-        hm.furniture = boxes.outlines
-        walls = building_walls(merged, boxes, hm.grid) if cfg.seal_regions_with_walls else np.zeros((0, 4))
-        walls = np.vstack([walls, hidden_walls(merged, boxes, hm.grid, cfg.furniture_max_side_m)])
-        # doors passed bound the rooms, drawn to their posts only: one stretched past its posts would close the
-        # way round its own post that shows it no door
-        passed = np.array([d.barrier(0.0) for d in hm.doors if d.room_to is not None]).reshape(-1, 4)
-        test = door_test(hm.grid, boxes, np.vstack([walls, passed]), self.footprint_radius_m, cfg)
-        if test is None:
-            return
+        test = None
+        if cfg.furniture:
+            boxes = closed_boxes(hm.grid, cfg, merged)
+            hm.furniture = boxes.outlines
+            walls = building_walls(merged, boxes, hm.grid) if cfg.seal_regions_with_walls else np.zeros((0, 4))
+            walls = np.vstack([walls, hidden_walls(merged, boxes, hm.grid, cfg.furniture_max_side_m)])
+            # doors passed bound the rooms, drawn to their posts only: one stretched past its posts would close
+            # the way round its own post that shows it no door
+            passed = np.array([d.barrier(0.0) for d in hm.doors if d.room_to is not None]).reshape(-1, 4)
+            test = door_test(hm.grid, boxes, np.vstack([walls, passed]), self.footprint_radius_m, cfg)
         changed = False
         for d in list(hm.doors):
-            why = self._post_reason(d, merged) or no_door_reason(d, test, cfg)
+            why = self._post_reason(d, merged) or (no_door_reason(d, test, cfg) if test is not None else "")
             n = self._no_door_checks[d.ident] = (self._no_door_checks.get(d.ident, 0) + 1) if why else 0
             if n < cfg.door_no_door_checks:
                 continue
