@@ -212,3 +212,18 @@ def test_an_edge_wall_lies_on_the_perpendicular_through_a_bends_inner_corner_not
     assert edge_wall(inner, np.array([4.6, 1.4]), np.array([-1.0, 0.0]), np.array([0.0, 1.0]), cfg)
     room = np.array([[0.8, 0.0, 3.0, 0.0], [0.0, 0.0, 0.0, -3.0], [0.0, -3.0, 3.0, -3.0]])
     assert not edge_wall(room, np.array([0.8, 0.0]), np.array([1.0, 0.0]), np.array([0.0, -1.0]), cfg)
+
+
+def test_a_door_at_the_parking_walls_corner_with_a_cabinet_by_its_post_in_the_room_is_still_a_door():
+    """A 0.6 x 0.6 m cabinet stands in room 1 against the hallway's wall, 5 cm from the door's post: a short face
+    runs from the post into the room, as at a bend's inner corner or a cabinet's corner. But the post's wall is
+    the hallway's (long), the face is short, and the room's floor runs on behind the cabinet."""
+    hallway = RectRoom("hallway", 0.0, 0.0, 6.0, 1.4)
+    room = RectRoom("room 1", 0.0, -3.0, 3.0, 0.0)
+    door = DoorSpec(("hallway", "room 1"), False, 0.0, 0.0, 0.8)
+    world = build_hospital([hallway, room], [door], Pose(0.6, 0.7, 0.0), PARKING, _box(2.0, -2.0, 2.3, -1.7),
+                           name="parking-corner-door-cabinet", cabinets=[_box(0.85, -0.6, 1.45, 0.0)])
+    h = harness(world)
+    h.turn((0.6, 0.7))
+    h.turn((0.3, 0.6))
+    assert is_door(h, (0.0, 0.0), (0.8, 0.0))

@@ -72,6 +72,12 @@ class HospitalConfig:
                                        "perpendicular through it, and the far side's free space running on "
                                        "behind the post's wall (a door at a corner of the hallway; an L's bend "
                                        "has its second leg's inner wall there)")
+    corner_edge_wall_m: float = param(1.5, "m", "a wall this long on the perpendicular through a one-post "
+                                      "opening's post, on its far side, makes it an L's bend (the second leg's "
+                                      "inner wall; a cabinet by a door's post has a face of 1.2 m at most)", lo=0.1)
+    corner_post_wall_m: float = param(1.3, "m", "a one-post opening of the hallway whose post has a face running "
+                                      "into the far side is a cabinet's gap when the post's own wall runs on less "
+                                      "than this along it (a cabinet is 1.2 m a side at most)", lo=0.1)
     corner_behind_m: float = param(2.0, "m", "the room behind a one-post opening is looked for this far from its "
                                    "middle", lo=0.3)
     corner_behind_lateral_m: float = param(0.15, "m", "... this far past its post along its line, behind the "

@@ -16,14 +16,19 @@ exploration takes (:mod:`pico_bt.tasks.hospital.monitoring.posts` for the tests)
    one as far past it: this orients it (hallway side to far side), and an
    opening whose far side the hallway reaches some other way is no door (the
    2018 rules have no loops);
-2. its post ends a wall between two spaces: it is no solid's corner (a
-   bend's inner corner has the second leg's inner wall running from it into
-   the far side, a cabinet's corner its side face), the hallway's free space
-   lies along the post's wall (a cabinet against the hallway's wall, whose
-   side face carried on across the hallway meets the opposite wall, has
-   itself there), and no wall lies on the perpendicular through the post
-   within a door's width on the far side (the second leg's inner wall
-   beyond a door at the inner corner);
+2. its post ends a wall between two spaces: it is no cabinet's corner (a
+   face runs from it into the far side, and its own wall runs on less than
+   ``corner_post_wall_m``; a cabinet standing by a door's post in the room
+   behind it has such a face too, but there the post's wall is the
+   hallway's), the hallway's free space lies
+   along the post's wall (a cabinet against the hallway's wall, whose side
+   face carried on across the hallway meets the opposite wall, has itself
+   there), and no long wall lies on the perpendicular through the post on
+   the far side, from it or from within a door's width of it (a bend's
+   inner corner has the second leg's inner wall running from it, or from
+   beyond a door at that corner; a cabinet standing by the door's post in
+   the room has only a short face there, and so has a cabinet's corner in
+   the hallway, which 3. tells);
 3. a room lies behind it: the far side's free space runs on behind the
    post's wall (a room is wider than its door; the second leg is exactly as
    wide as the bend).
@@ -55,6 +60,7 @@ from pico_bt.tasks.hospital.monitoring.posts import (
     post_and_direction,
     room_behind,
     solid_corner,
+    wall_run,
 )
 from pico_bt.tasks.hospital.monitoring.rooms import room_region
 from pico_bt.worldmodel.openings import ExitCandidate
@@ -107,8 +113,9 @@ def corner_door(grid: OccupancyGrid, hallway_seed: np.ndarray, c: ExitCandidate,
         return CornerVerdict(None, "it does not separate")
     e, u = post_and_direction(a, b, ends.one_post)
     view = mid - cfg.corner_view_m * n - 0.25 * float(np.hypot(*(b - a))) * u
-    if solid_corner(walls, e, u, n, cfg):
-        return CornerVerdict(None, "its post is a solid's corner", n, view)
+    if solid_corner(walls, e, u, n, cfg) and wall_run(walls, e, u, cfg.corner_post_wall_m) < cfg.corner_post_wall_m:
+        return CornerVerdict(None, "its post is a cabinet's corner (a short wall, a face from it into the far side)",
+                             n, view)
     if not face_free(grid, e, u, n, cfg):
         return CornerVerdict(None, "its post's wall has no free space before it (a cabinet's face)", n, view)
     if edge_wall(walls, e, u, n, cfg):

@@ -98,6 +98,25 @@ def reattribute_doors(hm: HospitalModel, region: Region, grid: OccupancyGrid, cf
     return moved
 
 
+def oriented(grid: OccupancyGrid, region: Region, seed: np.ndarray, c: ExitCandidate, cfg: HospitalConfig) -> np.ndarray:
+    """Opening ``c``'s unit normal from the room it belongs to into the far side: square to its line, pointing
+    away from the side that the room's region, bounded by the opening's line too, reaches from the room's
+    ``seed`` (the tracked normal points away from where the robot stood when it saw it, which is the far side
+    when the robot had wandered beyond it, through it while it was not yet an opening); the tracked normal's
+    side when the region reaches both sides or neither."""
+    t = (c.b - c.a) / max(c.width, 1e-9)
+    n = np.array([-t[1], t[0]])
+    if float(np.dot(n, c.inward)) < 0.0:
+        n = -n
+    line = np.concatenate([c.a, c.b])[None]
+    bounded = room_region(grid, seed, line, barrier_mask=region.barrier)
+    if bounded is None:
+        return n
+    mid = c.midpoint
+    near, far = bounded.contains(grid, np.array([mid - cfg.door_side_probe_m * n, mid + cfg.door_side_probe_m * n]))
+    return -n if far and not near else n
+
+
 def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Region | None, grid: OccupancyGrid,
                  cfg: HospitalConfig, seen: dict[int, int], walls: np.ndarray | None = None) -> list[Door]:
     """Doors after this tick's openings (see the module docstring); the doors created this tick.
@@ -127,7 +146,9 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
             continue
         if region is None or hallway_refuses(hm, c, cfg) or hm.near_no_door(c.midpoint, cfg.door_associate_m):
             continue
-        inward = hm.corner_doors.get(c.ident, c.inward)
+        inward = hm.corner_doors.get(c.ident)
+        if inward is None:
+            inward = oriented(grid, region, hm.room(hm.current_room).seed, c, cfg)
         probe = c.midpoint - cfg.door_side_probe_m * inward
         if not region.contains(grid, probe[None])[0]:
             continue

@@ -164,8 +164,7 @@ class HospitalMonitor:
         created = update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits,
                                walls if self.cfg.solid_post_no_door else None)
         for d in created:
-            if d.opening in hm.corner_doors:
-                self._inside_corner_room(wm, d)
+            self._inside_new_room(wm, d)
         self._no_doors(wm)
         for d in hm.doors_of(hm.current_room):
             if d.room_from == hm.current_room:
@@ -198,38 +197,41 @@ class HospitalMonitor:
         for k in [k for k in hm.corner_looks if k not in lines]:
             del hm.corner_looks[k]          # no longer tracked
 
-    def _inside_corner_room(self, wm: WorldModel, d) -> None:
-        """A door at a corner of the hallway found while the robot stands beyond it (the hallway's exploration had
-        run on into the room): the robot is in the room behind it, so that room is created and the door booked as
-        passed into it."""
+    def _inside_new_room(self, wm: WorldModel, d) -> None:
+        """A door found while the robot stands beyond it (the room's exploration had run on through the opening
+        before it was one: a door at a corner of the hallway, or one whose post a cabinet hid): the robot is in the
+        room behind it, so that room is created and the door booked as passed into it."""
         hm = self.hm
         here = wm.pose[:2]
         if d.side(here) <= 0.0:
             return
-        hallway = room_region(hm.grid, hm.room(HALLWAY).seed, self._room_barriers())   # the new door bounds it
-        if hallway is None or hallway.contains(hm.grid, here[None], grow_cells=2)[0]:
+        before = room_region(hm.grid, hm.room(d.room_from).seed, self._room_barriers())   # the new door bounds it
+        if before is None or before.contains(hm.grid, here[None], grow_cells=2)[0]:
             return
         room = hm.add_room(here, d.ident)
         d.room_to = room.ident
         hm.pass_door(d.ident, True)
-        hm.note(wm.now_s, f"door {d.ident} of the hallway found with the robot beyond it: the robot is in "
-                          f"{room.name} ({room.depth} door(s) from the hallway)")
+        hm.note(wm.now_s, f"door {d.ident} of {hm.room(d.room_from).name} found with the robot beyond it: the robot "
+                          f"is in {room.name} ({room.depth} door(s) from the hallway)")
 
     def _post_reason(self, d, walls: np.ndarray) -> str:
         """Why door ``d`` is no door from what its ends are (:mod:`pico_bt.tasks.hospital.monitoring.posts`), ""
-        when they say nothing: a one-post door whose post is a solid's corner; in the hallway, one whose far side a
-        wall bounds at its post (the bend of an L)."""
+        when they say nothing: a door of the hallway at one of its corners whose far side a long wall bounds at
+        its post (the bend of an L, seen better now); any other one-post door whose post is a solid's corner (a
+        cabinet's), or the end of a wall with no free space before it. A door seen with a post on both sides
+        keeps its door (a cabinet may stand by it)."""
         cfg = self.cfg
-        if d.two_posts:                # seen with a post on both sides: a wall's opening (a cabinet may stand by it)
+        if d.two_posts:
             return ""
+        post = opening_ends(walls, d.a, d.b, cfg).one_post
+        if post is None:
+            return ""
+        if d.room_from == HALLWAY and d.opening in self.hm.corner_doors:
+            e, u = post_and_direction(d.a, d.b, post)
+            return "a wall bounds its far side at its post: the bend of an L" \
+                if edge_wall(walls, e, u, d.normal, cfg) else ""
         if cfg.solid_post_no_door and solid_post(walls, d.a, d.b, d.normal, cfg, self.hm.grid):
             return "its post is the corner of something solid (a wall runs from it into the far side)"
-        if d.room_from == HALLWAY and d.opening in self.hm.corner_doors:
-            post = opening_ends(walls, d.a, d.b, cfg).one_post
-            if post is not None:
-                e, u = post_and_direction(d.a, d.b, post)
-                if edge_wall(walls, e, u, d.normal, cfg):
-                    return "a wall bounds its far side at its post: the bend of an L"
         return ""
 
     def _no_doors(self, wm: WorldModel) -> None:

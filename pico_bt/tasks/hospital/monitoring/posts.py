@@ -27,11 +27,16 @@ from the other end to end ``e`` (out of the opening at ``e``). At each end:
   same three distances) are free: the post's wall has the near side's free
   space along it, as a wall between two rooms has; a cabinet's side face,
   the cabinet standing on the near side, has the cabinet behind it.
-* **edge wall**: a merged wall lies on the perpendicular through ``e`` on
-  the far side, starting within ``door_max_width_m`` of it: the line of a
-  wall that bounds the far side right at the post, as the inner wall of an
-  L hallway's second leg bounds it at the bend's inner corner (also when a
-  door at that corner leaves a gap between the corner and the wall).
+* **wall run**: how far the post's own wall runs on along the opening's
+  line from the post: a cabinet's face at most 1.2 m, a building's wall
+  beside a door mostly more.
+* **edge wall**: a merged wall at least ``corner_edge_wall_m`` long lies on
+  the perpendicular through ``e`` on the far side, starting within
+  ``door_max_width_m`` of it: the line of a wall that bounds the far side
+  right at the post, as the inner wall of an L hallway's second leg bounds
+  it at the bend's inner corner (also when a door at that corner leaves a
+  gap between the corner and the wall); a cabinet standing by a door's post
+  in the room behind it has a shorter face there.
 * **room behind**: the free cells of the far side, 4-connected to the cells
   just behind the opening's middle within ``corner_behind_m`` of it without
   crossing a merged wall, the opening's line or ``barriers``, reach at least
@@ -133,13 +138,30 @@ def solid_corner(walls: np.ndarray, e: np.ndarray, u: np.ndarray, n: np.ndarray,
     return False
 
 
+def wall_run(walls: np.ndarray, e: np.ndarray, u: np.ndarray, reach_m: float) -> float:
+    """How far [m] the merged wall that post ``e`` ends runs along ``u`` from it (points every 5 cm from 0.05 m,
+    within 6 cm of a wall parallel to ``u``, up to the first gap), at most ``reach_m``."""
+    step = 0.05
+    s = np.arange(step, reach_m + 1e-9, step)
+    on = near_parallel_wall(walls, e[None, :] + s[:, None] * u[None, :], u, 0.06)
+    gap = np.flatnonzero(~on)
+    return float(s[gap[0] - 1]) if len(gap) and gap[0] > 0 else (0.0 if len(gap) else float(s[-1]))
+
+
 def edge_wall(walls: np.ndarray, e: np.ndarray, u: np.ndarray, n: np.ndarray, cfg: HospitalConfig) -> bool:
-    """Does a merged wall lie on the perpendicular through ``e`` on the far side, starting within
-    ``door_max_width_m`` of it (see the module docstring)?"""
-    s = np.arange(0.1, cfg.door_max_width_m + 1e-9, 0.05)
+    """Does a merged wall at least ``corner_edge_wall_m`` long lie on the perpendicular through ``e`` on the far
+    side, starting within ``door_max_width_m`` of it (see the module docstring)? Points every 5 cm along
+    ``e + s n`` (tried at a few offsets along the opening's line): the first one on a wall parallel to ``n``
+    lies within the door width, and those on such walls from there on add up to the length. A cabinet standing
+    by the post, in the room behind a door, has a shorter face there."""
+    step = 0.05
+    s = np.arange(0.1, cfg.door_max_width_m + cfg.corner_edge_wall_m + 1e-9, step)
+    need = int(np.ceil(cfg.corner_edge_wall_m / step))
     for off in _SOLID_OFFSETS_M:
         pts = e[None, :] + off * u[None, :] + s[:, None] * n[None, :]
-        if near_parallel_wall(walls, pts, n, cfg.post_wall_tolerance_m).any():
+        on = near_parallel_wall(walls, pts, n, cfg.post_wall_tolerance_m)
+        first = np.flatnonzero(on)
+        if len(first) and s[first[0]] <= cfg.door_max_width_m and int(on[first[0]:].sum()) >= need:
             return True
     return False
 

@@ -65,8 +65,10 @@ def draw_barriers(shape: tuple[int, int], grid: OccupancyGrid, win: Window, barr
     return out.astype(bool)
 
 
-def room_region(grid: OccupancyGrid, seed: np.ndarray, barriers: np.ndarray, search_m: float = 0.3) -> Region | None:
-    """The region of free cells 4-connected to ``seed`` [m] not crossing ``barriers`` (B, 4) [m].
+def room_region(grid: OccupancyGrid, seed: np.ndarray, barriers: np.ndarray, search_m: float = 0.3,
+                barrier_mask: np.ndarray | None = None) -> Region | None:
+    """The region of free cells 4-connected to ``seed`` [m] not crossing ``barriers`` (B, 4) [m] (nor the cells of
+    ``barrier_mask``, a barrier mask drawn before over the same known window).
 
     A seed on a cell that is not free (the robot's own cell at first) starts
     from the nearest free cell within ``search_m``; None if there is none.
@@ -76,6 +78,8 @@ def room_region(grid: OccupancyGrid, seed: np.ndarray, barriers: np.ndarray, sea
         return None
     free = grid.free(win)
     barrier = draw_barriers(free.shape, grid, win, barriers)
+    if barrier_mask is not None and barrier_mask.shape == barrier.shape:
+        barrier |= barrier_mask
     open_ = (free & ~barrier).astype(np.uint8)
     rc = grid.index(np.asarray(seed, float)) - np.array([win.i0, win.j0])
     r = max(1, int(round(search_m / grid.cell)))
