@@ -184,7 +184,8 @@ def test_the_verdict_on_the_bend_names_the_second_legs_inner_wall():
     bends = [c for c in h.wm.candidates if c.confirmed and not c.two_posts_confirmed]
     assert bends
     for c in bends:
-        v = corner_door(h.hm.grid, h.hm.room(HALLWAY).seed, c, walls, np.zeros((0, 4)), np.zeros((0, 4)), h.cfg.hospital)
+        none = np.zeros((0, 4))
+        v = corner_door(h.hm.grid, h.hm.room(HALLWAY).seed, c, walls, none, none, h.cfg.hospital)
         assert v.normal is None
 
 
@@ -198,7 +199,7 @@ def test_the_bend_beside_a_door_at_the_inner_corner_is_told_by_the_wall_beyond_t
         h.see((float(x), 0.7, 0.0))
     h.turn((5.3, 0.7))
     h.turn((5.3, 1.6))
-    x0, y0, _ = h.start
+    _x0, y0, _ = h.start
     bend = [c for c in h.wm.candidates if c.confirmed and abs(c.midpoint[1] + y0 - 1.4) < 0.2]
     assert bend
     v = corner_door(h.hm.grid, h.hm.room(HALLWAY).seed, bend[0], h.hm.walls.walls(), np.zeros((0, 4)),

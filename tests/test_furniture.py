@@ -71,7 +71,8 @@ def test_the_gap_between_a_free_standing_cabinet_and_a_wall_is_no_door_but_the_r
     h = seen_from(furnished(), ALL_ROUND)
     cfg = h.cfg.hospital
     boxes = closed_boxes(h.hm.grid, cfg, h.hm.walls.walls())
-    t = door_test(h.hm.grid, boxes, building_walls(h.hm.walls.walls(), boxes, h.hm.grid), h.cfg.safety.footprint_radius_m, cfg)
+    t = door_test(h.hm.grid, boxes, building_walls(h.hm.walls.walls(), boxes, h.hm.grid),
+                  h.cfg.safety.footprint_radius_m, cfg)
     gap = _door(h, (2.7, -1.8), (1.5, -1.8), (2.1, -2.5))          # cabinet's west face to room 1's west wall
     assert "meet round it" in no_door_reason(gap, t, cfg)
     door = _door(h, (2.6, 0.0), (3.4, 0.0), (3.0, -0.6))           # the hallway's door into room 1

@@ -98,7 +98,8 @@ def reattribute_doors(hm: HospitalModel, region: Region, grid: OccupancyGrid, cf
     return moved
 
 
-def oriented(grid: OccupancyGrid, region: Region, seed: np.ndarray, c: ExitCandidate, cfg: HospitalConfig) -> np.ndarray:
+def oriented(grid: OccupancyGrid, region: Region, seed: np.ndarray, c: ExitCandidate,
+             cfg: HospitalConfig) -> np.ndarray:
     """Opening ``c``'s unit normal from the room it belongs to into the far side: square to its line, pointing
     away from the side that the room's region, bounded by the opening's line too, reaches from the room's
     ``seed`` (the tracked normal points away from where the robot stood when it saw it, which is the far side

@@ -57,6 +57,7 @@ class Boxes:
     win: Window
     mask: np.ndarray                                       # (rows, cols) bool
     outlines: list[np.ndarray] = field(default_factory=list)   # (4, 2) rectangles [m], start frame
+    completions: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))   # completed_walls' pieces used
 
     @staticmethod
     def none() -> Boxes:
@@ -96,34 +97,36 @@ def completed_walls(walls: np.ndarray, reach_m: float) -> np.ndarray:
     d = p1 - p0
     length = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)
     u = d / length[:, None]
-    out = []
-    sin_par = np.sin(np.radians(3.0))
-    for i in range(len(w)):
-        for j in range(i + 1, len(w)):
-            cross = u[i, 0] * u[j, 1] - u[i, 1] * u[j, 0]
-            if abs(cross) < sin_par:
-                n = np.array([-u[i, 1], u[i, 0]])
-                if abs(float(np.dot(p0[j] - p0[i], n))) > 0.02 or abs(float(np.dot(p1[j] - p0[i], n))) > 0.02:
-                    continue
-                ends_i, ends_j = np.array([p0[i], p1[i]]), np.array([p0[j], p1[j]])
-                gaps = np.hypot(*(ends_i[:, None, :] - ends_j[None, :, :]).transpose(2, 0, 1))
-                a, b = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
-                si = np.dot(ends_j - p0[i], u[i])                # j lies beside i, not overlapping it
-                if gaps[a, b] <= reach_m and (si.min() >= length[i] - 1e-6 or si.max() <= 1e-6):
-                    out.append(np.concatenate([ends_i[a], ends_j[b]]))
-                continue
-            r = p0[j] - p0[i]
-            s_i = (r[0] * u[j, 1] - r[1] * u[j, 0]) / cross      # P = p0_i + s_i u_i = p0_j + s_j u_j
-            s_j = (r[0] * u[i, 1] - r[1] * u[i, 0]) / cross
-            beyond_i = max(-s_i, s_i - length[i], 0.0)
-            beyond_j = max(-s_j, s_j - length[j], 0.0)
-            if beyond_i <= reach_m and beyond_j <= reach_m and (beyond_i > 0 or beyond_j > 0):
-                point = p0[i] + s_i * u[i]
-                for k, s_k, beyond in ((i, s_i, beyond_i), (j, s_j, beyond_j)):
-                    if beyond > 0:
-                        end = p0[k] if s_k < 0 else p1[k]
-                        out.append(np.concatenate([end, point]))
-    return np.array(out).reshape(-1, 4)
+    i, j = np.triu_indices(len(w), 1)                                       # every pair, vectorised
+    cross = u[i, 0] * u[j, 1] - u[i, 1] * u[j, 0]
+    par = np.abs(cross) < np.sin(np.radians(3.0))
+    # collinear pairs: the gap between their nearest ends, where j lies beside i
+    n_i = np.column_stack([-u[i, 1], u[i, 0]])
+    col = par & (np.abs(((p0[j] - p0[i]) * n_i).sum(axis=1)) <= 0.02) & \
+        (np.abs(((p1[j] - p0[i]) * n_i).sum(axis=1)) <= 0.02)
+    ends_i, ends_j = np.stack([p0[i], p1[i]], axis=1), np.stack([p0[j], p1[j]], axis=1)     # (P, 2, 2)
+    gaps = np.hypot(*(ends_i[:, :, None, :] - ends_j[:, None, :, :]).transpose(3, 0, 1, 2)).reshape(-1, 4)
+    flat = gaps.argmin(axis=1)
+    a, b = flat // 2, flat % 2
+    si = ((ends_j - p0[i][:, None, :]) * u[i][:, None, :]).sum(axis=2)
+    beside = (si.min(axis=1) >= length[i] - 1e-6) | (si.max(axis=1) <= 1e-6)
+    sel = np.flatnonzero(col & (gaps[np.arange(len(i)), flat] <= reach_m) & beside)
+    pieces = [np.hstack([ends_i[sel, a[sel]], ends_j[sel, b[sel]]])]
+    # crossing pairs: P = p0_i + s_i u_i = p0_j + s_j u_j, both ends carried to P
+    cr = np.flatnonzero(~par)
+    i, j, cross = i[cr], j[cr], cross[cr]
+    r = p0[j] - p0[i]
+    s_i = (r[:, 0] * u[j, 1] - r[:, 1] * u[j, 0]) / cross
+    s_j = (r[:, 0] * u[i, 1] - r[:, 1] * u[i, 0]) / cross
+    beyond_i = np.maximum(np.maximum(-s_i, s_i - length[i]), 0.0)
+    beyond_j = np.maximum(np.maximum(-s_j, s_j - length[j]), 0.0)
+    ok = (beyond_i <= reach_m) & (beyond_j <= reach_m) & ((beyond_i > 0) | (beyond_j > 0))
+    point = p0[i] + s_i[:, None] * u[i]
+    for k, s_k, beyond in ((i, s_i, beyond_i), (j, s_j, beyond_j)):
+        m = ok & (beyond > 0)
+        end = np.where((s_k < 0)[:, None], p0[k], p1[k])
+        pieces.append(np.hstack([end[m], point[m]]))
+    return np.vstack(pieces).reshape(-1, 4)
 
 
 def closed_boxes(grid: OccupancyGrid, cfg: HospitalConfig, walls: np.ndarray | None = None) -> Boxes:
@@ -134,14 +137,15 @@ def closed_boxes(grid: OccupancyGrid, cfg: HospitalConfig, walls: np.ndarray | N
     if win.empty():
         return Boxes.none()
     unknown = grid.unknown(win)
+    pieces = np.zeros((0, 4))
     if walls is not None and len(walls):
-        lines = np.vstack([walls, completed_walls(walls, cfg.furniture_max_side_m)])
-        unknown = unknown & ~draw_barriers(unknown.shape, grid, win, lines)
+        pieces = completed_walls(walls, cfg.furniture_max_side_m)
+        unknown = unknown & ~draw_barriers(unknown.shape, grid, win, np.vstack([walls, pieces]))
     unknown = unknown.astype(np.uint8)
     free = grid.free(win).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(unknown, connectivity=4)
     if n <= 1:
-        return Boxes(win, np.zeros(unknown.shape, bool))
+        return Boxes(win, np.zeros(unknown.shape, bool), completions=pieces)
     near_free = cv2.dilate(free, _EIGHT).astype(bool)
     # a face seen at a grazing angle may keep a hole or two (the free polygons shave a corner): a pocket is
     # open only where free space touches it along more than furniture_leak_cells cells
@@ -176,7 +180,7 @@ def closed_boxes(grid: OccupancyGrid, cfg: HospitalConfig, walls: np.ndarray | N
         corners = cv2.boxPoints(((cx, cy), (bw + k, bh + k), ang))      # the faces too
         outlines.append(np.column_stack([grid.x0 + (win.j0 + corners[:, 0] + 0.5) * grid.cell,
                                          grid.y0 + (win.i0 + corners[:, 1] + 0.5) * grid.cell]))
-    return Boxes(win, grown.astype(bool), outlines)
+    return Boxes(win, grown.astype(bool), outlines, pieces)
 
 
 def _faces(walls: np.ndarray, grid: OccupancyGrid, win: Window, origin: tuple[int, int], box: np.ndarray) -> int:
@@ -199,7 +203,7 @@ def hidden_walls(walls: np.ndarray, boxes: Boxes, grid: OccupancyGrid, reach_m: 
     """The pieces (C, 4) [m] of :func:`completed_walls` that run behind a box (their middle on it): the wall a
     cabinet against it hides. Drawn as barriers, they keep the box's cells, erased as free, from joining the
     room with what lies behind its wall."""
-    pieces = completed_walls(walls, reach_m)
+    pieces = boxes.completions if len(boxes.completions) else completed_walls(walls, reach_m)
     if not len(pieces) or not len(boxes.outlines):
         return np.zeros((0, 4))
     return pieces[boxes.contains(grid, 0.5 * (pieces[:, :2] + pieces[:, 2:]))]
@@ -280,12 +284,19 @@ def _line(t: DoorTest, segment: np.ndarray, thickness: int) -> np.ndarray:
     return out.astype(bool)
 
 
-def _sides(t: DoorTest, d: Door) -> tuple[np.ndarray, np.ndarray]:
-    """Masks over the test's window of the cells past door ``d``'s line (``(c - m) . n > 0``) and before it."""
-    i, j = np.meshgrid(np.arange(t.win.i0, t.win.i1), np.arange(t.win.j0, t.win.j1), indexing="ij")
-    xy = t.grid.centre(i, j)
-    s = (xy - d.midpoint) @ d.normal
-    return s > 0.0, s < 0.0
+def _nearest_on_side(mask: np.ndarray, rc: np.ndarray, r: int, t: DoorTest, d: Door,
+                     far: bool) -> tuple[int, int] | None:
+    """:func:`_nearest`, among the cells on one side of door ``d``'s line: past it (``(c - m) . n > 0``,
+    ``far``) or before it."""
+    i0, j0 = max(int(rc[0]) - r, 0), max(int(rc[1]) - r, 0)
+    i1, j1 = min(int(rc[0]) + r + 1, mask.shape[0]), min(int(rc[1]) + r + 1, mask.shape[1])
+    if i1 <= i0 or j1 <= j0:
+        return None
+    ii, jj = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1), indexing="ij")
+    side = (t.grid.centre(ii + t.win.i0, jj + t.win.j0) - d.midpoint) @ d.normal
+    side_mask = np.zeros(mask.shape, bool)
+    side_mask[i0:i1, j0:j1] = side > 0.0 if far else side < 0.0
+    return _nearest(mask & side_mask, rc, r)
 
 
 def no_door_reason(d: Door, t: DoorTest, cfg: HospitalConfig) -> str:
@@ -304,12 +315,13 @@ def no_door_reason(d: Door, t: DoorTest, cfg: HospitalConfig) -> str:
     # the sides right at the door (its exit point may lie beyond what is behind it: a shallow pocket)
     entry = grid.index(d.entry(cfg.door_side_probe_m)[None])[0] - origin
     exit_ = grid.index(d.exit(cfg.door_side_probe_m)[None])[0] - origin
-    far_side, near_side = _sides(t, d)
-    far_open = _nearest(open_ & far_side, exit_, search)
+    # each side is probed on its own side of the door line (the nearest open cell may lie across it)
+    far_open = _nearest_on_side(open_, exit_, search, t, d, True)
     if far_open is None:
         return ""
     behind = _fill(open_.astype(np.uint8), far_open)
-    far, near = _nearest(way & behind & far_side, exit_, search), _nearest(way & near_side, entry, search)
+    far = _nearest_on_side(way & behind, exit_, search, t, d, True)
+    near = _nearest_on_side(way, entry, search, t, d, False)
     if far is not None and near is not None and _fill(way.astype(np.uint8), far)[near]:
         return "its two sides meet round it: a way without walls joins them"
     if (fits & behind).any():

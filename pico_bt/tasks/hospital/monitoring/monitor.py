@@ -191,7 +191,8 @@ class HospitalMonitor:
                 hm.corner_doors[c.ident] = v.normal
                 hm.note(wm.now_s, f"opening ({c.midpoint[0]:.2f}, {c.midpoint[1]:.2f}) has one post, and the map "
                                   f"shows {v.why}: a door at a corner of the hallway")
-            elif v.normal is None and v.why == NOT_SEEN_BEHIND and not hm.corner_looked_at(c.midpoint, cfg.door_associate_m):
+            elif v.normal is None and v.why == NOT_SEEN_BEHIND and \
+                    not hm.corner_looked_at(c.midpoint, cfg.door_associate_m):
                 # undecided for want of a view: the hallway's exploration looks through it
                 hm.corner_looks[c.ident] = (v.view, c.midpoint + cfg.corner_view_m * v.side)
         for k in [k for k in hm.corner_looks if k not in lines]:

@@ -125,7 +125,7 @@ class PassDoor:
             depth = self.free_depth(ctx, door, u)
             self.exit_m = float(np.clip(depth - ctx.cfg.safety.footprint_radius_m - hc.exit_clearance_m,
                                         hc.exit_min_m, hc.exit_offset_m))
-            before, after, u = self.points(ctx)
+            before, _after, u = self.points(ctx)
         exit_m = hc.exit_offset_m if self.exit_m is None else self.exit_m
         # cross
         if s >= exit_m - ctx.cfg.navigation.goal_reached_m and lateral < door.width:
