@@ -21,6 +21,11 @@ States (the seed's, by name):
 * ``Explore_Room``: the room scan of a room; a door off it not yet passed
   (a room that opens only off this room) goes to ``Go_To_Room``, and so does
   a room with nothing left to see, through its own door back out.
+* The hallway's exploration may run on into a room through an opening
+  not yet a door (one with a post at one side only, undecided); when the
+  monitoring finds it a door with the robot beyond it, the robot is in
+  that room: ``Explore_Hallway`` (or ``Check_Explored``) goes to
+  ``Explore_Room``.
 * ``Check_Explored``: in the hallway, everything explored (every door passed,
   every room explored, nested rooms included) goes to ``Parking``; a door of
   the hallway still to pass goes to ``Go_To_Room``; a door no way to was
@@ -68,6 +73,7 @@ from pico_bt.config import ControllerConfig
 from pico_bt.control.request import MAP_FINAL, DriveRequest, DriveState, PlanOutput
 from pico_bt.navigation.planner import PathPlanner
 from pico_bt.tasks.hospital.model import HALLWAY, Door, HospitalModel
+from pico_bt.tasks.hospital.monitoring.rooms import room_region
 from pico_bt.tasks.hospital.search.objects import ObjectTracker
 from pico_bt.tasks.hospital.search.order import parse_hint, search_order
 from pico_bt.tasks.hospital.search.skill import Search
@@ -88,6 +94,8 @@ TRIGGER = "step"
 TRANSITIONS: list[dict] = [
     {"trigger": TRIGGER, "source": "Initialize", "dest": "Object_Detection", "conditions": ["map_given"]},
     {"trigger": TRIGGER, "source": "Initialize", "dest": "Explore_Hallway", "conditions": ["initialized"]},
+    {"trigger": TRIGGER, "source": "Explore_Hallway", "dest": "Explore_Room", "conditions": ["in_a_room"],
+     "before": "note_in_a_room"},
     {"trigger": TRIGGER, "source": "Explore_Hallway", "dest": "Parking", "conditions": ["exploring_too_long"]},
     {"trigger": TRIGGER, "source": "Explore_Hallway", "dest": "Go_To_Room", "conditions": ["door_to_explore"]},
     {"trigger": TRIGGER, "source": "Explore_Hallway", "dest": "Check_Explored", "conditions": ["room_done"]},
@@ -99,6 +107,8 @@ TRANSITIONS: list[dict] = [
     {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Go_To_Room", "conditions": ["door_to_explore"]},
     {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Go_To_Room", "conditions": ["room_done"],
      "unless": ["door_pending"]},
+    {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Explore_Room", "conditions": ["in_a_room"],
+     "before": "note_in_a_room"},
     {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Parking", "conditions": ["hospital_explored"]},
     {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Go_To_Room", "conditions": ["door_to_explore"]},
     {"trigger": TRIGGER, "source": "Check_Explored", "dest": "Parking", "unless": ["door_pending"],
@@ -332,6 +342,9 @@ class HospitalPlanning:
         self.hm.task = "done"
         self._start(None)
 
+    def note_in_a_room(self) -> None:
+        self.note(f"in {self.hm.room(self.hm.current_room).name}: a door of the hallway was found behind the robot")
+
     def note_door_found(self) -> None:
         self.hm.task = "explore"
         self.note("parking put off: a door of this room is still to pass")
@@ -366,12 +379,35 @@ class HospitalPlanning:
         hm = self.hm
         d = hm.door(door_id)
         if forward and d.room_to is None:
-            room = hm.add_room(d.exit(self.cfg.hospital.exit_offset_m), d.ident)
+            exit_m = getattr(self.skill, "exit_m", None) or self.cfg.hospital.exit_offset_m
+            seed = d.exit(exit_m)
+            known = self._room_holding(seed, d)
+            if known is not None:          # no loops: a door into a room reached another way is no door
+                before = hm.room(d.room_from).name
+                why = f"it leads into {hm.room(known).name}, which is reached another way (no loops)"
+                hm.drop_door(d.ident, why)
+                hm.current_room = known
+                self.note(f"door {d.ident} of {before} is no door: {why}; the robot is in {hm.room(known).name}")
+                return
+            room = hm.add_room(seed, d.ident)
             d.room_to = room.ident
             self.note(f"through door {d.ident}: new room {room.name} ({room.depth} door(s) from the hallway)")
         here = hm.pass_door(door_id, forward)
         if not forward:
             self.note(f"back through door {d.ident} into {hm.room(here).name}")
+
+    def _room_holding(self, xy: np.ndarray, through: Door) -> int | None:
+        """The known room (not ``through``'s own) whose region, bounded by the doors (``through`` too) and the
+        merged walls, holds ``xy`` [m]; None if none does."""
+        hm, hc = self.hm, self.cfg.hospital
+        barriers = np.vstack([hm.barriers(hc.door_barrier_extend_m), hm.walls.walls()])
+        for r in hm.live_rooms():
+            if r.ident == through.room_from:
+                continue
+            region = room_region(hm.grid, r.seed, barriers)
+            if region is not None and region.contains(hm.grid, xy[None])[0]:
+                return r.ident
+        return None
 
     # ----------------------------------------------------------------- per-tick plans
     def plan(self) -> None:

@@ -136,7 +136,7 @@ class HospitalTask(Task):
         self.hospital = hospital
         self.map_dir = map_dir
         self.hospital_monitor = HospitalMonitor(hospital, config.hospital, config.mapping, config.search,
-                                                config.safety.fov_half_rad)
+                                                config.safety.fov_half_rad, config.safety.footprint_radius_m)
         self.hospital_monitor.frozen = frozen
         self.saved_map: dict | None = None       # the map as saved on parking (HospitalRoom.json's content)
         self.planning: HospitalPlanning | None = None
@@ -146,8 +146,10 @@ class HospitalTask(Task):
         if not hc.hallway_door_two_posts:
             return None
         two = gaps.two_posts()
-        if hc.room_door_one_post:
-            return two | (self.hospital.current_room != HALLWAY)
+        if hc.room_door_one_post and (self.hospital.current_room != HALLWAY or hc.hallway_corner_doors):
+            # one-post openings are tracked in the hallway too: the map decides whether one is a door at a
+            # corner of the hallway (pico_bt.tasks.hospital.monitoring.corners); until then it is refused
+            return np.ones(len(two), bool)
         return two
 
     def monitor(self, wm: WorldModel) -> None:
@@ -173,7 +175,7 @@ class HospitalTask(Task):
         if hm.doors:
             b.doors = np.array([[*d.a, *d.b] for d in hm.doors])
             b.door_points = np.array([[*d.entry(hc.entry_offset_m), *d.exit(hc.exit_offset_m)] for d in hm.doors])
-        b.rooms = [(r.name, (float(r.seed[0]), float(r.seed[1])), r.explored) for r in hm.rooms]
+        b.rooms = [(r.name, (float(r.seed[0]), float(r.seed[1])), r.explored) for r in hm.live_rooms()]
         room = hm.room(hm.current_room) if hm.rooms else None
         if room is not None and room.frontiers:
             b.frontiers = np.asarray(room.frontiers, float)

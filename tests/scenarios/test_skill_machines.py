@@ -230,6 +230,17 @@ def door_held_while_crossing(cls=PassDoor, **watch) -> Run:
     return sc.run(cls(sc.door.ident, True), ticks=400, **watch)
 
 
+def door_found_no_door_on_the_way(cls=PassDoor, **watch) -> Run:
+    """On the way to the entry point the monitoring finds the door no door (furniture) and drops it: stop,
+    vanished."""
+    sc = Scene()
+
+    def drop(scene: Scene) -> None:
+        if scene.hm.has_door(scene.door.ident) and scene.skill.phase == "align":
+            scene.hm.drop_door(scene.door.ident, "a cabinet's gap")
+    return sc.run(cls(sc.door.ident, True), each_tick=drop, **watch)
+
+
 def route_to_where_it_is(cls=Route, **watch) -> Run:
     """A route to the room the robot is in has arrived at once."""
     sc = Scene()
@@ -277,6 +288,39 @@ def explore_held_on_the_way(cls=Explore, **watch) -> Run:
     def hold(scene: Scene) -> None:
         scene.stuck = scene.stuck or scene.skill.phase == "go"
         frontiers(scene)
+    return Scene().run(cls(), each_tick=hold, **watch)
+
+
+class OneOpening:
+    """A stand-in for the hallway's corner-door monitor: one undecided opening with one post (ident 7) to look
+    through from ``goal`` facing ``face``, offered until it has been looked at (as the monitor does)."""
+
+    def __init__(self, goal: tuple[float, float], face: tuple[float, float], then: Callable[[Scene], None]):
+        self.goal, self.face, self.then = np.array(goal, float), np.array(face, float), then
+
+    def __call__(self, scene: Scene) -> None:
+        hm = scene.hm
+        hm.corner_looks.pop(7, None)
+        if not hm.corner_looked_at(0.5 * (self.goal + self.face), scene.cfg.hospital.door_associate_m):
+            hm.corner_looks[7] = (self.goal, self.face)
+        self.then(scene)
+
+
+def explore_an_opening_with_one_post(cls=Explore, **watch) -> Run:
+    """An undecided opening at the hallway's far end, and a frontier beyond it no look makes go away: looked
+    through first (no frontier look), then the frontier from afar and from close by, then given up."""
+    opening = OneOpening((3.0, 0.0), (4.2, 0.0), Frontiers([np.array([4.2, 0.0])], lasting=True))
+    return Scene().run(cls(), each_tick=opening, **watch)
+
+
+def explore_an_opening_held_on_the_way(cls=Explore, **watch) -> Run:
+    """The base is held on its way to look through an undecided opening: that look ends, the frontier beyond
+    it is not given up with it (looked at, and given up when its own drive fails too)."""
+    opening = OneOpening((3.0, 0.0), (4.2, 0.0), Frontiers([np.array([4.2, 0.0])]))
+
+    def hold(scene: Scene) -> None:
+        scene.stuck = scene.stuck or scene.skill.phase == "go"
+        opening(scene)
     return Scene().run(cls(), each_tick=hold, **watch)
 
 
@@ -368,10 +412,10 @@ def search_cannot_reach_the_object(cls=Search, **watch) -> Run:
 
 SCENARIOS: dict[str, list[Callable[..., Run]]] = {
     "pass_door": [door_from_the_hallway, door_already_in_the_doorway, door_with_its_entry_point_blocked,
-                  door_held_while_crossing],
+                  door_held_while_crossing, door_found_no_door_on_the_way],
     "route": [route_to_where_it_is, route_through_one_door, route_with_its_door_blocked],
     "explore": [explore_one_frontier, explore_a_lasting_frontier, explore_a_room_looked_at_before,
-                explore_held_on_the_way],
+                explore_held_on_the_way, explore_an_opening_with_one_post, explore_an_opening_held_on_the_way],
     "park": [park_from_the_hallway, park_with_nothing_behind, park_held_on_the_way,
              park_where_the_wall_is_not, park_blocked_ahead],
     "search": [search_finds_the_object, search_without_the_object, search_skips_a_room_it_cannot_get_into,
@@ -457,6 +501,14 @@ def test_a_robot_held_in_the_doorway_is_stuck_after_the_crossing_timeout(runs):
     assert t_stuck - t_cross == pytest.approx(run.scene.cfg.hospital.cross_timeout_s, abs=1.5 * DT)
 
 
+def test_a_door_found_no_door_on_the_way_stops_the_skill(runs):
+    run = runs["door_found_no_door_on_the_way"]
+    assert run.status is SkillStatus.FAILURE and run.skill.phase == "vanished"
+    assert run.trail == [("approach", "done", "align"), ("align", "check", "vanished")]
+    assert run.skill.why == "the door turned out to be no door"
+    assert run.scene.ctx.out.drive.state is DriveState.STOP
+
+
 def test_a_route_to_the_room_it_is_in_has_arrived_at_once(runs):
     run = runs["route_to_where_it_is"]
     assert run.status is SkillStatus.SUCCESS and run.trail == [("passing", "check", "arrived")]
@@ -512,6 +564,26 @@ def test_a_frontier_whose_viewpoint_cannot_be_reached_is_given_up(runs):
                          ("choose", "done", "explored")]
     hall = run.scene.hm.room(HALLWAY)
     assert hall.looks == 1 and len(hall.given_up) == 1
+
+
+def test_an_opening_with_one_post_is_looked_through_before_the_frontiers_and_is_no_frontier_look(runs):
+    run = runs["explore_an_opening_with_one_post"]
+    assert run.status is SkillStatus.SUCCESS
+    assert run.trail == [("look", "done", "choose"), *LOOK_AT_A_FRONTIER, *LOOK_AT_A_FRONTIER, *LOOK_AT_A_FRONTIER,
+                         ("choose", "done", "explored")]
+    hall = run.scene.hm.room(HALLWAY)
+    assert hall.looks == 2 and len(hall.given_up) == 1                # the opening's look counted no frontier look
+    log = [text for _t, text in run.scene.hm.log]
+    assert any("looking through it" in t for t in log)
+
+
+def test_an_opening_whose_viewpoint_cannot_be_reached_gives_up_no_frontier(runs):
+    run = runs["explore_an_opening_held_on_the_way"]
+    assert run.status is SkillStatus.SUCCESS
+    go_and_fail = [("choose", "done", "go"), ("go", "next_tick", "choose")]
+    assert run.trail == [("look", "done", "choose"), *go_and_fail, *go_and_fail, ("choose", "done", "explored")]
+    hall = run.scene.hm.room(HALLWAY)
+    assert hall.looks == 1 and len(hall.given_up) == 1                # the frontier's own drive, not the opening's
 
 
 def test_parking_approaches_faces_away_reverses_to_the_touch_then_leaves_the_wall(runs):

@@ -33,7 +33,8 @@ from pico_bt.common.frames import norm
 from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.tasks.hospital.barriers import hallway_refuses
 from pico_bt.tasks.hospital.config import HospitalConfig
-from pico_bt.tasks.hospital.model import HALLWAY, Door, HospitalModel
+from pico_bt.tasks.hospital.model import Door, HospitalModel
+from pico_bt.tasks.hospital.monitoring.posts import solid_post
 from pico_bt.tasks.hospital.monitoring.rooms import Region, room_region
 from pico_bt.worldmodel.openings import ExitCandidate
 
@@ -97,12 +98,38 @@ def reattribute_doors(hm: HospitalModel, region: Region, grid: OccupancyGrid, cf
     return moved
 
 
+def oriented(grid: OccupancyGrid, region: Region, seed: np.ndarray, c: ExitCandidate,
+             cfg: HospitalConfig) -> np.ndarray:
+    """Opening ``c``'s unit normal from the room it belongs to into the far side: square to its line, pointing
+    away from the side that the room's region, bounded by the opening's line too, reaches from the room's
+    ``seed`` (the tracked normal points away from where the robot stood when it saw it, which is the far side
+    when the robot had wandered beyond it, through it while it was not yet an opening); the tracked normal's
+    side when the region reaches both sides or neither."""
+    t = (c.b - c.a) / max(c.width, 1e-9)
+    n = np.array([-t[1], t[0]])
+    if float(np.dot(n, c.inward)) < 0.0:
+        n = -n
+    line = np.concatenate([c.a, c.b])[None]
+    bounded = room_region(grid, seed, line, barrier_mask=region.barrier)
+    if bounded is None:
+        return n
+    mid = c.midpoint
+    near, far = bounded.contains(grid, np.array([mid - cfg.door_side_probe_m * n, mid + cfg.door_side_probe_m * n]))
+    return -n if far and not near else n
+
+
 def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Region | None, grid: OccupancyGrid,
-                 cfg: HospitalConfig, seen: dict[int, int]) -> list[Door]:
+                 cfg: HospitalConfig, seen: dict[int, int], walls: np.ndarray | None = None) -> list[Door]:
     """Doors after this tick's openings (see the module docstring); the doors created this tick.
 
     ``seen`` maps an opening's ident to its sightings when last looked at, so
-    that a sighting counts once (the caller keeps it between ticks).
+    that a sighting counts once (the caller keeps it between ticks). With
+    the merged ``walls`` (W, 4) [m], a one-post opening whose post is a
+    solid's corner (:func:`pico_bt.tasks.hospital.monitoring.posts.solid_post`)
+    is not made a door: unless its sightings with a post on both sides
+    confirmed it (a cabinet beside a door, in the room behind it, stands
+    against the door's post just as a cabinet's own corner looks). A door at a corner of the hallway
+    (``hm.corner_doors``) takes the normal the map oriented it with.
     """
     created = []
     for c in openings:
@@ -116,12 +143,21 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
                 d.opening = c.ident
                 blend_posts(d, c, cfg.door_smoothing)
                 d.sightings += new_sightings
+            d.two_posts = d.two_posts or c.two_posts_confirmed
             continue
-        if region is None or hallway_refuses(hm, c, cfg):
+        if region is None or hallway_refuses(hm, c, cfg) or hm.near_no_door(c.midpoint, cfg.door_associate_m):
             continue
-        probe = c.midpoint - cfg.door_side_probe_m * c.inward
+        inward = hm.corner_doors.get(c.ident)
+        if inward is None:
+            inward = oriented(grid, region, hm.room(hm.current_room).seed, c, cfg)
+        probe = c.midpoint - cfg.door_side_probe_m * inward
         if not region.contains(grid, probe[None])[0]:
             continue
-        created.append(hm.add_door(c.a, c.b, c.inward, hm.current_room, c.ident))
+        if walls is not None and not c.two_posts_confirmed and solid_post(walls, c.a, c.b, inward, cfg, grid):
+            hm.solid_openings.add(c.ident)      # furniture: not a door, nor a barrier of the room
+            continue
+        hm.solid_openings.discard(c.ident)
+        created.append(hm.add_door(c.a, c.b, inward, hm.current_room, c.ident))
         created[-1].sightings = c.hits
+        created[-1].two_posts = c.two_posts_confirmed
     return created

@@ -10,7 +10,10 @@ On good scans (placed with the pose they were taken from, the EKF's):
    from the start);
 3. the scan's corner nodes inside that region join the room's nodes;
 4. confirmed openings become doors of the room their near side lies in
-   (:mod:`pico_bt.tasks.hospital.monitoring.doors`);
+   (:mod:`pico_bt.tasks.hospital.monitoring.doors`); furniture is told from
+   the building (closed boxes), and a door not passed yet whose sides meet
+   round it, or behind which lies a niche, is dropped
+   (:mod:`pico_bt.tasks.hospital.monitoring.furniture`);
 5. the room's explored flag;
 6. once the map is saved and the search is on: object sightings against it
    (:mod:`pico_bt.tasks.hospital.search.objects`).
@@ -26,7 +29,16 @@ from pico_bt.mapping.config import MappingConfig
 from pico_bt.tasks.hospital.barriers import opening_barriers
 from pico_bt.tasks.hospital.config import HospitalConfig, SearchConfig
 from pico_bt.tasks.hospital.model import HALLWAY, HospitalModel
+from pico_bt.tasks.hospital.monitoring.corners import NOT_SEEN_BEHIND, corner_door
 from pico_bt.tasks.hospital.monitoring.doors import reattribute_doors, update_doors
+from pico_bt.tasks.hospital.monitoring.furniture import (
+    building_walls,
+    closed_boxes,
+    door_test,
+    hidden_walls,
+    no_door_reason,
+)
+from pico_bt.tasks.hospital.monitoring.posts import edge_wall, opening_ends, post_and_direction, solid_post
 from pico_bt.tasks.hospital.monitoring.rooms import (
     Region,
     drop_given_up,
@@ -47,8 +59,9 @@ class HospitalMonitor:
     PHASES = 3
 
     def __init__(self, hm: HospitalModel, cfg: HospitalConfig, mapping: MappingConfig, search: SearchConfig,
-                 fov_half_rad: float) -> None:
+                 fov_half_rad: float, footprint_radius_m: float = 0.2) -> None:
         self.hm = hm
+        self.footprint_radius_m = footprint_radius_m
         self.cfg = cfg
         self.mapping = mapping
         self.object_view = ObjectConfigView(search.tolerance_m, search.gap_m, search.min_points, search.min_size_m,
@@ -60,6 +73,8 @@ class HospitalMonitor:
                                                 # (the object must not join them); the grid goes on, for driving
         self._last_scan = 0
         self._opening_hits: dict[int, int] = {}
+        self._no_door_checks: dict[int, int] = {}   # per door: checks in a row that found it no door
+        self._corner_checks: dict[int, int] = {}    # per opening: checks in a row that showed a room behind it
         self._turn = 0
 
     def update(self, wm: WorldModel) -> None:
@@ -143,7 +158,114 @@ class HospitalMonitor:
             return
         for d in reattribute_doors(hm, self.strict_region, hm.grid, self.cfg, barriers):
             hm.note(wm.now_s, f"door {d.ident} belongs to {room.name}: its entry point lies there")
-        update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits)
+        walls = hm.walls.walls()
+        if hm.current_room == HALLWAY and self.cfg.hallway_corner_doors:
+            self._corner_doors(wm, walls)
+        created = update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits,
+                               walls if self.cfg.solid_post_no_door else None)
+        for d in created:
+            self._inside_new_room(wm, d)
+        self._no_doors(wm)
         for d in hm.doors_of(hm.current_room):
             if d.room_from == hm.current_room:
                 d.entry_here = bool(self.strict_region.contains(hm.grid, d.entry(self.cfg.entry_offset_m)[None])[0])
+
+    def _corner_doors(self, wm: WorldModel, walls: np.ndarray) -> None:
+        """One-post openings of the hallway that the map shows a room behind, ``corner_door_checks`` checks in a
+        row, become doors of the hallway (:mod:`pico_bt.tasks.hospital.monitoring.corners`)."""
+        hm, cfg = self.hm, self.cfg
+        known = {d.opening for d in hm.doors}
+        fits = [c for c in wm.candidates if c.confirmed and not c.rejected
+                and cfg.door_min_width_m <= c.width <= cfg.door_max_width_m]
+        lines = {c.ident: np.concatenate([c.a, c.b]) for c in fits}
+        doors = hm.barriers(cfg.door_barrier_extend_m)
+        for c in fits:
+            if c.two_posts_confirmed or c.ident in known or c.ident in hm.corner_doors or \
+                    hm.near_no_door(c.midpoint, cfg.door_associate_m):
+                continue
+            others = np.array([v for k, v in lines.items() if k != c.ident]).reshape(-1, 4)
+            v = corner_door(hm.grid, hm.room(HALLWAY).seed, c, walls, doors, others, cfg)
+            k = self._corner_checks[c.ident] = (self._corner_checks.get(c.ident, 0) + 1) if v.normal is not None else 0
+            hm.corner_looks.pop(c.ident, None)
+            if k >= cfg.corner_door_checks:
+                hm.corner_doors[c.ident] = v.normal
+                hm.note(wm.now_s, f"opening ({c.midpoint[0]:.2f}, {c.midpoint[1]:.2f}) has one post, and the map "
+                                  f"shows {v.why}: a door at a corner of the hallway")
+            elif v.normal is None and v.why == NOT_SEEN_BEHIND and \
+                    not hm.corner_looked_at(c.midpoint, cfg.door_associate_m):
+                # undecided for want of a view: the hallway's exploration looks through it
+                hm.corner_looks[c.ident] = (v.view, c.midpoint + cfg.corner_view_m * v.side)
+        for k in [k for k in hm.corner_looks if k not in lines]:
+            del hm.corner_looks[k]          # no longer tracked
+
+    def _inside_new_room(self, wm: WorldModel, d) -> None:
+        """A door found while the robot stands beyond it (the room's exploration had run on through the opening
+        before it was one: a door at a corner of the hallway, or one whose post a cabinet hid): the robot is in the
+        room behind it, so that room is created and the door booked as passed into it."""
+        hm = self.hm
+        here = wm.pose[:2]
+        if d.side(here) <= 0.0:
+            return
+        before = room_region(hm.grid, hm.room(d.room_from).seed, self._room_barriers())   # the new door bounds it
+        if before is None or before.contains(hm.grid, here[None], grow_cells=2)[0]:
+            return
+        room = hm.add_room(here, d.ident)
+        d.room_to = room.ident
+        hm.pass_door(d.ident, True)
+        hm.note(wm.now_s, f"door {d.ident} of {hm.room(d.room_from).name} found with the robot beyond it: the robot "
+                          f"is in {room.name} ({room.depth} door(s) from the hallway)")
+
+    def _post_reason(self, d, walls: np.ndarray) -> str:
+        """Why door ``d`` is no door from what its ends are (:mod:`pico_bt.tasks.hospital.monitoring.posts`), ""
+        when they say nothing: a door of the hallway at one of its corners whose far side a long wall bounds at
+        its post (the bend of an L, seen better now); any other one-post door whose post is a solid's corner (a
+        cabinet's), or the end of a wall with no free space before it. A door seen with a post on both sides
+        keeps its door (a cabinet may stand by it)."""
+        cfg = self.cfg
+        if d.two_posts:
+            return ""
+        post = opening_ends(walls, d.a, d.b, cfg).one_post
+        if post is None:
+            return ""
+        if d.room_from == HALLWAY and d.opening in self.hm.corner_doors:
+            e, u = post_and_direction(d.a, d.b, post)
+            return "a wall bounds its far side at its post: the bend of an L" \
+                if edge_wall(walls, e, u, d.normal, cfg) else ""
+        if cfg.solid_post_no_door and solid_post(walls, d.a, d.b, d.normal, cfg, self.hm.grid):
+            return "its post is the corner of something solid (a wall runs from it into the far side)"
+        return ""
+
+    def _no_doors(self, wm: WorldModel) -> None:
+        """The doors the map shows to be no doors, after ``door_no_door_checks`` checks in a row: by their ends
+        (:meth:`_post_reason`), and with ``furniture`` by the closed boxes of the map
+        (:mod:`pico_bt.tasks.hospital.monitoring.furniture`, whose outlines the model keeps as its furniture). One
+        not passed yet is dropped; through one passed, the room beyond is the room before (merged)."""
+        hm, cfg = self.hm, self.cfg
+        merged = hm.walls.walls()
+        test = None
+        if cfg.furniture:
+            boxes = closed_boxes(hm.grid, cfg, merged)
+            hm.furniture = boxes.outlines
+            walls = building_walls(merged, boxes, hm.grid) if cfg.seal_regions_with_walls else np.zeros((0, 4))
+            walls = np.vstack([walls, hidden_walls(merged, boxes, hm.grid, cfg.furniture_max_side_m)])
+            # doors passed bound the rooms, drawn to their posts only: one stretched past its posts would close
+            # the way round its own post that shows it no door
+            passed = np.array([d.barrier(0.0) for d in hm.doors if d.room_to is not None]).reshape(-1, 4)
+            test = door_test(hm.grid, boxes, np.vstack([walls, passed]), self.footprint_radius_m, cfg)
+        changed = False
+        for d in list(hm.doors):
+            why = self._post_reason(d, merged) or (no_door_reason(d, test, cfg) if test is not None else "")
+            n = self._no_door_checks[d.ident] = (self._no_door_checks.get(d.ident, 0) + 1) if why else 0
+            if n < cfg.door_no_door_checks:
+                continue
+            before = hm.room(d.room_from).name
+            if d.room_to is None:
+                hm.drop_door(d.ident, why)
+                hm.note(wm.now_s, f"door {d.ident} of {before} is no door: {why}")
+            else:
+                gone = hm.room(d.room_to).name
+                hm.merge_through(d.ident, why)
+                hm.note(wm.now_s, f"door {d.ident} of {before} is no door: {why}; {gone} is {before}")
+            changed = True
+        if changed:      # the room's region and frontiers without the door, before the planning reads them
+            self._room()

@@ -14,13 +14,27 @@ The speed is capped at ``cross_speed_m_s``. The door's posts are the
 monitoring's latest estimate, so a door seen better on the way in is passed
 where it is, not where it was first seen.
 
+What lies behind a door may be nearer than ``exit_offset``: furniture, or,
+for an opening that is no door, another door's line (the gap between a
+cabinet and a wall seen as a door, with the room's own door just behind).
+So when the crossing starts the far point is pulled in to keep the
+footprint and ``exit_clearance_m`` before the first occupied cell or other
+door line on the axis (``exit = clip(D - r - c, exit_min_m, exit_offset)``,
+``D`` that distance, ``r`` the footprint radius), never crossing into a
+room beyond. The entry point, should the planner find it unreachable (on a
+wall's or a door's clearance), moves to the nearest reachable place within
+``entry_search_m``. The monitoring may find on the way that the door is no
+door (furniture, :mod:`pico_bt.tasks.hospital.monitoring.furniture`): the
+skill then stops and ends ``vanished``.
+
 The phases are a declared machine (:data:`PASS_DOOR`, drawn in
 ``diagrams/skill-pass_door.*``; how a tick runs through it:
 :mod:`pico_bt.tasks.hospital.skills.phased`): ``approach`` (drive to
 ``before``; a robot already in the doorway, past half the entry offset,
 skips to facing it), ``align`` (face ``u``), ``cross``; it ends ``passed``,
 ``unreachable`` (no way to ``before``: the planning tries that door again
-later) or ``stuck`` (still in the door after ``cross_timeout_s``).
+later), ``stuck`` (still in the door after ``cross_timeout_s``) or
+``vanished`` (the door was found no door).
 
 Skipping the approach keeps the drive to ``before`` that was under way, if
 any: ``align`` starts its turn only when it has no sub-skill, so that drive
@@ -45,9 +59,10 @@ from pico_bt.tasks.hospital.skills.phased import CHECK, DONE, NEXT_TICK, PhasedS
 
 PASS_DOOR = Declaration(
     title="pass door (skill)",
-    states=["approach", "align", "cross", "passed", "unreachable", "stuck"],
+    states=["approach", "align", "cross", "passed", "unreachable", "stuck", "vanished"],
     initial="approach",
     transitions=[
+        {"trigger": CHECK, "source": ["approach", "align", "cross"], "dest": "vanished", "conditions": ["door_gone"]},
         {"trigger": CHECK, "source": "approach", "dest": "align", "conditions": ["at_door"]},
         {"trigger": DONE, "source": "approach", "dest": "align", "conditions": ["at_entry_point"],
          "after": "drop_sub"},
@@ -56,7 +71,7 @@ PASS_DOOR = Declaration(
         {"trigger": CHECK, "source": "cross", "dest": "passed", "conditions": ["through_door"]},
         {"trigger": CHECK, "source": "cross", "dest": "stuck", "conditions": ["crossing_too_long"]},
     ],
-    outcomes={"passed": "success", "unreachable": "failure", "stuck": "failure"},
+    outcomes={"passed": "success", "unreachable": "failure", "stuck": "failure", "vanished": "failure"},
 )
 
 
@@ -109,15 +124,46 @@ class PassDoor(PhasedSkill):
         self.sub: GoTo | TurnTo | None = None
         self.sub_status = SkillStatus.RUNNING       # how the sub-skill's step went this tick
         self.cross_since: float | None = None
-        self.way: DoorWay | None = None             # this tick's
+        self.exit_m: float | None = None            # how far past the door line the crossing ends, once crossing
+        self.way: DoorWay | None = None             # this tick's (None once the door is gone)
         super().__init__()
 
     def begin_tick(self, ctx: SkillContext) -> None:
         hc = ctx.cfg.hospital
+        if not ctx.hm.has_door(self.door_id):
+            self.way = None
+            return
         self.way = door_way(ctx.hm.door(self.door_id), self.forward, ctx.wm.pose[:2], hc.entry_offset_m,
                             hc.exit_offset_m)
 
+    def free_depth(self, ctx: SkillContext, door: Door, u: np.ndarray) -> float:
+        """How far [m] past ``door``'s line, along the direction of travel ``u``, the first occupied cell or
+        other door's line lies (``exit_offset_m`` plus the footprint and clearance if nothing is nearer)."""
+        hc = ctx.cfg.hospital
+        r = ctx.cfg.safety.footprint_radius_m
+        reach = hc.exit_offset_m + r + hc.exit_clearance_m
+        m = door.midpoint
+        s = np.arange(0.05, reach + 1e-9, 0.05)
+        occupied = np.flatnonzero(ctx.hm.grid.state_at(m[None, :] + s[:, None] * u[None, :]) > 0)
+        depth = float(s[occupied[0]]) if len(occupied) else reach
+        lines = ctx.hm.barriers(0.0, skip=door.ident)
+        if len(lines):
+            p, q = lines[:, :2] - m, lines[:, 2:] - lines[:, :2]
+            den = u[0] * q[:, 1] - u[1] * q[:, 0]                 # u x q
+            ok = np.abs(den) > 1e-9
+            den = np.where(ok, den, 1.0)
+            along = (p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0]) / den     # (p x q) / (u x q): along the axis
+            on = (p[:, 0] * u[1] - p[:, 1] * u[0]) / den              # (p x u) / (u x q): along the line
+            hit = ok & (along > 0.0) & (on >= 0.0) & (on <= 1.0)
+            if hit.any():
+                depth = min(depth, float(along[hit].min()))
+        return depth
+
     # ----------------------------------------------------------------- conditions
+    def door_gone(self, ctx: SkillContext) -> bool:
+        """The monitoring has found the door no door (furniture) and removed it."""
+        return self.way is None
+
     def at_door(self, ctx: SkillContext) -> bool:
         """Already in the doorway and past half the entry offset (``s > -entry_offset / 2``): cross from here."""
         return self.way.in_doorway and self.way.s > -0.5 * ctx.cfg.hospital.entry_offset_m
@@ -135,10 +181,10 @@ class PassDoor(PhasedSkill):
         return self.sub_status is not SkillStatus.RUNNING
 
     def through_door(self, ctx: SkillContext) -> bool:
-        """Within ``goal_reached_m`` of the far point along the axis, ``s >= exit_offset - goal_reached``, and
-        less than a door's width off it."""
+        """Within ``goal_reached_m`` of the far point along the axis, ``s >= exit - goal_reached``, and less than
+        a door's width off it."""
         way = self.way
-        return way.s >= ctx.cfg.hospital.exit_offset_m - ctx.cfg.navigation.goal_reached_m and way.lateral < way.width
+        return way.s >= self.exit_m - ctx.cfg.navigation.goal_reached_m and way.lateral < way.width
 
     def crossing_too_long(self, ctx: SkillContext) -> bool:
         """Crossing has taken longer than ``cross_timeout_s``."""
@@ -149,8 +195,13 @@ class PassDoor(PhasedSkill):
         self.sub = None
 
     def on_enter_cross(self, ctx: SkillContext) -> None:
+        """Start crossing; the far point pulled in before what lies behind the door (the module docstring)."""
+        hc = ctx.cfg.hospital
         self.sub = None
         self.cross_since = ctx.wm.now_s
+        depth = self.free_depth(ctx, ctx.hm.door(self.door_id), self.way.u)
+        self.exit_m = float(np.clip(depth - ctx.cfg.safety.footprint_radius_m - hc.exit_clearance_m,
+                                    hc.exit_min_m, hc.exit_offset_m))
 
     def on_enter_passed(self, ctx: SkillContext) -> None:
         ctx.out.drive = DriveRequest(DriveState.STOP)
@@ -160,11 +211,15 @@ class PassDoor(PhasedSkill):
         ctx.out.drive = DriveRequest(DriveState.STOP)
         self.why = f"still in the door after {ctx.cfg.hospital.cross_timeout_s:.0f} s"
 
+    def on_enter_vanished(self, ctx: SkillContext) -> None:
+        ctx.out.drive = DriveRequest(DriveState.STOP)
+        self.why = "the door turned out to be no door"
+
     # ----------------------------------------------------------------- per-tick work
     def plan_approach(self, ctx: SkillContext) -> None:
         """Drive to the point before the door."""
         if self.sub is None:
-            self.sub = GoTo(self.way.before, skip_door=None)
+            self.sub = GoTo(self.way.before, skip_door=None, nearest_within_m=ctx.cfg.hospital.entry_search_m)
         self.sub_status = self.sub.step(ctx)
         self.why = f"to the door: {self.sub.why}"
 
@@ -180,6 +235,6 @@ class PassDoor(PhasedSkill):
     def plan_cross(self, ctx: SkillContext) -> None:
         """Drive along the door's axis to the far point (the module docstring's ``target``), slowly, centred."""
         hc, way = ctx.cfg.hospital, self.way
-        target = way.m + min(way.s + hc.cross_lookahead_m, hc.exit_offset_m) * way.u
+        target = way.m + min(way.s + hc.cross_lookahead_m, self.exit_m) * way.u
         ctx.out.drive = DriveRequest(DriveState.DRIVE, target=target, centre=True, max_speed_m_s=hc.cross_speed_m_s)
         self.why = f"crossing, {way.s:+.2f} m past the door line"

@@ -7,13 +7,23 @@ space, :mod:`pico_bt.tasks.hospital.monitoring.rooms`), the robot drives to a vi
 the nearest one and faces it. A frontier still there after that look is
 looked at once more from ``frontier_close_view_m`` (through an opening
 that is not a door, say, which a look from the room shows at a grazing
-angle only), and still there after that it is given up (a corner the
-laser cannot see into), so the skill always ends:
+angle only; from a place nearer to it than ``frontier_view_m -
+frontier_close_view_m``, so that the second look is not the first again
+where a narrow passage makes the nearer places dear), and still there after
+that it is given up (a corner the laser cannot see into), so the skill
+always ends:
 SUCCESS once no frontier is left. At most ``max_room_looks`` frontier looks
 are spent in one room; what is left then is given up too. A look counts
 once it has ended (faced and settled, or no way to the viewpoint): one cut
 short because the planning left the room scan (a door found on the way, in
 a hallway with many doors) has looked at nothing.
+
+In the hallway, an opening with one post that the monitoring has not decided
+yet (a door at a corner of the hallway, or the bend of an L, which look
+alike along the hallway) is looked through first, once each, from the
+viewpoint the monitoring gives (``HospitalModel.corner_looks``: before its
+middle), facing through it; such a look is no frontier look and is never
+given up as one. The hallway may spend ``max_hallway_looks`` frontier looks.
 
 A viewpoint for frontier ``f``: among the planning cells the robot can reach
 with clearance ``frontier_clearance_m``, the one minimising
@@ -37,7 +47,7 @@ from pico_bt.common.frames import norm, norms
 from pico_bt.common.machines import Declaration
 from pico_bt.control.request import DriveRequest, DriveState
 from pico_bt.navigation.planner import DistanceField
-from pico_bt.tasks.hospital.model import Room
+from pico_bt.tasks.hospital.model import HALLWAY, Room
 from pico_bt.tasks.hospital.skills import SkillContext, SkillStatus
 from pico_bt.tasks.hospital.skills.basic import LookAround, TurnTo, Wait, heading_to
 from pico_bt.tasks.hospital.skills.goto import GoTo, planning_barriers
@@ -56,9 +66,13 @@ EXPLORE = Declaration(
         {"trigger": DONE, "source": "choose", "dest": "go", "conditions": ["frontier_picked"]},
         {"trigger": DONE, "source": "choose", "dest": "explored", "unless": ["frontier_picked"]},
         {"trigger": DONE, "source": "go", "dest": "face", "conditions": ["at_viewpoint"]},
+        {"trigger": NEXT_TICK, "source": "go", "dest": "choose",
+         "conditions": ["no_way_to_viewpoint", "looking_through_opening"], "before": "note_no_way_through"},
         {"trigger": NEXT_TICK, "source": "go", "dest": "choose", "conditions": ["no_way_to_viewpoint"],
          "before": ["give_up_unreachable", "count_look"]},
         {"trigger": DONE, "source": "face", "dest": "settle", "conditions": ["faced"]},
+        {"trigger": NEXT_TICK, "source": "settle", "dest": "choose",
+         "conditions": ["settled", "looking_through_opening"]},
         {"trigger": NEXT_TICK, "source": "settle", "dest": "choose",
          "conditions": ["settled", "frontier_still_there", "can_look_closer"],
          "before": ["ask_for_closer_look", "count_look"]},
@@ -70,16 +84,22 @@ EXPLORE = Declaration(
 )
 
 
-def viewpoint(field: DistanceField, frontier: np.ndarray, view_m: float, clearance_m: float
-              ) -> tuple[np.ndarray, float] | None:
-    """(viewpoint [m], its score) for ``frontier`` on a distance field from the robot (see the module docstring)."""
+def viewpoint(field: DistanceField, frontier: np.ndarray, view_m: float, clearance_m: float,
+              within_m: float = np.inf) -> tuple[np.ndarray, float] | None:
+    """(viewpoint [m], its score) for ``frontier`` on a distance field from the robot (see the module docstring),
+    among the cells nearer to it than ``within_m``."""
     pg = field.grid
     ok = field.reachable() & (pg.coarse >= clearance_m)
     r, c = np.nonzero(ok)
     if len(r) == 0:
         return None
     xy = pg.centre_of(r, c)
-    score = field.cost[r, c] + 2.0 * np.abs(norms(xy - frontier) - view_m)
+    dist = norms(xy - frontier)
+    near = dist < within_m
+    if not near.any():
+        return None
+    r, c, xy, dist = r[near], c[near], xy[near], dist[near]
+    score = field.cost[r, c] + 2.0 * np.abs(dist - view_m)
     i = int(np.argmin(score))
     return xy[i], float(score[i])
 
@@ -97,6 +117,7 @@ class Explore(PhasedSkill):
         self.pick: tuple[np.ndarray, np.ndarray] | None = None   # this tick's choice: (frontier, viewpoint)
         self.close = False                       # the look under way is the close one
         self.look_closer: np.ndarray | None = None   # a frontier that outlived the last look, from afar
+        self.corner: int | None = None           # the undecided opening being looked through (its ident)
         self.room: Room | None = None            # the room the robot is in, this tick
         super().__init__()
 
@@ -115,10 +136,17 @@ class Explore(PhasedSkill):
             self.look_closer = None
             i = int(d.argmin())
             if d[i] <= hc.frontier_blacklist_m and field is not None:
-                vp = viewpoint(field, fronts[i], hc.frontier_close_view_m, hc.frontier_clearance_m)
+                # from closer than the first look, or the second look sees what the first saw
+                vp = viewpoint(field, fronts[i], hc.frontier_close_view_m, hc.frontier_clearance_m,
+                               within_m=hc.frontier_view_m - hc.frontier_close_view_m)
                 if vp is not None:
                     self.close = True
                     return fronts[i], vp[0]
+                room.given_up.append(fronts[i].copy())     # no nearer place to look at it from
+                keep = norms(fronts - fronts[i]) > hc.frontier_blacklist_m
+                if not keep.any():
+                    return None
+                fronts = fronts[keep]
         self.close = False
         best = None
         for f in fronts:
@@ -129,6 +157,14 @@ class Explore(PhasedSkill):
             if best is None or vp[1] < best[2]:
                 best = (f, vp[0], vp[1])
         return None if best is None else (best[0], best[1])
+
+    def _corner(self, ctx: SkillContext) -> int | None:
+        """The nearest undecided opening with one post not looked through yet (its ident), or None."""
+        hm = ctx.hm
+        if not hm.corner_looks:
+            return None
+        here = ctx.wm.pose[:2]
+        return min(hm.corner_looks, key=lambda k: float(norm(hm.corner_looks[k][0] - here)))
 
     def _note(self, ctx: SkillContext, room, what: str) -> None:
         """The planning log's line on the frontier under way."""
@@ -157,6 +193,10 @@ class Explore(PhasedSkill):
     def no_way_to_viewpoint(self, ctx: SkillContext) -> bool:
         """The drive to the frontier's viewpoint failed."""
         return self.sub_status is SkillStatus.FAILURE
+
+    def looking_through_opening(self, ctx: SkillContext) -> bool:
+        """The look under way is through an undecided opening with one post, not at a frontier."""
+        return self.corner is not None
 
     def faced(self, ctx: SkillContext) -> bool:
         """The turn to face the frontier has ended."""
@@ -189,6 +229,9 @@ class Explore(PhasedSkill):
         self.look_closer = self.frontier.copy()
         self._note(ctx, self.room, "still there after a look: looking from closer")
 
+    def note_no_way_through(self, ctx: SkillContext) -> None:
+        self._note(ctx, self.room, "given up: the drive to a place to look through it from failed")
+
     def give_up_still_there(self, ctx: SkillContext) -> None:
         """Looked at from close by (or no close look) and still there: a corner the laser cannot see into."""
         self.room.given_up.append(self.frontier.copy())
@@ -199,11 +242,14 @@ class Explore(PhasedSkill):
         self.room.looks += 1
 
     def on_enter_choose(self, ctx: SkillContext) -> None:
-        self.sub = None
+        self.sub, self.corner = None, None
 
     def on_enter_go(self, ctx: SkillContext) -> None:
         self.frontier, goal = self.pick
-        self.sub = GoTo(goal, tolerance_m=0.2)
+        if self.corner is None:
+            self.sub = GoTo(goal, tolerance_m=0.2)
+        else:
+            self.sub = GoTo(goal, tolerance_m=0.2, nearest_within_m=ctx.cfg.hospital.entry_search_m)
 
     def on_enter_face(self, ctx: SkillContext) -> None:
         self.sub = TurnTo(heading_to(ctx.wm.pose[:2], self.frontier), 0.2)
@@ -225,11 +271,21 @@ class Explore(PhasedSkill):
         self.why = f"looking around: {self.sub.why}"
 
     def plan_choose(self, ctx: SkillContext) -> None:
-        """With ``max_room_looks`` spent, give up the frontiers left; then pick the nearest one (or none)."""
+        """In the hallway, an undecided opening with one post to look through first; else, with
+        ``max_room_looks`` (``max_hallway_looks``) spent, give up the frontiers left; then pick the nearest one
+        (or none)."""
         hc, room = ctx.cfg.hospital, self.room
-        if room.looks >= hc.max_room_looks and room.frontiers:
+        corner = self._corner(ctx) if room.ident == HALLWAY else None
+        if corner is not None:
+            goal, face = ctx.hm.corner_looks[corner]
+            self.corner, self.pick, self.frontier = corner, (face, goal), face
+            ctx.hm.corner_looked.append(0.5 * (face + goal))
+            self._note(ctx, room, "is seen through an opening with one post: looking through it")
+            return
+        limit = hc.max_hallway_looks if room.ident == HALLWAY else hc.max_room_looks
+        if room.looks >= limit and room.frontiers:
             ctx.note(f"{room.name}: {len(room.frontiers)} frontier(s) left unseen, given up "
-                                      f"after {room.looks} looks (max_room_looks)")
+                     f"after {room.looks} looks (max_room_looks, max_hallway_looks)")
             room.given_up.extend(np.asarray(f, float).copy() for f in room.frontiers)
             room.frontiers = []
         self.pick = self._choose(ctx)
