@@ -38,8 +38,10 @@ States (the seed's, by name):
   parked!", the map saved; off the wall straight ahead, then ``Object_Detection``. A try that fails
   starts again from where the robot is; ``parking_attempts`` failures end in
   ``Finished`` (the log says why). A door of the room it is in that turns
-  out, on the way back, to be still to pass (one first seen through another
-  room's door belongs here after all) sends it to ``Go_To_Room`` first.
+  out, on the way back or on the way to the start before reversing, to be
+  still to pass (one first seen through another room's door belongs here
+  after all; a door at a corner of the hallway that the map decided only
+  after the hallway's last look) sends it to ``Go_To_Room`` first.
 * ``Object_Detection``: the object search on the saved map
   (:class:`pico_bt.tasks.hospital.search.skill.Search`): the rooms in the order the hint
   and the driving distance give (:func:`pico_bt.tasks.hospital.search.order.search_order`, each pick
@@ -206,11 +208,13 @@ class HospitalPlanning:
         return self.hm.parking.parked
 
     def door_found_on_the_way_back(self) -> bool:
-        """Still on the way back (not reversing yet), within the exploring budget, a door of the room the robot
-        is in turns out to be still to pass: one seen through another room's door is moved to its room only
-        once the robot is back where its entry point lies."""
-        return isinstance(self.skill, Route) and self.skill_status is SkillStatus.RUNNING and \
-            not self.exploring_too_long() and self.door_to_explore()
+        """Still on the way back, or on the way to the start before facing away to reverse, within the exploring
+        budget, a door of the room the robot is in turns out to be still to pass: one seen through another
+        room's door is moved to its room only once the robot is back where its entry point lies, and a door at
+        a corner of the hallway may be decided from the last look's scans a moment after it."""
+        on_the_way = isinstance(self.skill, Route) or (isinstance(self.skill, Park) and self.skill.phase == "approach")
+        return on_the_way and self.skill_status is SkillStatus.RUNNING and not self.exploring_too_long() and \
+            self.door_to_explore()
 
     def parking_failed(self) -> bool:
         """Parking failed ``parking_attempts`` times (no way back to the hallway, or no touch)."""

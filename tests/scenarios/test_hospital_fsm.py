@@ -21,6 +21,7 @@ from pico_bt.control.request import MAP_FINAL, DriveState
 from pico_bt.navigation.planner import PathPlanner
 from pico_bt.robot.io import Command
 from pico_bt.tasks.hospital.model import HALLWAY
+from pico_bt.tasks.hospital.skills.park import Park
 from sim.generate import DoorSpec, RectRoom, build_hospital
 from sim.world import Pose
 
@@ -213,6 +214,24 @@ def test_a_door_still_to_pass_found_on_the_way_back_puts_parking_off():
     sc.p.plan()
     assert sc.state == "Go_To_Room" and sc.p.door_id == door
     assert any("parking put off" in text for _t, text in sc.p.log)
+
+
+@pytest.mark.parametrize("phase, put_off", [("approach", True), ("align", False)])
+def test_a_door_found_on_the_way_to_the_start_puts_parking_off_until_the_robot_turns_to_reverse(phase, put_off):
+    """Parking from the hallway: the route back has arrived at once and the robot drives to the start; a door of
+    the hallway decided only now (a door at a corner of the hallway, from the last look's scans) is still to pass:
+    before the robot faces away to reverse, it goes through it first; once it turns to reverse, it parks."""
+    sc = Scenario(tiny_hospital())
+    sc.run(lambda: sc.state == "Go_To_Room", ticks=1500)
+    door = sc.p.door_id
+    sc.machine.set_state("Parking", sc.p)
+    sc.p.on_enter_Parking()
+    park = Park()
+    park.machine.set_state(phase)
+    sc.p._start(park)
+    sc.p.plan()
+    assert (sc.state == "Go_To_Room" and sc.p.door_id == door) is put_off
+    assert (sc.state == "Parking") is not put_off
 
 
 def test_past_the_exploring_budget_a_door_found_on_the_way_back_does_not_put_parking_off():

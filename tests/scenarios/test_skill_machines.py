@@ -301,7 +301,7 @@ class OneOpening:
     def __call__(self, scene: Scene) -> None:
         hm = scene.hm
         hm.corner_looks.pop(7, None)
-        if not hm.corner_looked_at(0.5 * (self.goal + self.face), scene.cfg.hospital.door_associate_m):
+        if not hm.corner_looks_at(0.5 * (self.goal + self.face), scene.cfg.hospital.door_associate_m):
             hm.corner_looks[7] = (self.goal, self.face)
         self.then(scene)
 
@@ -629,6 +629,31 @@ def test_the_search_goes_to_the_object_seen_stands_still_by_it_and_says_so(runs)
     assert run.status is SkillStatus.SUCCESS and run.scene.said == [FOUND_PHRASE]
     assert run.trail == [*SEARCH_A_ROOM, ("look", "check", "to_object_room"), ("to_object_room", "done", "approach"),
                          ("approach", "done", "still"), ("still", "done", "said")]
+    assert np.hypot(*(run.scene.wm.pose[:2] - (3.5, -2.85))) <= run.scene.cfg.search.stand_off_m + 0.15
+
+
+def test_the_robot_stands_by_the_objects_surface_as_it_is_seen_nearer_not_as_first_seen():
+    """The object is first seen with its near side at (3.5, -2.0), 0.85 m off where it truly is (3.5, -2.85): the
+    approach starts for the first point; as the robot nears it the track's near point moves to the truth, and the
+    robot ends by the true surface."""
+    sc = Scene(room_known=True, cfg=one_round())
+    first = object_at((3.5, -3.0), when=lambda scene: scene.skill.phase == "look")
+
+    approaching = [0]
+
+    def seen_better(scene: Scene) -> None:
+        first(scene)
+        tracks = scene.hm.objects.tracks
+        if tracks and not hasattr(scene, "poor"):
+            tracks[0].near = np.array([3.5, -2.0])                 # a poor first view
+            scene.poor = True
+        if tracks and scene.skill.phase == "approach":
+            approaching[0] += 1
+            if approaching[0] == 5:                                # seen better on the way
+                tracks[0].near = np.array([3.5, -2.85])
+                scene.moved = True
+    run = sc.run(Search([1, HALLWAY], note=sc.note), each_tick=seen_better)
+    assert run.status is SkillStatus.SUCCESS and getattr(run.scene, "moved", False)
     assert np.hypot(*(run.scene.wm.pose[:2] - (3.5, -2.85))) <= run.scene.cfg.search.stand_off_m + 0.15
 
 

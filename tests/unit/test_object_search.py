@@ -145,6 +145,24 @@ def test_a_box_placed_after_the_map_was_saved_is_an_object_in_its_room_with_a_st
     assert 0.3 < d < 0.8                                   # clear of it, and within the rules' 0.8 m
 
 
+def test_the_surface_driven_up_to_is_the_objects_own_not_what_its_sighting_runs_on_into():
+    """A group of unexplained points: the object's face (x 3.0 to 3.3 at y = 0) running on, past a gap too small to
+    break the group, into 0.6 m of something the map lacks nearer the robot (x 3.45 to 4.05): the near point stays on
+    the object, within the association radius of its centre."""
+    sc = CFG.search
+    tracker = ObjectTracker(sc.associate_m, sc.confirm_hits, sc.drop_misses, sc.view_range_m)
+    face = np.column_stack([np.linspace(3.0, 3.3, 7), np.zeros(7)])
+    tail = np.column_stack([np.linspace(3.4, 4.0, 13), np.zeros(13)])
+    robot = np.array([5.0, 0.5, math.pi])
+    for _ in range(sc.confirm_hits):
+        tracker.update([face], robot, CFG.safety.fov_half_rad)
+    tracker.update([np.vstack([face, tail])], robot, CFG.safety.fov_half_rad)
+    best = tracker.best()
+    assert best is not None and best.hits == sc.confirm_hits + 1
+    assert np.linalg.norm(best.near - best.xy) <= sc.associate_m
+    assert best.near[0] < 3.4 + sc.associate_m          # not the tail's end nearest the robot (4.0, 0)
+
+
 def test_a_sighting_seen_once_is_no_object(tiny_map):
     h, _data, ref = tiny_map
     walls = np.vstack([h.world.segments, polygon_edges(h.world.object_polygon)])

@@ -86,6 +86,9 @@ class HospitalConfig:
     corner_view_m: float = param(0.6, "m", "an undecided one-post opening of the hallway is looked through from "
                                  "this far before it (a quarter of its width from its middle, away from its post), "
                                  "facing as far past its middle", lo=0.2)
+    corner_close_view_m: float = param(0.3, "m", "... and, still undecided after that look, once more from this far "
+                                       "before its middle, where the view through it fans out widest behind its "
+                                       "post", lo=0.1)
     corner_door_checks: int = param(3, "-", "checks in a row that must show a room behind a one-post opening in "
                                     "the hallway before it is a door", lo=1)
     door_no_door_checks: int = param(3, "-", "checks in a row that must find an opening no door (its sides meet "
@@ -173,6 +176,11 @@ class SearchConfig:
                                 lo=0.1)
     stand_off_m: float = param(0.45, "m", "the robot stops about this far (centre to the object's surface) from "
                                "the object; the rules count 'close' within 0.8 m", lo=0.25)
+    reach_m: float = param(0.65, "m", "... or, where that point cannot be reached, at the reachable place nearest "
+                           "to the object's surface, if one is this close to it", lo=0.2)
+    stand_off_refresh_m: float = param(0.15, "m", "... at a stand-off point recomputed from the object's latest "
+                                       "seen surface; the drive there starts again when it moved more than this",
+                                       lo=0.01)
     still_s: float = param(1.0, "s", "standing still this long before saying it found the object", lo=0.0)
     rounds: int = param(2, "-", "times every room is searched before the search gives up", lo=1)
     search_hallway_end: bool = param(True, "-", "after the rooms, each round also looks round at the hallway's "

@@ -185,8 +185,8 @@ class HospitalModel:
     corner_looks: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)   # opening ident ->
                                                   # (viewpoint, point to face) [m]: a one-post opening of the
                                                   # hallway still undecided, to be looked through
-    corner_looked: list[np.ndarray] = field(default_factory=list)   # ... midpoints looked through already (once
-                                                                     # each, however often it is tracked anew)
+    corner_looked: list[np.ndarray] = field(default_factory=list)   # ... midpoints looked through already (one
+                                                                     # entry a look, however often it is tracked)
     reference: ReferenceMap | None = None    # the saved map as the object search's reference
     objects: ObjectTracker | None = None     # the object tracks of the search
     object_found: bool = False
@@ -274,9 +274,9 @@ class HospitalModel:
         """Does ``xy`` [m] lie within ``within_m`` of an opening found no door?"""
         return any(float(np.hypot(*(np.asarray(xy, float) - m))) <= within_m for m, _ in self.no_doors)
 
-    def corner_looked_at(self, xy: np.ndarray, within_m: float) -> bool:
-        """Was an opening whose midpoint lies within ``within_m`` of ``xy`` [m] looked through already?"""
-        return any(float(np.hypot(*(np.asarray(xy, float) - m))) <= within_m for m in self.corner_looked)
+    def corner_looks_at(self, xy: np.ndarray, within_m: float) -> int:
+        """How often an opening whose midpoint lies within ``within_m`` of ``xy`` [m] was looked through."""
+        return sum(float(np.hypot(*(np.asarray(xy, float) - m))) <= within_m for m in self.corner_looked)
 
     def door(self, ident: int) -> Door:
         return next(d for d in self.doors if d.ident == ident)

@@ -38,12 +38,14 @@ is a door of the hallway (``HospitalModel.corner_doors`` keeps its
 orientation), found from the hallway like any other; until then the
 hallway's region runs on through it, as before. One that separates and
 whose post speaks against nothing, but behind which the map has not seen
-enough, is looked through once, from ``corner_view_m`` before it and on the
+enough, is looked through, from ``corner_view_m`` before it and on the
 side of its middle away from its post (``HospitalModel.corner_looks``, for
 the hallway's exploration): from there the view through it fans out behind
 the post, which from along the hallway it does not (a door at the far end,
 seen from the leg that leads to it, shows only the part of the room beyond
-its far side).
+its far side). Still undecided after that look, it is looked through once
+more, from ``corner_close_view_m`` before its middle (:func:`corner_door`
+says why); then it is left to the frontier looks.
 """
 from __future__ import annotations
 
@@ -73,12 +75,14 @@ NOT_SEEN_BEHIND = "no room seen behind it"
 class CornerVerdict:
     """What the map says of a one-post opening of the hallway: ``normal`` (hallway to room, unit) when it is a
     door, else None; ``why``; once it is known to separate, ``side`` (the unit normal from the hallway's side to
-    the far side) and ``view`` (where to look through it from, [m])."""
+    the far side), ``view`` (where to look through it from first, [m]) and ``close_view`` (where from the second
+    time, if the first look left it undecided)."""
 
     normal: np.ndarray | None
     why: str
     side: np.ndarray | None = None
     view: np.ndarray | None = None
+    close_view: np.ndarray | None = None
 
 
 def corner_door(grid: OccupancyGrid, hallway_seed: np.ndarray, c: ExitCandidate, walls: np.ndarray,
@@ -91,7 +95,11 @@ def corner_door(grid: OccupancyGrid, hallway_seed: np.ndarray, c: ExitCandidate,
 
     The place to look through it from is ``corner_view_m`` before it, a quarter of its width from its middle
     towards its other side: the view through an opening fans out behind its post by the viewpoint's offset from
-    the post along the opening over its distance to it, per metre past it.
+    the post along the opening over its distance to it, per metre past it. That place may be out of reach (a
+    door flush with the hallway's end wall puts it on the wall's clearance) and the robot then looks from
+    nearer the post, where the view hardly fans out; so a second look, if the first left the opening
+    undecided, is from ``corner_close_view_m`` before its middle: half its width over that distance, a fan of
+    more than 0.8 m per metre past it for a door of 0.5 m.
     """
     a, b = np.asarray(c.a, float), np.asarray(c.b, float)
     ends = opening_ends(walls, a, b, cfg)
@@ -113,13 +121,14 @@ def corner_door(grid: OccupancyGrid, hallway_seed: np.ndarray, c: ExitCandidate,
         return CornerVerdict(None, "it does not separate")
     e, u = post_and_direction(a, b, ends.one_post)
     view = mid - cfg.corner_view_m * n - 0.25 * float(np.hypot(*(b - a))) * u
+    close = mid - cfg.corner_close_view_m * n
     if solid_corner(walls, e, u, n, cfg) and wall_run(walls, e, u, cfg.corner_post_wall_m) < cfg.corner_post_wall_m:
         return CornerVerdict(None, "its post is a cabinet's corner (a short wall, a face from it into the far side)",
-                             n, view)
+                             n, view, close)
     if not face_free(grid, e, u, n, cfg):
-        return CornerVerdict(None, "its post's wall has no free space before it (a cabinet's face)", n, view)
+        return CornerVerdict(None, "its post's wall has no free space before it (a cabinet's face)", n, view, close)
     if edge_wall(walls, e, u, n, cfg):
-        return CornerVerdict(None, "a wall bounds the far side at its post", n, view)
+        return CornerVerdict(None, "a wall bounds the far side at its post", n, view, close)
     if not room_behind(grid, walls, np.vstack([doors, others]), a, b, n, ends.one_post, cfg):
-        return CornerVerdict(None, NOT_SEEN_BEHIND, n, view)
-    return CornerVerdict(n, "a room behind it", n, view)
+        return CornerVerdict(None, NOT_SEEN_BEHIND, n, view, close)
+    return CornerVerdict(n, "a room behind it", n, view, close)

@@ -191,10 +191,12 @@ class HospitalMonitor:
                 hm.corner_doors[c.ident] = v.normal
                 hm.note(wm.now_s, f"opening ({c.midpoint[0]:.2f}, {c.midpoint[1]:.2f}) has one post, and the map "
                                   f"shows {v.why}: a door at a corner of the hallway")
-            elif v.normal is None and v.why == NOT_SEEN_BEHIND and \
-                    not hm.corner_looked_at(c.midpoint, cfg.door_associate_m):
-                # undecided for want of a view: the hallway's exploration looks through it
-                hm.corner_looks[c.ident] = (v.view, c.midpoint + cfg.corner_view_m * v.side)
+            elif v.normal is None and v.why == NOT_SEEN_BEHIND:
+                # undecided for want of a view: the hallway's exploration looks through it, twice at most
+                looks = hm.corner_looks_at(c.midpoint, cfg.door_associate_m)
+                if looks < 2:
+                    hm.corner_looks[c.ident] = (v.view if looks == 0 else v.close_view,
+                                                c.midpoint + cfg.corner_view_m * v.side)
         for k in [k for k in hm.corner_looks if k not in lines]:
             del hm.corner_looks[k]          # no longer tracked
 

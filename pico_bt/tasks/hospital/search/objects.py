@@ -11,7 +11,11 @@ extent is between ``object_min_size_m`` and ``object_max_size_m``, not on a
 door line, is an object sighting. Sightings are tracked with hysteresis: a
 sighting joins the track within ``object_associate_m``; ``object_confirm_hits``
 sightings confirm it, ``object_drop_misses`` misses in a row (while it is in
-view) drop a track that is not confirmed.
+view) drop a track that is not confirmed. A track's *near* point, the surface
+the robot drives up to, is the sighting's point nearest to the robot among
+those within ``object_associate_m`` of the track's centre: a group may run on
+into something the map does not hold beside the object (a cabinet's face the
+robot never saw before), and the robot is to stand by the object, not by that.
 
 The same reference serves the run that saved the map and a second program
 that starts from the file: both judge against what was saved.
@@ -129,8 +133,8 @@ def object_sightings(points_map: np.ndarray, ref: ReferenceMap, cfg: ObjectConfi
 
 @dataclass
 class ObjectTrack:
-    """An object hypothesis: ``xy`` the mean of its sightings' centroids, ``near`` the sighting point nearest
-    to the robot when last seen (its surface), start frame [m]."""
+    """An object hypothesis: ``xy`` the mean of its sightings' centroids, ``near`` the point of the last
+    sighting nearest to the robot within ``associate_m`` of ``xy`` (its surface), start frame [m]."""
 
     xy: np.ndarray
     near: np.ndarray
@@ -154,7 +158,6 @@ class ObjectTracker:
         seen = np.zeros(len(self.tracks), bool)
         for g in sightings:
             c = g.mean(axis=0)
-            near = g[int(np.argmin(norms(g - pose[:2])))]
             if self.tracks:
                 d = np.array([norm(t.xy - c) for t in self.tracks])
                 k = int(np.argmin(d))
@@ -162,11 +165,12 @@ class ObjectTracker:
                     t = self.tracks[k]
                     t.hits += 1
                     t.xy = t.xy + (c - t.xy) / t.hits
-                    t.near = near
+                    t.near = self.near_point(g, t.xy, pose, t.near)
                     t.misses = 0
                     t.confirmed = t.confirmed or t.hits >= self.confirm_hits
                     seen[k] = True
                     continue
+            near = self.near_point(g, c, pose, c)
             self.tracks.append(ObjectTrack(c.copy(), near.copy(), confirmed=self.confirm_hits <= 1))
             seen = np.append(seen, True)
         kept = []
@@ -176,6 +180,14 @@ class ObjectTracker:
             if t.confirmed or t.misses < self.drop_misses:
                 kept.append(t)
         self.tracks = kept
+
+    def near_point(self, g: np.ndarray, centre: np.ndarray, pose: np.ndarray, before: np.ndarray) -> np.ndarray:
+        """The point of sighting ``g`` (K, 2) nearest to the robot at ``pose`` among those within ``associate_m``
+        of the track's ``centre`` (``before`` if none is), start frame [m]."""
+        own = g[norms(g - centre) <= self.associate_m]
+        if not len(own):
+            return np.asarray(before, float).copy()
+        return own[int(np.argmin(norms(own - pose[:2])))].copy()
 
     def _in_view(self, t: ObjectTrack, pose: np.ndarray, fov_half_rad: float) -> bool:
         rel = odom_to_robot(t.xy[None], pose)[0]

@@ -103,6 +103,7 @@ class Search(PhasedSkill):
         self.sub_status = SkillStatus.RUNNING      # how the sub-skill's step went this tick
         self.seen: ObjectTrack | None = None       # the object monitor's best track when this tick began
         self.target: ObjectTrack | None = None
+        self.stand_off: np.ndarray | None = None      # where the drive to the object is going [m]
         self.route_failures = 0                 # for the room the search is on
         self.note = note if note is not None else (lambda text: None)
         super().__init__()
@@ -229,9 +230,15 @@ class Search(PhasedSkill):
         self.sub = Route(room if room is not None else hm.current_room)
 
     def on_enter_approach(self, ctx: SkillContext) -> None:
+        self._drive_to_stand_off(ctx)
+
+    def _drive_to_stand_off(self, ctx: SkillContext) -> None:
+        """Drive to the stand-off point of the object's surface as last seen; if the planner cannot reach it (on
+        the clearance of something beside the object), to the reachable place nearest to that surface, within
+        ``reach_m`` of it."""
         search = ctx.cfg.search
-        self.sub = GoTo(stand_off_point(self.target, ctx.wm.pose[:2], search.stand_off_m), tolerance_m=0.1,
-                        nearest_within_m=0.4)
+        self.stand_off = stand_off_point(self.target, ctx.wm.pose[:2], search.stand_off_m)
+        self.sub = GoTo(self.stand_off, tolerance_m=0.1, nearest_within_m=search.reach_m, nearest_to=self.target.near)
 
     def on_enter_still(self, ctx: SkillContext) -> None:
         self.sub = Wait(ctx.cfg.search.still_s)
@@ -251,6 +258,11 @@ class Search(PhasedSkill):
         self.why = f"to the object's room: {self.sub.why}"
 
     def plan_approach(self, ctx: SkillContext) -> None:
+        """Drive to the stand-off point; the object is seen better as the robot nears it, so the point follows
+        its latest seen surface, the drive starting again when it moved more than ``stand_off_refresh_m``."""
+        fresh = stand_off_point(self.target, ctx.wm.pose[:2], ctx.cfg.search.stand_off_m)
+        if norm(fresh - self.stand_off) > ctx.cfg.search.stand_off_refresh_m:
+            self._drive_to_stand_off(ctx)
         self.sub_status = self.sub.step(ctx)
         self.why = f"to the object: {self.sub.why}"
 

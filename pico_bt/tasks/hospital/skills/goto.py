@@ -33,15 +33,17 @@ class GoTo:
     """Drive to ``goal`` [m, start frame], within ``goal_reached_m`` (or ``tolerance_m``).
 
     With ``nearest_within_m``, a goal the planner cannot reach is moved to the reachable planning cell
-    nearest to it, if one lies that close.
+    nearest to it (or to ``nearest_to``, where that is what the robot is to be near), if one lies that close.
     """
 
     name = "go to"
 
     def __init__(self, goal: np.ndarray, tolerance_m: float | None = None, skip_door: int | None = None,
-                 max_speed_m_s: float | None = None, nearest_within_m: float = 0.0) -> None:
+                 max_speed_m_s: float | None = None, nearest_within_m: float = 0.0,
+                 nearest_to: np.ndarray | None = None) -> None:
         self.goal = np.asarray(goal, float).copy()
         self.nearest_within_m = nearest_within_m
+        self.nearest_to = None if nearest_to is None else np.asarray(nearest_to, float).copy()
         self.tolerance_m = tolerance_m
         self.skip_door = skip_door
         self.max_speed_m_s = max_speed_m_s
@@ -72,7 +74,8 @@ class GoTo:
                 continue
             path = planner.path(field, self.goal)
             if path is None and self.nearest_within_m > 0:
-                near = planner.nearest_reachable(field, self.goal, self.nearest_within_m)
+                anchor = self.goal if self.nearest_to is None else self.nearest_to
+                near = planner.nearest_reachable(field, anchor, self.nearest_within_m)
                 if near is not None:
                     self.goal = near
                     path = planner.path(field, near)
