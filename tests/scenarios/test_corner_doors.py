@@ -92,12 +92,19 @@ def test_a_door_flush_with_the_parking_walls_corner_becomes_a_door_of_the_hallwa
         assert d.room_from == HALLWAY and d.normal @ np.array([0.0, -1.0]) > 0.9     # from the hallway into the room
 
 
-def test_the_bend_of_an_l_hallway_is_no_door_from_its_first_leg_nor_from_the_bend():
-    h = harness(l_hallway(corner_door=False))
+def walked_up_the_first_leg(world) -> Harness:
+    """The robot looks round at the start, drives up the first leg of the L looking ahead, and looks round at
+    the bend."""
+    h = harness(world)
     h.turn((0.6, 0.7))
     for x in np.linspace(0.6, 4.2, 10):
         h.see((float(x), 0.7, 0.0))
     h.turn((5.3, 0.7))
+    return h
+
+
+def test_the_bend_of_an_l_hallway_is_no_door_from_its_first_leg_nor_from_the_bend():
+    h = walked_up_the_first_leg(l_hallway(corner_door=False))
     assert not h.hm.corner_doors
     assert not is_door(h, (4.6, 1.4), (6.0, 1.4), tol=0.35)
     assert is_door(h, (2.6, 1.4), (3.5, 1.4))            # the room's own door, two posts, as before
@@ -175,11 +182,7 @@ def test_a_cabinets_corner_is_a_solid_corner_and_a_thin_walls_end_is_not():
 
 
 def test_the_verdict_on_the_bend_names_the_second_legs_inner_wall():
-    h = harness(l_hallway(corner_door=False))
-    h.turn((0.6, 0.7))
-    for x in np.linspace(0.6, 4.2, 10):
-        h.see((float(x), 0.7, 0.0))
-    h.turn((5.3, 0.7))
+    h = walked_up_the_first_leg(l_hallway(corner_door=False))
     walls = h.hm.walls.walls()
     bends = [c for c in h.wm.candidates if c.confirmed and not c.two_posts_confirmed]
     assert bends
