@@ -67,12 +67,13 @@ EXPLORE = Declaration(
         {"trigger": DONE, "source": "choose", "dest": "explored", "unless": ["frontier_picked"]},
         {"trigger": DONE, "source": "go", "dest": "face", "conditions": ["at_viewpoint"]},
         {"trigger": NEXT_TICK, "source": "go", "dest": "choose",
-         "conditions": ["no_way_to_viewpoint", "looking_through_opening"], "before": "note_no_way_through"},
+         "conditions": ["no_way_to_viewpoint", "looking_through_opening"],
+         "before": ["note_no_way_through", "mark_opening_looked"]},
         {"trigger": NEXT_TICK, "source": "go", "dest": "choose", "conditions": ["no_way_to_viewpoint"],
          "before": ["give_up_unreachable", "count_look"]},
         {"trigger": DONE, "source": "face", "dest": "settle", "conditions": ["faced"]},
         {"trigger": NEXT_TICK, "source": "settle", "dest": "choose",
-         "conditions": ["settled", "looking_through_opening"]},
+         "conditions": ["settled", "looking_through_opening"], "before": "mark_opening_looked"},
         {"trigger": NEXT_TICK, "source": "settle", "dest": "choose",
          "conditions": ["settled", "frontier_still_there", "can_look_closer"],
          "before": ["ask_for_closer_look", "count_look"]},
@@ -229,6 +230,12 @@ class Explore(PhasedSkill):
         self.look_closer = self.frontier.copy()
         self._note(ctx, self.room, "still there after a look: looking from closer")
 
+    def mark_opening_looked(self, ctx: SkillContext) -> None:
+        """The look through the opening has ended (settled, or no way to its viewpoint): the monitoring offers
+        it again only for its second look (a look cut short, the planning leaving the hallway's scan on the
+        way, has looked at nothing and is offered again)."""
+        ctx.hm.corner_looked.append(0.5 * (self.pick[0] + self.pick[1]))
+
     def note_no_way_through(self, ctx: SkillContext) -> None:
         self._note(ctx, self.room, "given up: the drive to a place to look through it from failed")
 
@@ -279,7 +286,6 @@ class Explore(PhasedSkill):
         if corner is not None:
             goal, face = ctx.hm.corner_looks[corner]
             self.corner, self.pick, self.frontier = corner, (face, goal), face
-            ctx.hm.corner_looked.append(0.5 * (face + goal))
             self._note(ctx, room, "is seen through an opening with one post: looking through it")
             return
         limit = hc.max_hallway_looks if room.ident == HALLWAY else hc.max_room_looks
