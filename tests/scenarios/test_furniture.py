@@ -6,7 +6,10 @@ import pytest
 from hospital_scenes import Harness, tiny_hospital
 
 from pico_bt.tasks.hospital.model import Door
+from pico_bt.tasks.hospital.monitoring.doors import update_doors
 from pico_bt.tasks.hospital.monitoring.furniture import building_walls, closed_boxes, door_test, no_door_reason
+from pico_bt.tasks.hospital.monitoring.posts import wall_across
+from pico_bt.worldmodel.openings import ExitCandidate
 
 #: a 0.6 x 0.6 m cabinet standing free in room 1 of the tiny hospital (room 1: x 1.5..4.5, y -3..0)
 CABINET = np.array([[2.7, -2.1], [3.3, -2.1], [3.3, -1.5], [2.7, -1.5]])
@@ -205,3 +208,72 @@ def test_a_door_seen_from_along_the_hallway_only_is_no_niche_nor_a_way_round():
                   h.cfg.safety.footprint_radius_m, cfg)
     door = _door(h, (6.07, 1.5), (7.02, 1.5), (6.5, 2.1))
     assert no_door_reason(door, t, cfg) == ""
+
+
+def test_a_sighting_across_a_wall_the_map_holds_neither_moves_a_door_nor_makes_one():
+    """Seen from far along the hallway, the wall beside a door (and a cabinet's shadow on it) left a gap in the
+    scan from the door's post to the cabinet's corner, 1.4 m wide: its sightings moved the door's post there,
+    and the robot later drove into that wall (furnished seed 35). The merged walls hold the wall: the sighting
+    counts for nothing."""
+    h = Harness(tiny_hospital(), rng=np.random.default_rng(3))
+    h.turn((0.5, 0.7))
+    for x in np.linspace(0.5, 2.5, 12):
+        h.see((x, 0.7, 0.0))
+    d = h.hm.doors[0]
+    before = np.array([d.a, d.b])
+    right = max(d.a, d.b, key=lambda p: p[0])
+    left = min(d.a, d.b, key=lambda p: p[0])
+    across = ExitCandidate(77, left.copy(), right + np.array([0.6, 0.0]), d.normal.copy(), hits=40, confirmed=True)
+    walls = h.hm.walls.walls()
+    cfg = h.cfg.hospital
+    assert wall_across(walls, across.a, across.b, cfg) > cfg.door_line_wall_m
+    assert wall_across(walls, d.a, d.b, cfg) == 0.0                       # the door's own line is open
+    made = update_doors(h.hm, [across], h.monitor.region, h.hm.grid, cfg, {}, walls)
+    assert made == [] and len(h.hm.doors) == 1
+    assert np.allclose(np.array([d.a, d.b]), before)
+    made = update_doors(h.hm, [across], h.monitor.region, h.hm.grid, cfg, {})   # without the walls: it would
+    assert np.abs(np.array([d.a, d.b]) - before).max() > 0.05
+
+
+def test_a_door_passed_from_what_turned_out_a_room_of_its_own_is_rebooked_to_that_room():
+    """A door at the hallway's corner decided late (with the robot beyond it) cuts off what had been the
+    hallway's far side as a room; the door the robot had passed from there into a room behind leads from that
+    room, or the way there crosses a door no route names (furnished seed 37: "no path" to that room in the
+    search)."""
+    from pico_bt.mapping.config import MappingConfig
+    from pico_bt.mapping.grid import OccupancyGrid
+    from pico_bt.mapping.walls import WallMap
+    from pico_bt.tasks.hospital.config import HospitalConfig
+    from pico_bt.tasks.hospital.model import HospitalModel
+    from pico_bt.tasks.hospital.monitoring.doors import reattribute_doors
+    from pico_bt.tasks.hospital.monitoring.rooms import room_region
+
+    def box(x0, y0, x1, y1):
+        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+
+    cfg = HospitalConfig()
+    grid = OccupancyGrid(MappingConfig())
+    # the hallway x 0..6, y 0..1.4; room A x -3..0, y -1..3, through a door at the hallway's end (x = 0,
+    # y 0.3..1.1); room B above room A, y 3..5, through a door x -2..-1 on y = 3
+    walls = np.array([[0, 0, 6, 0], [6, 0, 6, 1.4], [6, 1.4, 0, 1.4], [0, 1.4, 0, 3], [0, 0, 0, -1],
+                      [0, -1, -3, -1], [-3, -1, -3, 3], [-3, 3, -2, 3], [-1, 3, 0, 3], [-3, 3, -3, 5],
+                      [-3, 5, 0, 5], [0, 5, 0, 3], [0, 0.0, 0, 0.3], [0, 1.1, 0, 1.4]], float)
+    grid.paint([box(0, 0, 6, 1.4), box(-3, -1, 0, 3), box(-3, 3, 0, 5)], walls)
+    hm = HospitalModel(grid, WallMap(MappingConfig()))
+    hm.add_room(np.array([3.0, 0.7]), None)                                   # the hallway
+    up = hm.add_door(np.array([-2.0, 3.0]), np.array([-1.0, 3.0]), np.array([0.0, 1.0]), 0, None)
+    b = hm.add_room(np.array([-1.5, 4.0]), up.ident)                          # passed from "the hallway"
+    up.room_to, up.door_in, up.door_out = b.ident, True, True
+    corner = hm.add_door(np.array([0.0, 1.1]), np.array([0.0, 0.3]), np.array([-1.0, 0.0]), 0, None)
+    a = hm.add_room(np.array([-1.5, 1.0]), corner.ident)
+    corner.room_to, corner.door_in = a.ident, True
+    hm.current_room = a.ident
+    assert b.depth == 1
+    barriers = np.vstack([hm.barriers(0.0), walls])
+    region = room_region(grid, a.seed, barriers)
+    moved = reattribute_doors(hm, region, grid, cfg, barriers)
+    assert moved == [up] and up.room_from == a.ident and up.ident in a.doors and up.ident not in hm.room(0).doors
+    assert b.depth == 2 and hm.route(0, b.ident) == [(corner.ident, a.ident), (up.ident, b.ident)]
+    assert reattribute_doors(hm, region, grid, cfg, barriers) == []           # once
+    hm.current_room = b.ident                       # from room B, the door into it is never booked to room B
+    assert reattribute_doors(hm, room_region(grid, b.seed, barriers), grid, cfg, barriers) == []

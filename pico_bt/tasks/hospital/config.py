@@ -32,6 +32,10 @@ class HospitalConfig:
     door_associate_m: float = param(0.45, "m", "an opening whose midpoint is this close to a door's is that door "
                                     "(seen again, maybe from its other side)", lo=0.01)
     door_smoothing: float = param(0.2, "-", "weight of a new sighting in a door's posts (0..1)", lo=0.0, hi=1.0)
+    door_line_wall_m: float = param(0.2, "m", "an opening whose line runs this far on a merged wall (its ends' "
+                                    "post_probe_near_m aside) was seen across a wall the map holds (a grazing "
+                                    "view, a cabinet's shadow): it moves no door's posts and makes no door",
+                                    lo=0.0)
     door_side_probe_m: float = param(0.3, "m", "a door belongs to the room the point this far before it (on "
                                      "the robot's side) lies in", lo=0.05)
     entry_offset_m: float = param(0.45, "m", "entry point: this far before the door's midpoint, along its normal",

@@ -259,6 +259,21 @@ class HospitalModel:
             r.depth = self._depth(r)
         return into
 
+    def ancestors(self, room: int) -> list[int]:
+        """``room`` and the rooms on its way to the hallway, along the door tree (parent doors)."""
+        chain = [room]
+        while (pd := self.rooms[chain[-1]].parent_door) is not None and self.has_door(pd):
+            chain.append(self.door(pd).room_from)
+        return chain
+
+    def rebook_door(self, d: Door, room: int) -> None:
+        """Door ``d`` leads from ``room`` (its near side turned out to be there); depths follow the new tree."""
+        self.rooms[d.room_from].doors.remove(d.ident)
+        self.rooms[room].doors.append(d.ident)
+        d.room_from = room
+        for r in self.rooms:
+            r.depth = self._depth(r)
+
     def _depth(self, r: Room) -> int:
         depth = 0
         while r.parent_door is not None and self.has_door(r.parent_door):

@@ -19,6 +19,12 @@ consistent sightings). Each tick, every confirmed opening of door width
   sightings with a post on both sides alone confirm it
   (:func:`hallway_refuses`).
 
+A sighting whose line runs on a merged wall for more than ``door_line_wall_m``
+(:func:`pico_bt.tasks.hospital.monitoring.posts.wall_across`) saw across a wall
+the map holds (a grazing view, a cabinet's shadow): it neither moves a door's
+posts nor makes a door. Without this a door beside a cabinet grew, sighting by
+sighting, to the cabinet's corner and was then crossed into its wall.
+
 Should a door still be taken for the wrong room's (seen through an opening
 no scan had shown yet), :func:`reattribute_doors` moves it to the room its
 entry point turns out to lie in.
@@ -34,7 +40,7 @@ from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.tasks.hospital.barriers import hallway_refuses
 from pico_bt.tasks.hospital.config import HospitalConfig
 from pico_bt.tasks.hospital.model import Door, HospitalModel
-from pico_bt.tasks.hospital.monitoring.posts import solid_post
+from pico_bt.tasks.hospital.monitoring.posts import solid_post, wall_across
 from pico_bt.tasks.hospital.monitoring.rooms import Region, room_region
 from pico_bt.worldmodel.openings import ExitCandidate
 
@@ -72,16 +78,20 @@ def blend_posts(d: Door, c: ExitCandidate, w: float) -> None:
 
 def reattribute_doors(hm: HospitalModel, region: Region, grid: OccupancyGrid, cfg: HospitalConfig,
                       barriers: np.ndarray) -> list[Door]:
-    """Doors not passed yet whose entry point lies in the current room's region, and not in the region of the
-    room they are booked to, belong to the current room: a door first seen through another opening, before
-    that one was known, was taken for a door of the wrong room. A door whose entry point lies in both regions
-    stays where it is (the two regions are one through an opening no scan has shown: nothing tells which
-    room it is). Regions are bounded by ``barriers``. Returns the doors moved."""
+    """Doors whose entry point lies in the current room's region, and not in the region of the room they are
+    booked to, lead from the current room: a door first seen through another opening, before that one was
+    known, was taken for a door of the wrong room; and a door passed from a room that a door found later cut
+    in two (a door at a corner of the hallway, decided with the robot beyond it: what had been the hallway's
+    far side is a room, and the door the robot went through from there leads from that room). A door whose
+    entry point lies in both regions stays where it is (the two regions are one through an opening no scan
+    has shown: nothing tells which room it is); nor is a door rebooked to a room it leads to, or to one
+    beyond it (the door tree has no loops). Regions are bounded by ``barriers``. Returns the doors moved."""
     moved = []
     here = hm.current_room
     owners: dict[int, Region | None] = {}
+    above = hm.ancestors(here)
     for d in hm.doors:
-        if d.door_in or d.room_to is not None or d.room_from == here:
+        if d.room_from == here or (d.room_to is not None and d.room_to in above):
             continue
         entry = d.entry(cfg.entry_offset_m)[None]
         if not region.contains(grid, entry)[0]:
@@ -91,9 +101,7 @@ def reattribute_doors(hm: HospitalModel, region: Region, grid: OccupancyGrid, cf
         own = owners[d.room_from]
         if own is not None and own.contains(grid, entry)[0]:
             continue
-        hm.rooms[d.room_from].doors.remove(d.ident)
-        hm.rooms[here].doors.append(d.ident)
-        d.room_from = here
+        hm.rebook_door(d, here)
         moved.append(d)
     return moved
 
@@ -119,12 +127,14 @@ def oriented(grid: OccupancyGrid, region: Region, seed: np.ndarray, c: ExitCandi
 
 
 def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Region | None, grid: OccupancyGrid,
-                 cfg: HospitalConfig, seen: dict[int, int], walls: np.ndarray | None = None) -> list[Door]:
+                 cfg: HospitalConfig, seen: dict[int, int], walls: np.ndarray | None = None,
+                 solid_posts: bool = True) -> list[Door]:
     """Doors after this tick's openings (see the module docstring); the doors created this tick.
 
     ``seen`` maps an opening's ident to its sightings when last looked at, so
     that a sighting counts once (the caller keeps it between ticks). With
-    the merged ``walls`` (W, 4) [m], a one-post opening whose post is a
+    the merged ``walls`` (W, 4) [m], a sighting across a wall counts for nothing
+    (the module docstring) and, with ``solid_posts``, a one-post opening whose post is a
     solid's corner (:func:`pico_bt.tasks.hospital.monitoring.posts.solid_post`)
     is not made a door: unless its sightings with a post on both sides
     confirmed it (a cabinet beside a door, in the room behind it, stands
@@ -137,6 +147,8 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
             continue
         new_sightings = c.hits - seen.get(c.ident, 0)
         seen[c.ident] = c.hits
+        if walls is not None and wall_across(walls, c.a, c.b, cfg) > cfg.door_line_wall_m:
+            continue
         d = find_door(hm.doors, c, cfg)
         if d is not None:
             if new_sightings > 0:
@@ -153,7 +165,7 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
         probe = c.midpoint - cfg.door_side_probe_m * inward
         if not region.contains(grid, probe[None])[0]:
             continue
-        if walls is not None and not c.two_posts_confirmed and solid_post(walls, c.a, c.b, inward, cfg, grid):
+        if solid_posts and walls is not None and not c.two_posts_confirmed and solid_post(walls, c.a, c.b, inward, cfg, grid):
             hm.solid_openings.add(c.ident)      # furniture: not a door, nor a barrier of the room
             continue
         hm.solid_openings.discard(c.ident)

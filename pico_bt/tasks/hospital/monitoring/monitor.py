@@ -162,7 +162,7 @@ class HospitalMonitor:
         if hm.current_room == HALLWAY and self.cfg.hallway_corner_doors:
             self._corner_doors(wm, walls)
         created = update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits,
-                               walls if self.cfg.solid_post_no_door else None)
+                               walls, solid_posts=self.cfg.solid_post_no_door)
         for d in created:
             self._inside_new_room(wm, d)
         self._no_doors(wm)

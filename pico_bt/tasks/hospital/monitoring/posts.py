@@ -105,6 +105,28 @@ def near_parallel_wall(walls: np.ndarray, pts: np.ndarray, direction: np.ndarray
     return dist.min(axis=1) <= tol_m
 
 
+def wall_across(walls: np.ndarray, a: np.ndarray, b: np.ndarray, cfg: HospitalConfig) -> float:
+    """How much [m] of opening ``a``-``b``'s line, ``post_probe_near_m`` from each end aside, lies on a merged
+    wall (W, 4) parallel to it (within ``post_wall_tolerance_m``, sampled every ``post_wall_tolerance_m``).
+
+    A door's line is open between its posts, so no wall runs along it; a wall that does is one the map holds
+    from other viewpoints, and this sighting saw across it: the wall beside a door seen at a grazing angle
+    from far away, or a stretch in the shadow of a cabinet, the scan's gap running from the door's post to the
+    cabinet's corner. (The grid is no judge here: the beams' free polygons wear a thin wall seen at a grazing
+    angle to free cells; the merged walls, fitted lines of every scan that saw them, keep it.)
+    """
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    length = float(np.hypot(*(b - a)))
+    inner = length - 2.0 * cfg.post_probe_near_m
+    if inner <= 0.0:
+        return 0.0
+    step = cfg.post_wall_tolerance_m
+    u = (b - a) / length
+    s = cfg.post_probe_near_m + np.arange(0.5 * step, inner, step)
+    on = near_parallel_wall(walls, a[None, :] + s[:, None] * u[None, :], u, cfg.post_wall_tolerance_m)
+    return float(on.sum()) * step
+
+
 def _probe(cfg: HospitalConfig) -> np.ndarray:
     """The three distances [m] from an end at which walls are probed."""
     return np.linspace(cfg.post_probe_near_m, cfg.post_probe_far_m, 3)
