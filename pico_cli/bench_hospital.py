@@ -109,7 +109,8 @@ def run_hospital_job(job: HospitalJob, configs: Configs) -> dict:
                                     out_dir=root / "mission", pictures=pictures), keep_ticks=True)
         rec = {"seed": job.seed, "world": first["world"], "outcome": first["outcome"], "bumps": first["bumps"],
                "explored": first["explored"], "parked": first["parked"], "object_found": first["object_found"],
-               "mission": first["outcome"] == "finished", "sim_time_s": first["sim_time_s"],
+               "mission": first["outcome"] == "finished" and first["explored"] and first["parked"]
+               and first["object_found"], "sim_time_s": first["sim_time_s"],
                "parked_s": _spoken_at(first, "I am parked!"), "found_s": _spoken_at(first, "I found the object!"),
                "map_precision": first.get("map_precision"), "map_recall": first.get("map_recall"),
                "rooms": len(first.get("rooms_visited", [])), "lower_bound_s": bound,

@@ -231,3 +231,21 @@ def test_a_door_at_the_parking_walls_corner_with_a_cabinet_by_its_post_in_the_ro
     h.turn((0.6, 0.7))
     h.turn((0.3, 0.6))
     assert is_door(h, (0.0, 0.0), (0.8, 0.0))
+
+
+def test_a_small_cabinet_in_the_hallway_seen_from_the_start_only_is_no_corner_door_yet():
+    """From the start the robot sees the cabinet's face towards it and hardly its top: the gap from its corner to
+    the wall across looks like a door at a corner (one post, a wall across its line, the hallway's floor
+    running on behind the post). The post's own wall (the cabinet's face) is short, and behind the post the map
+    has seen no free space: undecided, not a door (furnished seed 53 took it for one at 0.8 s, and the rest of
+    the hallway for a room)."""
+    hallway = RectRoom("hallway", 0.0, 0.0, 7.0, 1.4)
+    room = RectRoom("room 1", 4.5, -3.0, 7.0, 0.0)
+    door = DoorSpec(("hallway", "room 1"), False, 0.0, 5.2, 6.0)
+    world = build_hospital([hallway, room], [door], Pose(0.6, 0.7, 0.0), PARKING, _box(5.5, -2.0, 5.8, -1.7),
+                           name="hallway-small-cabinet", cabinets=[_box(3.0, 0.0, 3.4, 0.35)])
+    h = harness(world)
+    h.turn((0.6, 0.7))
+    h.turn((0.6, 0.9))
+    assert not h.hm.corner_doors
+    assert not any(np.ptp(d[:, 1]) > 0.5 for d in doors_world(h))       # nothing across the hallway

@@ -277,3 +277,36 @@ def test_a_door_passed_from_what_turned_out_a_room_of_its_own_is_rebooked_to_tha
     assert reattribute_doors(hm, region, grid, cfg, barriers) == []           # once
     hm.current_room = b.ident                       # from room B, the door into it is never booked to room B
     assert reattribute_doors(hm, room_region(grid, b.seed, barriers), grid, cfg, barriers) == []
+
+
+def test_an_opening_with_a_door_passed_from_the_room_beyond_it_cuts_the_room_and_is_no_door():
+    """The gap between a cabinet against the hallway's wall and the wall across, confirmed by the scan with a post
+    on both sides, was a door of the hallway (furnished seeds 49, 53): the hallway's doors passed beyond it say
+    that what it cuts off is the hallway itself. An opening of a room that holds no passed door is left alone."""
+    from pico_bt.mapping.config import MappingConfig
+    from pico_bt.mapping.grid import OccupancyGrid
+    from pico_bt.mapping.walls import WallMap
+    from pico_bt.tasks.hospital.config import HospitalConfig
+    from pico_bt.tasks.hospital.model import HospitalModel
+    from pico_bt.tasks.hospital.monitoring.doors import cuts_room
+
+    def box(x0, y0, x1, y1):
+        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+
+    cfg = HospitalConfig()
+    grid = OccupancyGrid(MappingConfig())
+    walls = np.array([[0, 0, 4.5, 0], [5.3, 0, 6, 0], [6, 0, 6, 1.4], [6, 1.4, 0, 1.4], [0, 1.4, 0, 0],
+                      [3.0, 0, 3.0, 0.35], [3.0, 0.35, 3.4, 0.35], [3.4, 0.35, 3.4, 0],          # the cabinet
+                      [4.5, 0, 4.5, -3], [4.5, -3, 5.3, -3], [5.3, -3, 5.3, 0]], float)
+    grid.paint([box(0, 0, 3.0, 1.4), box(3.0, 0.35, 3.4, 1.4), box(3.4, 0, 6, 1.4), box(4.5, -3, 5.3, 0)], walls)
+    hm = HospitalModel(grid, WallMap(MappingConfig()))
+    hm.add_room(np.array([1.0, 0.7]), None)
+    door = hm.add_door(np.array([4.5, 0.0]), np.array([5.3, 0.0]), np.array([0.0, -1.0]), 0, None)
+    room = hm.add_room(np.array([4.9, -1.5]), door.ident)
+    door.room_to, door.door_in, door.door_out = room.ident, True, True
+    barriers = np.vstack([hm.barriers(0.0), walls])
+    across = ExitCandidate(5, np.array([3.0, 0.35]), np.array([3.0, 1.4]), np.array([1.0, 0.0]), hits=20,
+                           confirmed=True)
+    assert cuts_room(hm, across, np.array([1.0, 0.0]), grid, cfg, barriers) is door
+    door.door_in = False                                  # not passed: nothing says the far side is the hallway
+    assert cuts_room(hm, across, np.array([1.0, 0.0]), grid, cfg, barriers) is None

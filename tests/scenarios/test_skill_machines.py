@@ -776,3 +776,23 @@ def test_pico_diagrams_draws_each_skill_machine_from_its_declaration(drawn, name
         assert re.search(rf"\b{final}\s+\[fillcolor={'palegreen' if outcome == 'success' else 'lightpink'},"
                          rf"[^]]*peripheries=2", dot), f"{final} is not drawn as a final state"
     assert f"skill-{name}.dot" in (drawn / "README.md").read_text()
+
+
+def test_once_the_map_is_final_a_door_never_passed_cuts_no_way():
+    """A gap between a cabinet and the hallway's wall taken for a door in the last second of parking, across the
+    hallway: the monitoring that would have found it no door has stopped with the map saved. Before, the search
+    found no path past it to every room beyond (furnished seed 49); a door never passed leads to no room of the
+    final map, and no longer bars the way."""
+    from pico_bt.tasks.hospital.mapfile.save import map_dict, reference_of, saved_map_from_dict
+    from pico_bt.tasks.hospital.skills.goto import GoTo
+
+    scene = Scene()
+    scene.hm.add_door(np.array([1.0, 0.65]), np.array([1.0, -0.65]), np.array([1.0, 0.0]), HALLWAY, None)
+    far = np.array([3.8, 0.0])
+    assert GoTo(far).step(scene.ctx) is SkillStatus.FAILURE              # while mapping: a door, a barrier
+    hm, cfg = scene.hm, scene.cfg
+    hm.reference = reference_of(saved_map_from_dict(map_dict(hm, scene.wm, cfg)), cfg.mapping.cell_m)
+    assert hm.map_final
+    assert GoTo(far).step(scene.ctx) is SkillStatus.RUNNING             # the map final: a way past it
+    scene.door.room_to = 1                                              # a door passed still bars the way
+    assert len(hm.barriers(0.0, passed_only=True)) == 1

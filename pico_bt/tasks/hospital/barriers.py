@@ -26,14 +26,15 @@ def opening_barriers(hm: HospitalModel, openings: list[ExitCandidate], cfg: Hosp
     """Every tracked opening of door width that is not a door (yet), as a barrier line (B, 4) [m], stretched
     ``door_barrier_extend_m`` past its posts: space behind one may be another room (not in the hallway for
     an opening it refuses, :func:`hallway_refuses`, nor one the map showed to be no door: found so already, or
-    beside furniture, ``hm.solid_openings``)."""
+    beside furniture, ``hm.solid_openings``, nor one beyond which lies a door passed from the room,
+    ``hm.cut_openings``)."""
     known = {d.opening for d in hm.doors}
     rows = []
     for c in openings:
         if c.ident in known or c.rejected or not cfg.door_min_width_m <= c.width <= cfg.door_max_width_m:
             continue
         if hallway_refuses(hm, c, cfg) or hm.near_no_door(c.midpoint, cfg.door_associate_m) or \
-                c.ident in hm.solid_openings:
+                c.ident in hm.solid_openings or c.ident in hm.cut_openings:
             continue
         u = (c.b - c.a) / max(c.width, 1e-9)
         rows.append(np.concatenate([c.a - cfg.door_barrier_extend_m * u, c.b + cfg.door_barrier_extend_m * u]))

@@ -180,6 +180,8 @@ class HospitalModel:
     corner_doors: dict[int, np.ndarray] = field(default_factory=dict)   # opening ident -> its normal (hallway side
                                                                          # to the room): one-post openings of the
                                                                          # hallway the map shows to be doors
+    cut_openings: dict[int, str] = field(default_factory=dict)   # openings (idents) beyond which lies a door
+                                                                  # passed from the room: no doors, and why
     solid_openings: set[int] = field(default_factory=set)   # openings (idents) whose post the map shows to be a
                                                             # solid's corner: no doors, and no barriers either
     corner_looks: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)   # opening ident ->
@@ -347,9 +349,16 @@ class HospitalModel:
         """Doors of ``room`` leading away from it that the robot has not been through (``door_in`` unset)."""
         return [d for d in self.doors_of(room) if d.room_from == room and not d.door_in]
 
-    def barriers(self, extend_m: float, skip: int | None = None) -> np.ndarray:
-        """Every door (but ``skip``) as a barrier line (D, 4) [m]."""
-        rows = [d.barrier(extend_m) for d in self.doors if d.ident != skip]
+    @property
+    def map_final(self) -> bool:
+        """The map is saved (parked, or parking given up) or was given (a second program): it changes no more."""
+        return self.reference is not None
+
+    def barriers(self, extend_m: float, skip: int | None = None, passed_only: bool = False) -> np.ndarray:
+        """Every door (but ``skip``; with ``passed_only`` only the doors the robot has been through) as a barrier
+        line (D, 4) [m]."""
+        rows = [d.barrier(extend_m) for d in self.doors
+                if d.ident != skip and (not passed_only or d.room_to is not None)]
         return np.array(rows).reshape(-1, 4)
 
     def route(self, src: int, dst: int) -> list[tuple[int, int]]:

@@ -20,7 +20,9 @@ exploration takes (:mod:`pico_bt.tasks.hospital.monitoring.posts` for the tests)
    face runs from it into the far side, and its own wall runs on less than
    ``corner_post_wall_m``; a cabinet standing by a door's post in the room
    behind it has such a face too, but there the post's wall is the
-   hallway's), the hallway's free space lies
+   hallway's; a post whose own wall is that short is a door's only once
+   the map has seen free space behind it, on the far side, where a
+   cabinet's corner has the cabinet), the hallway's free space lies
    along the post's wall (a cabinet against the hallway's wall, whose side
    face carried on across the hallway meets the opposite wall, has itself
    there), and no long wall lies on the perpendicular through the post on
@@ -127,6 +129,9 @@ def corner_door(grid: OccupancyGrid, hallway_seed: np.ndarray, c: ExitCandidate,
                              n, view, close)
     if not face_free(grid, e, u, n, cfg):
         return CornerVerdict(None, "its post's wall has no free space before it (a cabinet's face)", n, view, close)
+    if wall_run(walls, e, u, cfg.corner_post_wall_m) < cfg.corner_post_wall_m and not face_free(grid, e, u, -n, cfg):
+        return CornerVerdict(None, "its post's wall is short and no free space is seen behind the post (a "
+                             "cabinet's corner whose face into the far side is not seen yet)", n, view, close)
     if edge_wall(walls, e, u, n, cfg):
         return CornerVerdict(None, "a wall bounds the far side at its post", n, view, close)
     if not room_behind(grid, walls, np.vstack([doors, others]), a, b, n, ends.one_post, cfg):

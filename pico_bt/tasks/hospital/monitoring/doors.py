@@ -126,16 +126,31 @@ def oriented(grid: OccupancyGrid, region: Region, seed: np.ndarray, c: ExitCandi
     return -n if far and not near else n
 
 
+def cuts_room(hm: HospitalModel, c: ExitCandidate, inward: np.ndarray, grid: OccupancyGrid, cfg: HospitalConfig,
+              barriers: np.ndarray) -> Door | None:
+    """A door passed from the current room whose entry point lies beyond opening ``c`` (normal ``inward`` into
+    its far side): the far side's region, from the point ``door_side_probe_m`` past ``c``'s middle and bounded
+    by ``barriers`` (which hold ``c``'s line), holds it. None if no such door (or the far side is not known)."""
+    passed = [d for d in hm.doors if d.room_from == hm.current_room and d.door_in]
+    if not passed:
+        return None
+    far = room_region(grid, c.midpoint + cfg.door_side_probe_m * inward, np.vstack([barriers, np.r_[c.a, c.b]]))
+    if far is None:
+        return None
+    return next((d for d in passed if far.contains(grid, d.entry(cfg.entry_offset_m)[None])[0]), None)
+
+
 def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Region | None, grid: OccupancyGrid,
                  cfg: HospitalConfig, seen: dict[int, int], walls: np.ndarray | None = None,
-                 solid_posts: bool = True) -> list[Door]:
+                 solid_posts: bool = True, barriers: np.ndarray | None = None) -> list[Door]:
     """Doors after this tick's openings (see the module docstring); the doors created this tick.
 
     ``seen`` maps an opening's ident to its sightings when last looked at, so
     that a sighting counts once (the caller keeps it between ticks). With
     the merged ``walls`` (W, 4) [m], a sighting across a wall counts for nothing
-    (the module docstring) and, with ``solid_posts``, a one-post opening whose post is a
-    solid's corner (:func:`pico_bt.tasks.hospital.monitoring.posts.solid_post`)
+    (the module docstring); with the region's ``barriers`` (B, 4), an opening beyond which lies a door
+    passed from the current room (:func:`cuts_room`) is no door; and, with ``solid_posts``, a one-post
+    opening whose post is a solid's corner (:func:`pico_bt.tasks.hospital.monitoring.posts.solid_post`)
     is not made a door: unless its sightings with a post on both sides
     confirmed it (a cabinet beside a door, in the room behind it, stands
     against the door's post just as a cabinet's own corner looks). A door at a corner of the hallway
@@ -157,7 +172,8 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
                 d.sightings += new_sightings
             d.two_posts = d.two_posts or c.two_posts_confirmed
             continue
-        if region is None or hallway_refuses(hm, c, cfg) or hm.near_no_door(c.midpoint, cfg.door_associate_m):
+        if region is None or c.ident in hm.cut_openings or hallway_refuses(hm, c, cfg) or \
+                hm.near_no_door(c.midpoint, cfg.door_associate_m):
             continue
         inward = hm.corner_doors.get(c.ident)
         if inward is None:
@@ -168,6 +184,13 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
         if solid_posts and walls is not None and not c.two_posts_confirmed and solid_post(walls, c.a, c.b, inward, cfg, grid):
             hm.solid_openings.add(c.ident)      # furniture: not a door, nor a barrier of the room
             continue
+        if barriers is not None and c.ident not in hm.corner_doors:
+            behind = cuts_room(hm, c, inward, grid, cfg, barriers)
+            if behind is not None:
+                hm.cut_openings[c.ident] = (f"opening ({c.midpoint[0]:.2f}, {c.midpoint[1]:.2f}) is no door: door "
+                                            f"{behind.ident}, passed from {hm.room(hm.current_room).name}, lies "
+                                            f"beyond it")
+                continue
         hm.solid_openings.discard(c.ident)
         created.append(hm.add_door(c.a, c.b, inward, hm.current_room, c.ident))
         created[-1].sightings = c.hits

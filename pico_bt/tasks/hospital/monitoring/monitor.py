@@ -161,8 +161,11 @@ class HospitalMonitor:
         walls = hm.walls.walls()
         if hm.current_room == HALLWAY and self.cfg.hallway_corner_doors:
             self._corner_doors(wm, walls)
+        cut = len(hm.cut_openings)
         created = update_doors(hm, wm.candidates, self.strict_region, hm.grid, self.cfg, self._opening_hits,
-                               walls, solid_posts=self.cfg.solid_post_no_door)
+                               walls, solid_posts=self.cfg.solid_post_no_door, barriers=barriers)
+        for why in list(hm.cut_openings.values())[cut:]:
+            hm.note(wm.now_s, why)
         for d in created:
             self._inside_new_room(wm, d)
         self._no_doors(wm)

@@ -21,9 +21,15 @@ from pico_bt.tasks.hospital.skills import SkillContext, SkillStatus
 
 def planning_barriers(ctx: SkillContext, skip_door: int | None = None, openings: bool = True) -> np.ndarray:
     """Barrier lines (B, 4) [m]: every door but ``skip_door``, and (``openings``) every tracked opening of door
-    width that is not (yet) a door."""
+    width that is not (yet) a door.
+
+    Once the map is final (:attr:`HospitalModel.map_final`) a door never passed is no barrier: it leads to no
+    room of the map, so no route goes through it, and the monitoring that would have found it no door (a gap
+    between a cabinet and a wall, seen in the last seconds of parking, across the hallway) has stopped; as a
+    barrier it could cut the hallway in two for the search (furnished seed 49).
+    """
     hc = ctx.cfg.hospital
-    doors = ctx.hm.barriers(hc.door_barrier_extend_m, skip=skip_door)
+    doors = ctx.hm.barriers(hc.door_barrier_extend_m, skip=skip_door, passed_only=ctx.hm.map_final)
     if not openings:
         return doors
     return np.vstack([doors, opening_barriers(ctx.hm, ctx.wm.candidates, hc)])
