@@ -231,6 +231,16 @@ def test_a_door_at_the_parking_walls_corner_with_a_cabinet_by_its_post_in_the_ro
     h.turn((0.6, 0.7))
     h.turn((0.3, 0.6))
     assert is_door(h, (0.0, 0.0), (0.8, 0.0))
+    d = h.hm.doors[0]
+    assert d.corner
+    # tracked by another opening since (its ident changes as the tracker re-finds it), it is still the map's
+    # corner door, whose post was weighed with the cabinet by it: furnished seed 4 dropped it 1.5 s after it
+    # was found, as "the corner of something solid", and never saw the room behind it
+    d.opening = 999
+    assert h.monitor._post_reason(d, h.hm.walls.walls()) == ""
+    for _ in range(3):
+        h.see((0.3, 0.6, -1.2))
+    assert is_door(h, (0.0, 0.0), (0.8, 0.0))
 
 
 def test_a_small_cabinet_in_the_hallway_seen_from_the_start_only_is_no_corner_door_yet():

@@ -62,6 +62,8 @@ class Door:
     came from, while that is tracked. ``entry_here``: the monitoring found its
     entry point in the region of the room the robot is in (doors of that room only).
     ``two_posts``: its opening was seen often enough with a post at both sides.
+    ``corner``: the map found it a door at a corner of the hallway (``HospitalModel.corner_doors``), whatever
+    opening it is tracked by since.
     """
 
     ident: int
@@ -76,6 +78,7 @@ class Door:
     opening: int | None = None
     entry_here: bool = True          # its entry point lies in the region of the room the robot is in
     two_posts: bool = False          # its opening was confirmed by sightings with a post on both sides
+    corner: bool = False             # a door at a corner of the hallway, as the map decided
 
     @property
     def midpoint(self) -> np.ndarray:

@@ -153,8 +153,9 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
     opening whose post is a solid's corner (:func:`pico_bt.tasks.hospital.monitoring.posts.solid_post`)
     is not made a door: unless its sightings with a post on both sides
     confirmed it (a cabinet beside a door, in the room behind it, stands
-    against the door's post just as a cabinet's own corner looks). A door at a corner of the hallway
-    (``hm.corner_doors``) takes the normal the map oriented it with.
+    against the door's post just as a cabinet's own corner looks), or the map found it a door at a corner of
+    the hallway (``hm.corner_doors``: its post was weighed there, a cabinet by it in the room included). Such a
+    door takes the normal the map oriented it with.
     """
     created = []
     for c in openings:
@@ -181,7 +182,8 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
         probe = c.midpoint - cfg.door_side_probe_m * inward
         if not region.contains(grid, probe[None])[0]:
             continue
-        if solid_posts and walls is not None and not c.two_posts_confirmed and solid_post(walls, c.a, c.b, inward, cfg, grid):
+        if solid_posts and walls is not None and not c.two_posts_confirmed and c.ident not in hm.corner_doors and \
+                solid_post(walls, c.a, c.b, inward, cfg, grid):
             hm.solid_openings.add(c.ident)      # furniture: not a door, nor a barrier of the room
             continue
         if barriers is not None and c.ident not in hm.corner_doors:
@@ -195,4 +197,5 @@ def update_doors(hm: HospitalModel, openings: list[ExitCandidate], region: Regio
         created.append(hm.add_door(c.a, c.b, inward, hm.current_room, c.ident))
         created[-1].sightings = c.hits
         created[-1].two_posts = c.two_posts_confirmed
+        created[-1].corner = c.ident in hm.corner_doors
     return created

@@ -232,7 +232,7 @@ class HospitalMonitor:
         post = opening_ends(walls, d.a, d.b, cfg).one_post
         if post is None:
             return ""
-        if d.room_from == HALLWAY and d.opening in self.hm.corner_doors:
+        if d.room_from == HALLWAY and (d.corner or d.opening in self.hm.corner_doors):
             e, u = post_and_direction(d.a, d.b, post)
             return "a wall bounds its far side at its post: the bend of an L" \
                 if edge_wall(walls, e, u, d.normal, cfg) else ""
