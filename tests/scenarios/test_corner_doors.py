@@ -77,6 +77,21 @@ def is_door(h: Harness, p: tuple[float, float], q: tuple[float, float], tol: flo
     return any(min(np.abs(d - want).max(), np.abs(d[::-1] - want).max()) <= tol for d in doors_world(h))
 
 
+def test_a_look_asked_through_an_opening_that_has_become_a_door_is_taken_back():
+    """An opening undecided a while is to be looked through; once it is a door (or no door) the look is no longer
+    wanted, and one left behind was offered to the hallway's exploration for ever: furnished seed 14 looked
+    through a door's opening some 700 times, 0.4 s each, until the mission's end, and never saw room 3."""
+    h = harness(parking_corner_door())
+    h.turn((0.6, 0.7))
+    h.turn((0.45, 0.6))
+    d = h.hm.doors[0]
+    h.hm.corner_looks[d.opening] = (np.array([0.4, 0.0]), np.array([0.4, -1.0]))   # asked before it was a door
+    ident = d.opening
+    for _ in range(3):                                   # the monitoring looks at the doors every third scan
+        h.see((0.45, 0.6, -1.0))
+    assert ident not in h.hm.corner_looks
+
+
 @pytest.mark.parametrize("rule", [True, False])
 def test_a_door_flush_with_the_parking_walls_corner_becomes_a_door_of_the_hallway_once_the_room_behind_is_seen(rule):
     """From the start the robot looks through the opening at the parking wall's corner: the parking wall runs on

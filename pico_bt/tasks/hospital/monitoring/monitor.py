@@ -185,6 +185,9 @@ class HospitalMonitor:
         for c in fits:
             if c.two_posts_confirmed or c.ident in known or c.ident in hm.corner_doors or \
                     hm.near_no_door(c.midpoint, cfg.door_associate_m):
+                # decided since (a door, no door, or two posts): no look through it is wanted any more; a look
+                # left behind was offered for ever (furnished seed 14 looked through a door's opening 700 times)
+                hm.corner_looks.pop(c.ident, None)
                 continue
             others = np.array([v for k, v in lines.items() if k != c.ident]).reshape(-1, 4)
             v = corner_door(hm.grid, hm.room(HALLWAY).seed, c, walls, doors, others, cfg)
