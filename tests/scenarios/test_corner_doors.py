@@ -129,11 +129,7 @@ def test_a_door_at_the_l_hallways_inner_corner_is_a_door_and_the_bend_beside_it_
     """The door's post is the end of the second leg's inner wall; from the bend the robot sees room 1's floor
     running on behind that wall. The bend's opening, whose post is the inner corner, has that wall on the
     perpendicular through its post (beyond the door): it stays no door."""
-    h = harness(l_hallway(corner_door=True))
-    h.turn((0.6, 0.7))
-    for x in np.linspace(0.6, 4.2, 10):
-        h.see((float(x), 0.7, 0.0))
-    h.turn((5.3, 0.7))
+    h = walked_up_the_first_leg(l_hallway(corner_door=True))
     h.turn((5.3, 1.6))
     assert is_door(h, (4.6, 1.4), (4.6, 2.3))
     assert not is_door(h, (4.6, 1.4), (6.0, 1.4), tol=0.35)
@@ -211,11 +207,7 @@ def test_the_bend_beside_a_door_at_the_inner_corner_is_told_by_the_wall_beyond_t
     """Even were the door's own opening not tracked (so not in the way), the bend's opening sees room 1's floor
     behind its post through the door; the second leg's inner wall, on the perpendicular through the post beyond
     the door, says it is a bend."""
-    h = harness(l_hallway(corner_door=True))
-    h.turn((0.6, 0.7))
-    for x in np.linspace(0.6, 4.2, 10):
-        h.see((float(x), 0.7, 0.0))
-    h.turn((5.3, 0.7))
+    h = walked_up_the_first_leg(l_hallway(corner_door=True))
     h.turn((5.3, 1.6))
     _x0, y0, _ = h.start
     bend = [c for c in h.wm.candidates if c.confirmed and abs(c.midpoint[1] + y0 - 1.4) < 0.2]
