@@ -5,14 +5,24 @@ import numpy as np
 import pytest
 from hospital_scenes import Harness, tiny_hospital
 
-from pico_bt.tasks.hospital.model import Door
-from pico_bt.tasks.hospital.monitoring.doors import update_doors
+from pico_bt.mapping.config import MappingConfig
+from pico_bt.mapping.grid import OccupancyGrid
+from pico_bt.mapping.walls import WallMap
+from pico_bt.tasks.hospital.config import HospitalConfig
+from pico_bt.tasks.hospital.model import Door, HospitalModel
+from pico_bt.tasks.hospital.monitoring.doors import cuts_room, reattribute_doors, update_doors
 from pico_bt.tasks.hospital.monitoring.furniture import building_walls, closed_boxes, door_test, no_door_reason
 from pico_bt.tasks.hospital.monitoring.posts import wall_across
+from pico_bt.tasks.hospital.monitoring.rooms import room_region
 from pico_bt.worldmodel.openings import ExitCandidate
 
 #: a 0.6 x 0.6 m cabinet standing free in room 1 of the tiny hospital (room 1: x 1.5..4.5, y -3..0)
 CABINET = np.array([[2.7, -2.1], [3.3, -2.1], [3.3, -1.5], [2.7, -1.5]])
+
+
+def _rect(x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+    """An axis-aligned rectangle's corners (4, 2) [m], counter-clockwise."""
+    return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
 
 
 def furnished(cabinet: np.ndarray = CABINET):
@@ -171,10 +181,6 @@ def test_passing_a_door_stops_before_another_doors_line_behind_it():
 
 
 def test_merging_a_room_through_a_door_that_was_none_leaves_no_door_behind():
-    from pico_bt.mapping.config import MappingConfig
-    from pico_bt.mapping.grid import OccupancyGrid
-    from pico_bt.mapping.walls import WallMap
-    from pico_bt.tasks.hospital.model import HospitalModel
 
     hm = HospitalModel(OccupancyGrid(MappingConfig()), WallMap(MappingConfig()))
     hm.add_room(np.zeros(2), None)
@@ -240,16 +246,6 @@ def test_a_door_passed_from_what_turned_out_a_room_of_its_own_is_rebooked_to_tha
     hallway's far side as a room; the door the robot had passed from there into a room behind leads from that
     room, or the way there crosses a door no route names (furnished seed 37: "no path" to that room in the
     search)."""
-    from pico_bt.mapping.config import MappingConfig
-    from pico_bt.mapping.grid import OccupancyGrid
-    from pico_bt.mapping.walls import WallMap
-    from pico_bt.tasks.hospital.config import HospitalConfig
-    from pico_bt.tasks.hospital.model import HospitalModel
-    from pico_bt.tasks.hospital.monitoring.doors import reattribute_doors
-    from pico_bt.tasks.hospital.monitoring.rooms import room_region
-
-    def box(x0, y0, x1, y1):
-        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
 
     cfg = HospitalConfig()
     grid = OccupancyGrid(MappingConfig())
@@ -258,7 +254,7 @@ def test_a_door_passed_from_what_turned_out_a_room_of_its_own_is_rebooked_to_tha
     walls = np.array([[0, 0, 6, 0], [6, 0, 6, 1.4], [6, 1.4, 0, 1.4], [0, 1.4, 0, 3], [0, 0, 0, -1],
                       [0, -1, -3, -1], [-3, -1, -3, 3], [-3, 3, -2, 3], [-1, 3, 0, 3], [-3, 3, -3, 5],
                       [-3, 5, 0, 5], [0, 5, 0, 3], [0, 0.0, 0, 0.3], [0, 1.1, 0, 1.4]], float)
-    grid.paint([box(0, 0, 6, 1.4), box(-3, -1, 0, 3), box(-3, 3, 0, 5)], walls)
+    grid.paint([_rect(0, 0, 6, 1.4), _rect(-3, -1, 0, 3), _rect(-3, 3, 0, 5)], walls)
     hm = HospitalModel(grid, WallMap(MappingConfig()))
     hm.add_room(np.array([3.0, 0.7]), None)                                   # the hallway
     up = hm.add_door(np.array([-2.0, 3.0]), np.array([-1.0, 3.0]), np.array([0.0, 1.0]), 0, None)
@@ -283,22 +279,14 @@ def test_an_opening_with_a_door_passed_from_the_room_beyond_it_cuts_the_room_and
     """The gap between a cabinet against the hallway's wall and the wall across, confirmed by the scan with a post
     on both sides, was a door of the hallway (furnished seeds 49, 53): the hallway's doors passed beyond it say
     that what it cuts off is the hallway itself. An opening of a room that holds no passed door is left alone."""
-    from pico_bt.mapping.config import MappingConfig
-    from pico_bt.mapping.grid import OccupancyGrid
-    from pico_bt.mapping.walls import WallMap
-    from pico_bt.tasks.hospital.config import HospitalConfig
-    from pico_bt.tasks.hospital.model import HospitalModel
-    from pico_bt.tasks.hospital.monitoring.doors import cuts_room
-
-    def box(x0, y0, x1, y1):
-        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
 
     cfg = HospitalConfig()
     grid = OccupancyGrid(MappingConfig())
     walls = np.array([[0, 0, 4.5, 0], [5.3, 0, 6, 0], [6, 0, 6, 1.4], [6, 1.4, 0, 1.4], [0, 1.4, 0, 0],
                       [3.0, 0, 3.0, 0.35], [3.0, 0.35, 3.4, 0.35], [3.4, 0.35, 3.4, 0],          # the cabinet
                       [4.5, 0, 4.5, -3], [4.5, -3, 5.3, -3], [5.3, -3, 5.3, 0]], float)
-    grid.paint([box(0, 0, 3.0, 1.4), box(3.0, 0.35, 3.4, 1.4), box(3.4, 0, 6, 1.4), box(4.5, -3, 5.3, 0)], walls)
+    free = [_rect(0, 0, 3.0, 1.4), _rect(3.0, 0.35, 3.4, 1.4), _rect(3.4, 0, 6, 1.4), _rect(4.5, -3, 5.3, 0)]
+    grid.paint(free, walls)
     hm = HospitalModel(grid, WallMap(MappingConfig()))
     hm.add_room(np.array([1.0, 0.7]), None)
     door = hm.add_door(np.array([4.5, 0.0]), np.array([5.3, 0.0]), np.array([0.0, -1.0]), 0, None)
