@@ -192,6 +192,30 @@ def test_a_cabinets_corner_is_a_solid_corner_and_a_thin_walls_end_is_not():
     assert not solid_post(door_wall, np.array([0.0, 2.0]), np.array([0.8, 2.0]), np.array([0.0, 1.0]), cfg)
 
 
+def test_the_second_legs_inner_wall_carried_back_across_the_first_leg_is_no_door_once_the_room_behind_it_is_seen():
+    """Room 1's door is in the second leg's inner wall. From the second leg the line of that wall, carried back
+    across the first leg, is a one-post opening (its post the inner corner) with the first leg's far side behind
+    it; once the robot, at room 1's door, has seen the room's floor behind the hallway's wall by the post, every
+    sign of a door at a corner holds but one: that floor is no part of the hallway's region. Empty seeds 6 and 25
+    took the line for a door, cut the hallway there and never found the way back to park."""
+    hallway = PlanPolygon("hallway", ((0.0, 0.0), (6.0, 0.0), (6.0, 6.0), (4.6, 6.0), (4.6, 1.4), (0.0, 1.4)))
+    room = RectRoom("room 1", 1.5, 1.4, 4.6, 4.4)
+    door = DoorSpec(("hallway", "room 1"), True, 4.6, 3.0, 3.9)
+    world = build_hospital([hallway, room], [door], Pose(0.6, 0.7, 0.0), PARKING, _box(2.5, 3.0, 2.8, 3.3),
+                           name="l-hallway-second-leg-door")
+    h = walked_up_the_first_leg(world)
+    for y in np.linspace(0.9, 3.45, 8):
+        h.see((5.3, float(y), np.pi / 2))
+    for x in np.linspace(5.0, 4.3, 5):                  # through the door, looking into the room's near corner
+        h.see((float(x), 3.45, -2.2))
+    h.turn((4.3, 3.45), a0=-2.6, turn_rad=1.2, steps=12)
+    for y in np.linspace(3.45, 2.0, 5):                 # back down the second leg, looking at the bend
+        h.see((5.3, float(y), -1.9))
+    h.turn((5.3, 2.0), a0=-3.0, turn_rad=1.6, steps=16)
+    assert not is_door(h, (4.6, 1.4), (4.6, 0.0), tol=0.35)
+    assert not h.hm.corner_doors
+
+
 def test_the_verdict_on_the_bend_names_the_second_legs_inner_wall():
     h = walked_up_the_first_leg(l_hallway(corner_door=False))
     walls = h.hm.walls.walls()

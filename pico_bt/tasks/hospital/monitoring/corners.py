@@ -25,7 +25,10 @@ exploration takes (:mod:`pico_bt.tasks.hospital.monitoring.posts` for the tests)
    cabinet's corner has the cabinet), the hallway's free space lies
    along the post's wall (a cabinet against the hallway's wall, whose side
    face carried on across the hallway meets the opposite wall, has itself
-   there), and no long wall lies on the perpendicular through the post on
+   there; the second leg's inner wall, carried back across the first leg
+   and seen so from the second leg, has a room behind it, whose free space
+   the robot may have seen through that room's door but which is no part
+   of the hallway's region), and no long wall lies on the perpendicular through the post on
    the far side, from it or from within a door's width of it (a bend's
    inner corner has the second leg's inner wall running from it, or from
    beyond a door at that corner; a cabinet standing by the door's post in
@@ -129,6 +132,10 @@ def corner_door(grid: OccupancyGrid, hallway_seed: np.ndarray, c: ExitCandidate,
                              n, view, close)
     if not face_free(grid, e, u, n, cfg):
         return CornerVerdict(None, "its post's wall has no free space before it (a cabinet's face)", n, view, close)
+    if not face_free(grid, e, u, n, cfg, region):
+        return CornerVerdict(None, "the free space before its post's wall is not the hallway's (a room behind the "
+                             "wall: the opening is the line of a wall carried across the hallway at its bend)",
+                             n, view, close)
     if wall_run(walls, e, u, cfg.corner_post_wall_m) < cfg.corner_post_wall_m and not face_free(grid, e, u, -n, cfg):
         return CornerVerdict(None, "its post's wall is short and no free space is seen behind the post (a "
                              "cabinet's corner whose face into the far side is not seen yet)", n, view, close)

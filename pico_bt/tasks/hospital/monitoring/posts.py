@@ -60,7 +60,7 @@ import numpy as np
 from pico_bt.common.frames import norms
 from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.tasks.hospital.config import HospitalConfig
-from pico_bt.tasks.hospital.monitoring.rooms import draw_barriers
+from pico_bt.tasks.hospital.monitoring.rooms import Region, draw_barriers
 
 #: a wall is parallel to a direction within this angle [rad]
 _PARALLEL_RAD = np.radians(25.0)
@@ -223,11 +223,16 @@ def room_behind(grid: OccupancyGrid, walls: np.ndarray, barriers: np.ndarray, a:
     return int(beyond.sum()) >= cfg.corner_behind_cells
 
 
-def face_free(grid: OccupancyGrid, e: np.ndarray, u: np.ndarray, n: np.ndarray, cfg: HospitalConfig) -> bool:
+def face_free(grid: OccupancyGrid, e: np.ndarray, u: np.ndarray, n: np.ndarray, cfg: HospitalConfig,
+              region: Region | None = None) -> bool:
     """Is the near face of the wall that post ``e`` ends (running along ``u`` from it) free space: most of the
-    points ``e + t u - s n``, ``t`` and ``s`` the three probe distances, known free?"""
+    points ``e + t u - s n``, ``t`` and ``s`` the three probe distances, known free? With ``region``, free space of
+    that region: most of the points lie in it (a room's free space seen behind the wall, through its own door, is
+    not the hallway's)."""
     s = _probe(cfg)
     pts = (e[None, None, :] + s[:, None, None] * u[None, None, :] - s[None, :, None] * n[None, None, :]).reshape(-1, 2)
+    if region is not None:
+        return int(region.contains(grid, pts).sum()) * 2 > len(pts)
     return int((grid.state_at(pts) < 0).sum()) * 2 > len(pts)
 
 
