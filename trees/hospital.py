@@ -30,6 +30,7 @@ reads; after it, a map the planning announced final is saved.
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -43,8 +44,9 @@ from pico_bt.localisation.ekf import CornerLocaliser
 from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.mapping.walls import WallMap
 from pico_bt.navigation.planner import PathPlanner
-from pico_bt.perception.types import Gaps
-from pico_bt.robot.io import Beliefs
+from pico_bt.perception.config import PerceptionConfig
+from pico_bt.perception.types import Features, Gaps
+from pico_bt.robot.io import Beliefs, LaserData
 from pico_bt.tasks.hospital.mapfile.restore import model_from_saved, seed_landmarks
 from pico_bt.tasks.hospital.mapfile.save import SavedMap, map_dict, reference_of, save_map, saved_map_from_dict
 from pico_bt.tasks.hospital.model import HALLWAY, HospitalModel
@@ -69,6 +71,12 @@ _instances = itertools.count()
 
 #: planning states in which standing still is the task, not a fault
 DONE_STATES = ("Finished",)
+
+
+def hospital_perception(config: ControllerConfig) -> PerceptionConfig:
+    """The perception's settings as the hospital runs it: ``config.perception`` with the hospital's own
+    choices (``hospital.doors_behind_openings``)."""
+    return replace(config.perception, gap_behind_kept=config.hospital.doors_behind_openings)
 
 
 def new_hospital_model(config: ControllerConfig) -> HospitalModel:
@@ -216,8 +224,14 @@ class HospitalController(TreeController):
         self.hospital = hospital
         self.hospital_task = HospitalTask(config, hospital, Path(map_dir) if map_dir is not None else None,
                                           frozen=prior_map is not None)
+        perception = hospital_perception(config)
+
+        def perceive(laser: LaserData, _cfg: object) -> Features:
+            from pico_bt.perception.pipeline import extract_features
+            return extract_features(laser, perception)
+
         super().__init__(config, lambda cfg, wm, plan, order: build_tree(cfg, wm, plan, order, hospital, hint),
-                         task=self.hospital_task, origin=origin, seed_localiser=seed)
+                         task=self.hospital_task, origin=origin, seed_localiser=seed, perceive=perceive)
         self.planning: HospitalPlanning = self.root.planning
         self.hospital_task.planning = self.planning
 

@@ -106,6 +106,12 @@ class PerceptionConfig:
         "line (a door sits in a wall)", lo=0.0, hi=math.pi / 2)
     gap_inline_m: float = param(
         0.15, "m", "... and the other post must lie within this of that wall's line", lo=0.0)
+    gap_behind_kept: bool = param(
+        False, "-", "an opening seen through a nearer one (both its posts gap_behind_m or more beyond the "
+        "nearer one's line) is kept too; off, the nearer one alone (the escape room: a corridor's mouth, not "
+        "its far end). The hospital sets it from hospital.doors_behind_openings")
+    gap_behind_m: float = param(
+        0.1, "m", "... an opening this far or more beyond a nearer one's line is seen through it", lo=0.0)
     gap_min_beams: int = param(
         3, "beams", "an opening must span at least this many beams between its posts", lo=1)
     gap_wall_min_m: float = param(

@@ -473,6 +473,13 @@ def _wall_end_openings(segments: Segments, nodes: Nodes, points: ScanPoints,
                              kind_a=np.where(after, pk, wk), kind_b=np.where(after, wk, pk))
 
 
+def _beyond(near: tuple[np.ndarray, ...], a: np.ndarray, b: np.ndarray, cfg: PerceptionConfig) -> bool:
+    """Do both posts ``a``, ``b`` lie ``gap_behind_m`` or more beyond the line of the opening ``near`` (a chosen
+    row: its post ``a`` first, its inward normal last), on its far side: an opening seen through it?"""
+    pa, n = near[0], near[-1]
+    return bool(min(float(np.dot(a - pa, n)), float(np.dot(b - pa, n))) >= cfg.gap_behind_m)
+
+
 def find_gaps(segments: Segments, nodes: Nodes, points: ScanPoints, cfg: PerceptionConfig) -> Gaps:
     """Openings 0.5-1.5 m wide in the walls, behind which the scan sees farther (robot frame).
 
@@ -505,7 +512,10 @@ def find_gaps(segments: Segments, nodes: Nodes, points: ScanPoints, cfg: Percept
     that overlap in beam range are one opening seen twice, or one seen
     through another (a corridor's mouth and its open far end): pairs are
     taken before one-post openings (two seen posts are the stronger
-    evidence), and within each kind the one nearest the robot is kept.
+    evidence), and within each kind the one nearest the robot is kept. With
+    ``gap_behind_kept``, one lying wholly beyond the line of every nearer one
+    it overlaps (by ``gap_behind_m``) is seen through them and kept as well:
+    a door behind the gap between a cabinet and the wall beside it.
     """
     if len(nodes) < 1 or len(segments) == 0:
         return Gaps.empty()
@@ -521,7 +531,10 @@ def find_gaps(segments: Segments, nodes: Nodes, points: ScanPoints, cfg: Percept
         order = np.argsort(norms(0.5 * (a + b)), kind="stable")   # nearest first; few
         for i in order:
             lo, hi = int(ia[i]), int(ib[i])
-            if lo >= hi or any(not (hi <= s0 or lo >= s1) for s0, s1 in spans):
+            if lo >= hi:
+                continue
+            over = [k for k, (s0, s1) in enumerate(spans) if not (hi <= s0 or lo >= s1)]
+            if over and not (cfg.gap_behind_kept and all(_beyond(chosen[k], a[i], b[i], cfg) for k in over)):
                 continue
             if _sees_through(points, lo, hi, a[i], n_in[i], cfg):
                 spans.append((lo, hi))

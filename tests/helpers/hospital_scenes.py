@@ -20,7 +20,7 @@ from pico_bt.tasks.hospital.monitoring.monitor import HospitalMonitor
 from pico_bt.worldmodel.core import WorldModel
 from sim.generate import DoorSpec, RectRoom, build_hospital
 from sim.world import Pose, World
-from trees.hospital import new_hospital_model
+from trees.hospital import hospital_perception, new_hospital_model
 
 
 def tiny_hospital(object_xy: tuple[float, float] = (3.0, -2.0)) -> World:
@@ -67,6 +67,7 @@ class Harness:
         self.hm.add_room(np.zeros(2), None)
         self.monitor = HospitalMonitor(self.hm, self.cfg.hospital, self.cfg.mapping, self.cfg.search,
                                        self.cfg.safety.fov_half_rad)
+        self.perception = hospital_perception(self.cfg)
         self.rng = rng
         self.one_post = one_post        # track one-post openings everywhere (the hospital task's opening mask)
         self.t = 0.0
@@ -93,7 +94,7 @@ class Harness:
         wm.begin_tick(self.t)
         wm.update_odometry(*odom)
         walls = self.world.segments if segments is None else segments
-        features = extract_features(laser_from(walls, pose, self.rng), self.cfg.perception)
+        features = extract_features(laser_from(walls, pose, self.rng), self.perception)
         # the hallway's rule was two posts; the task now tracks one-post openings there too (corner doors)
         wm.update_scan(features, 1000, openings=None if self.one_post else features.gaps.two_posts())
         self.monitor.update(wm)

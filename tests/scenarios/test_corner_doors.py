@@ -216,6 +216,28 @@ def test_the_second_legs_inner_wall_carried_back_across_the_first_leg_is_no_door
     assert not h.hm.corner_doors
 
 
+def test_a_door_at_the_far_ends_corner_with_a_cabinet_against_the_wall_beside_its_post_is_a_door():
+    """Room 1's 0.6 m door is flush with the hallway's far end (its east wall runs on as the room's); a 0.6 m
+    cabinet stands against the hallway's wall 0.4 m before the door's post. The post's own wall is that 0.4 m,
+    as short as a cabinet's face, but the same line runs on beyond the cabinet as the hallway's wall. Furnished
+    seeds 17, 29 and 40 left such a room unseen: "its post's wall is short", for ever."""
+    hallway = RectRoom("hallway", 0.0, 0.0, 6.0, 1.4)
+    room = RectRoom("room 1", 3.0, 1.4, 6.0, 4.4)
+    door = DoorSpec(("hallway", "room 1"), False, 1.4, 5.4, 6.0)
+    world = build_hospital([hallway, room], [door], Pose(0.6, 0.7, 0.0), PARKING, _box(4.0, 3.0, 4.3, 3.3),
+                           name="far-corner-door-cabinet", cabinets=[_box(4.4, 0.85, 5.0, 1.4)])
+    h = harness(world)
+    h.turn((0.6, 0.7))
+    for x in np.linspace(0.6, 5.0, 12):
+        h.see((float(x), 0.45, 0.0))
+    h.turn((5.1, 0.5), a0=0.0, turn_rad=np.pi, steps=30)
+    h.turn((5.4, 0.6), a0=0.5, turn_rad=1.5, steps=15)
+    c = next(c for c in h.wm.candidates if c.confirmed and abs(c.midpoint[0] - 5.1) < 0.2)   # the door's opening
+    assert h.hm.corner_looks[c.ident]           # seen past the cabinet, undecided for want of a view behind the post
+    h.turn((5.65, 1.0), a0=1.6, turn_rad=1.0, steps=10)  # the second look, from before its middle
+    assert is_door(h, (5.4, 1.4), (6.0, 1.4))
+
+
 def test_the_verdict_on_the_bend_names_the_second_legs_inner_wall():
     h = walked_up_the_first_leg(l_hallway(corner_door=False))
     walls = h.hm.walls.walls()

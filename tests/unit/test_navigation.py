@@ -88,3 +88,25 @@ def test_many_lines_at_once_are_judged_as_each_line_alone():
     alone = np.array([pg.line_clear(a, b, NAV.min_clearance_m) for b in ends])
     assert together.any() and not together.all()             # some lines pass the wall's gap, some do not
     assert np.array_equal(together, alone)
+
+
+def test_a_frontiers_viewpoint_sees_it_past_a_cabinet_not_at_the_cabinets_side():
+    """A 4 x 4 m room, a 0.4 x 1.0 m cabinet 0.5 m before a frontier at its east wall, the robot at the west
+    wall. The nearest place 1.2 m from the frontier lies behind the cabinet: the look there would see the
+    cabinet's side. With the lines of sight the viewpoint is the best one whose line to the frontier is clear."""
+    from pico_bt.tasks.hospital.config import HospitalConfig
+    from pico_bt.tasks.hospital.skills.explore import Sight, viewpoint
+    hc = HospitalConfig()
+    cabinet = box(1.0, -0.5, 1.4, 0.5)
+    grid = painted([box(-2.0, -2.0, 2.0, 2.0)], np.vstack([outline(box(-2.0, -2.0, 2.0, 2.0)), outline(cabinet)]))
+    p = PathPlanner(grid, NAV)
+    w = grid.known_window()
+    pg = p.window(grid.centre(np.array([w.i0, w.i1 - 1]), np.array([w.j0, w.j1 - 1])))
+    field = p.distances(pg, np.array([-1.5, 0.0]))
+    frontier = np.array([1.85, 0.0])
+    sight = Sight(grid, hc.frontier_sight_margin_m, hc.frontier_sight_checks)
+    blind, _ = viewpoint(field, frontier, hc.frontier_view_m, hc.frontier_clearance_m)
+    seeing, _ = viewpoint(field, frontier, hc.frontier_view_m, hc.frontier_clearance_m, sight=sight)
+    assert not sight.clear(blind[None], frontier)[0]          # without them: behind the cabinet
+    assert sight.clear(seeing[None], frontier)[0]
+    assert abs(seeing[1]) > 0.5                                # past the cabinet's end, not through it

@@ -71,6 +71,10 @@ class HospitalConfig:
     solid_post_no_door: bool = param(True, "-", "a one-post opening whose post is a solid's corner (a wall runs "
                                      "from it into the far side: a cabinet, a convex corner of the building) is "
                                      "no door")
+    doors_behind_openings: bool = param(True, "-", "the perception keeps an opening seen through a nearer one "
+                                        "(perception.gap_behind_kept): a door at the hallway's far end, behind "
+                                        "the gap between a cabinet and the wall across, is seen from along the "
+                                        "hallway")
     hallway_corner_doors: bool = param(True, "-", "in the hallway a one-post opening is a door when the map "
                                        "shows a room behind it: its post no solid's corner, no wall on the "
                                        "perpendicular through it, and the far side's free space running on "
@@ -125,6 +129,11 @@ class HospitalConfig:
                                          "looked at once more, from a free point about this far from it; as far "
                                          "as frontier_view_m or farther: no second look", lo=0.0)
     frontier_clearance_m: float = param(0.35, "m", "a viewpoint keeps at least this clearance", lo=0.2)
+    frontier_sight_margin_m: float = param(0.15, "m", "a viewpoint sees its frontier when no occupied cell of the "
+                                           "map lies on the line between them, but for this much at the "
+                                           "frontier's end (the wall the frontier may run along)", lo=0.0)
+    frontier_sight_checks: int = param(400, "cells", "the best-scoring viewpoints checked for a clear line of "
+                                       "sight to the frontier; none clear, the best is taken as it is", lo=1)
     room_min_corners: int = param(3, "-", "a room hypothesis needs this many inward corners (the seed: three, "
                                   "as a door can take a corner's place)", lo=0)
     max_room_looks: int = param(4, "-", "frontier looks in one room before what is left is given up", lo=0)

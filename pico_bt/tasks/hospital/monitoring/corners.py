@@ -18,7 +18,9 @@ exploration takes (:mod:`pico_bt.tasks.hospital.monitoring.posts` for the tests)
    2018 rules have no loops);
 2. its post ends a wall between two spaces: it is no cabinet's corner (a
    face runs from it into the far side, and its own wall runs on less than
-   ``corner_post_wall_m``; a cabinet standing by a door's post in the room
+   ``corner_post_wall_m``, nor carries on as far on its line within a
+   cabinet's side beyond, as the hallway's wall does behind a cabinet
+   standing against it by a door's post; a cabinet standing by a door's post in the room
    behind it has such a face too, but there the post's wall is the
    hallway's; a post whose own wall is that short is a door's only once
    the map has seen free space behind it, on the far side, where a
@@ -67,6 +69,7 @@ from pico_bt.tasks.hospital.monitoring.posts import (
     post_and_direction,
     room_behind,
     solid_corner,
+    wall_line,
     wall_run,
 )
 from pico_bt.tasks.hospital.monitoring.rooms import room_region
@@ -127,7 +130,9 @@ def corner_door(grid: OccupancyGrid, hallway_seed: np.ndarray, c: ExitCandidate,
     e, u = post_and_direction(a, b, ends.one_post)
     view = mid - cfg.corner_view_m * n - 0.25 * float(np.hypot(*(b - a))) * u
     close = mid - cfg.corner_close_view_m * n
-    if solid_corner(walls, e, u, n, cfg) and wall_run(walls, e, u, cfg.corner_post_wall_m) < cfg.corner_post_wall_m:
+    short = wall_run(walls, e, u, cfg.corner_post_wall_m) < cfg.corner_post_wall_m and \
+        wall_line(walls, e, u, cfg.corner_post_wall_m + cfg.furniture_max_side_m) < cfg.corner_post_wall_m
+    if solid_corner(walls, e, u, n, cfg) and short:
         return CornerVerdict(None, "its post is a cabinet's corner (a short wall, a face from it into the far side)",
                              n, view, close)
     if not face_free(grid, e, u, n, cfg):
@@ -136,7 +141,7 @@ def corner_door(grid: OccupancyGrid, hallway_seed: np.ndarray, c: ExitCandidate,
         return CornerVerdict(None, "the free space before its post's wall is not the hallway's (a room behind the "
                              "wall: the opening is the line of a wall carried across the hallway at its bend)",
                              n, view, close)
-    if wall_run(walls, e, u, cfg.corner_post_wall_m) < cfg.corner_post_wall_m and not face_free(grid, e, u, -n, cfg):
+    if short and not face_free(grid, e, u, -n, cfg):
         return CornerVerdict(None, "its post's wall is short and no free space is seen behind the post (a "
                              "cabinet's corner whose face into the far side is not seen yet)", n, view, close)
     if edge_wall(walls, e, u, n, cfg):

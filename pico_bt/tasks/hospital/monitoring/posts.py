@@ -170,6 +170,15 @@ def wall_run(walls: np.ndarray, e: np.ndarray, u: np.ndarray, reach_m: float) ->
     return float(s[gap[0] - 1]) if len(gap) and gap[0] > 0 else (0.0 if len(gap) else float(s[-1]))
 
 
+def wall_line(walls: np.ndarray, e: np.ndarray, u: np.ndarray, reach_m: float) -> float:
+    """How much [m] of the line from post ``e`` along ``u``, within ``reach_m``, lies on merged walls parallel to
+    ``u`` (points every 5 cm from 0.05 m, within 6 cm of such a wall), gaps included: a cabinet standing against
+    the wall by a door's post hides a stretch of the wall, which runs on beyond it on the same line."""
+    step = 0.05
+    s = np.arange(step, reach_m + 1e-9, step)
+    return float(near_parallel_wall(walls, e[None, :] + s[:, None] * u[None, :], u, 0.06).sum()) * step
+
+
 def edge_wall(walls: np.ndarray, e: np.ndarray, u: np.ndarray, n: np.ndarray, cfg: HospitalConfig) -> bool:
     """Does a merged wall at least ``corner_edge_wall_m`` long lie on the perpendicular through ``e`` on the far
     side, starting within ``door_max_width_m`` of it (see the module docstring)? Points every 5 cm along

@@ -28,7 +28,10 @@ given up as one. The hallway may spend ``max_hallway_looks`` frontier looks.
 A viewpoint for frontier ``f``: among the planning cells the robot can reach
 with clearance ``frontier_clearance_m``, the one minimising
 ``cost(c) + 2 |d(c, f) - frontier_view_m|``, with ``cost`` the path cost from
-the robot: a close, reachable place about ``frontier_view_m`` from it.
+the robot: a close, reachable place about ``frontier_view_m`` from it, and
+of those, the best that sees the frontier over the map (no occupied cell
+on the line between them: :class:`Sight`), so that a cabinet is looked
+past, not at.
 
 The phases are a declared machine (:data:`EXPLORE`, drawn in
 ``diagrams/skill-explore.*``; how a tick runs through it:
@@ -46,6 +49,7 @@ import numpy as np
 from pico_bt.common.frames import norm, norms
 from pico_bt.common.machines import Declaration
 from pico_bt.control.request import DriveRequest, DriveState
+from pico_bt.mapping.grid import OccupancyGrid
 from pico_bt.navigation.planner import DistanceField
 from pico_bt.tasks.hospital.model import HALLWAY, Room
 from pico_bt.tasks.hospital.skills import SkillContext, SkillStatus
@@ -86,9 +90,10 @@ EXPLORE = Declaration(
 
 
 def viewpoint(field: DistanceField, frontier: np.ndarray, view_m: float, clearance_m: float,
-              within_m: float = np.inf) -> tuple[np.ndarray, float] | None:
+              within_m: float = np.inf, sight: Sight | None = None) -> tuple[np.ndarray, float] | None:
     """(viewpoint [m], its score) for ``frontier`` on a distance field from the robot (see the module docstring),
-    among the cells nearer to it than ``within_m``."""
+    among the cells nearer to it than ``within_m``; with ``sight``, the best-scoring one of them that sees the
+    frontier (:class:`Sight`), the best of all if none of the ``sight.checks`` best does."""
     pg = field.grid
     ok = field.reachable() & (pg.coarse >= clearance_m)
     r, c = np.nonzero(ok)
@@ -102,7 +107,35 @@ def viewpoint(field: DistanceField, frontier: np.ndarray, view_m: float, clearan
     r, c, xy, dist = r[near], c[near], xy[near], dist[near]
     score = field.cost[r, c] + 2.0 * np.abs(dist - view_m)
     i = int(np.argmin(score))
+    if sight is not None:
+        best = np.argsort(score, kind="stable")[:sight.checks]
+        clear = sight.clear(xy[best], frontier)
+        if clear.any():
+            i = int(best[int(np.argmax(clear))])
     return xy[i], float(score[i])
+
+
+class Sight:
+    """Lines of sight on the occupancy grid: a viewpoint sees a frontier when no occupied cell lies on the line
+    between them, sampled a cell apart, but for the last ``margin_m`` at the frontier (a frontier runs along
+    the wall it meets). A viewpoint behind a cabinet, the door the frontier lies in beside it, looks at the
+    cabinet's side (furnished seed 29 looked at such a door twice from behind the hallway's cabinet and gave
+    its room up)."""
+
+    def __init__(self, grid: OccupancyGrid, margin_m: float, checks: int) -> None:
+        self.grid, self.margin_m, self.checks = grid, margin_m, checks
+
+    def clear(self, xy: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """Per point of ``xy`` (N, 2) [m]: is the line from it to ``target`` [m] free of occupied cells?"""
+        d = target[None, :] - xy
+        length = norms(d)
+        span = np.maximum(length - self.margin_m, 0.0)
+        k = max(2, int(np.ceil(float(span.max(initial=0.0)) / self.grid.cell)) + 1)
+        f = np.linspace(0.0, 1.0, k)
+        u = d / np.maximum(length, 1e-9)[:, None]
+        pts = xy[:, None, :] + (f[None, :, None] * span[:, None, None]) * u[:, None, :]
+        hit = self.grid.state_at(pts.reshape(-1, 2)).reshape(len(xy), k) > 0
+        return ~hit.any(axis=1)
 
 
 class Explore(PhasedSkill):
@@ -132,6 +165,7 @@ class Explore(PhasedSkill):
         fronts = np.asarray(room.frontiers, float)
         pg = ctx.planner.window(np.vstack([here, fronts]), planning_barriers(ctx))
         field = ctx.planner.distances(pg, here)
+        sight = Sight(ctx.hm.grid, hc.frontier_sight_margin_m, hc.frontier_sight_checks)
         if self.look_closer is not None:       # the frontier that outlived the last look, from close by
             d = norms(fronts - self.look_closer)
             self.look_closer = None
@@ -139,7 +173,7 @@ class Explore(PhasedSkill):
             if d[i] <= hc.frontier_blacklist_m and field is not None:
                 # from closer than the first look, or the second look sees what the first saw
                 vp = viewpoint(field, fronts[i], hc.frontier_close_view_m, hc.frontier_clearance_m,
-                               within_m=hc.frontier_view_m - hc.frontier_close_view_m)
+                               within_m=hc.frontier_view_m - hc.frontier_close_view_m, sight=sight)
                 if vp is not None:
                     self.close = True
                     return fronts[i], vp[0]
@@ -151,7 +185,8 @@ class Explore(PhasedSkill):
         self.close = False
         best = None
         for f in fronts:
-            vp = None if field is None else viewpoint(field, f, hc.frontier_view_m, hc.frontier_clearance_m)
+            vp = None if field is None else viewpoint(field, f, hc.frontier_view_m, hc.frontier_clearance_m,
+                                                      sight=sight)
             if vp is None:
                 room.given_up.append(f.copy())       # nowhere to look at it from
                 continue
