@@ -238,6 +238,37 @@ def test_a_door_at_the_far_ends_corner_with_a_cabinet_against_the_wall_beside_it
     assert is_door(h, (5.4, 1.4), (6.0, 1.4))
 
 
+def test_the_gap_beside_a_cabinet_whose_far_face_is_unseen_is_looked_through_and_the_door_behind_it_found():
+    """The hallway of the test above, the robot coming no nearer than 0.3 m short of the cabinet's far face: the
+    gap from the cabinet's face to the end wall has one post, the cabinet's corner, whose wall (the cabinet's
+    face) is short and behind which nothing is seen. Undecided for want of a view, it is looked through; the
+    look finds the cabinet's far face and the door beyond it. Furnished seeds 19 and 29 never looked behind
+    such a post, and never saw the room."""
+    hallway = RectRoom("hallway", 0.0, 0.0, 6.0, 1.4)
+    room = RectRoom("room 1", 3.0, 1.4, 6.0, 4.4)
+    door = DoorSpec(("hallway", "room 1"), False, 1.4, 5.4, 6.0)
+    world = build_hospital([hallway, room], [door], Pose(0.6, 0.7, 0.0), PARKING, _box(4.0, 3.0, 4.3, 3.3),
+                           name="far-corner-door-cabinet", cabinets=[_box(4.4, 0.85, 5.0, 1.4)])
+    h = harness(world)
+    h.turn((0.6, 0.7))
+    for x in np.linspace(0.6, 4.7, 12):
+        h.see((float(x), 0.45, 0.0))
+    h.turn((4.7, 0.45), a0=-0.6, turn_rad=1.4, steps=15)
+    looks = {k: v for k, v in h.hm.corner_looks.items()
+             if any(c.ident == k and c.midpoint[1] + 0.7 < 1.2 for c in h.wm.candidates)}   # the cabinet's gap
+    assert looks
+    x0, y0, _ = h.start
+    for _ in range(4):               # the looks asked, as the hallway's exploration takes them, nearest first
+        if is_door(h, (5.4, 1.4), (6.0, 1.4)) or not h.hm.corner_looks:
+            break
+        view, face = min(h.hm.corner_looks.values(), key=lambda vf: float(np.hypot(*(vf[0] - (4.1, -0.25)))))
+        at = (float(view[0] + x0), float(view[1] + y0))
+        h.turn(at, a0=float(np.arctan2(*(face - view)[::-1])) - 0.8, turn_rad=1.6, steps=16)
+        for _ in range(9):           # standing there a moment: the verdict must hold three checks in a row
+            h.see((*at, float(np.arctan2(*(face - view)[::-1]))))
+    assert is_door(h, (5.4, 1.4), (6.0, 1.4))
+
+
 def test_the_verdict_on_the_bend_names_the_second_legs_inner_wall():
     h = walked_up_the_first_leg(l_hallway(corner_door=False))
     walls = h.hm.walls.walls()

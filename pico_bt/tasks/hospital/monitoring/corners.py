@@ -45,8 +45,9 @@ is a door of the hallway (``HospitalModel.corner_doors`` keeps its
 orientation), found from the hallway like any other; until then the
 hallway's region runs on through it, as before. One that separates and
 whose post speaks against nothing, but behind which the map has not seen
-enough, is looked through, from ``corner_view_m`` before it and on the
-side of its middle away from its post (``HospitalModel.corner_looks``, for
+enough (or behind whose post, its wall short, it has seen nothing yet), is
+looked through, from ``corner_view_m`` before it and on the side of its
+middle away from its post (``HospitalModel.corner_looks``, for
 the hallway's exploration): from there the view through it fans out behind
 the post, which from along the hallway it does not (a door at the far end,
 seen from the leg that leads to it, shows only the part of the room beyond
@@ -77,6 +78,11 @@ from pico_bt.worldmodel.openings import ExitCandidate
 
 #: why a one-post opening is undecided when nothing speaks against it but what lies behind it was not seen
 NOT_SEEN_BEHIND = "no room seen behind it"
+#: ... when its post's wall is short and the map has seen nothing behind the post: a cabinet's corner or a door's
+POST_UNSEEN = ("its post's wall is short and no free space is seen behind the post (a cabinet's corner whose "
+               "face into the far side is not seen yet)")
+#: the verdicts a look through the opening can change: undecided for want of a view
+WANT_A_LOOK = (NOT_SEEN_BEHIND, POST_UNSEEN)
 
 
 @dataclass
@@ -142,8 +148,7 @@ def corner_door(grid: OccupancyGrid, hallway_seed: np.ndarray, c: ExitCandidate,
                              "wall: the opening is the line of a wall carried across the hallway at its bend)",
                              n, view, close)
     if short and not face_free(grid, e, u, -n, cfg):
-        return CornerVerdict(None, "its post's wall is short and no free space is seen behind the post (a "
-                             "cabinet's corner whose face into the far side is not seen yet)", n, view, close)
+        return CornerVerdict(None, POST_UNSEEN, n, view, close)
     if edge_wall(walls, e, u, n, cfg):
         return CornerVerdict(None, "a wall bounds the far side at its post", n, view, close)
     if not room_behind(grid, walls, np.vstack([doors, others]), a, b, n, ends.one_post, cfg):

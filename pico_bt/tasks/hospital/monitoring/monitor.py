@@ -29,7 +29,7 @@ from pico_bt.mapping.config import MappingConfig
 from pico_bt.tasks.hospital.barriers import opening_barriers
 from pico_bt.tasks.hospital.config import HospitalConfig, SearchConfig
 from pico_bt.tasks.hospital.model import HALLWAY, HospitalModel
-from pico_bt.tasks.hospital.monitoring.corners import NOT_SEEN_BEHIND, corner_door
+from pico_bt.tasks.hospital.monitoring.corners import WANT_A_LOOK, corner_door
 from pico_bt.tasks.hospital.monitoring.doors import reattribute_doors, update_doors
 from pico_bt.tasks.hospital.monitoring.furniture import (
     building_walls,
@@ -197,7 +197,7 @@ class HospitalMonitor:
                 hm.corner_doors[c.ident] = v.normal
                 hm.note(wm.now_s, f"opening ({c.midpoint[0]:.2f}, {c.midpoint[1]:.2f}) has one post, and the map "
                                   f"shows {v.why}: a door at a corner of the hallway")
-            elif v.normal is None and v.why == NOT_SEEN_BEHIND:
+            elif v.normal is None and v.why in WANT_A_LOOK:
                 # undecided for want of a view: the hallway's exploration looks through it, twice at most
                 looks = hm.corner_looks_at(c.midpoint, cfg.door_associate_m)
                 if looks < 2:
