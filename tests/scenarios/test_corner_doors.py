@@ -57,6 +57,17 @@ def hallway_cabinet():
                           name="hallway-cabinet", cabinets=[_box(3.0, 0.0, 3.6, 0.5)])
 
 
+def far_corner_door_cabinet():
+    """A 6 x 1.4 m hallway; room 1 (x 3..6, y 1.4..4.4) above its far end, its 0.6 m door flush with the far end
+    (the end wall runs on as the room's east wall); a 0.6 x 0.55 m cabinet against the hallway's upper wall
+    0.4 m before the door's post."""
+    hallway = RectRoom("hallway", 0.0, 0.0, 6.0, 1.4)
+    room = RectRoom("room 1", 3.0, 1.4, 6.0, 4.4)
+    door = DoorSpec(("hallway", "room 1"), False, 1.4, 5.4, 6.0)
+    return build_hospital([hallway, room], [door], Pose(0.6, 0.7, 0.0), PARKING, _box(4.0, 3.0, 4.3, 3.3),
+                          name="far-corner-door-cabinet", cabinets=[_box(4.4, 0.85, 5.0, 1.4)])
+
+
 def harness(world, **overrides) -> Harness:
     cfg = ControllerConfig()
     for k, v in overrides.items():
@@ -221,12 +232,7 @@ def test_a_door_at_the_far_ends_corner_with_a_cabinet_against_the_wall_beside_it
     cabinet stands against the hallway's wall 0.4 m before the door's post. The post's own wall is that 0.4 m,
     as short as a cabinet's face, but the same line runs on beyond the cabinet as the hallway's wall. Furnished
     seeds 17, 29 and 40 left such a room unseen: "its post's wall is short", for ever."""
-    hallway = RectRoom("hallway", 0.0, 0.0, 6.0, 1.4)
-    room = RectRoom("room 1", 3.0, 1.4, 6.0, 4.4)
-    door = DoorSpec(("hallway", "room 1"), False, 1.4, 5.4, 6.0)
-    world = build_hospital([hallway, room], [door], Pose(0.6, 0.7, 0.0), PARKING, _box(4.0, 3.0, 4.3, 3.3),
-                           name="far-corner-door-cabinet", cabinets=[_box(4.4, 0.85, 5.0, 1.4)])
-    h = harness(world)
+    h = harness(far_corner_door_cabinet())
     h.turn((0.6, 0.7))
     for x in np.linspace(0.6, 5.0, 12):
         h.see((float(x), 0.45, 0.0))
@@ -244,12 +250,7 @@ def test_the_gap_beside_a_cabinet_whose_far_face_is_unseen_is_looked_through_and
     face) is short and behind which nothing is seen. Undecided for want of a view, it is looked through; the
     look finds the cabinet's far face and the door beyond it. Furnished seeds 19 and 29 never looked behind
     such a post, and never saw the room."""
-    hallway = RectRoom("hallway", 0.0, 0.0, 6.0, 1.4)
-    room = RectRoom("room 1", 3.0, 1.4, 6.0, 4.4)
-    door = DoorSpec(("hallway", "room 1"), False, 1.4, 5.4, 6.0)
-    world = build_hospital([hallway, room], [door], Pose(0.6, 0.7, 0.0), PARKING, _box(4.0, 3.0, 4.3, 3.3),
-                           name="far-corner-door-cabinet", cabinets=[_box(4.4, 0.85, 5.0, 1.4)])
-    h = harness(world)
+    h = harness(far_corner_door_cabinet())
     h.turn((0.6, 0.7))
     for x in np.linspace(0.6, 4.7, 12):
         h.see((float(x), 0.45, 0.0))
