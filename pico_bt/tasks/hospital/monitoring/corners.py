@@ -18,24 +18,24 @@ exploration takes (:mod:`pico_bt.tasks.hospital.monitoring.posts` for the tests)
    2018 rules have no loops);
 2. its post ends a wall between two spaces: it is no cabinet's corner (a
    face runs from it into the far side, and its own wall runs on less than
-   ``corner_post_wall_m``, nor carries on as far on its line within a
+   ``corner_post_wall_m``, nor does its line run on that far within a
    cabinet's side beyond, as the hallway's wall does behind a cabinet
-   standing against it by a door's post; a cabinet standing by a door's post in the room
-   behind it has such a face too, but there the post's wall is the
-   hallway's; a post whose own wall is that short is a door's only once
-   the map has seen free space behind it, on the far side, where a
-   cabinet's corner has the cabinet), the hallway's free space lies
-   along the post's wall (a cabinet against the hallway's wall, whose side
-   face carried on across the hallway meets the opposite wall, has itself
-   there; the second leg's inner wall, carried back across the first leg
-   and seen so from the second leg, has a room behind it, whose free space
-   the robot may have seen through that room's door but which is no part
-   of the hallway's region), and no long wall lies on the perpendicular through the post on
-   the far side, from it or from within a door's width of it (a bend's
-   inner corner has the second leg's inner wall running from it, or from
-   beyond a door at that corner; a cabinet standing by the door's post in
-   the room has only a short face there, and so has a cabinet's corner in
-   the hallway, which 3. tells);
+   standing against it by a door's post; a cabinet standing by a door's
+   post in the room behind it has such a face too, but there the post's
+   wall is the hallway's; a post whose own wall is that short is a door's
+   only once the map has seen free space behind it, on the far side, where
+   a cabinet's corner has the cabinet); the hallway's free space lies along
+   the post's wall (a cabinet against the hallway's wall, whose side face
+   carried on across the hallway meets the opposite wall, has itself
+   there), and it is the hallway's region (the second leg's inner wall,
+   carried back across the first leg and seen so from the second leg, has
+   a room behind it, whose floor the robot may have seen through that
+   room's door); and no long wall lies on the perpendicular through the
+   post on the far side, from it or from within a door's width of it (a
+   bend's inner corner has the second leg's inner wall running from it, or
+   from beyond a door at that corner; a cabinet standing by the door's post
+   in the room has only a short face there, and so has a cabinet's corner
+   in the hallway, which 3. tells);
 3. a room lies behind it: the far side's free space runs on behind the
    post's wall (a room is wider than its door; the second leg is exactly as
    wide as the bend).

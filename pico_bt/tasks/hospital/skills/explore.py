@@ -118,9 +118,8 @@ def viewpoint(field: DistanceField, frontier: np.ndarray, view_m: float, clearan
 class Sight:
     """Lines of sight on the occupancy grid: a viewpoint sees a frontier when no occupied cell lies on the line
     between them, sampled a cell apart, but for the last ``margin_m`` at the frontier (a frontier runs along
-    the wall it meets). A viewpoint behind a cabinet, the door the frontier lies in beside it, looks at the
-    cabinet's side (furnished seed 29 looked at such a door twice from behind the hallway's cabinet and gave
-    its room up)."""
+    the wall it meets). A viewpoint behind a cabinet looks at the cabinet's side, and a frontier looked at
+    from there twice is given up while still unseen."""
 
     def __init__(self, grid: OccupancyGrid, margin_m: float, checks: int) -> None:
         self.grid, self.margin_m, self.checks = grid, margin_m, checks
