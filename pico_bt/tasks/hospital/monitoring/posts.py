@@ -127,6 +127,10 @@ def wall_across(walls: np.ndarray, a: np.ndarray, b: np.ndarray, cfg: HospitalCo
     return float(on.sum()) * step
 
 
+#: the spacing [m] of the points probed along a post's wall
+_ALONG_STEP_M = 0.05
+
+
 def _probe(cfg: HospitalConfig) -> np.ndarray:
     """The three distances [m] from an end at which walls are probed."""
     return np.linspace(cfg.post_probe_near_m, cfg.post_probe_far_m, 3)
@@ -160,23 +164,26 @@ def solid_corner(walls: np.ndarray, e: np.ndarray, u: np.ndarray, n: np.ndarray,
     return False
 
 
+def _along(walls: np.ndarray, e: np.ndarray, u: np.ndarray, reach_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The points every 5 cm from 0.05 m to ``reach_m`` along ``u`` from post ``e``: their distances [m] and
+    which lie within 6 cm of a merged wall parallel to ``u``."""
+    s = np.arange(_ALONG_STEP_M, reach_m + 1e-9, _ALONG_STEP_M)
+    return s, near_parallel_wall(walls, e[None, :] + s[:, None] * u[None, :], u, 0.06)
+
+
 def wall_run(walls: np.ndarray, e: np.ndarray, u: np.ndarray, reach_m: float) -> float:
-    """How far [m] the merged wall that post ``e`` ends runs along ``u`` from it (points every 5 cm from 0.05 m,
-    within 6 cm of a wall parallel to ``u``, up to the first gap), at most ``reach_m``."""
-    step = 0.05
-    s = np.arange(step, reach_m + 1e-9, step)
-    on = near_parallel_wall(walls, e[None, :] + s[:, None] * u[None, :], u, 0.06)
+    """How far [m] the merged wall that post ``e`` ends runs along ``u`` from it (:func:`_along`, up to the
+    first gap), at most ``reach_m``."""
+    s, on = _along(walls, e, u, reach_m)
     gap = np.flatnonzero(~on)
     return float(s[gap[0] - 1]) if len(gap) and gap[0] > 0 else (0.0 if len(gap) else float(s[-1]))
 
 
 def wall_line(walls: np.ndarray, e: np.ndarray, u: np.ndarray, reach_m: float) -> float:
     """How much [m] of the line from post ``e`` along ``u``, within ``reach_m``, lies on merged walls parallel to
-    ``u`` (points every 5 cm from 0.05 m, within 6 cm of such a wall), gaps included: a cabinet standing against
-    the wall by a door's post hides a stretch of the wall, which runs on beyond it on the same line."""
-    step = 0.05
-    s = np.arange(step, reach_m + 1e-9, step)
-    return float(near_parallel_wall(walls, e[None, :] + s[:, None] * u[None, :], u, 0.06).sum()) * step
+    ``u`` (:func:`_along`), gaps included: a cabinet standing against the wall by a door's post hides a stretch
+    of the wall, which runs on beyond it on the same line."""
+    return float(_along(walls, e, u, reach_m)[1].sum()) * _ALONG_STEP_M
 
 
 def edge_wall(walls: np.ndarray, e: np.ndarray, u: np.ndarray, n: np.ndarray, cfg: HospitalConfig) -> bool:
