@@ -220,17 +220,6 @@ def building_walls(walls: np.ndarray, boxes: Boxes, grid: OccupancyGrid) -> np.n
     return walls[on.mean(axis=1) < 0.8]
 
 
-def _nearest(mask: np.ndarray, rc: np.ndarray, r: int) -> tuple[int, int] | None:
-    """The (row, col) of the set cell of ``mask`` nearest ``rc`` within ``r`` cells, None if there is none."""
-    i0, j0 = max(int(rc[0]) - r, 0), max(int(rc[1]) - r, 0)
-    patch = mask[i0:int(rc[0]) + r + 1, j0:int(rc[1]) + r + 1]
-    if patch.size == 0 or not patch.any():
-        return None
-    pi, pj = np.nonzero(patch)
-    k = int(np.argmin((pi + i0 - rc[0]) ** 2 + (pj + j0 - rc[1]) ** 2))
-    return int(pi[k] + i0), int(pj[k] + j0)
-
-
 def _fill(open_: np.ndarray, start: tuple[int, int]) -> np.ndarray:
     """The 4-connected component of ``open_`` (uint8) holding ``start`` (row, col), as a bool mask."""
     fill = np.zeros((open_.shape[0] + 2, open_.shape[1] + 2), np.uint8)
@@ -275,28 +264,60 @@ def door_test(grid: OccupancyGrid, boxes: Boxes, barriers: np.ndarray, radius_m:
     return DoorTest(grid, win, open_, _eroded(open_, w), _eroded(open_, r), grid.unknown(win), w, r)
 
 
-def _line(t: DoorTest, segment: np.ndarray, thickness: int) -> np.ndarray:
-    """A bool mask over the test's window with ``segment`` (4,) [m] drawn ``thickness`` cells wide."""
-    out = np.zeros(t.open_.shape, np.uint8)
+def _erased(mask: np.ndarray, t: DoorTest, segment: np.ndarray, thickness: int) -> np.ndarray:
+    """A copy of ``mask`` (bool, over the test's window) with ``segment`` (4,) [m] erased ``thickness`` cells wide,
+    as uint8 (0, 1); ``.view(bool)`` reads it as a mask."""
+    out = mask.astype(np.uint8)
     ends = t.grid.to_cell(np.asarray(segment, float).reshape(1, 2, 2)) - np.array([t.win.j0, t.win.i0])
-    cv2.polylines(out, list(np.rint(ends * 16).astype(np.int32)), False, 1, thickness=thickness,
+    cv2.polylines(out, list(np.rint(ends * 16).astype(np.int32)), False, 0, thickness=thickness,
                   lineType=cv2.LINE_8, shift=4)
-    return out.astype(bool)
+    return out
 
 
-def _nearest_on_side(mask: np.ndarray, rc: np.ndarray, r: int, t: DoorTest, d: Door,
-                     far: bool) -> tuple[int, int] | None:
-    """:func:`_nearest`, among the cells on one side of door ``d``'s line: past it (``(c - m) . n > 0``,
-    ``far``) or before it."""
+@dataclass(frozen=True)
+class _Probe:
+    """The square of cells within ``r`` of a cell (clipped to the test's window: rows ``i0:i1``, columns
+    ``j0:j1``) and each one's signed distance past a door's line, ``(c - m) . n`` [m]."""
+
+    rc: np.ndarray
+    i0: int
+    j0: int
+    i1: int
+    j1: int
+    side: np.ndarray
+
+
+def _probe(rc: np.ndarray, r: int, t: DoorTest, d: Door) -> _Probe | None:
+    """The :class:`_Probe` of door ``d`` around cell ``rc`` (row, col) of the test's window; None if the square
+    lies outside it."""
+    shape = t.open_.shape
     i0, j0 = max(int(rc[0]) - r, 0), max(int(rc[1]) - r, 0)
-    i1, j1 = min(int(rc[0]) + r + 1, mask.shape[0]), min(int(rc[1]) + r + 1, mask.shape[1])
+    i1, j1 = min(int(rc[0]) + r + 1, shape[0]), min(int(rc[1]) + r + 1, shape[1])
     if i1 <= i0 or j1 <= j0:
         return None
-    ii, jj = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1), indexing="ij")
-    side = (t.grid.centre(ii + t.win.i0, jj + t.win.j0) - d.midpoint) @ d.normal
-    side_mask = np.zeros(mask.shape, bool)
-    side_mask[i0:i1, j0:j1] = side > 0.0 if far else side < 0.0
-    return _nearest(mask & side_mask, rc, r)
+    g = t.grid
+    centres = np.empty((i1 - i0, j1 - j0, 2))
+    centres[..., 0] = g.x0 + (np.arange(j0 + t.win.j0, j1 + t.win.j0) + 0.5) * g.cell
+    centres[..., 1] = (g.y0 + (np.arange(i0 + t.win.i0, i1 + t.win.i0) + 0.5) * g.cell)[:, None]
+    return _Probe(rc, i0, j0, i1, j1, (centres - d.midpoint) @ d.normal)
+
+
+def _nearest_on_side(mask: np.ndarray, probe: _Probe | None, far: bool,
+                     within: np.ndarray | None = None) -> tuple[int, int] | None:
+    """The (row, col) of the set cell of ``mask`` (and of ``within``, if given) in the probe's square nearest its
+    cell, among the cells on one side of the door's line: past it (``far``) or before it; None if there is none.
+    Ties go to the first in row-major order."""
+    if probe is None:
+        return None
+    i0, j0, i1, j1 = probe.i0, probe.j0, probe.i1, probe.j1
+    cells = mask[i0:i1, j0:j1] & (probe.side > 0.0 if far else probe.side < 0.0)
+    if within is not None:
+        cells &= within[i0:i1, j0:j1]
+    pi, pj = np.nonzero(cells)
+    if not len(pi):
+        return None
+    k = int(np.argmin((pi + i0 - probe.rc[0]) ** 2 + (pj + j0 - probe.rc[1]) ** 2))
+    return int(pi[k] + i0), int(pj[k] + j0)
 
 
 def no_door_reason(d: Door, t: DoorTest, cfg: HospitalConfig) -> str:
@@ -307,22 +328,22 @@ def no_door_reason(d: Door, t: DoorTest, cfg: HospitalConfig) -> str:
     """
     grid, r, w = t.grid, t.radius_cells, t.way_cells
     line = d.barrier(0.0)             # the door itself: its posts' walls bound it
-    open_ = t.open_ & ~_line(t, line, 2)
-    way = t.way & ~_line(t, line, 2 + 2 * w)
-    fits = t.fits & ~_line(t, line, 2 + 2 * r)
+    open_u8, way_u8 = _erased(t.open_, t, line, 2), _erased(t.way, t, line, 2 + 2 * w)
+    open_, way, fits = open_u8.view(bool), way_u8.view(bool), _erased(t.fits, t, line, 2 + 2 * r).view(bool)
     origin = np.array([t.win.i0, t.win.j0])
     search = r + int(round(cfg.door_side_probe_m / grid.cell))
     # the sides right at the door (its exit point may lie beyond what is behind it: a shallow pocket)
     entry = grid.index(d.entry(cfg.door_side_probe_m)[None])[0] - origin
     exit_ = grid.index(d.exit(cfg.door_side_probe_m)[None])[0] - origin
     # each side is probed on its own side of the door line (the nearest open cell may lie across it)
-    far_open = _nearest_on_side(open_, exit_, search, t, d, True)
+    beyond = _probe(exit_, search, t, d)
+    far_open = _nearest_on_side(open_, beyond, True)
     if far_open is None:
         return ""
-    behind = _fill(open_.astype(np.uint8), far_open)
-    far = _nearest_on_side(way & behind, exit_, search, t, d, True)
-    near = _nearest_on_side(way, entry, search, t, d, False)
-    if far is not None and near is not None and _fill(way.astype(np.uint8), far)[near]:
+    behind = _fill(open_u8, far_open)
+    far = _nearest_on_side(way, beyond, True, within=behind)
+    near = _nearest_on_side(way, _probe(entry, search, t, d), False)
+    if far is not None and near is not None and _fill(way_u8, far)[near]:
         return "its two sides meet round it: a way without walls joins them"
     if (fits & behind).any():
         return ""
