@@ -26,7 +26,8 @@ the monitoring harness), ``handmade`` (features without a laser), ``simulated``
 data). A test module never imports another test module.
 
 Markers (``pyproject.toml``): ``slow`` for a test that takes more than about
-0.5 s of CPU; ``python -m pytest -m "not slow"`` is the quick subset.
+0.25 s (its parameters and the module fixture it builds first counted together);
+``python -m pytest -m "not slow"`` is the quick subset, under 20 s on two cores.
 """
 from __future__ import annotations
 

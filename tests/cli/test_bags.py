@@ -246,6 +246,7 @@ def test_a_bag_without_a_laser_topic_names_what_it_has(tmp_path, capsys):
     assert "no LaserScan topic" in err and "/chatter (std_msgs/msg/String)" in err
 
 
+@pytest.mark.slow
 def test_a_bag_with_two_laser_topics_asks_which(tmp_path, capsys):
     scans = [(k * 50_000_000, _laser(t_ns=k * 50_000_000)) for k in range(20)]
     folder = _write(tmp_path / "r2", {"/front/scan": scans, "/rear/scan": scans})

@@ -52,12 +52,14 @@ def test_local_workers_drop_only_the_heartbeat_that_races_the_closing_scheduler(
     assert list(installed.values()) == [["_LastHeartbeat"]]
 
 
+@pytest.mark.slow
 def test_a_scheduler_that_does_not_answer_is_a_user_error():
     with pytest.raises(UserError, match="--scheduler"):
         list(run_sweep(run_one, load_configs(None), [Job("seed", 0)], scheduler="tcp://127.0.0.1:9",
                        config=SweepConfig(connect_timeout_s=1.0)))
 
 
+@pytest.mark.slow
 def test_a_scheduler_without_workers_is_a_user_error():
     from distributed import LocalCluster
 

@@ -105,6 +105,7 @@ def test_start_outside_the_world_is_refused(capsys, tmp_path):
     assert_one_line_error(code, err, "--start", "outside the world")
 
 
+@pytest.mark.slow
 def test_an_output_folder_that_is_a_file_is_one_line(capsys, tmp_path):
     blocker = tmp_path / "taken"
     blocker.write_text("not a folder")

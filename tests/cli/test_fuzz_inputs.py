@@ -90,6 +90,7 @@ def _world_text(mutate: str, value: str, index: int) -> str:
     return json.dumps(data).replace(marker, value, 1)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(mutate=st.sampled_from(["point", "start", "finish", "room"]), value=BAD_NUMBERS,
        index=st.integers(0, 100))
@@ -112,6 +113,7 @@ def test_a_world_with_a_coordinate_no_float_can_hold_is_refused_in_one_line(muta
         assert not out.exists(), "a refused run leaves no folder"
 
 
+@pytest.mark.slow
 @FUZZ
 @given(value=LONE_SURROGATES, where=st.sampled_from(["name", "room"]))
 def test_a_name_that_is_not_unicode_text_is_refused_not_a_segfault(value, where):
@@ -235,6 +237,7 @@ def test_a_checkerboard_heightmap_is_refused_by_its_outline_count(tmp_path):
     assert "max_segments" in err
 
 
+@pytest.mark.slow
 @FUZZ
 @given(img=hnp.arrays(np.uint8, hnp.array_shapes(min_dims=2, max_dims=2, min_side=1, max_side=48)),
        cut=st.integers(0, 400), flip=st.integers(0, 400))
@@ -267,6 +270,7 @@ TOML_VALUES = st.one_of(
 )
 
 
+@pytest.mark.slow
 @FUZZ
 @given(path=st.sampled_from(SETTING_PATHS), value=TOML_VALUES)
 @example(path="controller.estimation.initial_sigma_rad", value="1e308")   # in range, overflowed
@@ -354,6 +358,7 @@ def test_render_to_a_folder_or_a_name_that_is_no_png_is_refused(args, tmp_path):
     assert_refused(*pico(argv)[::2])
 
 
+@pytest.mark.slow
 def test_a_run_whose_report_would_land_on_a_folder_writes_nothing(tmp_path):
     (tmp_path / "report.json").mkdir()
     code, _o, err = pico(["run", "escape-room", "--out", str(tmp_path)])

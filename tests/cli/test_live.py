@@ -120,6 +120,7 @@ def test_the_probe_counts_rate_and_latency_from_arrival_and_stamp_times():
     assert Probe(channel={}, arrived_ns=[5]).rate_hz() is None and Probe(channel={}).latency_ms() is None
 
 
+@pytest.mark.slow
 def test_the_probe_waits_for_a_server_that_is_not_up_and_then_gives_up():
     with socket.socket() as s:                    # a port that was free a moment ago, and is closed now
         s.bind(("127.0.0.1", 0))

@@ -76,6 +76,7 @@ def test_the_log_has_every_channel_with_the_sdk_schema_of_foxglove(logged_run):
             assert schema.data == sdk.data                        # the SDK's schema, not one written here
 
 
+@pytest.mark.slow
 def test_counts_match_the_ticks_and_the_scans(logged_run):
     out, report = logged_run
     _summary, messages, _meta = _messages(out / "run.mcap")
@@ -90,6 +91,7 @@ def test_counts_match_the_ticks_and_the_scans(logged_run):
     assert count["/world"] == 1 and count["/beliefs"] >= 4 * 10 // 2   # 10 Hz over 4 s, and the end
 
 
+@pytest.mark.slow
 def test_log_times_never_go_back_and_are_the_messages_own_stamps(logged_run):
     out, report = logged_run
     _summary, messages, _meta = _messages(out / "run.mcap")
@@ -100,6 +102,7 @@ def test_log_times_never_go_back_and_are_the_messages_own_stamps(logged_run):
         assert _stamp_ns(data) == t, topic
 
 
+@pytest.mark.slow
 def test_planning_states_tree_status_and_the_outcome_are_log_lines(logged_run):
     out, report = logged_run
     _summary, messages, metadata = _messages(out / "run.mcap")
@@ -110,6 +113,7 @@ def test_planning_states_tree_status_and_the_outcome_are_log_lines(logged_run):
     assert json.loads(metadata[REPORT_METADATA]["json"]) == json.loads((out / "report.json").read_text())
 
 
+@pytest.mark.slow
 def test_replay_redraws_run_png_from_the_log_alone(logged_run, tmp_path):
     out, _report = logged_run
     rp = read_log(out / "run.mcap")

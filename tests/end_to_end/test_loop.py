@@ -106,6 +106,7 @@ class BrokenAfterTick:
             raise RuntimeError("close of a broken controller")
 
 
+@pytest.mark.slow
 def test_a_controller_broken_past_the_loop_still_gets_its_report_pictures_and_log(tmp_path, capsys):
     out = tmp_path / "run"
     report = run_task(RunRequest(task="escape-room", configs=load_configs(None), world=generate_escape_room(2),

@@ -38,6 +38,7 @@ def sources(package: str) -> list[Path]:
     return sorted((ROOT / package).rglob("*.py"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("package", ["pico_bt", "trees", "fsm"])
 def test_controller_never_imports_the_simulator(package):
     offenders = [f"{p.relative_to(ROOT)} imports {m}" for p in sources(package)
@@ -55,6 +56,7 @@ def test_simulator_uses_only_the_robot_interface():
     assert not offenders, "\n".join(offenders)
 
 
+@pytest.mark.slow
 def test_nothing_in_the_controller_imports_dds():
     """The controller's code stays as it is: cyclonedds and the bridge only in the robot interface's own package,
     the simulator's server and the command line."""
@@ -143,6 +145,7 @@ def test_configuration_imports_only_configuration_and_common():
     assert not offenders, "\n".join(offenders)
 
 
+@pytest.mark.slow
 def test_data_flows_one_way_through_the_stages():
     offenders = []
     for mod, p in controller_modules():

@@ -31,6 +31,7 @@ def text_files(folder: Path) -> dict[str, str]:
             if p.suffix in diagrams.TEXT_SUFFIXES}
 
 
+@pytest.mark.slow
 def test_committed_diagrams_are_current(generated):
     out, _ = generated
     fresh, committed = text_files(out), text_files(COMMITTED) if COMMITTED.is_dir() else {}
@@ -39,6 +40,7 @@ def test_committed_diagrams_are_current(generated):
     assert not stale, f"{STALE} ({', '.join(stale)} changed)"
 
 
+@pytest.mark.slow
 def test_every_strategy_and_machine_is_drawn(generated):
     out, warnings = generated
     assert not warnings, f"modules missing from the diagrams: {warnings}"
@@ -67,6 +69,7 @@ def mermaid_states(text: str) -> list[str]:
     return names
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(fsm.MACHINES))
 def test_mermaid_states_are_the_declared_states(generated, name):
     out, _ = generated

@@ -147,6 +147,7 @@ def test_the_pages_checked_are_the_readme_and_every_docs_page():
     assert {"README.md", "docs/README.md", "docs/measurements.md", "docs/contracts.md"} <= names
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
 def test_every_link_of_the_page_resolves_inside_the_repository(page):
     problems = broken_links(page, page.read_text(encoding="utf-8"))

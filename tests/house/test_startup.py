@@ -10,6 +10,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -21,6 +23,7 @@ def _modules_after(code: str) -> set[str]:
     return set(out.split())
 
 
+@pytest.mark.slow
 def test_importing_the_controller_trees_and_simulator_leaves_filterpy_and_scipy_stats_out():
     mods = _modules_after("import pico_bt.controller, trees, sim.simulator")
     assert "pico_bt.localisation.ekf" in mods        # the localiser's module is there ...
@@ -28,6 +31,7 @@ def test_importing_the_controller_trees_and_simulator_leaves_filterpy_and_scipy_
     assert "scipy.stats" not in mods
 
 
+@pytest.mark.slow
 def test_building_a_localiser_brings_filterpy_in_and_it_still_filters():
     mods = _modules_after(
         "import numpy as np\n"

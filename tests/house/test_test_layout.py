@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 
+import pytest
 from paths import REPO
 
 TESTS = REPO / "tests"
@@ -16,6 +17,7 @@ def test_every_test_file_lives_in_the_folder_of_its_kind():
     assert not misplaced, f"move these into one of {', '.join(KINDS)} (tests/conftest.py says which): {misplaced}"
 
 
+@pytest.mark.slow
 def test_no_test_module_imports_another_shared_code_lives_in_helpers():
     offenders = []
     for p in TESTS.rglob("*.py"):
@@ -26,6 +28,7 @@ def test_no_test_module_imports_another_shared_code_lives_in_helpers():
     assert not offenders, "\n".join(offenders)
 
 
+@pytest.mark.slow
 def test_each_kind_keeps_a_quick_test():
     """``python -m pytest -m "not slow"`` still runs every folder (a folder all slow says nothing in seconds)."""
     quick = {}

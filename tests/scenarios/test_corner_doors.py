@@ -88,6 +88,7 @@ def is_door(h: Harness, p: tuple[float, float], q: tuple[float, float], tol: flo
     return any(min(np.abs(d - want).max(), np.abs(d[::-1] - want).max()) <= tol for d in doors_world(h))
 
 
+@pytest.mark.slow
 def test_a_look_asked_through_an_opening_that_has_become_a_door_is_taken_back():
     """An opening undecided a while is to be looked through; once it is a door (or no door) the look is no longer
     wanted, and one left behind was offered to the hallway's exploration for ever: furnished seed 14 looked
@@ -103,6 +104,7 @@ def test_a_look_asked_through_an_opening_that_has_become_a_door_is_taken_back():
     assert ident not in h.hm.corner_looks
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule", [True, False])
 def test_a_door_flush_with_the_parking_walls_corner_becomes_a_door_of_the_hallway_once_the_room_behind_is_seen(rule):
     """From the start the robot looks through the opening at the parking wall's corner: the parking wall runs on
@@ -129,6 +131,7 @@ def walked_up_the_first_leg(world) -> Harness:
     return h
 
 
+@pytest.mark.slow
 def test_the_bend_of_an_l_hallway_is_no_door_from_its_first_leg_nor_from_the_bend():
     h = walked_up_the_first_leg(l_hallway(corner_door=False))
     assert not h.hm.corner_doors
@@ -136,6 +139,7 @@ def test_the_bend_of_an_l_hallway_is_no_door_from_its_first_leg_nor_from_the_ben
     assert is_door(h, (2.6, 1.4), (3.5, 1.4))            # the room's own door, two posts, as before
 
 
+@pytest.mark.slow
 def test_a_door_at_the_l_hallways_inner_corner_is_a_door_and_the_bend_beside_it_is_not():
     """The door's post is the end of the second leg's inner wall; from the bend the robot sees room 1's floor
     running on behind that wall. The bend's opening, whose post is the inner corner, has that wall on the
@@ -146,6 +150,7 @@ def test_a_door_at_the_l_hallways_inner_corner_is_a_door_and_the_bend_beside_it_
     assert not is_door(h, (4.6, 1.4), (6.0, 1.4), tol=0.35)
 
 
+@pytest.mark.slow
 def test_a_cabinet_against_the_hallway_wall_makes_no_door_across_the_hallway():
     """The cabinet's side face ends at its corner, and carried on across the hallway it meets the opposite wall:
     one post, a wall that goes on, the floor running on behind the post. But the post's wall has the cabinet,
@@ -203,6 +208,7 @@ def test_a_cabinets_corner_is_a_solid_corner_and_a_thin_walls_end_is_not():
     assert not solid_post(door_wall, np.array([0.0, 2.0]), np.array([0.8, 2.0]), np.array([0.0, 1.0]), cfg)
 
 
+@pytest.mark.slow
 def test_the_second_legs_inner_wall_carried_back_across_the_first_leg_is_no_door_once_the_room_behind_it_is_seen():
     """Room 1's door is in the second leg's inner wall. From the second leg the line of that wall, carried back
     across the first leg, is a one-post opening (its post the inner corner) with the first leg's far side behind
@@ -227,6 +233,7 @@ def test_the_second_legs_inner_wall_carried_back_across_the_first_leg_is_no_door
     assert not h.hm.corner_doors
 
 
+@pytest.mark.slow
 def test_a_door_at_the_far_ends_corner_with_a_cabinet_against_the_wall_beside_its_post_is_a_door():
     """Room 1's 0.6 m door is flush with the hallway's far end (its east wall runs on as the room's); a 0.6 m
     cabinet stands against the hallway's wall 0.4 m before the door's post. The post's own wall is that 0.4 m,
@@ -244,6 +251,7 @@ def test_a_door_at_the_far_ends_corner_with_a_cabinet_against_the_wall_beside_it
     assert is_door(h, (5.4, 1.4), (6.0, 1.4))
 
 
+@pytest.mark.slow
 def test_the_gap_beside_a_cabinet_whose_far_face_is_unseen_is_looked_through_and_the_door_behind_it_found():
     """The hallway of the test above, the robot coming no nearer than 0.3 m short of the cabinet's far face: the
     gap from the cabinet's face to the end wall has one post, the cabinet's corner, whose wall (the cabinet's
@@ -270,6 +278,7 @@ def test_the_gap_beside_a_cabinet_whose_far_face_is_unseen_is_looked_through_and
     assert is_door(h, (5.4, 1.4), (6.0, 1.4))
 
 
+@pytest.mark.slow
 def test_the_verdict_on_the_bend_names_the_second_legs_inner_wall():
     h = walked_up_the_first_leg(l_hallway(corner_door=False))
     walls = h.hm.walls.walls()
@@ -281,6 +290,7 @@ def test_the_verdict_on_the_bend_names_the_second_legs_inner_wall():
         assert v.normal is None
 
 
+@pytest.mark.slow
 def test_the_bend_beside_a_door_at_the_inner_corner_is_told_by_the_wall_beyond_the_door():
     """Even were the door's own opening not tracked (so not in the way), the bend's opening sees room 1's floor
     behind its post through the door; the second leg's inner wall, on the perpendicular through the post beyond
@@ -303,6 +313,7 @@ def test_an_edge_wall_lies_on_the_perpendicular_through_a_bends_inner_corner_not
     assert not edge_wall(room, np.array([0.8, 0.0]), np.array([1.0, 0.0]), np.array([0.0, -1.0]), cfg)
 
 
+@pytest.mark.slow
 def test_a_door_at_the_parking_walls_corner_with_a_cabinet_by_its_post_in_the_room_is_still_a_door():
     """A 0.6 x 0.6 m cabinet stands in room 1 against the hallway's wall, 5 cm from the door's post: a short face
     runs from the post into the room, as at a bend's inner corner or a cabinet's corner. But the post's wall is
@@ -328,6 +339,7 @@ def test_a_door_at_the_parking_walls_corner_with_a_cabinet_by_its_post_in_the_ro
     assert is_door(h, (0.0, 0.0), (0.8, 0.0))
 
 
+@pytest.mark.slow
 def test_a_small_cabinet_in_the_hallway_seen_from_the_start_only_is_no_corner_door_yet():
     """From the start the robot sees the cabinet's face towards it and hardly its top: the gap from its corner to
     the wall across looks like a door at a corner (one post, a wall across its line, the hallway's floor

@@ -49,6 +49,7 @@ def to_start(h: Harness, xy) -> np.ndarray:
 ALL_ROUND = [(3.0, -0.4), (1.9, -1.8), (3.0, -2.7), (4.1, -1.8)]     # in front of, beside and behind it
 
 
+@pytest.mark.slow
 def test_a_cabinet_seen_all_round_is_one_closed_box_where_it_stands():
     h = seen_from(furnished(), ALL_ROUND)
     boxes = closed_boxes(h.hm.grid, h.cfg.hospital, h.hm.walls.walls())
@@ -63,6 +64,7 @@ def test_a_cabinet_seen_all_round_is_one_closed_box_where_it_stands():
     assert 0 < len(kept) < len(walls)
 
 
+@pytest.mark.slow
 def test_a_cabinet_seen_from_the_front_only_is_not_yet_a_box_nor_is_an_empty_room():
     front = seen_from(furnished(), [(3.0, -0.4)])
     assert closed_boxes(front.hm.grid, front.cfg.hospital, front.hm.walls.walls()).outlines == []
@@ -80,6 +82,7 @@ def _door(h: Harness, a, b, into) -> Door:
     return Door(99, a, b, normal, 0)
 
 
+@pytest.mark.slow
 def test_the_gap_between_a_free_standing_cabinet_and_a_wall_is_no_door_but_the_rooms_door_is_one():
     h = seen_from(furnished(), ALL_ROUND)
     cfg = h.cfg.hospital
@@ -92,6 +95,7 @@ def test_the_gap_between_a_free_standing_cabinet_and_a_wall_is_no_door_but_the_r
     assert no_door_reason(door, t, cfg) == ""
 
 
+@pytest.mark.slow
 def test_the_pocket_between_a_cabinet_and_the_corner_it_stands_near_is_no_door():
     """A cabinet against room 1's south wall, 0.6 m from its west wall: the pocket beside it has door width, but
     it is no room (the robot hardly fits in it, and with the cabinet erased it is part of the room)."""
@@ -125,6 +129,7 @@ def _in_room_1(cabinet: np.ndarray, looks=((3.0, -0.6), (3.0, -1.5)), **override
     return h
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule", [True, False])
 def test_the_gap_between_a_cabinet_in_a_corner_and_the_rooms_far_wall_is_no_door_of_the_room(rule):
     """A 1.6 x 0.6 m cabinet in room 1's south-west corner: its north face, carried on east past its corner, meets
@@ -138,6 +143,7 @@ def test_the_gap_between_a_cabinet_in_a_corner_and_the_rooms_far_wall_is_no_door
     assert (not inside) is rule
 
 
+@pytest.mark.slow
 def test_a_door_that_leads_into_a_room_reached_another_way_is_no_door_and_the_robot_is_in_that_room():
     """The 2018 rules have no loops. An opening of room 1 just inside its door from the hallway (as the gap between
     a cabinet in a corner and a wall can be), passed towards the hallway, ends in the hallway: booked as a new
@@ -161,6 +167,7 @@ def test_a_door_that_leads_into_a_room_reached_another_way_is_no_door_and_the_ro
     assert len(hm.rooms) == 2 and any("no loops" in text for _t, text in hm.log)
 
 
+@pytest.mark.slow
 def test_passing_a_door_stops_before_another_doors_line_behind_it():
     """The crossing's far point is pulled in before what lies behind the door: here another door's line 0.5 m past
     it (the gap beside a corner cabinet, with the room's own door right behind)."""

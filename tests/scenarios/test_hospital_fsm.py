@@ -216,6 +216,7 @@ def test_a_door_still_to_pass_found_on_the_way_back_puts_parking_off():
     assert any("parking put off" in text for _t, text in sc.p.log)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("phase, put_off", [("approach", True), ("align", False)])
 def test_a_door_found_on_the_way_to_the_start_puts_parking_off_until_the_robot_turns_to_reverse(phase, put_off):
     """Parking from the hallway: the route back has arrived at once and the robot drives to the start; a door of
@@ -385,6 +386,7 @@ def test_check_explored_waits_for_a_door_to_be_retried_and_goes_back_to_go_to_ro
     assert sc.h.hm.room(sc.h.hm.current_room).name == "room 1"     # the map forgets the partition over scans)
 
 
+@pytest.mark.slow
 def test_check_explored_parks_when_nothing_left_is_reachable_and_the_log_names_what_is_left():
     """A partition right across the hallway cuts its only door off after it was seen: Go_To_Room finds no way;
     the door is neither passed nor given up, so the hospital is not explored, but there is nothing left to try
@@ -429,6 +431,7 @@ def hallway_far_from_its_wall():
     return w
 
 
+@pytest.mark.slow
 def test_parking_that_fails_every_try_gives_up_after_parking_attempts_and_finishes_with_the_map_saved():
     """No wall mapped behind the parking pose (the start is too far from it): each try finds nothing to reverse
     onto and fails; the robot tries again ``parking_attempts`` times in all, then gives up: Finished, never

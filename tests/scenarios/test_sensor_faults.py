@@ -56,6 +56,7 @@ def test_no_returns_are_information_and_nan_is_not():
 
 # --- one controller, tick by tick -----------------------------------------------------------------
 
+@pytest.mark.slow
 def test_an_all_nan_scan_is_a_fault_and_the_robot_stops():
     ctl = build_controller(ControllerConfig())
     t, moving = drive_towards_exit(ctl, 30)
@@ -70,6 +71,7 @@ def test_an_all_nan_scan_is_a_fault_and_the_robot_stops():
     assert (cmd.vx, cmd.vy, cmd.va) == (0.0, 0.0, 0.0)
 
 
+@pytest.mark.slow
 def test_missing_scans_are_no_data_first_a_slow_down_then_a_stop():
     cfg = ControllerConfig()
     ctl = build_controller(cfg)

@@ -474,6 +474,7 @@ def test_every_condition_and_callback_is_a_method_with_a_docstring_or_a_plain_ac
 
 # --------------------------------------------------------------------- scenarios: the phases in order
 
+@pytest.mark.slow
 def test_a_door_from_the_hallway_is_approached_faced_and_crossed(runs):
     run = runs["door_from_the_hallway"]
     assert run.status is SkillStatus.SUCCESS
@@ -481,12 +482,14 @@ def test_a_door_from_the_hallway_is_approached_faced_and_crossed(runs):
     assert run.scene.door.side(run.scene.wm.pose[:2]) > 0.4 and run.skill.why == "through the door"
 
 
+@pytest.mark.slow
 def test_a_robot_in_the_doorway_skips_the_approach(runs):
     run = runs["door_already_in_the_doorway"]
     assert run.status is SkillStatus.SUCCESS
     assert run.trail == [("approach", "check", "align"), ("align", "done", "cross"), ("cross", "check", "passed")]
 
 
+@pytest.mark.slow
 def test_a_door_whose_entry_point_is_blocked_is_unreachable_the_planning_tries_it_later(runs):
     run = runs["door_with_its_entry_point_blocked"]
     assert run.status is SkillStatus.FAILURE and run.skill.phase == "unreachable"
@@ -733,6 +736,7 @@ def goes_otherwise(scenario: Callable[..., Run], mutant: type[PhasedSkill], refe
     return (run.status, run.trail) != (reference.status, reference.trail)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(SKILLS))
 def test_dropping_any_declared_transition_changes_how_some_scenario_goes(runs, name):
     """Mutants: the skill with one transition left out of its declaration. Only the scenarios that take one of
@@ -758,6 +762,7 @@ def drawn(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(SKILLS))
 def test_pico_diagrams_draws_each_skill_machine_from_its_declaration(drawn, name):
     _cls, declaration = SKILLS[name]

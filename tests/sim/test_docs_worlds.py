@@ -41,6 +41,7 @@ def test_there_are_the_hand_made_worlds():
     assert set(KNOWN) <= names
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", FILES, ids=[f.stem for f in FILES])
 def test_every_hand_made_world_loads_and_keeps_the_hospital_rules(path):
     world = load_world(path)

@@ -92,11 +92,13 @@ def test_every_furnished_hospital_keeps_the_rules_with_its_furniture(furnished):
     assert problems == {}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_the_fine_grid_agrees_on_furnished_hospitals(furnished, seed):
     assert check_hospital(furnished[seed]) == []
 
 
+@pytest.mark.slow
 def test_a_furnished_hospital_saved_and_loaded_back_is_still_legal_and_has_its_cabinets(tmp_path, furnished):
     back = load_world(save_world(furnished[3], tmp_path / "h.json"))
     assert len(back.cabinets) == len(furnished[3].cabinets)
@@ -107,6 +109,7 @@ def test_a_furnished_hospital_saved_and_loaded_back_is_still_legal_and_has_its_c
 # --------------------------------------------------------------------------- over the whole ranges
 
 
+@pytest.mark.slow
 def test_pieces_span_0_3_to_1_2_m_and_0_to_4_stand_in_a_room_with_some_in_the_hallway(furnished):
     sides = np.concatenate([_sides(c) for w in furnished.values() for c in w.cabinets])
     lo, hi = RULES.furniture_side_m
@@ -252,6 +255,7 @@ def test_pico_worlds_generate_furnished_writes_the_furnished_world(tmp_path, cap
     assert len(err.strip().splitlines()) == 1 and "--furnished" in err
 
 
+@pytest.mark.slow
 def test_pico_bench_hospital_furnished_hands_the_furnished_world_to_each_worker(tmp_path, monkeypatch, capsys):
     import pico_cli.run
     from pico_cli import bench_hospital
@@ -282,6 +286,7 @@ def test_pico_bench_hospital_furnished_hands_the_furnished_world_to_each_worker(
     assert "--furnished is for the hospital" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_the_survey_counts_legal_worlds_and_the_furniture_of_both_styles():
     from sim.generate.survey import FAST as SURVEY_FAST, survey
     empty, furnished = survey(range(0, 4), False, SURVEY_FAST), survey(range(0, 4), True, SURVEY_FAST)

@@ -57,6 +57,7 @@ def test_every_generated_hospital_keeps_the_2018_rules(worlds):
     assert problems == {}
 
 
+@pytest.mark.slow
 def test_the_fine_grid_agrees_on_an_L_hallway_and_a_three_door_chain(worlds):
     l_seed = next(s for s, w in worlds.items() if len(_hallway(w)) == 6)
     deep_seed = next(s for s, w in worlds.items() if max(_depths(w).values()) == 3)

@@ -67,6 +67,7 @@ def test_a_room_is_seen_right_with_every_laser(n, half):
     assert np.any(np.abs(f.gaps.width - 1.0) < 0.1), f.gaps.width
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("field, value", [("angle_max", math.nan), ("angle_max", -3.0), ("angle_min", math.inf)])
 def test_a_message_whose_beams_cannot_be_placed_is_a_sensor_fault_and_the_robot_stops(field, value):
     import trees

@@ -136,6 +136,7 @@ def test_the_saved_map_is_a_world_file_that_loads_back_with_the_same_walls(mappe
     assert d["rooms"] == ["hallway", "room 1"] and set(d) >= {"segment", "entry", "exit", "door_in", "door_out"}
 
 
+@pytest.mark.slow
 def test_the_saved_map_scores_high_against_its_world_and_low_when_moved(mapped_tiny):
     h = mapped_tiny
     data = map_dict(h.hm, h.wm, h.cfg)

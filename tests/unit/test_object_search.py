@@ -118,12 +118,14 @@ def scan_points_in_start_frame(h: Harness, segments: np.ndarray, pose) -> np.nda
     return f.points.xy[f.points.valid] @ np.array([[c, -s], [s, c]]).T + [sx, sy]
 
 
+@pytest.mark.slow
 def test_the_map_explains_the_room_as_it_was_mapped(tiny_map):
     h, _data, ref = tiny_map
     pts = scan_points_in_start_frame(h, h.world.segments, (3.0, -1.0, -1.0))
     assert object_sightings(pts, ref, view()) == []
 
 
+@pytest.mark.slow
 def test_a_box_placed_after_the_map_was_saved_is_an_object_in_its_room_with_a_stop_point_close_to_it(tiny_map):
     h, _data, ref = tiny_map
     box = h.world.object_polygon                              # (3, -2) in the world, 0.3 m a side
@@ -163,6 +165,7 @@ def test_the_surface_driven_up_to_is_the_objects_own_not_what_its_sighting_runs_
     assert best.near[0] < 3.4 + sc.associate_m          # not the tail's end nearest the robot (4.0, 0)
 
 
+@pytest.mark.slow
 def test_a_sighting_seen_once_is_no_object(tiny_map):
     h, _data, ref = tiny_map
     walls = np.vstack([h.world.segments, polygon_edges(h.world.object_polygon)])

@@ -247,6 +247,7 @@ def faulty_world_features(scene, pose, seed):
     return features_to_frame(extract_features(scan, CFG), pose)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(8))
 @pytest.mark.parametrize("pose", EXIT_POSES)
 def test_nan_and_spike_beams_leave_walls_corners_and_the_exit_intact(pose, seed):

@@ -125,6 +125,7 @@ def test_closed_rooms_from_2_to_10_m_show_no_gap_from_anywhere_in_them_at_any_he
         assert len(g) == 0, (k, corners, p, g.a, g.b)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("deg", range(0, 360, 10))
 def test_a_plain_wall_at_any_orientation_and_distance_shows_no_gap(deg):
     t = math.radians(deg)
@@ -135,6 +136,7 @@ def test_a_plain_wall_at_any_orientation_and_distance_shows_no_gap(deg):
         assert len(world_gaps(wall, (0.0, 0.0, rng.uniform(-math.pi, math.pi)), seed=deg)) == 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("width", [0.5, 0.9, 1.5])
 def test_inside_a_corridor_anywhere_and_at_any_heading_there_is_no_gap(width):
     scene = corridor(width_m=width, length_m=8.0, closed_start=True)
