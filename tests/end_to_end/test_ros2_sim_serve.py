@@ -14,12 +14,13 @@ from dataclasses import replace
 import pytest
 
 from ros2_robot import CommandListener, FakeController, dds_env, fresh_domain  # noqa: E402  (skips without DDS)
+from hospital_scenes import tiny_hospital  # noqa: E402
 
 from pico_cli.configs import load_configs  # noqa: E402
 from sim.config import ServeConfig  # noqa: E402
 from sim.serve import SimServer  # noqa: E402
 from sim.simulator import Simulator  # noqa: E402
-from sim.world import load_world  # noqa: E402
+from sim.world import load_world, save_world  # noqa: E402
 
 #: every test here runs the served simulator over DDS in real time
 pytestmark = pytest.mark.slow
@@ -213,14 +214,17 @@ def test_two_processes_finish_the_escape_room_with_no_bump(tmp_path):
 @pytest.mark.slow
 def test_two_processes_do_the_whole_hospital_and_its_second_program_from_the_saved_map(tmp_path):
     """Explore, park, map, find the object over DDS; then a second pair of processes: the robot served parked
-    where the first run truly parked, the controller starting from the map the first robot run saved."""
-    hint = ["--hint", "most-doors-from-hallway"]             # the built-in world's hint, handed over as in pico run
+    where the first run truly parked, the controller starting from the map the first robot run saved. In the
+    tiny hospital (a hallway, one room), whose mission takes about a minute of simulated time: what goes over
+    the wire is the same in every hospital, and the built-in one would take three."""
+    world = save_world(tiny_hospital(), tmp_path / "tiny-hospital.json")
 
     def pair(name: str, serve_args: list[str], run_args: list[str]) -> tuple[dict, dict]:
         domain = fresh_domain()
-        server = _serve_process(domain, tmp_path / f"{name}-served", "hospital", "--speed", "3", *serve_args)
+        server = _serve_process(domain, tmp_path / f"{name}-served", "hospital", "--world", str(world),
+                                "--speed", "3", *serve_args)
         robot = subprocess.Popen([sys.executable, "-m", "pico_cli.main", "run", "hospital", "--robot", "ros2",
-                                  *hint, *run_args, "--out", str(tmp_path / f"{name}-robot")],
+                                  *run_args, "--out", str(tmp_path / f"{name}-robot")],
                                  env=dds_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         _finish(server, 600)
         _out, err = _finish(robot, 60)
