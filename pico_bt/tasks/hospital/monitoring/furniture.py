@@ -101,16 +101,18 @@ def completed_walls(walls: np.ndarray, reach_m: float) -> np.ndarray:
     cross = u[i, 0] * u[j, 1] - u[i, 1] * u[j, 0]
     par = np.abs(cross) < np.sin(np.radians(3.0))
     # collinear pairs: the gap between their nearest ends, where j lies beside i
-    n_i = np.column_stack([-u[i, 1], u[i, 0]])
-    col = par & (np.abs(((p0[j] - p0[i]) * n_i).sum(axis=1)) <= 0.02) & \
-        (np.abs(((p1[j] - p0[i]) * n_i).sum(axis=1)) <= 0.02)
-    ends_i, ends_j = np.stack([p0[i], p1[i]], axis=1), np.stack([p0[j], p1[j]], axis=1)     # (P, 2, 2)
+    pi, pj = i[par], j[par]
+    n_i = np.column_stack([-u[pi, 1], u[pi, 0]])
+    col = (np.abs(((p0[pj] - p0[pi]) * n_i).sum(axis=1)) <= 0.02) & \
+        (np.abs(((p1[pj] - p0[pi]) * n_i).sum(axis=1)) <= 0.02)
+    ci, cj = pi[col], pj[col]
+    ends_i, ends_j = np.stack([p0[ci], p1[ci]], axis=1), np.stack([p0[cj], p1[cj]], axis=1)     # (C, 2, 2)
     gaps = np.hypot(*(ends_i[:, :, None, :] - ends_j[:, None, :, :]).transpose(3, 0, 1, 2)).reshape(-1, 4)
     flat = gaps.argmin(axis=1)
     a, b = flat // 2, flat % 2
-    si = ((ends_j - p0[i][:, None, :]) * u[i][:, None, :]).sum(axis=2)
-    beside = (si.min(axis=1) >= length[i] - 1e-6) | (si.max(axis=1) <= 1e-6)
-    sel = np.flatnonzero(col & (gaps[np.arange(len(i)), flat] <= reach_m) & beside)
+    si = ((ends_j - p0[ci][:, None, :]) * u[ci][:, None, :]).sum(axis=2)
+    beside = (si.min(axis=1) >= length[ci] - 1e-6) | (si.max(axis=1) <= 1e-6)
+    sel = np.flatnonzero((gaps[np.arange(len(ci)), flat] <= reach_m) & beside)
     pieces = [np.hstack([ends_i[sel, a[sel]], ends_j[sel, b[sel]]])]
     # crossing pairs: P = p0_i + s_i u_i = p0_j + s_j u_j, both ends carried to P
     cr = np.flatnonzero(~par)
@@ -159,6 +161,7 @@ def closed_boxes(grid: OccupancyGrid, cfg: HospitalConfig, walls: np.ndarray | N
     keep[0] = False
     k = 2 * cfg.furniture_face_cells + 1
     outlines, grown = [], np.zeros(unknown.shape, np.uint8)
+    face_cells = _wall_cells(walls, grid) if walls is not None and keep.any() else None
     for label in np.flatnonzero(keep):
         x0, y0 = stats[label, cv2.CC_STAT_LEFT], stats[label, cv2.CC_STAT_TOP]
         pad = k + 3
@@ -171,7 +174,7 @@ def closed_boxes(grid: OccupancyGrid, cfg: HospitalConfig, walls: np.ndarray | N
         ring = cv2.dilate(box, np.ones((7, 7), np.uint8)).astype(bool) & ~box.astype(bool)
         if free[r0:r1, c0:c1][ring].mean() < cfg.furniture_free_around:
             continue
-        if walls is not None and _faces(walls, grid, win, (r0, c0), box.astype(bool)) < cfg.furniture_min_faces:
+        if walls is not None and _faces(face_cells, win, (r0, c0), box.astype(bool)) < cfg.furniture_min_faces:
             continue              # a pocket the building's walls close (outside a notch of it) has no faces
         grown[r0:r1, c0:c1] |= box
         rows, cols = np.nonzero(pocket)
@@ -183,20 +186,26 @@ def closed_boxes(grid: OccupancyGrid, cfg: HospitalConfig, walls: np.ndarray | N
     return Boxes(win, grown.astype(bool), outlines, pieces)
 
 
-def _faces(walls: np.ndarray, grid: OccupancyGrid, win: Window, origin: tuple[int, int], box: np.ndarray) -> int:
-    """How many merged walls (W, 4) [m], at least 0.2 m long, lie on ``box`` (a mask whose cell (0, 0) is
-    ``origin`` (row, col) of ``win``) along at least 80 % of their length: the faces of the box that were seen."""
+def _wall_cells(walls: np.ndarray, grid: OccupancyGrid) -> np.ndarray:
+    """The cells (W', 9, 2) (row, col) of nine points along each merged wall (W, 4) [m] at least 0.2 m long."""
     w = np.asarray(walls, float).reshape(-1, 4)
     w = w[np.hypot(w[:, 2] - w[:, 0], w[:, 3] - w[:, 1]) >= 0.2]
-    if not len(w):
-        return 0
     t = np.linspace(0.0, 1.0, 9)
     pts = w[:, None, :2] + t[None, :, None] * (w[:, None, 2:] - w[:, None, :2])
-    rc = grid.index(pts.reshape(-1, 2)) - np.array([win.i0 + origin[0], win.j0 + origin[1]])
+    return grid.index(pts.reshape(-1, 2)).reshape(len(w), len(t), 2)
+
+
+def _faces(wall_cells: np.ndarray, win: Window, origin: tuple[int, int], box: np.ndarray) -> int:
+    """How many walls, of their cells ``wall_cells`` (:func:`_wall_cells`), lie on ``box`` (a mask whose cell
+    (0, 0) is ``origin`` (row, col) of ``win``) along at least 80 % of their length: the faces of the box that
+    were seen."""
+    if not len(wall_cells):
+        return 0
+    rc = wall_cells.reshape(-1, 2) - np.array([win.i0 + origin[0], win.j0 + origin[1]])
     ok = (rc[:, 0] >= 0) & (rc[:, 0] < box.shape[0]) & (rc[:, 1] >= 0) & (rc[:, 1] < box.shape[1])
     on = np.zeros(len(rc), bool)
     on[ok] = box[rc[ok, 0], rc[ok, 1]]
-    return int((on.reshape(len(w), len(t)).mean(axis=1) >= 0.8).sum())
+    return int((on.reshape(wall_cells.shape[:2]).mean(axis=1) >= 0.8).sum())
 
 
 def hidden_walls(walls: np.ndarray, boxes: Boxes, grid: OccupancyGrid, reach_m: float) -> np.ndarray:
