@@ -216,3 +216,12 @@ def test_a_world_its_task_cannot_be_finished_in_is_named_in_a_note():
     assert world_notes("escape-room", generate_escape_room(0)) == []
     assert world_notes("escape-room", replace(generate_escape_room(0), finish=None)) == [
         "world has no finish line: the escape room cannot be finished in it"]
+
+
+def test_sim_serve_options_that_do_not_fit_are_one_line(tmp_path, capsys):
+    """Refused before anything is served: no DDS participant is made (moved from the ROS 2 tests, which skip
+    without DDS and are all slow)."""
+    assert main(["sim", "serve", "escape-room", "--parked", "--out", str(tmp_path / "s")]) == 2
+    assert capsys.readouterr().err.strip() == "pico: --parked is an option of the hospital task"
+    assert main(["sim", "serve", "escape-room", "--speed", "0", "--out", str(tmp_path / "s")]) == 2
+    assert "expected a finite number above 0" in capsys.readouterr().err

@@ -162,14 +162,6 @@ def test_sigterm_ends_the_served_run_with_its_report(tmp_path, open_room):
     assert (tmp_path / "served" / "run.png").exists()
 
 
-def test_serve_options_that_do_not_fit_are_one_line(tmp_path, capsys):
-    from pico_cli import main as cli
-    assert cli.main(["sim", "serve", "escape-room", "--parked", "--out", str(tmp_path / "s")]) == 2
-    assert capsys.readouterr().err.strip() == "pico: --parked is an option of the hospital task"
-    assert cli.main(["sim", "serve", "escape-room", "--speed", "0", "--out", str(tmp_path / "s")]) == 2
-    assert "expected a finite number above 0" in capsys.readouterr().err
-
-
 def test_two_processes_finish_the_escape_room_with_no_bump(tmp_path):
     """pico sim serve and pico run --robot ros2, each its own process, through the built-in escape room at
     three times real time (the controller follows /clock); the robot run's --log is a bag pico replay reads."""

@@ -286,7 +286,6 @@ def test_pico_bench_hospital_furnished_hands_the_furnished_world_to_each_worker(
     assert "--furnished is for the hospital" in capsys.readouterr().err
 
 
-@pytest.mark.slow
 def test_the_survey_counts_legal_worlds_and_the_furniture_of_both_styles():
     from sim.generate.survey import FAST as SURVEY_FAST, survey
     empty, furnished = survey(range(0, 4), False, SURVEY_FAST), survey(range(0, 4), True, SURVEY_FAST)
