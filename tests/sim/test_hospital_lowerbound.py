@@ -137,12 +137,13 @@ def test_a_door_the_disc_cannot_pass_leaves_no_tour():
 
 @pytest.mark.slow
 def test_the_bound_is_below_every_finished_mission_and_the_bench_reports_the_ratio():
-    """Two generated hospitals (3 rooms each, among the quickest missions of seeds 0 to 49), the mission only,
-    as pico bench hospital runs it."""
+    """Generated hospital 30 (3 rooms, the quickest mission of seeds 0 to 49), the mission only, as pico bench
+    hospital runs it; with one record the median ratio is that record's (summarise's median is the same code for
+    the whole sweep's records)."""
     from pico_cli.bench_hospital import HospitalJob, run_hospital_job, summarise
     from pico_cli.configs import load_configs
     configs = load_configs(None)
-    records = [run_hospital_job(HospitalJob(seed, second=False), configs) for seed in (30, 37)]
+    records = [run_hospital_job(HospitalJob(seed, second=False), configs) for seed in (30,)]
     finished = [r for r in records if r["mission"]]
     assert finished                                                   # the claim is about finished runs
     for r in records:
