@@ -26,8 +26,8 @@ the monitoring harness), ``handmade`` (features without a laser), ``simulated``
 data). A test module never imports another test module.
 
 Markers (``pyproject.toml``): ``slow`` for a test that takes more than about
-0.25 s (its parameters and the module fixture it builds first counted together);
-``python -m pytest -m "not slow"`` is the quick subset, under 20 s on two cores.
+0.15 s (its parameters and the module fixture it builds first counted together);
+``python -m pytest -m "not slow"`` is the quick subset (docs/tests.md).
 """
 from __future__ import annotations
 

@@ -216,6 +216,7 @@ def _one_line_exit_2(path, capsys, *extra) -> str:
     return err
 
 
+@pytest.mark.slow
 def test_a_bag_cut_short_is_refused_in_one_line(tmp_path, capsys):
     whole = tmp_path / "whole.bag"
     _record(whole, 1.0, ros1=True)

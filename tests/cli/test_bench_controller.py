@@ -82,6 +82,7 @@ def test_a_file_that_is_not_a_recording_is_refused_in_one_line(tmp_path, capsys)
     assert err.startswith("pico: ") and "not a recording" in err and "\n" not in err
 
 
+@pytest.mark.slow
 def test_a_replay_of_a_one_second_run_sends_its_commands(configs):
     """The quick form of the replay above: a run cut at 1 s, replayed into a fresh controller."""
     configs.sim.rules.time_limit_escape_s = 1.0
@@ -93,6 +94,7 @@ def test_a_replay_of_a_one_second_run_sends_its_commands(configs):
     assert replay(tampered, "escape-room", configs, None).first_difference == len(ticks) - 1
 
 
+@pytest.mark.slow
 def test_the_reference_workload_does_not_run_the_controllers_code(monkeypatch):
     """The yardstick must not shrink with the code it measures: it runs without perception, which is timed apart."""
     import pico_bt.perception.pipeline as pipeline

@@ -68,6 +68,7 @@ class BelievesNonsense(Wrapped):
         return b
 
 
+@pytest.mark.slow
 def test_report_json_stays_valid_when_the_controller_believes_nonsense(tmp_path, configs):
     """A controller whose pose belief is NaN: the pose errors have no value, so they are null."""
     from pico_cli.run import RunRequest, run_task

@@ -160,6 +160,7 @@ def test_any_json_object_as_a_world_is_drawn_or_refused_in_one_line(data):
         assert_clean(code, err)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(blob=st.binary(max_size=200), suffix=st.sampled_from([".json", ".png", ".pgm"]))
 def test_any_bytes_as_a_world_file_are_refused_in_one_line(blob, suffix):
@@ -286,6 +287,7 @@ def test_any_setting_value_is_taken_or_refused_in_one_line(path, value):
             assert path in out
 
 
+@pytest.mark.slow
 @FUZZ
 @given(blob=st.binary(max_size=300))
 @example(blob="[sim.laser]\nnoise_m = 0.02\n".encode("utf-16"))
@@ -317,6 +319,7 @@ BAD_POSES = st.one_of(
 )
 
 
+@pytest.mark.slow
 @FUZZ
 @given(text=BAD_POSES)
 def test_a_start_option_that_is_no_pose_in_range_is_refused_in_one_line(text, tmp_path_factory):
@@ -335,6 +338,7 @@ def test_a_start_option_that_is_no_pose_in_range_is_refused_in_one_line(text, tm
     assert not out.exists()
 
 
+@pytest.mark.slow
 @FUZZ
 @given(text=st.one_of(st.text(max_size=12), st.tuples(st.integers(-10**6, -1), st.integers(-10**6, 10**6))
                       .map(lambda t: f"{t[0]}:{t[1]}")))

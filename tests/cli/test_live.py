@@ -97,6 +97,7 @@ def test_the_live_server_advertises_the_channels_of_run_mcap(live_run):
     assert asyncio.run(channels()) == TOPICS
 
 
+# about 0.2 s, kept in the quick subset: the only quick test of pico_cli/live.py and attach.py
 def test_a_port_taken_is_one_line_and_status_2(tmp_path, capsys):
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))

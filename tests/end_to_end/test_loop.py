@@ -74,6 +74,7 @@ class RaisesAfter40Ticks(Wrapped):
         return self.controller.tick(*args)
 
 
+@pytest.mark.slow
 def test_a_run_whose_controller_raises_is_scored_error_with_its_ticks(capsys):
     report = run_task(RunRequest(task="escape-room", configs=load_configs(None), world=generate_escape_room(2),
                                  wrap_controller=RaisesAfter40Ticks))
@@ -122,6 +123,7 @@ def test_a_controller_broken_past_the_loop_still_gets_its_report_pictures_and_lo
     assert "beliefs of a broken controller" in err and "close of a broken controller" in err
 
 
+@pytest.mark.slow
 def test_a_hospital_controller_whose_saved_map_is_malformed_gets_a_report_without_its_score(tmp_path, capsys):
     class SavedGarbage(BrokenAfterTick):
         saved_map = {"points": "not a list of points", "walls": []}

@@ -46,6 +46,7 @@ def test_controller_never_imports_the_simulator(package):
     assert not offenders, "\n".join(offenders)
 
 
+@pytest.mark.slow
 def test_simulator_uses_only_the_robot_interface():
     offenders = []
     for p in sources("sim"):

@@ -84,6 +84,7 @@ def test_mermaid_states_are_the_declared_states(generated, name):
     assert edges and all((a in ids or a == "[*]") and b in ids for a, b in edges)
 
 
+@pytest.mark.slow
 def test_seed_machine_edges_carry_their_conditions(generated):
     out, _ = generated
     mmd = (out / "fsm-seed_wall_follower.mmd").read_text()

@@ -165,6 +165,7 @@ def test_a_cabinet_against_the_hallway_wall_makes_no_door_across_the_hallway():
     assert is_door(h, (5.0, 0.0), (5.8, 0.0))
 
 
+@pytest.mark.slow
 def test_a_corner_door_found_with_the_robot_beyond_it_puts_the_robot_in_the_room_behind():
     """The hallway's exploration runs on through the undecided opening into the room; seen from there it is a
     door, and the robot is booked in the room behind it (through that door), not in the hallway."""

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from scenes import corridor, laser_from, odom, room_with_exit, stamped
 
 from pico_bt.config import ControllerConfig, load_controller_config
@@ -106,6 +107,7 @@ def test_safety_guard_has_the_last_word_against_a_wall_ahead():
     assert ctl.control.verdict.action in ("stopped", "slowed", "back off")
 
 
+@pytest.mark.slow
 def test_standing_still_triggers_the_backup_recovery():
     cfg = load_controller_config({"watchdog": {"standstill_window_s": 1.0}, "escape": {"scan_rotate_rad_s": 0.05}})
     scene = room_with_exit()

@@ -223,6 +223,7 @@ def test_a_door_seen_from_along_the_hallway_only_is_no_niche_nor_a_way_round():
     assert no_door_reason(door, t, cfg) == ""
 
 
+@pytest.mark.slow
 def test_a_sighting_across_a_wall_the_map_holds_neither_moves_a_door_nor_makes_one():
     """Seen from far along the hallway, the wall beside a door (and a cabinet's shadow on it) left a gap in the
     scan from the door's post to the cabinet's corner, 1.4 m wide: its sightings moved the door's post there,

@@ -95,6 +95,7 @@ class Scenario:
         return self.p.state
 
 
+@pytest.mark.slow
 def test_initialize_keeps_the_start_as_the_parking_pose_and_looks_all_round_before_exploring():
     sc = Scenario(tiny_hospital())
     sc.p.plan()
@@ -203,6 +204,7 @@ def test_exploring_longer_than_the_budget_parks_with_the_map_there_is():
     assert any("parking" in text for _t, text in sc.p.log)
 
 
+@pytest.mark.slow
 def test_a_door_still_to_pass_found_on_the_way_back_puts_parking_off():
     """Parking on the way back (Route), a door of the room it is in turns out to be unexplored (one seen through
     another room's door is moved to its room only once the robot is back): it goes through it first."""
@@ -235,6 +237,7 @@ def test_a_door_found_on_the_way_to_the_start_puts_parking_off_until_the_robot_t
     assert (sc.state == "Parking") is not put_off
 
 
+@pytest.mark.slow
 def test_past_the_exploring_budget_a_door_found_on_the_way_back_does_not_put_parking_off():
     cfg = ControllerConfig()
     sc = Scenario(tiny_hospital(), config=cfg)
@@ -271,6 +274,7 @@ def test_a_frontier_look_cut_short_by_the_planning_counts_for_nothing_one_that_e
     assert hall.looks == 1 and "settle" in phases
 
 
+@pytest.mark.slow
 def test_frontiers_left_when_the_looks_are_spent_are_given_up_and_the_log_says_so():
     cfg = ControllerConfig()
     cfg.hospital.max_room_looks = cfg.hospital.max_hallway_looks = 0

@@ -17,6 +17,7 @@ from sim.generate import DoorSpec, RectRoom, build_hospital
 from sim.world import Pose
 
 
+@pytest.mark.slow
 def test_a_door_seen_from_the_hallway_becomes_a_door_of_the_hallway_facing_into_its_room():
     h = Harness(tiny_hospital(), rng=np.random.default_rng(3))
     h.turn((0.5, 0.7))
@@ -38,6 +39,7 @@ def test_one_glimpse_of_an_opening_makes_no_door():
     assert h.hm.doors == []
 
 
+@pytest.mark.slow
 def test_an_opening_seen_through_another_door_is_not_a_door_of_this_room():
     h = Harness(nested_hospital())
     h.turn((0.5, 0.7))
@@ -54,6 +56,7 @@ def test_an_opening_seen_through_another_door_is_not_a_door_of_this_room():
     assert len(made) == 1 or any(np.linalg.norm(d.midpoint - near.midpoint) < 0.3 for d in h.hm.doors)
 
 
+@pytest.mark.slow
 def test_the_bend_of_an_l_hallway_is_no_door():
     legs = [RectRoom("hallway", 0.0, 0.0, 5.0, 1.3)]
     leg2 = RectRoom("room 1", 3.7, -4.0, 5.0, 0.0)          # the second leg (named a room only to build it)
@@ -121,6 +124,7 @@ def test_a_wall_worn_to_free_cells_does_not_join_a_rooms_region_to_the_next_unle
         assert (x_max < 3.2) if sealed else (x_max > 3.5), (sealed, x_max)
 
 
+@pytest.mark.slow
 def test_an_opening_confirmed_with_one_post_from_a_room_is_no_door_nor_barrier_of_the_hallway():
     # with room_door_one_post, one-post openings are tracked while the robot is in a room; seen from there
     # through its door, the bend of an L hallway is one. Back in the hallway it must not become a door of

@@ -136,6 +136,7 @@ def test_no_new_scan_repeats_the_last_drive_state():
     assert ctrl.world_model.state == "Turn_At_Corner" and cmd.va > 0.0
 
 
+@pytest.mark.slow
 def test_following_a_wall_into_a_corner_turns_onto_the_next_wall():
     """Closed loop with ideal kinematics: right wall along y = -0.22, end wall at x = 1.5.
 

@@ -223,6 +223,7 @@ def test_no_translation_towards_a_sector_the_last_scan_knows_nothing_about():
     assert stop_if_unknown_ahead(Command(vx=0.3), wm.known_fraction, cfg.safety).vx == 0.3
 
 
+@pytest.mark.slow
 def test_nan_and_spikes_in_every_scan_do_not_stop_the_drive_to_the_exit():
     ctl = build_controller(ControllerConfig())
     scene = room_with_exit(width_m=1.0, exit_side="east")

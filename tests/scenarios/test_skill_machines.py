@@ -496,6 +496,7 @@ def test_a_door_whose_entry_point_is_blocked_is_unreachable_the_planning_tries_i
     assert run.trail == [("approach", "next_tick", "unreachable")] and "no path" in run.skill.why
 
 
+@pytest.mark.slow
 def test_a_robot_held_in_the_doorway_is_stuck_after_the_crossing_timeout(runs):
     run = runs["door_held_while_crossing"]
     assert run.status is SkillStatus.FAILURE and run.skill.phase == "stuck"
@@ -504,6 +505,7 @@ def test_a_robot_held_in_the_doorway_is_stuck_after_the_crossing_timeout(runs):
     assert t_stuck - t_cross == pytest.approx(run.scene.cfg.hospital.cross_timeout_s, abs=1.5 * DT)
 
 
+@pytest.mark.slow
 def test_a_door_found_no_door_on_the_way_stops_the_skill(runs):
     run = runs["door_found_no_door_on_the_way"]
     assert run.status is SkillStatus.FAILURE and run.skill.phase == "vanished"

@@ -138,6 +138,7 @@ def test_pieces_stand_in_corners_against_walls_beside_doors_and_free(furnished):
     assert beside_door >= 10
 
 
+@pytest.mark.slow
 def test_pieces_leave_the_hallway_passable_and_the_parking_wall_clear(furnished):
     for w in furnished.values():
         hall = next(r.polygon for r in w.rooms if r.name == "hallway")
@@ -147,6 +148,7 @@ def test_pieces_leave_the_hallway_passable_and_the_parking_wall_clear(furnished)
                     RULES.furniture_parking_clear_m - 0.02, w.name
 
 
+@pytest.mark.slow
 def test_doors_at_the_parking_walls_the_L_s_inner_and_the_far_ends_corners_flush_or_a_tenth_off(furnished):
     kinds, offsets = set(), []
     for w in furnished.values():
@@ -286,6 +288,7 @@ def test_pico_bench_hospital_furnished_hands_the_furnished_world_to_each_worker(
     assert "--furnished is for the hospital" in capsys.readouterr().err
 
 
+# about 0.4 s, kept in the quick subset: the only test of sim/generate/survey.py
 def test_the_survey_counts_legal_worlds_and_the_furniture_of_both_styles():
     from sim.generate.survey import FAST as SURVEY_FAST, survey
     empty, furnished = survey(range(0, 4), False, SURVEY_FAST), survey(range(0, 4), True, SURVEY_FAST)

@@ -70,6 +70,7 @@ def test_a_seed_fixes_the_hospital_and_another_seed_changes_it():
     assert world_to_dict(a) != world_to_dict(c)
 
 
+@pytest.mark.slow
 def test_an_L_hospital_saved_and_loaded_back_is_still_legal(tmp_path, worlds):
     seed = next(s for s, w in worlds.items() if len(_hallway(w)) == 6)
     back = load_world(save_world(worlds[seed], tmp_path / "h.json"))
@@ -79,6 +80,7 @@ def test_an_L_hospital_saved_and_loaded_back_is_still_legal(tmp_path, worlds):
 # --------------------------------------------------------------------------- the seeds cover the range
 
 
+@pytest.mark.slow
 def test_hospitals_have_3_to_6_rooms_and_straight_and_L_hallways(worlds):
     assert {len(w.rooms) - 1 for w in worlds.values()} == {3, 4, 5, 6}
     corners = [len(_hallway(w)) for w in worlds.values()]

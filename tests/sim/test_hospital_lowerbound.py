@@ -73,6 +73,7 @@ def test_a_side_door_is_entered_around_its_post_and_the_parking_wall_left_over_t
     assert leg_in + leg_out - 1e-6 <= coarse.length_m <= leg_in + leg_out + 4 * 0.0062
 
 
+@pytest.mark.slow
 def test_the_order_of_the_rooms_is_chosen_not_taken_from_the_world_file():
     world = generate_hospital(3)
     shuffled = dataclasses.replace(world, rooms=world.rooms[::-1])
@@ -89,6 +90,7 @@ def _sampled(path: np.ndarray, step: float = 0.01) -> np.ndarray:
     return np.vstack(pts)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("furnished", [False, True])
 def test_the_tour_is_a_real_path_into_every_room_to_the_parking_wall_and_to_the_object(furnished):
     world = generate_hospital(1, furnished=furnished)

@@ -144,6 +144,7 @@ def test_worlds_the_bound_cannot_score_are_refused_in_one_line():
         shortest_escape_path(corridor(start_x=6.0, finish_x=6.0), R)
 
 
+@pytest.mark.slow
 def test_segment_segment_distance_matches_dense_sampling():
     """The closed-form distance agrees with the minimum over densely sampled point pairs."""
     rng = np.random.default_rng(3)

@@ -173,6 +173,7 @@ def test_every_sim_setting_is_documented_and_overrides_are_validated():
         apply_overrides(SimConfig(), {"faults": {"self_hit_min_m": 0.3, "self_hit_max_m": 0.1}})
 
 
+@pytest.mark.slow
 def test_realtime_mode_paces_sim_time_to_the_wall_clock():
     import time
     sim = Simulator(room(), SimConfig(), 0, "escape-room", realtime=True)

@@ -77,6 +77,7 @@ def test_timeout_at_the_task_time_limit():
     assert sim.outcome == "timeout" and sim.time_s == pytest.approx(20.0, abs=0.01)
 
 
+@pytest.mark.slow
 def test_reversing_slowly_into_the_parking_wall_is_a_touch_not_a_bump_and_parks():
     sim = Simulator(hospital_world(), SimConfig(), 0, "hospital")
     drive(sim, (-0.15, 0.0, 0.0), 5.0)
@@ -99,6 +100,7 @@ def test_saying_parked_away_from_the_wall_does_not_park():
     assert not sim.report_fields()["parked"]
 
 
+@pytest.mark.slow
 def test_object_found_needs_parking_standing_still_and_being_near():
     world = hospital_world()
     sim = Simulator(world, SimConfig(), 0, "hospital")

@@ -126,6 +126,7 @@ def drive_circle(loc: CornerLocaliser | None, scale: float, heading_bias_rad_per
     return truth, odo, (loc.pose if loc is not None else odo)
 
 
+@pytest.mark.slow
 def test_ekf_with_corner_sightings_ends_far_closer_to_the_truth_than_biased_odometry():
     """2 % scale error and 0.05 rad/m heading bias over two laps (12.6 m): odometry is lost, the EKF is not."""
     loc = CornerLocaliser(CFG)

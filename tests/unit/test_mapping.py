@@ -59,6 +59,7 @@ def test_a_wall_seen_at_a_grazing_angle_has_no_free_holes():
         assert not np.any(grid.state_at(line + [0.0, dy]) == -1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("angle", [0.0, 0.3, math.pi / 2, 2.0, 3.0])
 def test_walls_seen_from_several_poses_merge_into_one_straight_wall_each_at_any_orientation(angle):
     c, s = math.cos(angle), math.sin(angle)

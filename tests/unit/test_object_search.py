@@ -177,6 +177,7 @@ def test_a_sighting_seen_once_is_no_object(tiny_map):
     assert tracker.best() is None
 
 
+@pytest.mark.slow
 def test_a_second_program_starts_from_the_saved_map_alone_and_goes_straight_to_the_search(tiny_map, tmp_path):
     import json
 

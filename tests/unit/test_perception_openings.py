@@ -112,6 +112,7 @@ def crooked_room(rng: np.random.Generator) -> np.ndarray:
     return np.array([[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]]) + rng.uniform(-d, d, size=(4, 2))
 
 
+@pytest.mark.slow
 def test_closed_rooms_from_2_to_10_m_show_no_gap_from_anywhere_in_them_at_any_heading():
     rng = np.random.default_rng(11)
     for k in range(120):
@@ -147,6 +148,7 @@ def test_inside_a_corridor_anywhere_and_at_any_heading_there_is_no_gap(width):
             assert len(world_gaps(scene.segments, (x, y, heading), seed=int(10 * x))) == 0
 
 
+@pytest.mark.slow
 def test_a_hallway_with_doors_shows_only_the_doors():
     rng = np.random.default_rng(3)
     found = seen = 0
