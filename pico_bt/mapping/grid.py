@@ -87,6 +87,14 @@ class OccupancyGrid:
         return np.stack([self.x0 + (np.asarray(cols) + 0.5) * self.cell,
                          self.y0 + (np.asarray(rows) + 0.5) * self.cell], axis=-1)
 
+    def block_centres(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Start-frame centres (R, C, 2) [m] of the block of cells ``rows`` (R,) x ``cols`` (C,): the values
+        :meth:`centre` gives them, each row and column computed once."""
+        out = np.empty((len(rows), len(cols), 2))
+        out[..., 0] = self.x0 + (np.asarray(cols) + 0.5) * self.cell
+        out[..., 1] = (self.y0 + (np.asarray(rows) + 0.5) * self.cell)[:, None]
+        return out
+
     def inside(self, rc: np.ndarray) -> np.ndarray:
         rc = np.asarray(rc)
         return (rc[..., 0] >= 0) & (rc[..., 0] < self.n) & (rc[..., 1] >= 0) & (rc[..., 1] < self.n)

@@ -224,3 +224,11 @@ def test_a_rooms_label_in_map_png_lies_inside_it_even_in_an_l_hallway():
     c = label_point(ell, (320, 420))
     assert cv2.pointPolygonTest(ell.astype(np.float32), (float(c[0]), float(c[1])), True) >= 40
     assert cv2.pointPolygonTest(ell.astype(np.float32), tuple(map(float, ell.mean(axis=0))), False) < 0
+
+
+def test_a_block_of_cell_centres_is_what_centre_gives_each_cell_bit_for_bit():
+    grid = OccupancyGrid(MappingConfig())
+    rows, cols = np.arange(37, 58), np.arange(101, 119)
+    ii, jj = np.meshgrid(rows, cols, indexing="ij")
+    block = grid.block_centres(rows, cols)
+    assert block.shape == (21, 18, 2) and np.array_equal(block, grid.centre(ii, jj))

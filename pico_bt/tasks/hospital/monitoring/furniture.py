@@ -304,10 +304,7 @@ def _probe(rc: np.ndarray, r: int, t: DoorTest, d: Door) -> _Probe | None:
     i1, j1 = min(int(rc[0]) + r + 1, shape[0]), min(int(rc[1]) + r + 1, shape[1])
     if i1 <= i0 or j1 <= j0:
         return None
-    g = t.grid
-    centres = np.empty((i1 - i0, j1 - j0, 2))
-    centres[..., 0] = g.x0 + (np.arange(j0 + t.win.j0, j1 + t.win.j0) + 0.5) * g.cell
-    centres[..., 1] = (g.y0 + (np.arange(i0 + t.win.i0, i1 + t.win.i0) + 0.5) * g.cell)[:, None]
+    centres = t.grid.block_centres(np.arange(i0 + t.win.i0, i1 + t.win.i0), np.arange(j0 + t.win.j0, j1 + t.win.j0))
     return _Probe(rc, i0, j0, i1, j1, (centres - d.midpoint) @ d.normal)
 
 
