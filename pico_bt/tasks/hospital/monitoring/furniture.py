@@ -208,14 +208,27 @@ def _faces(wall_cells: np.ndarray, win: Window, origin: tuple[int, int], box: np
     return int((on.reshape(wall_cells.shape[:2]).mean(axis=1) >= 0.8).sum())
 
 
-def hidden_walls(walls: np.ndarray, boxes: Boxes, grid: OccupancyGrid, reach_m: float) -> np.ndarray:
-    """The pieces (C, 4) [m] of :func:`completed_walls` that run behind a box (their middle on it): the wall a
-    cabinet against it hides. Drawn as barriers, they keep the box's cells, erased as free, from joining the
-    room with what lies behind its wall."""
+def hidden_walls(walls: np.ndarray, boxes: Boxes, grid: OccupancyGrid, reach_m: float,
+                 face_cells: int) -> np.ndarray:
+    """The pieces (C, 4) [m] of :func:`completed_walls` that run behind a box: the wall a cabinet against it
+    hides. Drawn as barriers, they keep the box's cells, erased as free, from joining the room with what lies
+    behind its wall.
+
+    A piece runs behind a box when at least 80 % of nine points along it lie on the box or on a cell next to
+    it: the piece is the wall's line, and the box's pocket, bounded by that line, may stop a cell short of it
+    once grown. Each piece is carried on ``face_cells`` cells past both its ends, as far as the box's faces
+    reach past the corners that end it: a wall's stub beside a door's post, too short to be a merged wall,
+    would otherwise leave the box's grown face a way round the door."""
     pieces = boxes.completions if len(boxes.completions) else completed_walls(walls, reach_m)
     if not len(pieces) or not len(boxes.outlines):
         return np.zeros((0, 4))
-    return pieces[boxes.contains(grid, 0.5 * (pieces[:, :2] + pieces[:, 2:]))]
+    t = np.linspace(0.0, 1.0, 9)
+    pts = pieces[:, None, :2] + t[None, :, None] * (pieces[:, None, 2:] - pieces[:, None, :2])
+    near = Boxes(boxes.win, cv2.dilate(boxes.mask.astype(np.uint8), _EIGHT).astype(bool))
+    behind = pieces[near.contains(grid, pts.reshape(-1, 2)).reshape(len(pieces), len(t)).mean(axis=1) >= 0.8]
+    d = behind[:, 2:] - behind[:, :2]
+    grow = face_cells * grid.cell * d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)[:, None]
+    return np.hstack([behind[:, :2] - grow, behind[:, 2:] + grow])
 
 
 def building_walls(walls: np.ndarray, boxes: Boxes, grid: OccupancyGrid) -> np.ndarray:

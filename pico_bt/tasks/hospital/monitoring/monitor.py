@@ -255,7 +255,8 @@ class HospitalMonitor:
             boxes = closed_boxes(hm.grid, cfg, merged)
             hm.furniture = boxes.outlines
             walls = building_walls(merged, boxes, hm.grid) if cfg.seal_regions_with_walls else np.zeros((0, 4))
-            walls = np.vstack([walls, hidden_walls(merged, boxes, hm.grid, cfg.furniture_max_side_m)])
+            walls = np.vstack([walls, hidden_walls(merged, boxes, hm.grid, cfg.furniture_max_side_m,
+                                                    cfg.furniture_face_cells)])
             # doors passed bound the rooms, drawn to their posts only: one stretched past its posts would close
             # the way round its own post that shows it no door
             passed = np.array([d.barrier(0.0) for d in hm.doors if d.room_to is not None]).reshape(-1, 4)
