@@ -11,7 +11,13 @@ from pico_bt.mapping.walls import WallMap
 from pico_bt.tasks.hospital.config import HospitalConfig
 from pico_bt.tasks.hospital.model import Door, HospitalModel
 from pico_bt.tasks.hospital.monitoring.doors import cuts_room, reattribute_doors, update_doors
-from pico_bt.tasks.hospital.monitoring.furniture import building_walls, closed_boxes, door_test, no_door_reason
+from pico_bt.tasks.hospital.monitoring.furniture import (
+    building_walls,
+    closed_boxes,
+    door_test,
+    hidden_walls,
+    no_door_reason,
+)
 from pico_bt.tasks.hospital.monitoring.posts import wall_across
 from pico_bt.tasks.hospital.monitoring.rooms import room_region
 from pico_bt.worldmodel.openings import ExitCandidate
@@ -306,3 +312,31 @@ def test_an_opening_with_a_door_passed_from_the_room_beyond_it_cuts_the_room_and
     assert cuts_room(hm, across, np.array([1.0, 0.0]), grid, cfg, barriers) is door
     door.door_in = False                                  # not passed: nothing says the far side is the hallway
     assert cuts_room(hm, across, np.array([1.0, 0.0]), grid, cfg, barriers) is None
+
+
+
+@pytest.mark.parametrize("offset_m", [0.0, 0.01, 0.02, 0.03, 0.04])
+def test_a_cabinet_beside_the_post_of_a_door_between_two_rooms_leaves_it_a_door(offset_m):
+    """docs/worlds/hospital-cabinet-by-inner-door: a cabinet against room B's wall, 0.2 m beside the post of the
+    door to room D. The stub of wall between them is too short to be a merged wall, and the wall behind the
+    cabinet was never seen: only the piece that carries the wall on behind the box keeps the box's cells, erased
+    as free, from joining room D to room B round the door. Where the wall's line fell in the cell next to the
+    box's grown mask (here: 3 and 4 cm into a 5 cm cell), the piece's middle was off the box, no hidden wall was
+    drawn, and the door was taken for none ("its two sides meet round it"; room D was never entered)."""
+    x = 3.0 + offset_m                        # room D x - 2.5 .. x, room B x .. x + 3, both y 0 .. 3
+    cabinet = [[x + 0.6, 1.7, x, 1.7], [x + 0.6, 1.7, x + 0.6, 2.3], [x + 0.6, 2.3, x, 2.3]]
+    seen = np.array([[x, 0, x + 3, 0], [x, 3, x + 3, 3], [x + 3, 0, x + 3, 3], [x, 0, x, 0.7], [x, 2.3, x, 3],
+                     [x - 2.5, 0, x, 0], [x - 2.5, 0, x - 2.5, 3], [x - 2.5, 3, x, 3]] + cabinet, float)
+    stub = np.array([[x, 1.5, x, 1.7]])       # the wall between the door's post and the cabinet, 0.2 m
+    cfg = HospitalConfig()
+    grid = OccupancyGrid(MappingConfig())
+    grid.paint([_rect(x, 0, x + 3, 1.7), _rect(x + 0.6, 1.7, x + 3, 2.3), _rect(x, 2.3, x + 3, 3),
+                _rect(x - 2.5, 0, x, 3)], np.vstack([seen, stub]))
+    boxes = closed_boxes(grid, cfg, seen)
+    assert len(boxes.outlines) == 1
+    hidden = hidden_walls(seen, boxes, grid, cfg.furniture_max_side_m, cfg.furniture_face_cells)
+    assert len(hidden) == 1 and np.allclose(hidden[0, [0, 2]], x)
+    assert sorted(hidden[0, [1, 3]]) == pytest.approx([1.7 - 0.1, 2.3 + 0.1])     # to the faces' reach
+    t = door_test(grid, boxes, np.vstack([building_walls(seen, boxes, grid), hidden]), 0.2, cfg)
+    door = Door(1, np.array([x, 0.7]), np.array([x, 1.5]), np.array([-1.0, 0.0]), 0)
+    assert no_door_reason(door, t, cfg) == ""

@@ -216,9 +216,10 @@ def hidden_walls(walls: np.ndarray, boxes: Boxes, grid: OccupancyGrid, reach_m: 
 
     A piece runs behind a box when at least 80 % of nine points along it lie on the box or on a cell next to
     it: the piece is the wall's line, and the box's pocket, bounded by that line, may stop a cell short of it
-    once grown. Each piece is carried on ``face_cells`` cells past both its ends, as far as the box's faces
-    reach past the corners that end it: a wall's stub beside a door's post, too short to be a merged wall,
-    would otherwise leave the box's grown face a way round the door."""
+    once grown (a door 0.2 m beside such a box was taken for no door: the way round it ran through the box).
+    Each piece is carried on ``face_cells`` cells past both its ends, as far as the box's grown faces reach
+    past the corners that end it, so no cell of the box lies on the wall's line beyond the piece. (In the
+    world that showed the failure, the choice of pieces alone mended it.)"""
     pieces = boxes.completions if len(boxes.completions) else completed_walls(walls, reach_m)
     if not len(pieces) or not len(boxes.outlines):
         return np.zeros((0, 4))
