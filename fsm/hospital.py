@@ -20,7 +20,9 @@ States (the seed's, by name):
   ``Explore_Hallway`` when back in the hallway.
 * ``Explore_Room``: the room scan of a room; a door off it not yet passed
   (a room that opens only off this room) goes to ``Go_To_Room``, and so does
-  a room with nothing left to see, through its own door back out.
+  a room with nothing left to see, through its own door back out. A room
+  whose door turns out no door while the robot is in it is merged into the
+  room before; when that is the hallway, ``Explore_Hallway`` goes on.
 * The hallway's exploration may run on into a room through an opening
   not yet a door (one with a post at one side only, undecided); when the
   monitoring finds it a door with the robot beyond it, the robot is in
@@ -106,6 +108,8 @@ TRANSITIONS: list[dict] = [
     {"trigger": TRIGGER, "source": "Go_To_Room", "dest": "Explore_Room", "conditions": ["door_failed", "in_a_room"]},
     {"trigger": TRIGGER, "source": "Go_To_Room", "dest": "Explore_Hallway", "conditions": ["door_failed"]},
     {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Parking", "conditions": ["exploring_too_long"]},
+    {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Explore_Hallway", "unless": ["in_a_room"],
+     "before": "note_room_is_hallway"},
     {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Go_To_Room", "conditions": ["door_to_explore"]},
     {"trigger": TRIGGER, "source": "Explore_Room", "dest": "Go_To_Room", "conditions": ["room_done"],
      "unless": ["door_pending"]},
@@ -348,6 +352,9 @@ class HospitalPlanning:
 
     def note_in_a_room(self) -> None:
         self.note(f"in {self.hm.room(self.hm.current_room).name}: a door of the hallway was found behind the robot")
+
+    def note_room_is_hallway(self) -> None:
+        self.note("the room being explored is the hallway (its door was no door): exploring the hallway")
 
     def note_door_found(self) -> None:
         self.hm.task = "explore"

@@ -135,6 +135,23 @@ def test_a_room_with_nothing_left_to_see_is_left_through_its_own_door_back_into_
     assert sc.h.hm.doors[0].door_out
 
 
+
+@pytest.mark.slow
+def test_a_room_whose_door_turns_out_no_door_while_it_is_explored_is_the_hallway_explored_on():
+    """The monitoring merges the room into the hallway (furnished seed 27: a door at the hallway's corner whose two
+    sides met round it): Explore_Room hands over to Explore_Hallway, not to a Go_To_Room out through the
+    hallway's door, which it has none of."""
+    sc = Scenario(tiny_hospital())
+    sc.run(lambda: sc.state == "Explore_Room", ticks=800)
+    door = sc.h.hm.door(sc.h.hm.room(sc.h.hm.current_room).parent_door)
+    sc.h.hm.merge_through(door.ident, "its two sides meet round it")
+    assert sc.h.hm.current_room == HALLWAY
+    sc.p.plan()
+    assert sc.state == "Explore_Hallway"
+    assert sc.h.hm.log[-1][1].startswith("the room being explored is the hallway")
+    sc.run(lambda: sc.state not in ("Explore_Hallway", "Check_Explored"), ticks=1500)
+    assert sc.state == "Parking" and not any("door None" in text for _t, text in sc.h.hm.log)
+
 @pytest.mark.slow
 def test_a_room_that_opens_only_off_another_room_is_explored_from_it_two_doors_deep():
     sc = Scenario(nested_hospital())
