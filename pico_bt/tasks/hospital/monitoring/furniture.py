@@ -45,7 +45,7 @@ import numpy as np
 from pico_bt.mapping.grid import OccupancyGrid, Window
 from pico_bt.tasks.hospital.config import HospitalConfig
 from pico_bt.tasks.hospital.model import Door
-from pico_bt.tasks.hospital.monitoring.rooms import draw_barriers
+from pico_bt.tasks.hospital.monitoring.rooms import draw_barriers, mask_contains
 
 _EIGHT = np.ones((3, 3), np.uint8)
 
@@ -63,16 +63,22 @@ class Boxes:
     def none() -> Boxes:
         return Boxes(Window(0, 0, 0, 0), np.zeros((0, 0), bool))
 
-    def contains(self, grid: OccupancyGrid, xy: np.ndarray) -> np.ndarray:
-        """Per point (N,): does it lie on a box (its cell in the mask)?"""
-        xy = np.asarray(xy, float).reshape(-1, 2)
-        if not self.mask.size:
-            return np.zeros(len(xy), bool)
-        rc = grid.index(xy) - np.array([self.win.i0, self.win.j0])
-        ok = (rc[:, 0] >= 0) & (rc[:, 0] < self.mask.shape[0]) & (rc[:, 1] >= 0) & (rc[:, 1] < self.mask.shape[1])
-        out = np.zeros(len(xy), bool)
-        out[ok] = self.mask[rc[ok, 0], rc[ok, 1]]
-        return out
+    def contains(self, grid: OccupancyGrid, xy: np.ndarray, grow_cells: int = 0) -> np.ndarray:
+        """Per point (N,): does it lie on a box (its cell in the mask, grown by ``grow_cells``)?"""
+        return mask_contains(self.mask, self.win, grid, xy, grow_cells)
+
+    def share_on(self, grid: OccupancyGrid, segments: np.ndarray, grow_cells: int = 0) -> np.ndarray:
+        """Per segment (S, 4) [m]: the share of nine points along it (ends included) that lie on a box
+        (:meth:`contains`)."""
+        pts = _nine_points(segments)
+        return self.contains(grid, pts.reshape(-1, 2), grow_cells).reshape(pts.shape[:2]).mean(axis=1)
+
+
+def _nine_points(segments: np.ndarray) -> np.ndarray:
+    """Nine points (S, 9, 2) [m] evenly along each segment (S, 4), its ends included."""
+    w = np.asarray(segments, float).reshape(-1, 4)
+    t = np.linspace(0.0, 1.0, 9)
+    return w[:, None, :2] + t[None, :, None] * (w[:, None, 2:] - w[:, None, :2])
 
 
 def completed_walls(walls: np.ndarray, reach_m: float) -> np.ndarray:
@@ -190,9 +196,7 @@ def _wall_cells(walls: np.ndarray, grid: OccupancyGrid) -> np.ndarray:
     """The cells (W', 9, 2) (row, col) of nine points along each merged wall (W, 4) [m] at least 0.2 m long."""
     w = np.asarray(walls, float).reshape(-1, 4)
     w = w[np.hypot(w[:, 2] - w[:, 0], w[:, 3] - w[:, 1]) >= 0.2]
-    t = np.linspace(0.0, 1.0, 9)
-    pts = w[:, None, :2] + t[None, :, None] * (w[:, None, 2:] - w[:, None, :2])
-    return grid.index(pts.reshape(-1, 2)).reshape(len(w), len(t), 2)
+    return grid.index(_nine_points(w).reshape(-1, 2)).reshape(len(w), 9, 2)
 
 
 def _faces(wall_cells: np.ndarray, win: Window, origin: tuple[int, int], box: np.ndarray) -> int:
@@ -223,10 +227,7 @@ def hidden_walls(walls: np.ndarray, boxes: Boxes, grid: OccupancyGrid, reach_m: 
     pieces = boxes.completions if len(boxes.completions) else completed_walls(walls, reach_m)
     if not len(pieces) or not len(boxes.outlines):
         return np.zeros((0, 4))
-    t = np.linspace(0.0, 1.0, 9)
-    pts = pieces[:, None, :2] + t[None, :, None] * (pieces[:, None, 2:] - pieces[:, None, :2])
-    near = Boxes(boxes.win, cv2.dilate(boxes.mask.astype(np.uint8), _EIGHT).astype(bool))
-    behind = pieces[near.contains(grid, pts.reshape(-1, 2)).reshape(len(pieces), len(t)).mean(axis=1) >= 0.8]
+    behind = pieces[boxes.share_on(grid, pieces, grow_cells=1) >= 0.8]
     d = behind[:, 2:] - behind[:, :2]
     grow = face_cells * grid.cell * d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)[:, None]
     return np.hstack([behind[:, :2] - grow, behind[:, 2:] + grow])
@@ -237,10 +238,7 @@ def building_walls(walls: np.ndarray, boxes: Boxes, grid: OccupancyGrid) -> np.n
     its length (nine points along it); a wall a box stands against runs on past it."""
     if not len(walls) or not len(boxes.outlines):
         return walls
-    t = np.linspace(0.0, 1.0, 9)
-    pts = walls[:, None, :2] + t[None, :, None] * (walls[:, None, 2:] - walls[:, None, :2])
-    on = boxes.contains(grid, pts.reshape(-1, 2)).reshape(len(walls), len(t))
-    return walls[on.mean(axis=1) < 0.8]
+    return walls[boxes.share_on(grid, walls) < 0.8]
 
 
 def _fill(open_: np.ndarray, start: tuple[int, int]) -> np.ndarray:

@@ -27,6 +27,20 @@ from pico_bt.tasks.hospital.model import Room, RoomNodes
 _CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
 
 
+def mask_contains(mask: np.ndarray, win: Window, grid: OccupancyGrid, xy: np.ndarray,
+                  grow_cells: int = 0) -> np.ndarray:
+    """Per point (N,) [m]: does its cell lie in ``mask`` (bool, over ``win``), grown by ``grow_cells`` (a square
+    of ``2 grow_cells + 1`` cells)? Points outside the window do not."""
+    if grow_cells and mask.size:
+        k = 2 * grow_cells + 1
+        mask = cv2.dilate(mask.astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool)
+    rc = grid.index(np.asarray(xy, float).reshape(-1, 2)) - np.array([win.i0, win.j0])
+    ok = (rc[:, 0] >= 0) & (rc[:, 0] < mask.shape[0]) & (rc[:, 1] >= 0) & (rc[:, 1] < mask.shape[1])
+    out = np.zeros(len(rc), bool)
+    out[ok] = mask[rc[ok, 0], rc[ok, 1]]
+    return out
+
+
 @dataclass
 class Region:
     """A room's region: the mask over ``win`` and the barrier mask drawn on it."""
@@ -37,15 +51,7 @@ class Region:
 
     def contains(self, grid: OccupancyGrid, xy: np.ndarray, grow_cells: int = 0) -> np.ndarray:
         """Per point (N,): does its cell lie in the region (grown by ``grow_cells``)?"""
-        m = self.mask
-        if grow_cells:
-            k = 2 * grow_cells + 1
-            m = cv2.dilate(m.astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool)
-        rc = grid.index(np.asarray(xy, float).reshape(-1, 2)) - np.array([self.win.i0, self.win.j0])
-        ok = (rc[:, 0] >= 0) & (rc[:, 0] < m.shape[0]) & (rc[:, 1] >= 0) & (rc[:, 1] < m.shape[1])
-        out = np.zeros(len(rc), bool)
-        out[ok] = m[rc[ok, 0], rc[ok, 1]]
-        return out
+        return mask_contains(self.mask, self.win, grid, xy, grow_cells)
 
     def bounds_xy(self, grid: OccupancyGrid) -> np.ndarray:
         """Start-frame corners (2, 2) of the region's bounding box [m] (its window if it is empty)."""
